@@ -1,0 +1,78 @@
+//! `gyroarray`: simulate, fuse, filter and measure MEMS gyro arrays.
+//!
+//! Exit codes: 0 success; 1 a failure of ours or of the system (e.g. a write failed);
+//! 2 bad input: usage, a config or data file that is wrong (the message names the file, the
+//! line or key, and what was expected).
+
+mod output;
+mod simulate;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Simulate, fuse, filter and measure MEMS gyro arrays.
+#[derive(Parser)]
+#[command(name = "gyroarray", version, about, long_about = None)]
+struct Cli {
+    /// No progress bar, no diagnostics except errors.
+    #[arg(long, short, global = true)]
+    quiet: bool,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Simulate a gyro array and write `time_s,gyro_1,...,gyro_N,truth` CSV (deg/s).
+    Simulate(simulate::Args),
+}
+
+/// An error with the exit code it deserves.
+pub struct Failure {
+    code: u8,
+    error: anyhow::Error,
+}
+
+impl Failure {
+    /// Bad input (exit 2).
+    pub fn input(error: impl Into<anyhow::Error>) -> Self {
+        Self {
+            code: 2,
+            error: error.into(),
+        }
+    }
+
+    /// A failure of ours or of the system (exit 1).
+    pub fn internal(error: impl Into<anyhow::Error>) -> Self {
+        Self {
+            code: 1,
+            error: error.into(),
+        }
+    }
+}
+
+impl From<gyroarray_io::IoError> for Failure {
+    fn from(e: gyroarray_io::IoError) -> Self {
+        if e.is_input_error() { Self::input(e) } else { Self::internal(e) }
+    }
+}
+
+/// Options every subcommand sees.
+pub struct Global {
+    pub quiet: bool,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let global = Global { quiet: cli.quiet };
+    let result = match cli.command {
+        Command::Simulate(args) => simulate::run(args, &global),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            eprintln!("gyroarray: error: {:#}", f.error);
+            ExitCode::from(f.code)
+        }
+    }
+}
