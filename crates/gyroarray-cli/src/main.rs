@@ -36,18 +36,12 @@ pub struct Failure {
 impl Failure {
     /// Bad input (exit 2).
     pub fn input(error: impl Into<anyhow::Error>) -> Self {
-        Self {
-            code: 2,
-            error: error.into(),
-        }
+        Self { code: 2, error: error.into() }
     }
 
     /// A failure of ours or of the system (exit 1).
     pub fn internal(error: impl Into<anyhow::Error>) -> Self {
-        Self {
-            code: 1,
-            error: error.into(),
-        }
+        Self { code: 1, error: error.into() }
     }
 }
 

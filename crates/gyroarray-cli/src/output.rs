@@ -17,10 +17,9 @@ impl Output {
     pub fn open(path: Option<&Path>) -> Result<Self, Failure> {
         match path {
             None => Ok(Self::Stdout(std::io::BufWriter::with_capacity(1 << 20, std::io::stdout().lock()))),
-            Some(p) if p == Path::new("-") => Ok(Self::Stdout(std::io::BufWriter::with_capacity(
-                1 << 20,
-                std::io::stdout().lock(),
-            ))),
+            Some(p) if p == Path::new("-") => {
+                Ok(Self::Stdout(std::io::BufWriter::with_capacity(1 << 20, std::io::stdout().lock())))
+            }
             Some(p) => Ok(Self::File(AtomicFile::create(p)?)),
         }
     }

@@ -75,9 +75,7 @@ fn parse_profile(spec: &str) -> Result<ProfileSpec, Failure> {
                 _ => Err(bad()),
             }
         }
-        ["csv", path] => Ok(ProfileSpec::Table {
-            points: read_profile_csv(path.as_ref())?,
-        }),
+        ["csv", path] => Ok(ProfileSpec::Table { points: read_profile_csv(path.as_ref())? }),
         _ => Err(bad()),
     }
 }
@@ -131,7 +129,8 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
     if args.print_config {
         let mut out = Output::open(args.output.as_deref())?;
         let text = config_to_toml(&cfg.expanded().map_err(Failure::input)?).map_err(Failure::internal)?;
-        std::io::Write::write_all(&mut out, text.as_bytes()).map_err(|e| Failure::internal(anyhow!("{}: {e}", out.name().display())))?;
+        std::io::Write::write_all(&mut out, text.as_bytes())
+            .map_err(|e| Failure::internal(anyhow!("{}: {e}", out.name().display())))?;
         return out.finish();
     }
     let mut out = Output::open(args.output.as_deref())?;

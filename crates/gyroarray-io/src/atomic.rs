@@ -23,10 +23,7 @@ impl AtomicFile {
             .suffix(".tmp")
             .tempfile_in(&dir)
             .map_err(|e| IoError::io(&path, e))?;
-        Ok(Self {
-            path,
-            writer: BufWriter::with_capacity(1 << 20, tmp),
-        })
+        Ok(Self { path, writer: BufWriter::with_capacity(1 << 20, tmp) })
     }
 
     /// The target path.

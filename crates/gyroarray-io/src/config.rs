@@ -10,18 +10,41 @@ pub(crate) fn line_col(text: &str, offset: usize) -> (u64, u64) {
     (line, col)
 }
 
+/// The dotted key assigned on the line holding byte `offset` (e.g. `sensor.bandwidth_hz`),
+/// read from the text: the table header above it and the name before `=`.
+fn key_at(text: &str, offset: usize) -> Option<String> {
+    let start = text[..offset.min(text.len())].rfind('\n').map_or(0, |i| i + 1);
+    let line = text[start..].lines().next().unwrap_or("");
+    let key = line.split_once('=')?.0.trim();
+    if key.is_empty() || key.starts_with('#') {
+        return None;
+    }
+    let table = text[..start]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('['))
+        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+    Some(match table {
+        Some(t) if !t.is_empty() => format!("{t}.{key}"),
+        _ => key.to_string(),
+    })
+}
+
 /// Parses a simulation config from TOML text; `path` names it in errors and anchors a CSV
 /// profile's relative path. Unknown keys, wrong types and malformed TOML are errors with line
 /// and column. Values are checked later, by `gyroarray::sim::ArraySim::new`.
 pub fn parse_sim_config(text: &str, path: &Path) -> Result<SimConfig, IoError> {
     let mut cfg: SimConfig = toml::from_str(text).map_err(|e| {
         let (line, column) = e.span().map_or((1, 1), |s| line_col(text, s.start));
-        IoError::Parse {
-            path: path.to_path_buf(),
-            line,
-            column,
-            why: e.message().trim_end().to_string(),
-        }
+        let message = e.message().trim_end();
+        let why = match e.span().and_then(|s| key_at(text, s.start)) {
+            Some(key) if !message.contains(&format!("`{key}`")) && !message.starts_with("unknown field") => {
+                format!("{key}: {message}")
+            }
+            _ => message.to_string(),
+        };
+        IoError::Parse { path: path.to_path_buf(), line, column, why }
     })?;
     if let Some(ProfileSpec::Csv { path: p }) = &cfg.profile {
         let base = path.parent().unwrap_or(Path::new("."));
@@ -90,7 +113,9 @@ sensor = { turn_on_bias_dps = 0.5 }
         assert!(e.starts_with("bad.toml:4:1:"), "{e}");
         assert!(e.contains("bias_instabilty_deg_h"), "{e}");
         let e = parse_sim_config("rate_hz = \"fast\"\n", Path::new("t.toml")).unwrap_err().to_string();
-        assert!(e.starts_with("t.toml:1:"), "{e}");
+        assert!(e.starts_with("t.toml:1:11: rate_hz: invalid type"), "{e}");
+        let e = parse_sim_config("[sensor]\nbandwidth_hz = \"x\"\n", Path::new("t.toml")).unwrap_err().to_string();
+        assert!(e.starts_with("t.toml:2:16: sensor.bandwidth_hz: invalid type"), "{e}");
         let e = parse_sim_config("[profile]\ntype = \"spiral\"\n", Path::new("p.toml")).unwrap_err().to_string();
         assert!(e.contains("spiral"), "{e}");
         let e = parse_sim_config("[correlation]\narw = \"high\"\n", Path::new("c.toml")).unwrap_err().to_string();

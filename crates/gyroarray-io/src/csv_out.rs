@@ -30,7 +30,12 @@ impl SimCsvWriter {
 
     /// Writes the rest of `run` to `out`; calls `progress(samples_done)` after every chunk.
     /// Returns the number of bytes written.
-    pub fn write<W: Write>(&self, run: &mut SimRun<'_>, out: &mut W, mut progress: impl FnMut(u64)) -> std::io::Result<u64> {
+    pub fn write<W: Write>(
+        &self,
+        run: &mut SimRun<'_>,
+        out: &mut W,
+        mut progress: impl FnMut(u64),
+    ) -> std::io::Result<u64> {
         let n = run.gyro_count();
         let rate = run.rate_hz();
         let mut line = Vec::with_capacity(self.block * (n + 2) * 24);
@@ -82,20 +87,15 @@ mod tests {
             gyros: Some(3),
             samples: Some(1000),
             rate_hz: Some(150.0),
-            noise: gyroarray::sim::NoiseSpec {
-                arw_deg_sqrt_h: Some(0.5),
-                ..Default::default()
-            },
+            noise: gyroarray::sim::NoiseSpec { arw_deg_sqrt_h: Some(0.5), ..Default::default() },
             ..Default::default()
         };
         let sim = ArraySim::new(&cfg).unwrap();
         let data = sim.generate(4);
         let mut out = Vec::new();
         let mut calls = 0;
-        let bytes = SimCsvWriter::default()
-            .block(300)
-            .write(&mut sim.run_with_seed(4), &mut out, |_| calls += 1)
-            .unwrap();
+        let bytes =
+            SimCsvWriter::default().block(300).write(&mut sim.run_with_seed(4), &mut out, |_| calls += 1).unwrap();
         assert_eq!(bytes as usize, out.len());
         assert_eq!(calls, 4);
         let text = String::from_utf8(out).unwrap();

@@ -37,10 +37,7 @@ pub enum IoError {
 
 impl IoError {
     pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        Self::Io {
-            path: path.into(),
-            source,
-        }
+        Self::Io { path: path.into(), source }
     }
 
     /// True when the error is the input's fault (bad content, missing input file) rather than

@@ -1,4 +1,4 @@
-use gyroarray::sim::{ArraySim, Correlation, presets, SimConfig};
+use gyroarray::sim::{ArraySim, Correlation, SimConfig, presets};
 fn time(name: &str, c: &SimConfig) {
     let sim = ArraySim::new(c).unwrap();
     let mut run = sim.run();
@@ -7,9 +7,19 @@ fn time(name: &str, c: &SimConfig) {
     let mut t = vec![0.0; 4096];
     let t0 = std::time::Instant::now();
     let mut s = 0.0;
-    loop { let k = run.fill(&mut r, &mut t); if k == 0 { break; } s += r[0]; }
+    loop {
+        let k = run.fill(&mut r, &mut t);
+        if k == 0 {
+            break;
+        }
+        s += r[0];
+    }
     let e = t0.elapsed().as_secs_f64();
-    println!("{name:30} {:6.1} M gyro samples/s  ({:.1} ns) {s}", (sim.samples() as f64 * n as f64) / e / 1e6, e * 1e9 / (sim.samples() as f64 * n as f64));
+    println!(
+        "{name:30} {:6.1} M gyro samples/s  ({:.1} ns) {s}",
+        (sim.samples() as f64 * n as f64) / e / 1e6,
+        e * 1e9 / (sim.samples() as f64 * n as f64)
+    );
 }
 fn main() {
     let mut c = presets::paper();

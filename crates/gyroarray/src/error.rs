@@ -19,10 +19,7 @@ pub enum ConfigError {
 impl ConfigError {
     /// A new [`ConfigError::Invalid`].
     pub fn invalid(field: impl Into<String>, why: impl Into<String>) -> Self {
-        Self::Invalid {
-            field: field.into(),
-            why: why.into(),
-        }
+        Self::Invalid { field: field.into(), why: why.into() }
     }
 
     /// What was wrong, without the key.

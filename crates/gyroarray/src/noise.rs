@@ -105,23 +105,14 @@ mod tests {
 
     #[test]
     fn slopes() {
-        let p = NoiseParams {
-            arw: AngleRandomWalk::from_deg_per_sqrt_h(0.3),
-            ..Default::default()
-        };
+        let p = NoiseParams { arw: AngleRandomWalk::from_deg_per_sqrt_h(0.3), ..Default::default() };
         // ARW is read at tau = 1 s on the -1/2 line.
         assert!((p.adev(1.0) - 0.005).abs() < 1e-15);
         assert!((p.adev(4.0) - 0.0025).abs() < 1e-15);
-        let k = NoiseParams {
-            rrw: RateRandomWalk::from_deg_per_s_per_sqrt_s(2.0),
-            ..Default::default()
-        };
+        let k = NoiseParams { rrw: RateRandomWalk::from_deg_per_s_per_sqrt_s(2.0), ..Default::default() };
         // K is read at tau = 3 s on the +1/2 line.
         assert!((k.adev(3.0) - 2.0).abs() < 1e-15);
-        let b = NoiseParams {
-            bias_instability: AngularRate::from_deg_per_h(100.0),
-            ..Default::default()
-        };
+        let b = NoiseParams { bias_instability: AngularRate::from_deg_per_h(100.0), ..Default::default() };
         assert!((b.adev(123.0) - FLICKER_FLOOR * 100.0 / 3600.0).abs() < 1e-15);
         let q = NoiseParams {
             quantization: Angle::from_deg(1.0),
@@ -129,10 +120,7 @@ mod tests {
             ..Default::default()
         };
         assert!((q.avar(1.0) - 3.0).abs() < 1e-15);
-        let r = NoiseParams {
-            rate_ramp: RateRamp::from_deg_per_s2(2.0),
-            ..Default::default()
-        };
+        let r = NoiseParams { rate_ramp: RateRamp::from_deg_per_s2(2.0), ..Default::default() };
         assert!((r.avar(1.0) - 2.0).abs() < 1e-15);
     }
 }

@@ -19,7 +19,7 @@ use std::sync::LazyLock;
 
 const LAYERS: usize = 256;
 /// Start of the tail of the 256-layer Ziggurat for the standard normal.
-const R: f64 = 3.654_152_885_361_008_8;
+const R: f64 = 3.654_152_885_361_009;
 
 struct Tables {
     x: [f64; LAYERS + 1],
@@ -63,6 +63,13 @@ impl std::fmt::Debug for Stream {
 /// 2^-52
 const EPS52: f64 = 1.0 / 4_503_599_627_370_496.0;
 
+/// A uniform variate in [-1, 1) on a grid of 2^-51 from the top 52 bits of `bits` (the low
+/// bits pick the Ziggurat layer): the bits become the mantissa of a number in [2, 4).
+#[inline]
+fn symmetric(bits: u64) -> f64 {
+    f64::from_bits(0x4000_0000_0000_0000 | (bits >> 12)) - 3.0
+}
+
 impl Stream {
     /// Stream `index` of lane `lane` of `seed`.
     pub fn new(seed: u64, lane: u32, index: u64) -> Self {
@@ -87,10 +94,7 @@ impl Stream {
         let mut rng = Self::lane_start(seed, lane);
         let mut out = Vec::with_capacity(count);
         for _ in 0..count {
-            out.push(Self {
-                rng: rng.clone(),
-                tables: &TABLES,
-            });
+            out.push(Self { rng: rng.clone(), tables: &TABLES });
             rng.jump();
         }
         out
@@ -114,9 +118,7 @@ impl Stream {
         let t = self.tables;
         let bits = self.next_u64();
         let i = (bits & 0xff) as usize;
-        // Symmetric uniform in (-1, 1) from the top 52 bits (independent of the layer bits).
-        let u = ((bits >> 12) as f64 + 0.5) * (2.0 * EPS52) - 1.0;
-        let x = u * t.x[i];
+        let x = symmetric(bits) * t.x[i];
         if x.abs() < t.x[i + 1] {
             return x;
         }
@@ -142,8 +144,7 @@ impl Stream {
             }
             let bits = s.next_u64();
             i = (bits & 0xff) as usize;
-            let u = ((bits >> 12) as f64 + 0.5) * (2.0 * EPS52) - 1.0;
-            x = u * t.x[i];
+            x = symmetric(bits) * t.x[i];
             if x.abs() < t.x[i + 1] {
                 return (x, s.rng);
             }
@@ -257,5 +258,5 @@ mod tests {
         }
     }
 
-    const GOLDEN: [f64; 4] = [0.047009420004957406, -0.19017762201408564, -1.15896222106197, -0.26228594023585233];
+    const GOLDEN: [f64; 4] = [0.04700942000495719, -0.19017762201408575, -1.1589622210619706, -0.2622859402358527];
 }

@@ -227,10 +227,7 @@ impl SimConfig {
     /// This config with its preset (if any) expanded: the preset's keys, overridden by these.
     pub fn expanded(&self) -> Result<SimConfig, crate::ConfigError> {
         match &self.preset {
-            Some(name) => Ok(super::presets::preset(name)?.merge(&SimConfig {
-                preset: None,
-                ..self.clone()
-            })),
+            Some(name) => Ok(super::presets::preset(name)?.merge(&SimConfig { preset: None, ..self.clone() })),
             None => Ok(self.clone()),
         }
     }

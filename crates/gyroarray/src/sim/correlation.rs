@@ -63,10 +63,7 @@ impl Correlation {
                             return Err(format!("diagonal entry [{i}][{i}] must be 1, got {v}"));
                         }
                         if (v - m[j * n + i]).abs() > TOL {
-                            return Err(format!(
-                                "not symmetric: [{i}][{j}] = {v} but [{j}][{i}] = {}",
-                                m[j * n + i]
-                            ));
+                            return Err(format!("not symmetric: [{i}][{j}] = {v} but [{j}][{i}] = {}", m[j * n + i]));
                         }
                     }
                 }

@@ -38,7 +38,7 @@ pub use correlation::{Correlation, NotPsd, psd_cholesky};
 pub use profile::Profile;
 
 use crate::error::ConfigError;
-use crate::noise::{FLICKER_FLOOR_VAR, NoiseParams};
+use crate::noise::{AvarTerms, FLICKER_FLOOR_VAR, NoiseParams};
 use crate::rng::Stream;
 use crate::units::{Angle, AngleRandomWalk, AngularRate, RateRamp, RateRandomWalk};
 
@@ -131,7 +131,11 @@ fn check_finite(field: String, v: Option<f64>) -> Result<f64, ConfigError> {
     Ok(v)
 }
 
-fn resolve_gyro(noise: &NoiseSpec, sensor: &SensorSpec, key: &dyn Fn(&str) -> String) -> Result<GyroModel, ConfigError> {
+fn resolve_gyro(
+    noise: &NoiseSpec,
+    sensor: &SensorSpec,
+    key: &dyn Fn(&str) -> String,
+) -> Result<GyroModel, ConfigError> {
     let q = check_nonneg(key("noise.quantization_deg"), noise.quantization_deg)?;
     let n = check_nonneg(key("noise.arw_deg_sqrt_h"), noise.arw_deg_sqrt_h)?;
     let b = check_nonneg(key("noise.bias_instability_deg_h"), noise.bias_instability_deg_h)?;
@@ -177,8 +181,28 @@ pub fn gauss_markov_avar(tau: f64, s2: f64, tc: f64) -> f64 {
     2.0 * s2 * tc / tau * g
 }
 
-fn bank_avar(bank: &[GmTerm], tau: f64) -> f64 {
-    bank.iter().map(|t| gauss_markov_avar(tau, t.sigma * t.sigma, t.tc)).sum()
+/// Allan variance of a discrete first-order autoregression x_k = phi x_(k-1) + w_k of stationary
+/// variance `s2`, at averaging factor `m` (real m interpolates between the integers):
+/// (s2 / m^2) [m + 2 phi (m (1 - phi) - (1 - phi^m)) / (1 - phi)^2 - phi (1 - phi^m)^2 / (1 - phi)^2].
+pub fn ar1_avar(m: f64, s2: f64, phi: f64) -> f64 {
+    let c = 1.0 - phi;
+    let pm = 1.0 - libm::pow(phi, m);
+    s2 / (m * m) * (m + (2.0 * phi * (m * c - pm) - phi * pm * pm) / (c * c))
+}
+
+/// The bank's Allan variance per unit B^2 at `tau`: terms advanced every sample by the exact
+/// discrete formula, slow (interpolated) terms by the continuous one (all continuous when
+/// `dt` is 0).
+fn bank_avar_dt(bank: &[GmTerm], tau: f64, dt: f64) -> f64 {
+    bank.iter()
+        .map(|t| {
+            if t.step == 1 && dt > 0.0 {
+                ar1_avar(tau / dt, t.sigma * t.sigma, t.phi)
+            } else {
+                gauss_markov_avar(tau, t.sigma * t.sigma, t.tc)
+            }
+        })
+        .sum()
 }
 
 fn build_bank(tau_min: f64, tau_max: f64, dt: f64) -> Vec<GmTerm> {
@@ -198,19 +222,21 @@ fn build_bank(tau_min: f64, tau_max: f64, dt: f64) -> Vec<GmTerm> {
             }
         })
         .collect();
+    for t in &mut bank {
+        t.phi = libm::exp(-(t.step as f64) * dt / t.tc);
+    }
     // Fix the level: the log-mean of the bank's Allan variance over the band is the flicker floor.
     let points = 64;
     let mean_log = (0..points)
         .map(|p| {
             let tau = tau_min * libm::pow(tau_max / tau_min, (p as f64 + 0.5) / points as f64);
-            libm::log(bank_avar(&bank, tau) / FLICKER_FLOOR_VAR)
+            libm::log(bank_avar_dt(&bank, tau, dt) / FLICKER_FLOOR_VAR)
         })
         .sum::<f64>()
         / points as f64;
     let scale = libm::exp(-0.5 * mean_log);
     for t in &mut bank {
         t.sigma *= scale;
-        t.phi = libm::exp(-(t.step as f64) * dt / t.tc);
         t.drive = t.sigma * libm::sqrt(1.0 - t.phi * t.phi);
     }
     bank
@@ -236,7 +262,10 @@ impl ArraySim {
                 }
                 let s = (d * rate_hz).round();
                 if s > 1e13 {
-                    return Err(ConfigError::invalid("duration_s", format!("{d} s at {rate_hz} Hz is too many samples")));
+                    return Err(ConfigError::invalid(
+                        "duration_s",
+                        format!("{d} s at {rate_hz} Hz is too many samples"),
+                    ));
                 }
                 s as u64
             }
@@ -283,17 +312,9 @@ impl ArraySim {
         });
         let profile = match config.profile.clone().unwrap_or(ProfileSpec::Static { rate_dps: 0.0 }) {
             ProfileSpec::Static { rate_dps } => Profile::Static { rate_dps },
-            ProfileSpec::Sine {
-                amplitude_dps,
-                frequency_hz,
-                phase_deg,
-                offset_dps,
-            } => Profile::Sine {
-                amplitude_dps,
-                frequency_hz,
-                phase_rad: phase_deg.to_radians(),
-                offset_dps,
-            },
+            ProfileSpec::Sine { amplitude_dps, frequency_hz, phase_deg, offset_dps } => {
+                Profile::Sine { amplitude_dps, frequency_hz, phase_rad: phase_deg.to_radians(), offset_dps }
+            }
             ProfileSpec::Steps { steps } => Profile::Steps {
                 times: steps.iter().map(|p| p[0]).collect(),
                 rates: steps.iter().map(|p| p[1]).collect(),
@@ -402,12 +423,7 @@ impl ArraySim {
     pub fn generate(&self, seed: u64) -> SimData {
         let n = self.gyro_count();
         let len = self.samples as usize;
-        let mut data = SimData {
-            rate_hz: self.rate_hz,
-            gyros: n,
-            rates: vec![0.0; len * n],
-            truth: vec![0.0; len],
-        };
+        let mut data = SimData { rate_hz: self.rate_hz, gyros: n, rates: vec![0.0; len * n], truth: vec![0.0; len] };
         let mut run = self.run_with_seed(seed);
         run.fill(&mut data.rates, &mut data.truth);
         data
@@ -421,6 +437,12 @@ impl ArraySim {
     /// saturation are not modelled (the low-pass keeps the Allan variance for tau well above
     /// 1 / (2 pi bandwidth)).
     pub fn theoretical_avar(&self, weights: &[f64], tau_s: f64) -> f64 {
+        self.theoretical_avar_terms(weights, tau_s).total()
+    }
+
+    /// [`ArraySim::theoretical_avar`] term by term. The ADC rounding is white rate noise and is
+    /// counted in `arw`; `bias_instability` is the Gauss-Markov bank's exact contribution.
+    pub fn theoretical_avar_terms(&self, weights: &[f64], tau_s: f64) -> AvarTerms {
         let n = self.gyro_count();
         assert_eq!(weights.len(), n, "one weight per gyro");
         let quad = |c: usize, coef: &dyn Fn(&GyroModel) -> f64| -> f64 {
@@ -433,9 +455,6 @@ impl ArraySim {
             s
         };
         let dt = 1.0 / self.rate_hz;
-        let arw = quad(C_ARW, &|g| g.noise.arw.deg_per_sqrt_s_value()) / tau_s;
-        let rrw = quad(C_RRW, &|g| g.noise.rrw.deg_per_s_per_sqrt_s_value()) * tau_s / 3.0;
-        let bi = quad(C_BI, &|g| g.noise.bias_instability.deg_per_s_value()) * bank_avar(&self.bank, tau_s);
         let mut q = 0.0;
         let mut ramp = 0.0;
         let mut lsb = 0.0;
@@ -447,7 +466,14 @@ impl ArraySim {
                 lsb += w * w / (12.0 * g.sensitivity_lsb_per_dps * g.sensitivity_lsb_per_dps) * dt / tau_s;
             }
         }
-        arw + rrw + bi + q + ramp * ramp * tau_s * tau_s / 2.0 + lsb
+        AvarTerms {
+            quantization: q,
+            arw: quad(C_ARW, &|g| g.noise.arw.deg_per_sqrt_s_value()) / tau_s + lsb,
+            bias_instability: quad(C_BI, &|g| g.noise.bias_instability.deg_per_s_value())
+                * bank_avar_dt(&self.bank, tau_s, dt),
+            rrw: quad(C_RRW, &|g| g.noise.rrw.deg_per_s_per_sqrt_s_value()) * tau_s / 3.0,
+            rate_ramp: ramp * ramp * tau_s * tau_s / 2.0,
+        }
     }
 }
 
@@ -517,10 +543,10 @@ pub struct SimRun<'a> {
 #[inline]
 fn round_half_away(x: f64) -> f64 {
     let a = x.abs();
-    if !(a < 4_503_599_627_370_496.0) {
+    if a >= 4_503_599_627_370_496.0 || a.is_nan() {
         return x; // already an integer (or NaN)
     }
-    let t = a as u64 as f64;
+    let t = a as i64 as f64;
     let r = if a - t >= 0.5 { t + 1.0 } else { t };
     r.copysign(x)
 }
@@ -815,32 +841,50 @@ impl<'a> SimRun<'a> {
             }
             self.q_prev[i] = prev;
         }
-        // Motion, deterministic errors, sensor low-pass, saturation, ADC rounding.
-        for (kk, (row, tr)) in rates.chunks_exact_mut(n).zip(truth.iter_mut()).enumerate() {
-            let t = self.k as f64 / sim.rate_hz;
-            let w = sim.profile.rate(t);
-            *tr = w;
-            for (i, (y, g)) in row.iter_mut().zip(&sim.gyros).enumerate() {
-                let mut v = self.gain[i] * w
-                    + self.bias0[i]
-                    + g.noise.rate_ramp.deg_per_s2_value() * t
-                    + self.noise[i * BLOCK + kk];
-                if self.alpha[i] < 1.0 {
-                    if self.k == 0 {
-                        self.lpf[i] = v;
-                    } else {
-                        self.lpf[i] += self.alpha[i] * (v - self.lpf[i]);
-                    }
-                    v = self.lpf[i];
-                }
-                v = v.clamp(-g.range_dps, g.range_dps);
-                if g.sensitivity_lsb_per_dps > 0.0 {
-                    v = round_half_away(v * g.sensitivity_lsb_per_dps) / g.sensitivity_lsb_per_dps;
-                }
-                *y = v;
-            }
-            self.k += 1;
+        // Motion, deterministic errors, sensor low-pass, saturation, ADC rounding: one gyro
+        // (one column of the block) at a time.
+        let k0 = self.k;
+        let time = |kk: usize| (k0 + kk as u64) as f64 / sim.rate_hz;
+        match sim.profile {
+            Profile::Static { rate_dps } => truth.fill(rate_dps),
+            ref p => truth.iter_mut().enumerate().for_each(|(kk, w)| *w = p.rate(time(kk))),
         }
+        for (i, g) in sim.gyros.iter().enumerate() {
+            let col = &mut self.noise[i * BLOCK..i * BLOCK + len];
+            let (gain, bias0) = (self.gain[i], self.bias0[i]);
+            let ramp = g.noise.rate_ramp.deg_per_s2_value();
+            if ramp != 0.0 {
+                for (kk, (v, w)) in col.iter_mut().zip(truth.iter()).enumerate() {
+                    *v += gain * w + bias0 + ramp * time(kk);
+                }
+            } else {
+                for (v, w) in col.iter_mut().zip(truth.iter()) {
+                    *v += gain * w + bias0 + 0.0;
+                }
+            }
+            if self.alpha[i] < 1.0 {
+                let a = self.alpha[i];
+                let mut y = if k0 == 0 { col[0] } else { self.lpf[i] };
+                for (kk, v) in col.iter_mut().enumerate() {
+                    if k0 + kk as u64 > 0 {
+                        y += a * (*v - y);
+                    }
+                    *v = y;
+                }
+                self.lpf[i] = y;
+            }
+            if g.range_dps.is_finite() {
+                col.iter_mut().for_each(|v| *v = v.clamp(-g.range_dps, g.range_dps));
+            }
+            if g.sensitivity_lsb_per_dps > 0.0 {
+                let s = g.sensitivity_lsb_per_dps;
+                col.iter_mut().for_each(|v| *v = round_half_away(*v * s) / s);
+            }
+            for (row, v) in rates.chunks_exact_mut(n).zip(col.iter()) {
+                row[i] = *v;
+            }
+        }
+        self.k += len as u64;
     }
 }
 
@@ -875,12 +919,38 @@ mod tests {
     }
 
     #[test]
+    fn ar1_avar_against_brute_force() {
+        for (phi, m) in [(0.2, 1usize), (0.2, 7), (0.9, 3), (0.99, 40), (0.5, 100)] {
+            // (Var(S1) - Cov(S1, S2)) / m^2 from the autocovariance phi^|h|.
+            let mut var = 0.0;
+            let mut cov = 0.0;
+            for i in 0..m {
+                for j in 0..m {
+                    var += libm::pow(phi, (i as f64 - j as f64).abs());
+                    cov += libm::pow(phi, (m + j - i) as f64);
+                }
+            }
+            let brute = (var - cov) / (m * m) as f64;
+            let f = ar1_avar(m as f64, 1.0, phi);
+            assert!((f / brute - 1.0).abs() < 1e-10, "phi {phi} m {m}: {f} vs {brute}");
+        }
+        // Slow processes sampled finely follow the continuous formula.
+        let (dt, tc) = (1e-3, 1.0);
+        for tau in [0.3, 2.0, 50.0] {
+            let d = ar1_avar(tau / dt, 1.0, (-dt / tc).exp());
+            let c = gauss_markov_avar(tau, 1.0, tc);
+            assert!((d / c - 1.0).abs() < 2e-3, "tau {tau}: {d} vs {c}");
+        }
+    }
+
+    #[test]
     fn bank_is_flat_over_its_band() {
         for (lo, hi) in [(0.1, 21600.0), (0.05, 480.0), (1.0, 10.0)] {
-            let bank = build_bank(lo, hi, 0.01);
+            let dt = lo / 10.0;
+            let bank = build_bank(lo, hi, dt);
             for p in 0..=50 {
-                let tau = lo * (hi / lo as f64).powf(p as f64 / 50.0);
-                let r = (bank_avar(&bank, tau) / FLICKER_FLOOR_VAR).sqrt();
+                let tau = lo * (hi / lo).powf(p as f64 / 50.0);
+                let r = (bank_avar_dt(&bank, tau, dt) / FLICKER_FLOOR_VAR).sqrt();
                 assert!((r - 1.0).abs() < 0.025, "band [{lo}, {hi}] tau {tau}: {r}");
             }
         }
@@ -902,11 +972,8 @@ mod tests {
         assert_eq!(e.field(), "rate_hz");
         let e = ArraySim::new(&cfg(|c| {
             c.gyros = Some(3);
-            c.correlation.arw = Some(Correlation::Matrix(vec![
-                vec![1.0, 0.9, -0.9],
-                vec![0.9, 1.0, 0.9],
-                vec![-0.9, 0.9, 1.0],
-            ]));
+            c.correlation.arw =
+                Some(Correlation::Matrix(vec![vec![1.0, 0.9, -0.9], vec![0.9, 1.0, 0.9], vec![-0.9, 0.9, 1.0]]));
         }))
         .unwrap_err();
         assert_eq!(e.field(), "correlation.arw");
@@ -920,10 +987,7 @@ mod tests {
             c.per_gyro = vec![
                 GyroSpec::default(),
                 GyroSpec {
-                    sensor: SensorSpec {
-                        bandwidth_hz: Some(f64::NAN),
-                        ..Default::default()
-                    },
+                    sensor: SensorSpec { bandwidth_hz: Some(f64::NAN), ..Default::default() },
                     ..Default::default()
                 },
             ];
@@ -944,9 +1008,7 @@ mod tests {
             c.sensor.scale_factor_ppm = Some(1000.0);
             c.sensor.range_dps = Some(8.0);
             c.noise.rate_ramp_deg_h2 = Some(3600.0 * 3600.0 * 0.01);
-            c.profile = Some(ProfileSpec::Steps {
-                steps: vec![[0.0, 1.0], [2.0, 100.0]],
-            });
+            c.profile = Some(ProfileSpec::Steps { steps: vec![[0.0, 1.0], [2.0, 100.0]] });
         }))
         .unwrap();
         let d = sim.generate(3);

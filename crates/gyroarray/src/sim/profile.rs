@@ -65,12 +65,7 @@ impl Profile {
         };
         match self {
             Self::Static { rate_dps } => finite("rate_dps", *rate_dps),
-            Self::Sine {
-                amplitude_dps,
-                frequency_hz,
-                phase_rad,
-                offset_dps,
-            } => {
+            Self::Sine { amplitude_dps, frequency_hz, phase_rad, offset_dps } => {
                 finite("amplitude_dps", *amplitude_dps)?;
                 finite("frequency_hz", *frequency_hz)?;
                 finite("phase_deg", *phase_rad)?;
@@ -115,12 +110,9 @@ impl Profile {
     pub fn rate(&self, t: f64) -> f64 {
         match self {
             Self::Static { rate_dps } => *rate_dps,
-            Self::Sine {
-                amplitude_dps,
-                frequency_hz,
-                phase_rad,
-                offset_dps,
-            } => offset_dps + amplitude_dps * libm::sin(2.0 * core::f64::consts::PI * frequency_hz * t + phase_rad),
+            Self::Sine { amplitude_dps, frequency_hz, phase_rad, offset_dps } => {
+                offset_dps + amplitude_dps * libm::sin(2.0 * core::f64::consts::PI * frequency_hz * t + phase_rad)
+            }
             Self::Steps { times, rates } => {
                 let j = times.partition_point(|&x| x <= t);
                 if j == 0 { 0.0 } else { rates[j - 1] }
@@ -147,18 +139,12 @@ mod tests {
 
     #[test]
     fn evaluates() {
-        let s = Profile::Steps {
-            times: vec![1.0, 2.0],
-            rates: vec![10.0, -5.0],
-        };
+        let s = Profile::Steps { times: vec![1.0, 2.0], rates: vec![10.0, -5.0] };
         assert_eq!(s.rate(0.5), 0.0);
         assert_eq!(s.rate(1.0), 10.0);
         assert_eq!(s.rate(1.99), 10.0);
         assert_eq!(s.rate(7.0), -5.0);
-        let t = Profile::Table {
-            times: vec![0.0, 2.0],
-            rates: vec![0.0, 10.0],
-        };
+        let t = Profile::Table { times: vec![0.0, 2.0], rates: vec![0.0, 10.0] };
         assert_eq!(t.rate(-1.0), 0.0);
         assert_eq!(t.rate(0.5), 2.5);
         assert_eq!(t.rate(3.0), 10.0);
@@ -170,10 +156,7 @@ mod tests {
 
     #[test]
     fn checks() {
-        let bad = Profile::Table {
-            times: vec![0.0, 0.0],
-            rates: vec![1.0, 2.0],
-        };
+        let bad = Profile::Table { times: vec![0.0, 0.0], rates: vec![1.0, 2.0] };
         let e = bad.check("profile").unwrap_err();
         assert_eq!(e.field(), "profile.points[1]");
         assert!(Profile::Static { rate_dps: f64::NAN }.check("profile").is_err());
