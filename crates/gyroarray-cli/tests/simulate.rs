@@ -87,7 +87,7 @@ frequency_hz = 0.5
     assert_eq!(fnv1a(&o.stdout), PINNED[1], "output changed: fnv1a {:#x}", fnv1a(&o.stdout));
 }
 
-const PINNED: [u64; 2] = [0x7eb1_9c28_8e30_3bd4, 0x1cf4_95e0_5487_db0a];
+const PINNED: [u64; 2] = [0x7eb1_9c28_8e30_3bd4, 0x9b0a_6e4d_61d8_855f];
 
 fn expect_input_error(args: &[&str], out: &Path, needles: &[&str]) {
     let o = gyroarray(args);

@@ -88,22 +88,31 @@ fn sample_corr(a: &[f64], b: &[f64]) -> f64 {
 }
 
 fn array(rho: f64, arw: f64, rrw: f64) -> ArraySim {
+    array_bi(rho, arw, rrw, 0.0)
+}
+
+fn array_bi(rho: f64, arw: f64, rrw: f64, bi: f64) -> ArraySim {
     ArraySim::new(&SimConfig {
         gyros: Some(4),
         rate_hz: Some(100.0),
         samples: Some(200_000),
-        noise: NoiseSpec { arw_deg_sqrt_h: Some(arw), rrw_deg_h_sqrt_h: Some(rrw), ..Default::default() },
+        noise: NoiseSpec {
+            arw_deg_sqrt_h: Some(arw),
+            rrw_deg_h_sqrt_h: Some(rrw),
+            bias_instability_deg_h: Some(bi),
+            ..Default::default()
+        },
         correlation: gyroarray::sim::CorrelationSpec {
             arw: Some(Correlation::Uniform(rho)),
             rrw: Some(Correlation::Uniform(rho)),
-            bias_instability: None,
+            bias_instability: Some(Correlation::Uniform(rho)),
         },
         ..Default::default()
     })
     .expect("valid config")
 }
 
-/// N = 4, rho = 0.3 and -0.2: white noise and RRW drivers correlated as asked.
+/// N = 4, rho = 0.3 and -0.2: white noise, RRW drivers and flicker drivers correlated as asked.
 #[test]
 fn correlation_comes_back() {
     for rho in [0.3, -0.2] {
@@ -112,6 +121,9 @@ fn correlation_comes_back() {
             let d = array(rho, 0.5, 0.0).generate(seed);
             // RRW only: the first differences are the drivers.
             let r = array(rho, 0.0, 500.0).generate(seed);
+            // Bias instability only: the bank is linear, so its differences carry rho too.
+            let b = array_bi(rho, 0.0, 0.0, 100.0).generate(seed);
+            let bdiffs: Vec<Vec<f64>> = (0..4).map(|i| b.column(i).windows(2).map(|w| w[1] - w[0]).collect()).collect();
             let cols: Vec<Vec<f64>> = (0..4).map(|i| d.column(i)).collect();
             let diffs: Vec<Vec<f64>> = (0..4).map(|i| r.column(i).windows(2).map(|w| w[1] - w[0]).collect()).collect();
             for i in 0..4 {
@@ -122,6 +134,8 @@ fn correlation_comes_back() {
                     assert!((c - rho).abs() < 0.02, "ARW rho {rho} pair ({i},{j}): {c}");
                     let c = sample_corr(&diffs[i], &diffs[j]);
                     assert!((c - rho).abs() < 0.02, "RRW rho {rho} pair ({i},{j}): {c}");
+                    let c = sample_corr(&bdiffs[i], &bdiffs[j]);
+                    assert!((c - rho).abs() < 0.02, "BI rho {rho} pair ({i},{j}): {c}");
                 }
             }
         }

@@ -663,10 +663,11 @@ impl<'a> SimRun<'a> {
             ke: vec![0.0; n],
             km: vec![0.0; n],
         };
-        // Stationary start of the Gauss-Markov bank; slow terms also draw their next knot.
-        let l_bi = sim.chol[C_BI].as_deref();
+        // Stationary start of the Gauss-Markov bank; slow terms also draw their next knot. The
+        // bank runs on independent drivers and its sum is correlated once per block (the
+        // recursions are linear and alike across gyros, so L commutes with them).
         for (j, term) in sim.bank.iter().enumerate() {
-            draw_one(&mut run.bi[j], l_bi, &mut run.ke, &mut run.km);
+            draw_one(&mut run.bi[j], None, &mut run.ke, &mut run.km);
             for i in 0..n {
                 run.gm_a[j * n + i] = term.sigma * run.km[i];
             }
@@ -684,7 +685,7 @@ impl<'a> SimRun<'a> {
     fn advance_knot(&mut self, j: usize) {
         let n = self.sim.gyro_count();
         let term = self.sim.bank[j];
-        draw_one(&mut self.bi[j], self.sim.chol[C_BI].as_deref(), &mut self.ke, &mut self.km);
+        draw_one(&mut self.bi[j], None, &mut self.ke, &mut self.km);
         for i in 0..n {
             self.gm_b[j * n + i] = term.phi * self.gm_a[j * n + i] + term.drive * self.km[i];
         }
@@ -811,7 +812,7 @@ impl<'a> SimRun<'a> {
             self.bi_acc.fill(0.0);
             for (j, term) in sim.bank.iter().enumerate() {
                 if term.step == 1 {
-                    let m = draw_block(&mut self.bi[j], sim.chol[C_BI].as_deref(), len, &mut self.e, &mut self.m);
+                    let m = draw_block(&mut self.bi[j], None, len, &mut self.e, &mut self.m);
                     // Gyros in the inner loop: their recursions are independent chains.
                     let x = &mut self.gm_a[j * n..(j + 1) * n];
                     for kk in 0..len {
@@ -823,9 +824,16 @@ impl<'a> SimRun<'a> {
                 }
             }
             self.slow_terms(len);
+            let bank: &[f64] = match sim.chol[C_BI].as_deref() {
+                Some(l) => {
+                    mix_block(l, n, len, &self.bi_acc, &mut self.m);
+                    &self.m
+                }
+                None => &self.bi_acc,
+            };
             for (i, g) in sim.gyros.iter().enumerate() {
                 let b = g.noise.bias_instability.deg_per_s_value();
-                for (o, v) in self.noise[i * BLOCK..i * BLOCK + len].iter_mut().zip(&self.bi_acc[i * BLOCK..]) {
+                for (o, v) in self.noise[i * BLOCK..i * BLOCK + len].iter_mut().zip(&bank[i * BLOCK..]) {
                     *o += b * v;
                 }
             }
