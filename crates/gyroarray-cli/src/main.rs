@@ -31,17 +31,27 @@ enum Command {
 pub struct Failure {
     code: u8,
     error: anyhow::Error,
+    /// Nothing to report: the reader of our stdout went away (`gyroarray ... | head`).
+    silent: bool,
 }
 
 impl Failure {
     /// Bad input (exit 2).
     pub fn input(error: impl Into<anyhow::Error>) -> Self {
-        Self { code: 2, error: error.into() }
+        Self { code: 2, error: error.into(), silent: false }
     }
 
     /// A failure of ours or of the system (exit 1).
     pub fn internal(error: impl Into<anyhow::Error>) -> Self {
-        Self { code: 1, error: error.into() }
+        Self { code: 1, error: error.into(), silent: false }
+    }
+
+    /// Writing `name` failed (exit 1), except for a closed pipe, which ends the run quietly.
+    pub fn write(name: &std::path::Path, error: std::io::Error) -> Self {
+        if error.kind() == std::io::ErrorKind::BrokenPipe {
+            return Self { code: 0, error: error.into(), silent: true };
+        }
+        Self::internal(anyhow::anyhow!("{}: {error}", name.display()))
     }
 }
 
@@ -65,7 +75,9 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(f) => {
-            eprintln!("gyroarray: error: {:#}", f.error);
+            if !f.silent {
+                eprintln!("gyroarray: error: {:#}", f.error);
+            }
             ExitCode::from(f.code)
         }
     }

@@ -35,7 +35,7 @@ impl Output {
     /// Makes the output final.
     pub fn finish(self) -> Result<(), Failure> {
         match self {
-            Self::Stdout(mut w) => w.flush().map_err(|e| Failure::internal(anyhow::anyhow!("<stdout>: {e}"))),
+            Self::Stdout(mut w) => w.flush().map_err(|e| Failure::write(Path::new("<stdout>"), e)),
             Self::File(f) => Ok(f.commit()?),
         }
     }

@@ -129,8 +129,7 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
     if args.print_config {
         let mut out = Output::open(args.output.as_deref())?;
         let text = config_to_toml(&cfg.expanded().map_err(Failure::input)?).map_err(Failure::internal)?;
-        std::io::Write::write_all(&mut out, text.as_bytes())
-            .map_err(|e| Failure::internal(anyhow!("{}: {e}", out.name().display())))?;
+        std::io::Write::write_all(&mut out, text.as_bytes()).map_err(|e| Failure::write(&out.name(), e))?;
         return out.finish();
     }
     let mut out = Output::open(args.output.as_deref())?;
@@ -139,7 +138,7 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
     let mut run: SimRun<'_> = sim.run();
     let bytes = SimCsvWriter::default()
         .write(&mut run, &mut out, |done| bar.set_position(done))
-        .map_err(|e| Failure::internal(anyhow!("{}: {e}", out.name().display())))?;
+        .map_err(|e| Failure::write(&out.name(), e))?;
     bar.finish_and_clear();
     let name = out.name();
     out.finish()?;

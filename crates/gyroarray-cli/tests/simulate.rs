@@ -87,7 +87,7 @@ frequency_hz = 0.5
     assert_eq!(fnv1a(&o.stdout), PINNED[1], "output changed: fnv1a {:#x}", fnv1a(&o.stdout));
 }
 
-const PINNED: [u64; 2] = [0x7eb1_9c28_8e30_3bd4, 0x9b0a_6e4d_61d8_855f];
+const PINNED: [u64; 2] = [0x7eb1_9c28_8e30_3bd4, 0xd159_75b4_f582_5382];
 
 fn expect_input_error(args: &[&str], out: &Path, needles: &[&str]) {
     let o = gyroarray(args);

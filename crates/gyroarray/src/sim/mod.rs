@@ -844,7 +844,7 @@ impl<'a> SimRun<'a> {
             let mut prev = self.q_prev[i];
             for o in &mut self.noise[i * BLOCK..i * BLOCK + len] {
                 let a = qd * s.normal();
-                *o += (a - prev) / dt;
+                *o += (a - prev) * sim.rate_hz;
                 prev = a;
             }
             self.q_prev[i] = prev;
@@ -870,17 +870,24 @@ impl<'a> SimRun<'a> {
                     *v += gain * w + bias0 + 0.0;
                 }
             }
-            if self.alpha[i] < 1.0 {
-                let a = self.alpha[i];
-                let mut y = if k0 == 0 { col[0] } else { self.lpf[i] };
-                for (kk, v) in col.iter_mut().enumerate() {
-                    if k0 + kk as u64 > 0 {
-                        y += a * (*v - y);
-                    }
-                    *v = y;
+        }
+        // The sensor low-pass, gyros in the inner loop (independent recursions run in parallel).
+        if self.alpha.iter().any(|&a| a < 1.0) {
+            if k0 == 0 {
+                for i in 0..n {
+                    self.lpf[i] = self.noise[i * BLOCK];
                 }
-                self.lpf[i] = y;
             }
+            for kk in 0..len {
+                for (i, (y, &a)) in self.lpf.iter_mut().zip(&self.alpha).enumerate() {
+                    let v = &mut self.noise[i * BLOCK + kk];
+                    *y += a * (*v - *y);
+                    *v = *y;
+                }
+            }
+        }
+        for (i, g) in sim.gyros.iter().enumerate() {
+            let col = &mut self.noise[i * BLOCK..i * BLOCK + len];
             if g.range_dps.is_finite() {
                 col.iter_mut().for_each(|v| *v = v.clamp(-g.range_dps, g.range_dps));
             }
