@@ -5,6 +5,19 @@
 //!
 //! Every error names the file and, where there is one, the line (and column) and what was
 //! expected.
+//!
+//! ```
+//! use std::path::Path;
+//! let cfg = gyroarray_io::parse_sim_config("preset = \"paper\"\ngyros = 2\n", Path::new("a.toml"))?;
+//! let sim = gyroarray::sim::ArraySim::new(&cfg).expect("valid");
+//! let mut csv = Vec::new();
+//! gyroarray_io::SimCsvWriter::default().write(&mut sim.run(), &mut csv, |_| ())?;
+//! assert!(csv.starts_with(b"time_s,gyro_1,gyro_2,truth\n"));
+//!
+//! let bad = gyroarray_io::parse_sim_config("[noise]\narw = 0.3\n", Path::new("b.toml"));
+//! assert!(bad.unwrap_err().to_string().starts_with("b.toml:2:1: unknown field `arw`"));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 mod atomic;
 mod config;
