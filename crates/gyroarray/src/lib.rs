@@ -15,6 +15,7 @@
 //! # Ok::<(), gyroarray::ConfigError>(())
 //! ```
 
+pub mod allan;
 pub mod error;
 pub mod noise;
 pub mod rng;

@@ -1,0 +1,261 @@
+//! Allan-family deviations of rate data (what allantools calls frequency data).
+//!
+//! The rate samples y_k (deg/s, step tau0) are integrated once, mean removed first:
+//! u_0 = 0, u_(k+1) = u_k + (y_k - mean(y)) (the angle in units of tau0), and every averaging
+//! factor m is one O(M) pass over u:
+//!
+//! - OADEV: sigma^2 = sum_k (u_(k+2m) - 2 u_(k+m) + u_k)^2 / (2 m^2 n), n = M + 1 - 2m terms;
+//! - ADEV: the same sum with stride m (non-overlapping);
+//! - MDEV: sigma^2 = sum_j (sum_(i=j)^(j+m-1) u_(i+2m) - 2 u_(i+m) + u_i)^2 / (2 m^4 n),
+//!   n = M + 2 - 3m, the inner sum updated in O(1) per j;
+//! - OHDEV: sigma^2 = sum_k (u_(k+3m) - 3 u_(k+2m) + 3 u_(k+m) - u_k)^2 / (6 m^2 n), n = M + 1 - 3m.
+//!
+//! These are NIST SP 1065 eqs. (11), (6), (14) and (20) and agree with allantools 2024.06
+//! (`data_type="freq"`) to 1e-12 relative (see the golden tests). Points need n >= 2 terms.
+//! Averaging factors run in parallel (rayon); results do not depend on the thread count.
+//!
+//! ```
+//! use gyroarray::allan::{AllanPlan, Deviation, Taus, TauMax};
+//! let y: Vec<f64> = (0..10_000).map(|k| ((k * 7919) % 1000) as f64 / 1000.0 - 0.5).collect();
+//! let plan = AllanPlan::new(y.len(), 100.0, &Taus::Octave, Deviation::Oadev, TauMax::Usable)?;
+//! let curve = plan.compute(&y)?;
+//! assert_eq!(curve.points[0].m, 1);
+//! assert!((curve.points[0].tau_s - 0.01).abs() < 1e-15);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+mod taus;
+
+pub use taus::{TauMax, Taus};
+
+use crate::error::ConfigError;
+use rayon::prelude::*;
+
+/// Which deviation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Deviation {
+    /// Overlapping Allan deviation (the default).
+    Oadev,
+    /// Non-overlapping Allan deviation.
+    Adev,
+    /// Modified Allan deviation.
+    Mdev,
+    /// Overlapping Hadamard deviation.
+    Ohdev,
+}
+
+impl Deviation {
+    /// The name used on the command line and in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Oadev => "oadev",
+            Self::Adev => "adev",
+            Self::Mdev => "mdev",
+            Self::Ohdev => "ohdev",
+        }
+    }
+
+    /// Parses a name (`oadev`, `adev`, `mdev`, `ohdev`).
+    pub fn from_name(s: &str) -> Option<Self> {
+        [Self::Oadev, Self::Adev, Self::Mdev, Self::Ohdev].into_iter().find(|d| d.name() == s)
+    }
+}
+
+/// A failure to compute a curve from data.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum AllanError {
+    /// The data length differs from the plan's.
+    #[error("the plan is for {expected} samples, got {got}")]
+    Length {
+        /// Planned length.
+        expected: usize,
+        /// Given length.
+        got: usize,
+    },
+    /// A sample is NaN or infinite.
+    #[error("sample {index} is not a finite number ({value})")]
+    NotFinite {
+        /// 0-based sample index.
+        index: usize,
+        /// The value.
+        value: f64,
+    },
+}
+
+/// One point of a curve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Point {
+    /// Averaging factor.
+    pub m: usize,
+    /// Averaging time, s.
+    pub tau_s: f64,
+    /// The deviation, in the unit of the data (deg/s).
+    pub dev: f64,
+    /// Number of terms in the estimator's sum.
+    pub n: usize,
+}
+
+/// A deviation curve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Curve {
+    /// Which deviation.
+    pub deviation: Deviation,
+    /// Sample rate, Hz.
+    pub rate_hz: f64,
+    /// Number of rate samples.
+    pub samples: usize,
+    /// The points, by increasing tau.
+    pub points: Vec<Point>,
+}
+
+/// A checked set of averaging factors for data of one length and rate: plan once, run on any
+/// number of channels of that shape.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AllanPlan {
+    len: usize,
+    rate_hz: f64,
+    deviation: Deviation,
+    ms: Vec<usize>,
+}
+
+impl AllanPlan {
+    /// Plans `deviation` of `len` rate samples at `rate_hz` over the grid `taus` up to `tau_max`.
+    pub fn new(
+        len: usize,
+        rate_hz: f64,
+        taus: &Taus,
+        deviation: Deviation,
+        tau_max: TauMax,
+    ) -> Result<Self, ConfigError> {
+        if !(rate_hz.is_finite() && rate_hz > 0.0) {
+            return Err(ConfigError::invalid("rate_hz", format!("must be a finite number > 0, got {rate_hz}")));
+        }
+        let ms = taus.factors(len, rate_hz, deviation, tau_max)?;
+        if ms.is_empty() {
+            let need = match deviation {
+                Deviation::Oadev | Deviation::Adev => 3,
+                Deviation::Mdev | Deviation::Ohdev => 4,
+            };
+            return Err(ConfigError::invalid(
+                "samples",
+                format!(
+                    "{len} samples give no {} point on this tau grid (the shortest tau needs at least {need})",
+                    deviation.name()
+                ),
+            ));
+        }
+        Ok(Self { len, rate_hz, deviation, ms })
+    }
+
+    /// The averaging factors.
+    pub fn factors(&self) -> &[usize] {
+        &self.ms
+    }
+
+    /// The averaging times, s.
+    pub fn taus(&self) -> Vec<f64> {
+        self.ms.iter().map(|&m| m as f64 / self.rate_hz).collect()
+    }
+
+    /// Which deviation.
+    pub fn deviation(&self) -> Deviation {
+        self.deviation
+    }
+
+    /// The deviation curve of `rates` (deg/s).
+    pub fn compute(&self, rates: &[f64]) -> Result<Curve, AllanError> {
+        let u = self.integrate(rates)?;
+        let points = self.ms.par_iter().map(|&m| self.point(&u, m)).collect();
+        Ok(Curve { deviation: self.deviation, rate_hz: self.rate_hz, samples: self.len, points })
+    }
+
+    /// Curves of several channels of the planned length, channels and taus in parallel.
+    pub fn compute_many(&self, channels: &[&[f64]]) -> Result<Vec<Curve>, (usize, AllanError)> {
+        let us: Vec<Vec<f64>> = channels
+            .par_iter()
+            .enumerate()
+            .map(|(c, y)| self.integrate(y).map_err(|e| (c, e)))
+            .collect::<Result<_, _>>()?;
+        let jobs: Vec<(usize, usize)> = (0..us.len()).flat_map(|c| self.ms.iter().map(move |&m| (c, m))).collect();
+        let pts: Vec<Point> = jobs.par_iter().map(|&(c, m)| self.point(&us[c], m)).collect();
+        Ok(pts
+            .chunks(self.ms.len())
+            .map(|p| Curve { deviation: self.deviation, rate_hz: self.rate_hz, samples: self.len, points: p.to_vec() })
+            .collect())
+    }
+
+    /// u_0 = 0, u_(k+1) = u_k + (y_k - mean): the phase in units of tau0.
+    fn integrate(&self, y: &[f64]) -> Result<Vec<f64>, AllanError> {
+        if y.len() != self.len {
+            return Err(AllanError::Length { expected: self.len, got: y.len() });
+        }
+        if let Some((index, &value)) = y.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(AllanError::NotFinite { index, value });
+        }
+        let mean = pairwise_sum(y) / y.len() as f64;
+        let mut u = Vec::with_capacity(y.len() + 1);
+        let mut acc = 0.0;
+        u.push(0.0);
+        for v in y {
+            acc += v - mean;
+            u.push(acc);
+        }
+        Ok(u)
+    }
+
+    fn point(&self, u: &[f64], m: usize) -> Point {
+        let n = self.deviation.terms(self.len, m);
+        let mf = m as f64;
+        let var = match self.deviation {
+            Deviation::Oadev => sum_sq(n, |k| u[k + 2 * m] - 2.0 * u[k + m] + u[k]) / (2.0 * mf * mf * n as f64),
+            Deviation::Adev => {
+                sum_sq(n, |j| {
+                    let k = j * m;
+                    u[k + 2 * m] - 2.0 * u[k + m] + u[k]
+                }) / (2.0 * mf * mf * n as f64)
+            }
+            Deviation::Ohdev => {
+                sum_sq(n, |k| u[k + 3 * m] - 3.0 * u[k + 2 * m] + 3.0 * u[k + m] - u[k]) / (6.0 * mf * mf * n as f64)
+            }
+            Deviation::Mdev => {
+                let mut v: f64 = (0..m).map(|i| u[i + 2 * m] - 2.0 * u[i + m] + u[i]).sum();
+                let mut s = v * v;
+                for j in 0..n - 1 {
+                    v += u[j + 3 * m] - 3.0 * u[j + 2 * m] + 3.0 * u[j + m] - u[j];
+                    s += v * v;
+                }
+                s / (2.0 * mf * mf * mf * mf * n as f64)
+            }
+        };
+        Point { m, tau_s: mf / self.rate_hz, dev: var.sqrt(), n }
+    }
+}
+
+/// Sum of f(k)^2 for k < n, four accumulators (vectorisable, and more accurate than one).
+#[inline]
+fn sum_sq(n: usize, f: impl Fn(usize) -> f64) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let full = n / 4 * 4;
+    let mut k = 0;
+    while k < full {
+        for (l, a) in acc.iter_mut().enumerate() {
+            let d = f(k + l);
+            *a += d * d;
+        }
+        k += 4;
+    }
+    for j in full..n {
+        let d = f(j);
+        acc[0] += d * d;
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3])
+}
+
+/// Pairwise summation (error growing as log n).
+fn pairwise_sum(x: &[f64]) -> f64 {
+    if x.len() <= 256 {
+        return x.iter().sum();
+    }
+    let (a, b) = x.split_at(x.len() / 2);
+    pairwise_sum(a) + pairwise_sum(b)
+}
