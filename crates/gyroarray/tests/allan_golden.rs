@@ -22,6 +22,7 @@ fn ints(v: &Value) -> Vec<usize> {
 fn agrees_with_allantools() {
     let g = golden();
     let mut checked = 0;
+    let mut cis = 0;
     let mut worst = 0.0f64;
     for set in g["datasets"].as_array().expect("datasets") {
         let name = set["name"].as_str().expect("name");
@@ -35,6 +36,26 @@ fn agrees_with_allantools() {
             let curve = plan.compute(&data).expect("finite data");
             let want = floats(&res["dev"]);
             let want_n = ints(&res["n"]);
+            let opt = |key: &str| -> Vec<Option<f64>> {
+                res[key].as_array().expect("array").iter().map(Value::as_f64).collect()
+            };
+            let (alpha, edf, lo, hi) = (opt("alpha"), opt("edf"), opt("ci_low"), opt("ci_high"));
+            for (k, p) in curve.points.iter().enumerate() {
+                let Some(a) = alpha[k] else { continue };
+                assert_eq!(p.alpha, a as i32, "{name} {dev_name} m={}: noise type", p.m);
+                assert!(p.alpha_identified);
+                let Some(e) = edf[k] else { continue };
+                assert!((p.edf / e - 1.0).abs() < 1e-9, "{name} {dev_name} m={}: edf {} vs {e}", p.m, p.edf);
+                let (l, h) = (lo[k].expect("ci"), hi[k].expect("ci"));
+                assert!((p.ci_low / l - 1.0).abs() < 1e-6, "{name} {dev_name} m={}: ci_low {} vs {l}", p.m, p.ci_low);
+                assert!(
+                    (p.ci_high / h - 1.0).abs() < 1e-6,
+                    "{name} {dev_name} m={}: ci_high {} vs {h}",
+                    p.m,
+                    p.ci_high
+                );
+                cis += 1;
+            }
             assert_eq!(curve.points.len(), want.len(), "{name} {dev_name}");
             for ((p, w), wn) in curve.points.iter().zip(&want).zip(&want_n) {
                 let rel = (p.dev - w).abs() / w.abs();
@@ -51,8 +72,30 @@ fn agrees_with_allantools() {
             assert!(dev.terms(data.len(), dev.max_m(data.len()) + 1) < 2);
         }
     }
-    eprintln!("{checked} points agree with allantools; worst relative difference {worst:e}");
+    eprintln!(
+        "{checked} points agree with allantools (worst relative difference {worst:e}); {cis} noise types, edfs and intervals"
+    );
     assert!(checked > 500);
+    assert!(cis > 300);
+}
+
+#[test]
+fn edf_agrees_with_allantools_on_a_grid() {
+    let g = golden();
+    let grid = g["edf_grid"].as_array().expect("grid");
+    for c in grid {
+        let (alpha, d, m, n) = (
+            c["alpha"].as_i64().expect("alpha") as i32,
+            c["d"].as_u64().expect("d") as u32,
+            c["m"].as_f64().expect("m"),
+            c["n"].as_u64().expect("n") as usize,
+        );
+        let (ov, md) = (c["overlapping"].as_bool().expect("bool"), c["modified"].as_bool().expect("bool"));
+        let want = c["edf"].as_f64().expect("edf");
+        let got = gyroarray::allan::edf_greenhall(alpha, d, m, n, ov, md);
+        assert!((got / want - 1.0).abs() < 1e-9, "alpha {alpha} d {d} m {m} n {n} ov {ov} mod {md}: {got} vs {want}");
+    }
+    assert!(grid.len() > 800);
 }
 
 /// sigma^2 straight from the definitions, on the phase x_k = tau0 sum_(i<k) (y_i - mean).

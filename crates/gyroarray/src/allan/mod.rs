@@ -24,8 +24,10 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+mod confidence;
 mod taus;
 
+pub use confidence::{MIN_ID_POINTS, NoiseId, ONE_SIGMA, chi2_interval, edf_greenhall, noise_id};
 pub use taus::{TauMax, Taus};
 
 use crate::error::ConfigError;
@@ -93,6 +95,19 @@ pub struct Point {
     pub dev: f64,
     /// Number of terms in the estimator's sum.
     pub n: usize,
+    /// Power-law noise exponent alpha used for the confidence interval (2 white PM .. -2
+    /// random-walk FM; for rate gyros 0 is angle random walk, -1 bias instability, -2 rate
+    /// random walk).
+    pub alpha: i32,
+    /// True when alpha was identified at this tau by the lag-1 method; false when it was
+    /// carried on from the nearest shorter tau (too few block averages here).
+    pub alpha_identified: bool,
+    /// Equivalent degrees of freedom (Greenhall & Riley).
+    pub edf: f64,
+    /// Lower end of the confidence interval of `dev`.
+    pub ci_low: f64,
+    /// Upper end of the confidence interval of `dev`.
+    pub ci_high: f64,
 }
 
 /// A deviation curve.
@@ -100,6 +115,8 @@ pub struct Point {
 pub struct Curve {
     /// Which deviation.
     pub deviation: Deviation,
+    /// Confidence level of the intervals.
+    pub ci_level: f64,
     /// Sample rate, Hz.
     pub rate_hz: f64,
     /// Number of rate samples.
@@ -116,6 +133,7 @@ pub struct AllanPlan {
     rate_hz: f64,
     deviation: Deviation,
     ms: Vec<usize>,
+    ci_level: f64,
 }
 
 impl AllanPlan {
@@ -144,7 +162,21 @@ impl AllanPlan {
                 ),
             ));
         }
-        Ok(Self { len, rate_hz, deviation, ms })
+        Ok(Self { len, rate_hz, deviation, ms, ci_level: ONE_SIGMA })
+    }
+
+    /// Sets the confidence level of the intervals (default [`ONE_SIGMA`], 68.3%).
+    pub fn with_ci_level(mut self, level: f64) -> Result<Self, ConfigError> {
+        if !(level > 0.0 && level < 1.0) {
+            return Err(ConfigError::invalid("ci", format!("a confidence level must lie in (0, 1), got {level}")));
+        }
+        self.ci_level = level;
+        Ok(self)
+    }
+
+    /// The confidence level.
+    pub fn ci_level(&self) -> f64 {
+        self.ci_level
     }
 
     /// The averaging factors.
@@ -166,7 +198,28 @@ impl AllanPlan {
     pub fn compute(&self, rates: &[f64]) -> Result<Curve, AllanError> {
         let u = self.integrate(rates)?;
         let points = self.ms.par_iter().map(|&m| self.point(&u, m)).collect();
-        Ok(Curve { deviation: self.deviation, rate_hz: self.rate_hz, samples: self.len, points })
+        Ok(self.curve(points))
+    }
+
+    /// Finishes raw points: noise types carried into taus too long to identify, degrees of
+    /// freedom, confidence intervals.
+    fn curve(&self, mut points: Vec<Point>) -> Curve {
+        // Carry the last identified alpha on; before the first identification use the first one
+        // found (or white FM, the angle random walk, when the record is too short for any).
+        let first = points.iter().find(|p| p.alpha_identified).map_or(0, |p| p.alpha);
+        let mut carry = first;
+        for p in &mut points {
+            if p.alpha_identified {
+                carry = p.alpha;
+            } else {
+                p.alpha = carry;
+            }
+            p.edf = self.deviation.edf(p.alpha, p.m, self.len);
+            let (lo, hi) = chi2_interval(p.dev, p.edf, self.ci_level);
+            p.ci_low = lo;
+            p.ci_high = hi;
+        }
+        Curve { deviation: self.deviation, ci_level: self.ci_level, rate_hz: self.rate_hz, samples: self.len, points }
     }
 
     /// Curves of several channels of the planned length, channels and taus in parallel.
@@ -178,10 +231,7 @@ impl AllanPlan {
             .collect::<Result<_, _>>()?;
         let jobs: Vec<(usize, usize)> = (0..us.len()).flat_map(|c| self.ms.iter().map(move |&m| (c, m))).collect();
         let pts: Vec<Point> = jobs.par_iter().map(|&(c, m)| self.point(&us[c], m)).collect();
-        Ok(pts
-            .chunks(self.ms.len())
-            .map(|p| Curve { deviation: self.deviation, rate_hz: self.rate_hz, samples: self.len, points: p.to_vec() })
-            .collect())
+        Ok(pts.chunks(self.ms.len()).map(|p| self.curve(p.to_vec())).collect())
     }
 
     /// u_0 = 0, u_(k+1) = u_k + (y_k - mean): the phase in units of tau0.
@@ -227,7 +277,19 @@ impl AllanPlan {
                 s / (2.0 * mf * mf * mf * mf * n as f64)
             }
         };
-        Point { m, tau_s: mf / self.rate_hz, dev: var.sqrt(), n }
+        let (lo, hi) = self.deviation.alpha_range();
+        let id = noise_id(u, m, self.deviation.id_dmax());
+        Point {
+            m,
+            tau_s: mf / self.rate_hz,
+            dev: var.sqrt(),
+            n,
+            alpha: id.map_or(0, |i| i.alpha.clamp(lo, hi)),
+            alpha_identified: id.is_some(),
+            edf: f64::NAN,
+            ci_low: f64::NAN,
+            ci_high: f64::NAN,
+        }
     }
 }
 
