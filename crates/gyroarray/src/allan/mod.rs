@@ -25,9 +25,11 @@
 //! ```
 
 mod confidence;
+mod fit;
 mod taus;
 
 pub use confidence::{MIN_ID_POINTS, NoiseId, ONE_SIGMA, chi2_interval, edf_greenhall, noise_id};
+pub use fit::{FIT_MIN_M, FitError, NoiseFit, ReadOff, Term, read_off};
 pub use taus::{TauMax, Taus};
 
 use crate::error::ConfigError;

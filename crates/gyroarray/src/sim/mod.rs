@@ -49,6 +49,8 @@ const L_RRW: u32 = 1;
 const L_Q: u32 = 2;
 const L_INIT: u32 = 3;
 const L_BI: u32 = 4;
+/// Second drivers of averaged Gauss-Markov terms: lane `L_BI2 + j`.
+const L_BI2: u32 = 64;
 /// Samples generated per internal block (any value gives the same output).
 const BLOCK: usize = 256;
 /// Slow Gauss-Markov terms are advanced on a grid of tc / KNOT_DIVISOR (at least one sample)
@@ -95,6 +97,37 @@ struct GmTerm {
     sigma: f64,
     /// sigma * sqrt(1 - phi^2)
     drive: f64,
+    /// Fast terms (tc < AVERAGE_BELOW samples) are sampled as their average over each sample
+    /// interval, as an integrating sensor sees them, instead of at points: point samples of a
+    /// process faster than the sampling alias its whole variance into white noise. The
+    /// average given the last state is a x + s21 z1 + s22 z2 and the state moves on by
+    /// phi x + drive z1 (z1, z2 independent normals).
+    avg: Option<Averaged>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Averaged {
+    a: f64,
+    s21: f64,
+    s22: f64,
+}
+
+/// Terms with a correlation time below this many samples are averaged over each sample.
+const AVERAGE_BELOW: f64 = 4.0;
+
+impl Averaged {
+    /// The exact averaged discretisation of a Gauss-Markov process of variance s2 and
+    /// correlation time tc over one interval h: given x0, the integral I = int_0^h x has mean
+    /// tc (1 - phi) x0, variance 2 s2 tc (h - 2 tc (1 - phi) + tc (1 - phi^2) / 2) and
+    /// covariance s2 tc (1 - phi)^2 with x_h.
+    fn new(s2: f64, tc: f64, h: f64) -> Self {
+        let phi = libm::exp(-h / tc);
+        let var_x = s2 * (1.0 - phi * phi);
+        let var_a = 2.0 * s2 * tc * (h - 2.0 * tc * (1.0 - phi) + tc * (1.0 - phi * phi) / 2.0) / (h * h);
+        let cov = s2 * tc * (1.0 - phi) * (1.0 - phi) / h;
+        let s21 = cov / var_x.sqrt();
+        Self { a: tc * (1.0 - phi) / h, s21, s22: (var_a - s21 * s21).max(0.0).sqrt() }
+    }
 }
 
 /// A checked, ready-to-run simulation.
@@ -196,7 +229,7 @@ pub fn ar1_avar(m: f64, s2: f64, phi: f64) -> f64 {
 fn bank_avar_dt(bank: &[GmTerm], tau: f64, dt: f64) -> f64 {
     bank.iter()
         .map(|t| {
-            if t.step == 1 && dt > 0.0 {
+            if t.step == 1 && t.avg.is_none() && dt > 0.0 {
                 ar1_avar(tau / dt, t.sigma * t.sigma, t.phi)
             } else {
                 gauss_markov_avar(tau, t.sigma * t.sigma, t.tc)
@@ -219,9 +252,17 @@ fn build_bank(tau_min: f64, tau_max: f64, dt: f64) -> Vec<GmTerm> {
                 phi: 0.0,
                 sigma: s2.sqrt(),
                 drive: 0.0,
+                avg: None,
             }
         })
         .collect();
+    // Averaged sampling for the fast terms (set before the level is fixed: it changes the
+    // Allan variance the level is computed from).
+    for t in &mut bank {
+        if t.tc < AVERAGE_BELOW * dt {
+            t.avg = Some(Averaged::new(1.0, t.tc, dt));
+        }
+    }
     for t in &mut bank {
         t.phi = libm::exp(-(t.step as f64) * dt / t.tc);
     }
@@ -238,6 +279,9 @@ fn build_bank(tau_min: f64, tau_max: f64, dt: f64) -> Vec<GmTerm> {
     for t in &mut bank {
         t.sigma *= scale;
         t.drive = t.sigma * libm::sqrt(1.0 - t.phi * t.phi);
+        if t.avg.is_some() {
+            t.avg = Some(Averaged::new(t.sigma * t.sigma, t.tc, dt));
+        }
     }
     bank
 }
@@ -517,6 +561,8 @@ pub struct SimRun<'a> {
     q: Vec<Stream>,
     /// One family of N streams per Gauss-Markov term.
     bi: Vec<Vec<Stream>>,
+    /// The second family of each averaged term (empty for the others).
+    bi2: Vec<Vec<Stream>>,
     bias0: Vec<f64>,
     gain: Vec<f64>,
     rrw_state: Vec<f64>,
@@ -532,6 +578,8 @@ pub struct SimRun<'a> {
     /// Block buffers, [gyro * BLOCK + k].
     e: Vec<f64>,
     m: Vec<f64>,
+    e2: Vec<f64>,
+    m2: Vec<f64>,
     noise: Vec<f64>,
     bi_acc: Vec<f64>,
     /// Per-gyro scratch for knots.
@@ -647,6 +695,12 @@ impl<'a> SimRun<'a> {
             rrw: family(L_RRW, any(&|g| g.noise.rrw.deg_per_s_per_sqrt_s_value())),
             q: family(L_Q, any(&|g| g.noise.quantization.deg_value())),
             bi: (0..terms).map(|j| Stream::family(seed, L_BI + j as u32, n)).collect(),
+            bi2: sim
+                .bank
+                .iter()
+                .enumerate()
+                .map(|(j, t)| if t.avg.is_some() { Stream::family(seed, L_BI2 + j as u32, n) } else { Vec::new() })
+                .collect(),
             bias0,
             gain,
             rrw_state: vec![0.0; n],
@@ -658,6 +712,8 @@ impl<'a> SimRun<'a> {
             alpha,
             e: vec![0.0; n * BLOCK],
             m: vec![0.0; n * BLOCK],
+            e2: vec![0.0; n * BLOCK],
+            m2: vec![0.0; n * BLOCK],
             noise: vec![0.0; n * BLOCK],
             bi_acc: vec![0.0; n * BLOCK],
             ke: vec![0.0; n],
@@ -815,10 +871,24 @@ impl<'a> SimRun<'a> {
                     let m = draw_block(&mut self.bi[j], None, len, &mut self.e, &mut self.m);
                     // Gyros in the inner loop: their recursions are independent chains.
                     let x = &mut self.gm_a[j * n..(j + 1) * n];
-                    for kk in 0..len {
-                        for (i, xi) in x.iter_mut().enumerate() {
-                            self.bi_acc[i * BLOCK + kk] += *xi;
-                            *xi = term.phi * *xi + term.drive * m[i * BLOCK + kk];
+                    match term.avg {
+                        None => {
+                            for kk in 0..len {
+                                for (i, xi) in x.iter_mut().enumerate() {
+                                    self.bi_acc[i * BLOCK + kk] += *xi;
+                                    *xi = term.phi * *xi + term.drive * m[i * BLOCK + kk];
+                                }
+                            }
+                        }
+                        Some(av) => {
+                            let m2 = draw_block(&mut self.bi2[j], None, len, &mut self.e2, &mut self.m2);
+                            for kk in 0..len {
+                                for (i, xi) in x.iter_mut().enumerate() {
+                                    let (z1, z2) = (m[i * BLOCK + kk], m2[i * BLOCK + kk]);
+                                    self.bi_acc[i * BLOCK + kk] += av.a * *xi + av.s21 * z1 + av.s22 * z2;
+                                    *xi = term.phi * *xi + term.drive * z1;
+                                }
+                            }
                         }
                     }
                 }

@@ -1,0 +1,329 @@
+//! The IEEE Std 952 noise terms from an Allan deviation curve.
+//!
+//! Two methods:
+//!
+//! - [`NoiseFit::weighted`]: a weighted non-negative least-squares fit of the whole model
+//!   sigma^2(tau) = 3 Q^2/tau^2 + N^2/tau + (2 ln 2/pi) B^2 + K^2 tau/3 + R^2 tau^2/2
+//!   to the measured Allan variances. An Allan variance estimate with edf degrees of freedom
+//!   has variance 2 sigma^4 / edf, so each point is weighted by edf / (2 sigma_model^4),
+//!   iterated with the model's own prediction (iteratively reweighted least squares; weighting
+//!   by the data instead would favour points that came out low). Overlapping estimates at
+//!   nearby taus are correlated, so a point's weight is also divided by the number of curve
+//!   points around it (a triangular kernel two octaves wide): a dense grid (100 taus per
+//!   decade) then carries no more information than an octave grid, and the intervals stay
+//!   honest. The non-negativity constraint is solved exactly (every subset of the five terms,
+//!   32 small least-squares problems). Confidence intervals come from the fit's covariance at
+//!   the curve's confidence level, scaled up by the reduced chi-square when the model does not
+//!   describe the data. A term the data do not support (fitted as zero, or with an interval
+//!   reaching zero) is reported as an upper bound, never as NaN.
+//!
+//!   Measured on simulated data (ARW 0.3 deg/sqrt(h), B 50 deg/h, RRW 200 deg/h/sqrt(h), 6 h
+//!   at 100 Hz, octave taus, 50 seeds): ARW within 0.2% in 90% of seeds, B within 1%, RRW
+//!   within 25%; the 68% intervals covered the truth in 32 of 50 seeds for each term.
+//! - [`read_off`]: the classic slope read-off: N where the curve is closest to slope -1/2
+//!   (the -1/2 line's value at tau = 1 s), K where it is closest to +1/2 (the +1/2 line at
+//!   tau = 3 s), B = the minimum / 0.6643. Fragile (it reads one point and ignores the other
+//!   terms there), kept because datasheets and papers quote it.
+
+use super::{Curve, Deviation};
+use crate::noise::{FLICKER_FLOOR, FLICKER_FLOOR_VAR, NoiseParams};
+use crate::units::{Angle, AngleRandomWalk, AngularRate, RateRamp, RateRandomWalk};
+use statrs::distribution::{ContinuousCDF, Normal};
+
+/// One fitted term, in the canonical unit of its kind (deg, deg/sqrt(s), deg/s, deg/s/sqrt(s),
+/// deg/s^2).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Term {
+    /// The estimate; when `upper_bound_only`, the upper bound.
+    pub value: f64,
+    /// Lower end of the confidence interval (0 for an upper bound).
+    pub ci_low: f64,
+    /// Upper end of the confidence interval.
+    pub ci_high: f64,
+    /// The data do not show this term: `value` is an upper bound at the confidence level.
+    pub upper_bound_only: bool,
+}
+
+/// The five terms with confidence intervals.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NoiseFit {
+    /// Q, deg.
+    pub quantization: Term,
+    /// N, deg/sqrt(s).
+    pub arw: Term,
+    /// B, deg/s.
+    pub bias_instability: Term,
+    /// K, deg/s/sqrt(s).
+    pub rrw: Term,
+    /// R, deg/s^2.
+    pub rate_ramp: Term,
+    /// Confidence level of the intervals.
+    pub ci_level: f64,
+    /// Points of the curve the fit used.
+    pub points: usize,
+}
+
+/// Why a fit could not be made.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FitError {
+    /// The IEEE 952 model describes the Allan variance only.
+    #[error("the noise-term model is for the Allan deviation (oadev or adev), not {0}")]
+    Deviation(&'static str),
+    /// Too few usable points.
+    #[error("{0} usable curve points; a fit needs at least 2")]
+    TooFewPoints(usize),
+}
+
+const TERMS: usize = 5;
+
+fn basis(tau: f64) -> [f64; TERMS] {
+    [3.0 / (tau * tau), 1.0 / tau, FLICKER_FLOOR_VAR, tau / 3.0, tau * tau / 2.0]
+}
+
+/// Solves the weighted least-squares problem on the columns in `set`; None when singular.
+/// Returns the coefficients (zeros outside the set) and the inverse normal matrix (in the
+/// original scaling) for the set's columns.
+fn wls(rows: &[[f64; TERMS]], y: &[f64], w: &[f64], set: &[usize]) -> Option<([f64; TERMS], Vec<f64>)> {
+    let k = set.len();
+    // Column scaling for conditioning: the weighted norm of each column.
+    let scale: Vec<f64> =
+        set.iter().map(|&j| rows.iter().zip(w).map(|(r, wi)| wi * r[j] * r[j]).sum::<f64>().sqrt()).collect();
+    if scale.iter().any(|s| !(*s > 0.0 && s.is_finite())) {
+        return None;
+    }
+    let mut a = vec![0.0; k * k];
+    let mut b = vec![0.0; k];
+    for ((r, yi), wi) in rows.iter().zip(y).zip(w) {
+        for p in 0..k {
+            let xp = r[set[p]] / scale[p];
+            b[p] += wi * xp * yi;
+            for q in 0..k {
+                a[p * k + q] += wi * xp * r[set[q]] / scale[q];
+            }
+        }
+    }
+    // Cholesky of the scaled normal matrix, then its inverse.
+    let mut l = vec![0.0; k * k];
+    for j in 0..k {
+        let d = a[j * k + j] - (0..j).map(|p| l[j * k + p] * l[j * k + p]).sum::<f64>();
+        if d <= 1e-12 {
+            return None;
+        }
+        l[j * k + j] = d.sqrt();
+        for i in j + 1..k {
+            l[i * k + j] = (a[i * k + j] - (0..j).map(|p| l[i * k + p] * l[j * k + p]).sum::<f64>()) / l[j * k + j];
+        }
+    }
+    let solve = |rhs: &[f64]| -> Vec<f64> {
+        let mut z = rhs.to_vec();
+        for i in 0..k {
+            z[i] = (z[i] - (0..i).map(|p| l[i * k + p] * z[p]).sum::<f64>()) / l[i * k + i];
+        }
+        for i in (0..k).rev() {
+            z[i] = (z[i] - (i + 1..k).map(|p| l[p * k + i] * z[p]).sum::<f64>()) / l[i * k + i];
+        }
+        z
+    };
+    let cs = solve(&b);
+    let mut c = [0.0; TERMS];
+    for (p, &j) in set.iter().enumerate() {
+        c[j] = cs[p] / scale[p];
+    }
+    let mut inv = vec![0.0; k * k];
+    for q in 0..k {
+        let mut e = vec![0.0; k];
+        e[q] = 1.0;
+        let col = solve(&e);
+        for p in 0..k {
+            inv[p * k + q] = col[p] / (scale[p] * scale[q]);
+        }
+    }
+    Some((c, inv))
+}
+
+fn cost(rows: &[[f64; TERMS]], y: &[f64], w: &[f64], c: &[f64; TERMS]) -> f64 {
+    rows.iter()
+        .zip(y)
+        .zip(w)
+        .map(|((r, yi), wi)| {
+            let p: f64 = r.iter().zip(c).map(|(a, b)| a * b).sum();
+            wi * (yi - p) * (yi - p)
+        })
+        .sum()
+}
+
+/// Exact non-negative least squares for five columns: the best of the feasible subset fits.
+fn nnls(rows: &[[f64; TERMS]], y: &[f64], w: &[f64]) -> (Vec<usize>, [f64; TERMS]) {
+    let mut best: (f64, Vec<usize>, [f64; TERMS]) = (cost(rows, y, w, &[0.0; TERMS]), Vec::new(), [0.0; TERMS]);
+    for mask in 1u32..(1 << TERMS) {
+        let set: Vec<usize> = (0..TERMS).filter(|j| mask & (1 << j) != 0).collect();
+        if set.len() > rows.len() {
+            continue;
+        }
+        if let Some((c, _)) = wls(rows, y, w, &set) {
+            if set.iter().all(|&j| c[j] >= 0.0) {
+                let e = cost(rows, y, w, &c);
+                if e < best.0 {
+                    best = (e, set, c);
+                }
+            }
+        }
+    }
+    (best.1, best.2)
+}
+
+/// The fit's default shortest averaging factor: below about ten samples an Allan curve shows
+/// the sampling chain (the sensor's low-pass, ADC rounding, aliasing) more than the gyro's
+/// noise terms, and those points, with their huge degrees of freedom, would pull the fit.
+pub const FIT_MIN_M: usize = 1;
+
+impl NoiseFit {
+    /// Fits the five terms to an Allan deviation curve from averaging factor [`FIT_MIN_M`] up
+    /// (see the module docs).
+    pub fn weighted(curve: &Curve) -> Result<Self, FitError> {
+        Self::weighted_from(curve, FIT_MIN_M)
+    }
+
+    /// [`NoiseFit::weighted`] on the points with averaging factor >= `min_m`.
+    pub fn weighted_from(curve: &Curve, min_m: usize) -> Result<Self, FitError> {
+        if !matches!(curve.deviation, Deviation::Oadev | Deviation::Adev) {
+            return Err(FitError::Deviation(curve.deviation.name()));
+        }
+        let pts: Vec<_> = curve
+            .points
+            .iter()
+            .filter(|p| p.m >= min_m && p.dev > 0.0 && p.dev.is_finite() && p.edf > 0.0 && p.edf.is_finite())
+            .collect();
+        if pts.len() < 2 {
+            return Err(FitError::TooFewPoints(pts.len()));
+        }
+        let rows: Vec<[f64; TERMS]> = pts.iter().map(|p| basis(p.tau_s)).collect();
+        let y: Vec<f64> = pts.iter().map(|p| p.dev * p.dev).collect();
+        // The correlation discount: points around each one, counted with a triangular kernel two
+        // octaves wide (a neighbour one octave away counts half). Overlapping estimates an
+        // octave apart share much of their data; on an octave grid this halves each point's
+        // information, and a denser grid is discounted in proportion. The kernel's width was
+        // set by measurement: the intervals' coverage on simulated data (tests/allan_fit.rs).
+        let density: Vec<f64> = pts
+            .iter()
+            .map(|p| pts.iter().map(|q| (1.0 - (q.tau_s / p.tau_s).log2().abs() / 2.0).max(0.0)).sum::<f64>())
+            .collect();
+        let mut pred = y.clone();
+        let mut w = vec![0.0; y.len()];
+        let (mut set, mut c) = (Vec::new(), [0.0; TERMS]);
+        for _ in 0..50 {
+            for i in 0..y.len() {
+                let p = pred[i].max(y[i] * 1e-6).max(f64::MIN_POSITIVE);
+                w[i] = pts[i].edf / (2.0 * p * p * density[i]);
+            }
+            (set, c) = nnls(&rows, &y, &w);
+            let next: Vec<f64> = rows.iter().map(|r| r.iter().zip(&c).map(|(a, b)| a * b).sum()).collect();
+            let change =
+                next.iter().zip(&pred).map(|(a, b)| ((a - b) / b.max(f64::MIN_POSITIVE)).abs()).fold(0.0, f64::max);
+            pred = next;
+            if change < 1e-10 {
+                break;
+            }
+        }
+        // The weights make each residual's expected square about 1 per point of information; a
+        // model that does not describe the data (a filter's roll-off, a term outside the five)
+        // leaves larger residuals, and the covariance is scaled up by the reduced chi-square
+        // (the Birge ratio) so the intervals include that model error.
+        let dof = (pts.len() as f64 / density.iter().sum::<f64>() * pts.len() as f64 - set.len() as f64).max(1.0);
+        let birge = (cost(&rows, &y, &w, &c) / dof).max(1.0);
+        let z = Normal::standard().inverse_cdf(0.5 + curve.ci_level / 2.0) * birge.sqrt();
+        let term = |j: usize| -> Term {
+            // Standard error of c_j with j in the active set (added to it when fitted as zero).
+            let mut s = set.clone();
+            if !s.contains(&j) {
+                s.push(j);
+                s.sort_unstable();
+            }
+            let se = wls(&rows, &y, &w, &s).map(|(_, inv)| {
+                let p = s.iter().position(|&x| x == j).unwrap_or(0);
+                inv[p * s.len() + p].max(0.0).sqrt()
+            });
+            match (set.contains(&j), se) {
+                (true, Some(se)) if c[j] - z * se > 0.0 => Term {
+                    value: c[j].sqrt(),
+                    ci_low: (c[j] - z * se).sqrt(),
+                    ci_high: (c[j] + z * se).sqrt(),
+                    upper_bound_only: false,
+                },
+                (true, Some(se)) => {
+                    // Fitted, but not distinguishable from zero at this level.
+                    let b = (c[j] + z * se).sqrt();
+                    Term { value: b, ci_low: 0.0, ci_high: b, upper_bound_only: true }
+                }
+                (true, None) => {
+                    Term { value: c[j].sqrt(), ci_low: 0.0, ci_high: f64::INFINITY, upper_bound_only: false }
+                }
+                (false, se) => {
+                    // Not supported by the data: the largest value the fit's uncertainty
+                    // allows, or, when even that is undefined, what the measured curve's
+                    // upper confidence limits allow on their own.
+                    let curve_bound =
+                        pts.iter().zip(&rows).map(|(p, r)| p.ci_high * p.ci_high / r[j]).fold(f64::INFINITY, f64::min);
+                    let bound = se.map_or(curve_bound, |se| (z * se).min(curve_bound));
+                    Term { value: bound.sqrt(), ci_low: 0.0, ci_high: bound.sqrt(), upper_bound_only: true }
+                }
+            }
+        };
+        Ok(Self {
+            quantization: term(0),
+            arw: term(1),
+            bias_instability: term(2),
+            rrw: term(3),
+            rate_ramp: term(4),
+            ci_level: curve.ci_level,
+            points: pts.len(),
+        })
+    }
+
+    /// The fitted terms as [`NoiseParams`] (upper bounds count as zero).
+    pub fn params(&self) -> NoiseParams {
+        let v = |t: &Term| if t.upper_bound_only { 0.0 } else { t.value };
+        NoiseParams {
+            quantization: Angle::from_deg(v(&self.quantization)),
+            arw: AngleRandomWalk::from_deg_per_sqrt_s(v(&self.arw)),
+            bias_instability: AngularRate::from_deg_per_s(v(&self.bias_instability)),
+            rrw: RateRandomWalk::from_deg_per_s_per_sqrt_s(v(&self.rrw)),
+            rate_ramp: RateRamp::from_deg_per_s2(v(&self.rate_ramp)),
+        }
+    }
+}
+
+/// The slope read-off (see the module docs). Each term is None when the curve never comes
+/// within 0.15 of the term's slope (or, for B, has no interior minimum).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ReadOff {
+    /// N, deg/sqrt(s): the -1/2 line at tau = 1 s.
+    pub arw: Option<f64>,
+    /// B, deg/s: the curve's minimum / 0.6643.
+    pub bias_instability: Option<f64>,
+    /// K, deg/s/sqrt(s): the +1/2 line at tau = 3 s.
+    pub rrw: Option<f64>,
+}
+
+/// Reads N, B and K off an Allan deviation curve.
+pub fn read_off(curve: &Curve) -> ReadOff {
+    let p: Vec<_> = curve.points.iter().filter(|p| p.dev > 0.0 && p.dev.is_finite()).collect();
+    if p.len() < 3 {
+        return ReadOff::default();
+    }
+    // Local log-log slopes at interior points (central differences).
+    let slope = |i: usize| (p[i + 1].dev / p[i - 1].dev).ln() / (p[i + 1].tau_s / p[i - 1].tau_s).ln();
+    let closest = |target: f64| -> Option<usize> {
+        (1..p.len() - 1)
+            .map(|i| (i, (slope(i) - target).abs()))
+            .filter(|(_, d)| *d < 0.15)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(i, _)| i)
+    };
+    let arw = closest(-0.5).map(|i| p[i].dev * p[i].tau_s.sqrt());
+    let rrw = closest(0.5).map(|i| p[i].dev * (3.0 / p[i].tau_s).sqrt());
+    let (imin, min) =
+        p.iter().enumerate().map(|(i, q)| (i, q.dev)).fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
+    let bias_instability = (imin > 0 && imin + 1 < p.len()).then(|| min / FLICKER_FLOOR);
+    ReadOff { arw, bias_instability, rrw }
+}

@@ -1,0 +1,91 @@
+//! The noise-term fit recovers what the simulator injects.
+
+use gyroarray::allan::{AllanPlan, Deviation, NoiseFit, TauMax, Taus, read_off};
+use gyroarray::sim::{ArraySim, NoiseSpec, SimConfig};
+
+/// ARW 0.3 deg/sqrt(h), bias instability 50 deg/h, RRW 200 deg/h/sqrt(h), 6 h at 100 Hz,
+/// 50 seeds: ARW within 5% and RRW within 25% in 90% of seeds, B within 30% in 90% of seeds,
+/// and the 68% intervals cover the truth in roughly 68% of seeds.
+#[test]
+fn fit_recovers_injected_terms() {
+    let sim = ArraySim::new(&SimConfig {
+        rate_hz: Some(100.0),
+        duration_s: Some(6.0 * 3600.0),
+        noise: NoiseSpec {
+            arw_deg_sqrt_h: Some(0.3),
+            bias_instability_deg_h: Some(50.0),
+            rrw_deg_h_sqrt_h: Some(200.0),
+            ..Default::default()
+        },
+        // The flicker floor flat from one sample (the default starts at ten): the simulated
+        // process is then the IEEE 952 model at every tau the fit sees. With the default the
+        // fitted ARW comes out 0.3% low, a bias larger than its interval at this length.
+        bias_instability_model: gyroarray::sim::BiasInstabilityModelSpec { tau_min_s: Some(0.01), tau_max_s: None },
+        ..Default::default()
+    })
+    .expect("valid");
+    let truth = [0.3 / 60.0, 50.0 / 3600.0, 200.0 / 216_000.0];
+    let seeds = 50u64;
+    let plan =
+        AllanPlan::new(sim.samples() as usize, 100.0, &Taus::Octave, Deviation::Oadev, TauMax::Usable).expect("plan");
+    let mut within = [0usize; 3];
+    let mut covered = [0usize; 3];
+    let mut ratios: Vec<[f64; 3]> = Vec::new();
+    let mut readoff_rrw_within = 0;
+    let (mut false_q, mut false_r) = (0, 0);
+    for seed in 0..seeds {
+        let y = sim.generate(500 + seed).column(0);
+        let curve = plan.compute(&y).expect("finite");
+        let fit = NoiseFit::weighted(&curve).expect("fit");
+        let terms = [fit.arw, fit.bias_instability, fit.rrw];
+        let tol = [0.05, 0.30, 0.25];
+        let mut r = [0.0; 3];
+        for k in 0..3 {
+            let t = terms[k];
+            assert!(!t.upper_bound_only, "seed {seed} term {k} not detected");
+            assert!(t.value.is_finite() && t.ci_low <= t.value && t.value <= t.ci_high);
+            r[k] = t.value / truth[k];
+            if (r[k] - 1.0).abs() < tol[k] {
+                within[k] += 1;
+            }
+            if t.ci_low <= truth[k] && truth[k] <= t.ci_high {
+                covered[k] += 1;
+            }
+        }
+        // Nothing else was injected. At a 68% level an absent term still comes out "detected" now
+        // and then (a random walk can look like a ramp); count how often, and check Q stays
+        // negligible: its 3 Q^2 / tau^2 (or its upper bound) below 3% of the ARW term at tau = 0.01 s.
+        for t in [fit.quantization, fit.rate_ramp] {
+            assert!(t.value.is_finite() && t.ci_high.is_finite());
+        }
+        false_q += usize::from(!fit.quantization.upper_bound_only);
+        false_r += usize::from(!fit.rate_ramp.upper_bound_only);
+        assert!(3.0 * fit.quantization.value.powi(2) / 0.01 < 0.03 * truth[0].powi(2), "Q {}", fit.quantization.value);
+        ratios.push(r);
+        if read_off(&curve).rrw.is_some_and(|k| (k / truth[2] - 1.0).abs() < 0.25) {
+            readoff_rrw_within += 1;
+        }
+    }
+    let names = ["ARW", "B", "RRW"];
+    for k in 0..3 {
+        let mut v: Vec<f64> = ratios.iter().map(|r| r[k]).collect();
+        v.sort_by(f64::total_cmp);
+        eprintln!(
+            "{}: within tolerance in {}/{seeds} seeds, 68% CI covers the truth in {}/{seeds}; ratio median {:.3}, 5%..95% {:.3}..{:.3}",
+            names[k], within[k], covered[k], v[25], v[2], v[47]
+        );
+    }
+    eprintln!("read-off RRW within 25% in {readoff_rrw_within}/{seeds} seeds");
+    eprintln!("absent terms reported as detected: Q in {false_q}/{seeds}, R in {false_r}/{seeds} seeds");
+    assert!(false_q + false_r <= 25, "too many false detections");
+    for k in 0..3 {
+        assert!(within[k] >= 45, "{}: only {} of 50 seeds within tolerance", names[k], within[k]);
+        // 68% coverage over 50 seeds: 34 +- 3.3; accept 24..=44 (3 sigma).
+        assert!(
+            (24..=44).contains(&covered[k]),
+            "{}: 68% CI covered the truth in {} of 50 seeds",
+            names[k],
+            covered[k]
+        );
+    }
+}
