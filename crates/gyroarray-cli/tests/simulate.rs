@@ -87,7 +87,7 @@ frequency_hz = 0.5
     assert_eq!(fnv1a(&o.stdout), PINNED[1], "output changed: fnv1a {:#x}", fnv1a(&o.stdout));
 }
 
-const PINNED: [u64; 2] = [0xa13f_a974_4cb2_88d0, 0xb02c_e7ee_5029_ec18];
+const PINNED: [u64; 2] = [0x456c_0600_8990_9429, 0x4226_7cc3_2cd5_de52];
 
 fn expect_input_error(args: &[&str], out: &Path, needles: &[&str]) {
     let o = gyroarray(args);

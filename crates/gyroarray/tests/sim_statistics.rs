@@ -154,7 +154,9 @@ fn bias_instability_floor() {
     .expect("valid config");
     let floor = FLICKER_FLOOR * 50.0 / 3600.0;
     let seeds = 8;
-    for (m, tol) in [(10usize, 0.04), (100, 0.04), (1000, 0.05), (10_000, 0.08)] {
+    // m = 1 and 2 lie below the flat band (it starts at 10 samples): there the fast terms'
+    // interval averages must still follow the exact model.
+    for (m, tol) in [(1usize, 0.01), (2, 0.01), (10, 0.04), (100, 0.04), (1000, 0.05), (10_000, 0.08)] {
         let mut v = 0.0;
         for seed in 0..seeds {
             v += oavar(&sim.generate(77 + seed).column(0), 100.0, m);
@@ -164,7 +166,9 @@ fn bias_instability_floor() {
         eprintln!("BI: tau {:>6} s: dev/floor {:.4}, model/floor {:.4}", m as f64 / 100.0, dev / floor, theory / floor);
         // The model is flat within 2.5%; flicker estimates at large tau have few degrees of
         // freedom (about 8 per seed at tau = 100 s), hence the wider bound there.
-        assert!((theory / floor - 1.0).abs() < 0.025);
+        if m >= 10 {
+            assert!((theory / floor - 1.0).abs() < 0.025);
+        }
         assert!((dev / theory - 1.0).abs() < tol, "tau {} s: {dev} vs {theory}", m as f64 / 100.0);
     }
 }

@@ -49,8 +49,6 @@ const L_RRW: u32 = 1;
 const L_Q: u32 = 2;
 const L_INIT: u32 = 3;
 const L_BI: u32 = 4;
-/// Second drivers of averaged Gauss-Markov terms: lane `L_BI2 + j`.
-const L_BI2: u32 = 64;
 /// Samples generated per internal block (any value gives the same output).
 const BLOCK: usize = 256;
 /// Slow Gauss-Markov terms are advanced on a grid of tc / KNOT_DIVISOR (at least one sample)
@@ -100,33 +98,40 @@ struct GmTerm {
     /// Fast terms (tc < AVERAGE_BELOW samples) are sampled as their average over each sample
     /// interval, as an integrating sensor sees them, instead of at points: point samples of a
     /// process faster than the sampling alias its whole variance into white noise. The
-    /// average given the last state is a x + s21 z1 + s22 z2 and the state moves on by
-    /// phi x + drive z1 (z1, z2 independent normals).
+    /// averages form an ARMA(1,1) sequence, generated exactly from one normal per sample by
+    /// its innovations form A_k = phi A_(k-1) + c0 e_k + c1 e_(k-1).
     avg: Option<Averaged>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Averaged {
-    a: f64,
-    s21: f64,
-    s22: f64,
+    c0: f64,
+    c1: f64,
+    /// Stationary variance of the averages.
+    var: f64,
 }
 
 /// Terms with a correlation time below this many samples are averaged over each sample.
 const AVERAGE_BELOW: f64 = 4.0;
 
 impl Averaged {
-    /// The exact averaged discretisation of a Gauss-Markov process of variance s2 and
-    /// correlation time tc over one interval h: given x0, the integral I = int_0^h x has mean
-    /// tc (1 - phi) x0, variance 2 s2 tc (h - 2 tc (1 - phi) + tc (1 - phi^2) / 2) and
-    /// covariance s2 tc (1 - phi)^2 with x_h.
+    /// The averages over intervals h of a Gauss-Markov process of variance s2 and correlation
+    /// time tc have autocovariance g0 = 2 s2 tc (h - tc (1 - phi)) / h^2 and
+    /// g_k = s2 (tc/h)^2 (1 - phi)^2 phi^(k-1) for k >= 1 (phi = e^(-h/tc)). Then
+    /// u_k = A_k - phi A_(k-1) is MA(1) with variance (1 + phi^2) g0 - 2 phi g1 and lag-1
+    /// covariance (1 + phi^2) g1 - phi (g0 + g2), factored into c0 e_k + c1 e_(k-1) with the
+    /// invertible root.
     fn new(s2: f64, tc: f64, h: f64) -> Self {
         let phi = libm::exp(-h / tc);
-        let var_x = s2 * (1.0 - phi * phi);
-        let var_a = 2.0 * s2 * tc * (h - 2.0 * tc * (1.0 - phi) + tc * (1.0 - phi * phi) / 2.0) / (h * h);
-        let cov = s2 * tc * (1.0 - phi) * (1.0 - phi) / h;
-        let s21 = cov / var_x.sqrt();
-        Self { a: tc * (1.0 - phi) / h, s21, s22: (var_a - s21 * s21).max(0.0).sqrt() }
+        let g0 = 2.0 * s2 * tc * (h - tc * (1.0 - phi)) / (h * h);
+        let g1 = s2 * (tc / h) * (tc / h) * (1.0 - phi) * (1.0 - phi);
+        let g2 = g1 * phi;
+        let u0 = (1.0 + phi * phi) * g0 - 2.0 * phi * g1;
+        let u1 = (1.0 + phi * phi) * g1 - phi * (g0 + g2);
+        let disc = (u0 * u0 - 4.0 * u1 * u1).max(0.0).sqrt();
+        let c0 = ((u0 + disc) / 2.0).sqrt();
+        let c1 = if c0 > 0.0 { u1 / c0 } else { 0.0 };
+        Self { c0, c1, var: g0 }
     }
 }
 
@@ -561,8 +566,6 @@ pub struct SimRun<'a> {
     q: Vec<Stream>,
     /// One family of N streams per Gauss-Markov term.
     bi: Vec<Vec<Stream>>,
-    /// The second family of each averaged term (empty for the others).
-    bi2: Vec<Vec<Stream>>,
     bias0: Vec<f64>,
     gain: Vec<f64>,
     rrw_state: Vec<f64>,
@@ -578,8 +581,6 @@ pub struct SimRun<'a> {
     /// Block buffers, [gyro * BLOCK + k].
     e: Vec<f64>,
     m: Vec<f64>,
-    e2: Vec<f64>,
-    m2: Vec<f64>,
     noise: Vec<f64>,
     bi_acc: Vec<f64>,
     /// Per-gyro scratch for knots.
@@ -695,12 +696,6 @@ impl<'a> SimRun<'a> {
             rrw: family(L_RRW, any(&|g| g.noise.rrw.deg_per_s_per_sqrt_s_value())),
             q: family(L_Q, any(&|g| g.noise.quantization.deg_value())),
             bi: (0..terms).map(|j| Stream::family(seed, L_BI + j as u32, n)).collect(),
-            bi2: sim
-                .bank
-                .iter()
-                .enumerate()
-                .map(|(j, t)| if t.avg.is_some() { Stream::family(seed, L_BI2 + j as u32, n) } else { Vec::new() })
-                .collect(),
             bias0,
             gain,
             rrw_state: vec![0.0; n],
@@ -712,8 +707,6 @@ impl<'a> SimRun<'a> {
             alpha,
             e: vec![0.0; n * BLOCK],
             m: vec![0.0; n * BLOCK],
-            e2: vec![0.0; n * BLOCK],
-            m2: vec![0.0; n * BLOCK],
             noise: vec![0.0; n * BLOCK],
             bi_acc: vec![0.0; n * BLOCK],
             ke: vec![0.0; n],
@@ -724,8 +717,22 @@ impl<'a> SimRun<'a> {
         // recursions are linear and alike across gyros, so L commutes with them).
         for (j, term) in sim.bank.iter().enumerate() {
             draw_one(&mut run.bi[j], None, &mut run.ke, &mut run.km);
-            for i in 0..n {
-                run.gm_a[j * n + i] = term.sigma * run.km[i];
+            match term.avg {
+                // A stationary pair (A_(-1), e_(-1)): Cov(A, e) = c0.
+                Some(av) => {
+                    let e_prev = run.km.clone();
+                    draw_one(&mut run.bi[j], None, &mut run.ke, &mut run.km);
+                    let rest = (av.var - av.c0 * av.c0).max(0.0).sqrt();
+                    for i in 0..n {
+                        run.gm_b[j * n + i] = e_prev[i];
+                        run.gm_a[j * n + i] = av.c0 * e_prev[i] + rest * run.km[i];
+                    }
+                }
+                None => {
+                    for i in 0..n {
+                        run.gm_a[j * n + i] = term.sigma * run.km[i];
+                    }
+                }
             }
             if term.step > 1 {
                 run.advance_knot(j);
@@ -881,12 +888,14 @@ impl<'a> SimRun<'a> {
                             }
                         }
                         Some(av) => {
-                            let m2 = draw_block(&mut self.bi2[j], None, len, &mut self.e2, &mut self.m2);
+                            // x holds A_(k-1), gm_b the innovation e_(k-1).
+                            let ep = &mut self.gm_b[j * n..(j + 1) * n];
                             for kk in 0..len {
-                                for (i, xi) in x.iter_mut().enumerate() {
-                                    let (z1, z2) = (m[i * BLOCK + kk], m2[i * BLOCK + kk]);
-                                    self.bi_acc[i * BLOCK + kk] += av.a * *xi + av.s21 * z1 + av.s22 * z2;
-                                    *xi = term.phi * *xi + term.drive * z1;
+                                for (i, (xi, ei)) in x.iter_mut().zip(ep.iter_mut()).enumerate() {
+                                    let e = m[i * BLOCK + kk];
+                                    *xi = term.phi * *xi + av.c0 * e + av.c1 * *ei;
+                                    *ei = e;
+                                    self.bi_acc[i * BLOCK + kk] += *xi;
                                 }
                             }
                         }
