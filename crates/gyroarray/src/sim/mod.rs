@@ -723,9 +723,9 @@ impl<'a> SimRun<'a> {
                     let e_prev = run.km.clone();
                     draw_one(&mut run.bi[j], None, &mut run.ke, &mut run.km);
                     let rest = (av.var - av.c0 * av.c0).max(0.0).sqrt();
-                    for i in 0..n {
-                        run.gm_b[j * n + i] = e_prev[i];
-                        run.gm_a[j * n + i] = av.c0 * e_prev[i] + rest * run.km[i];
+                    for (i, e) in e_prev.iter().enumerate() {
+                        run.gm_b[j * n + i] = *e;
+                        run.gm_a[j * n + i] = av.c0 * e + rest * run.km[i];
                     }
                 }
                 None => {
