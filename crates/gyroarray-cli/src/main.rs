@@ -4,6 +4,7 @@
 //! 2 bad input: usage, a config or data file that is wrong (the message names the file, the
 //! line or key, and what was expected).
 
+mod allan;
 mod output;
 mod simulate;
 
@@ -25,6 +26,8 @@ struct Cli {
 enum Command {
     /// Simulate a gyro array and write `time_s,gyro_1,...,gyro_N,truth` CSV (deg/s).
     Simulate(simulate::Args),
+    /// Allan deviation with confidence intervals, and the fitted noise terms.
+    Allan(allan::Args),
 }
 
 /// An error with the exit code it deserves.
@@ -71,6 +74,7 @@ fn main() -> ExitCode {
     let global = Global { quiet: cli.quiet };
     let result = match cli.command {
         Command::Simulate(args) => simulate::run(args, &global),
+        Command::Allan(args) => allan::run(args, &global),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

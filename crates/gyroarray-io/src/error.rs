@@ -24,6 +24,14 @@ pub enum IoError {
         /// What was found and what was expected.
         why: String,
     },
+    /// Binary content that is not what was expected (the byte offset is in the message).
+    #[error("{}: {why}", path.display())]
+    Data {
+        /// The file.
+        path: PathBuf,
+        /// What was found, where, and what was expected.
+        why: String,
+    },
     /// A value in the file is invalid (the key is named in the message).
     #[error("{}: {source}", path.display())]
     Config {
@@ -48,7 +56,7 @@ impl IoError {
                 source.kind(),
                 std::io::ErrorKind::NotFound | std::io::ErrorKind::InvalidData | std::io::ErrorKind::IsADirectory
             ),
-            Self::Parse { .. } | Self::Config { .. } => true,
+            Self::Parse { .. } | Self::Data { .. } | Self::Config { .. } => true,
         }
     }
 }

@@ -24,9 +24,11 @@ mod config;
 mod csv_out;
 mod error;
 mod profile;
+mod recording;
 
 pub use atomic::AtomicFile;
 pub use config::{config_to_toml, load_sim_config, parse_sim_config};
 pub use csv_out::{SimCsvWriter, write_f64};
 pub use error::IoError;
 pub use profile::{parse_profile_csv, read_profile_csv};
+pub use recording::{Columns, CsvOptions, Recording, read_csv, read_raw_f64};

@@ -172,9 +172,14 @@ fn nnls(rows: &[[f64; TERMS]], y: &[f64], w: &[f64]) -> (Vec<usize>, [f64; TERMS
     (best.1, best.2)
 }
 
-/// The fit's default shortest averaging factor: below about ten samples an Allan curve shows
-/// the sampling chain (the sensor's low-pass, ADC rounding, aliasing) more than the gyro's
-/// noise terms, and those points, with their huge degrees of freedom, would pull the fit.
+/// The fit's default shortest averaging factor: every point. A sensor low-pass distorts the
+/// shortest taus (they describe the filter, not the gyro) and, with their huge degrees of
+/// freedom, pulls the fit: on the `paper` preset (40 Hz at 150 Hz) fitting from one sample
+/// gives ARW 0.50 instead of 0.70 deg/sqrt(h), from 0.1 s 0.65-0.74 on its four gyros, with
+/// intervals that mostly cover 0.70. Start such fits above the
+/// filter's time constant with [`NoiseFit::weighted_from`] (`--fit-tau-min` on the command
+/// line). On unfiltered data the short taus are what pins ARW and quantization down: from 10
+/// samples up, ARW and RRW miss the acceptance bounds of tests/allan_fit.rs.
 pub const FIT_MIN_M: usize = 1;
 
 impl NoiseFit {
@@ -293,13 +298,14 @@ impl NoiseFit {
     }
 }
 
-/// The slope read-off (see the module docs). Each term is None when the curve never comes
-/// within 0.15 of the term's slope (or, for B, has no interior minimum).
+/// The slope read-off (see the module docs), on the points with at least 5 degrees of
+/// freedom. N and K are None when the curve never comes within 0.15 of their slope on their
+/// side of the minimum.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ReadOff {
     /// N, deg/sqrt(s): the -1/2 line at tau = 1 s.
     pub arw: Option<f64>,
-    /// B, deg/s: the curve's minimum / 0.6643.
+    /// B, deg/s: the curve's minimum / 0.6643 (None only for curves under three points).
     pub bias_instability: Option<f64>,
     /// K, deg/s/sqrt(s): the +1/2 line at tau = 3 s.
     pub rrw: Option<f64>,
@@ -307,23 +313,25 @@ pub struct ReadOff {
 
 /// Reads N, B and K off an Allan deviation curve.
 pub fn read_off(curve: &Curve) -> ReadOff {
-    let p: Vec<_> = curve.points.iter().filter(|p| p.dev > 0.0 && p.dev.is_finite()).collect();
+    // The noisiest tail (fewer than 5 degrees of freedom) would offer spurious slopes and minima.
+    let p: Vec<_> = curve.points.iter().filter(|p| p.dev > 0.0 && p.dev.is_finite() && p.edf >= 5.0).collect();
     if p.len() < 3 {
         return ReadOff::default();
     }
     // Local log-log slopes at interior points (central differences).
     let slope = |i: usize| (p[i + 1].dev / p[i - 1].dev).ln() / (p[i + 1].tau_s / p[i - 1].tau_s).ln();
-    let closest = |target: f64| -> Option<usize> {
-        (1..p.len() - 1)
+    let (imin, min) =
+        p.iter().enumerate().map(|(i, q)| (i, q.dev)).fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
+    // The -1/2 line is sought left of the minimum, the +1/2 line right of it.
+    let closest = |target: f64, range: std::ops::Range<usize>| -> Option<usize> {
+        range
             .map(|i| (i, (slope(i) - target).abs()))
             .filter(|(_, d)| *d < 0.15)
             .min_by(|a, b| a.1.total_cmp(&b.1))
             .map(|(i, _)| i)
     };
-    let arw = closest(-0.5).map(|i| p[i].dev * p[i].tau_s.sqrt());
-    let rrw = closest(0.5).map(|i| p[i].dev * (3.0 / p[i].tau_s).sqrt());
-    let (imin, min) =
-        p.iter().enumerate().map(|(i, q)| (i, q.dev)).fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
-    let bias_instability = (imin > 0 && imin + 1 < p.len()).then(|| min / FLICKER_FLOOR);
+    let arw = closest(-0.5, 1..imin.clamp(1, p.len() - 1)).map(|i| p[i].dev * p[i].tau_s.sqrt());
+    let rrw = closest(0.5, (imin + 1).min(p.len() - 1)..p.len() - 1).map(|i| p[i].dev * (3.0 / p[i].tau_s).sqrt());
+    let bias_instability = Some(min / FLICKER_FLOOR);
     ReadOff { arw, bias_instability, rrw }
 }

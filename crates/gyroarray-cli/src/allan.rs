@@ -1,0 +1,393 @@
+//! `gyroarray allan`: Allan-family deviations with confidence intervals and the noise terms.
+
+use crate::output::Output;
+use crate::{Failure, Global};
+use anyhow::anyhow;
+use gyroarray::allan::{AllanPlan, Curve, Deviation, NoiseFit, ONE_SIGMA, ReadOff, TauMax, Taus, Term, read_off};
+use gyroarray::units::{AngleRandomWalk, RateRandomWalk};
+use gyroarray_io::{Columns, CsvOptions, Recording, read_csv, read_raw_f64};
+use serde::Serialize;
+use std::io::{BufReader, Read, Write};
+use std::path::{Path, PathBuf};
+
+#[derive(clap::Args)]
+#[command(after_help = "\
+Rates in deg/s (or rad/s with --units rads). The noise terms are fitted to the Allan variance
+(oadev or adev) by weighted non-negative least squares; a term the data do not show is an upper
+bound (<=). Averaging times reach the usable limit by default (Stable32's stop ratios: N/4 for
+oadev, mdev and ohdev, N/5 for adev); --tau-max full goes as far as the estimator is defined.
+
+Examples:
+  gyroarray allan paper.csv
+  gyroarray allan log.csv --columns gx,gy --taus per-decade:10 --format json
+  gyroarray simulate --preset mpu6050 | gyroarray allan - --format csv
+  gyroarray allan gyro.bin --input-format f64 --channels 3 --rate 100")]
+pub struct Args {
+    /// Input file (`-` for stdin): CSV with a header, or raw f64 with --input-format f64.
+    file: PathBuf,
+    /// Columns to analyse, by header name or 1-based index, comma-separated, or `all`.
+    #[arg(long, default_value = "all")]
+    columns: String,
+    /// Sample rate, Hz (needed when there is no time column).
+    #[arg(long, value_name = "HZ")]
+    rate: Option<f64>,
+    /// Name of the time column, seconds.
+    #[arg(long, default_value = "time_s", value_name = "NAME")]
+    time_column: String,
+    /// Units of the input rates: dps (deg/s) or rads (rad/s).
+    #[arg(long, default_value = "dps", value_parser = ["dps", "rads"])]
+    units: String,
+    /// Averaging times: octave, decade, all, per-decade:N, or seconds T1,T2,...
+    #[arg(long, default_value = "octave", value_name = "GRID")]
+    taus: String,
+    /// Longest averaging time: usable, full, or seconds.
+    #[arg(long, default_value = "usable", value_name = "LIMIT")]
+    tau_max: String,
+    /// Deviation: oadev, adev, mdev, ohdev.
+    #[arg(long, default_value = "oadev", value_parser = ["oadev", "adev", "mdev", "ohdev"])]
+    deviation: String,
+    /// Fit the noise terms from this averaging time up, s (default: every tau). Use it to
+    /// skip the taus a sensor low-pass shapes (e.g. 0.1 for a 40 Hz filter).
+    #[arg(long, value_name = "S")]
+    fit_tau_min: Option<f64>,
+    /// Confidence level of the intervals (default 0.683, one sigma).
+    #[arg(long, value_name = "LEVEL")]
+    ci: Option<f64>,
+    /// Output format.
+    #[arg(long, default_value = "table", value_parser = ["table", "json", "csv"])]
+    format: String,
+    /// Output file (`-` or absent: stdout).
+    #[arg(long, short, value_name = "FILE")]
+    output: Option<PathBuf>,
+    /// Input format: csv, or f64 (raw little-endian, channels interleaved).
+    #[arg(long, default_value = "csv", value_parser = ["csv", "f64"])]
+    input_format: String,
+    /// Channels in a raw f64 file.
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    channels: usize,
+}
+
+fn parse_taus(s: &str) -> Result<Taus, Failure> {
+    let bad = || {
+        Failure::input(anyhow!("--taus: expected octave, decade, all, per-decade:N or T1,T2,... in seconds, got `{s}`"))
+    };
+    Ok(match s {
+        "octave" => Taus::Octave,
+        "decade" => Taus::Decade,
+        "all" => Taus::All,
+        _ => {
+            if let Some(n) = s.strip_prefix("per-decade:") {
+                Taus::PerDecade(n.parse().map_err(|_| bad())?)
+            } else {
+                let v: Result<Vec<f64>, _> = s.split(',').map(|t| t.trim().parse::<f64>()).collect();
+                Taus::Seconds(v.map_err(|_| bad())?)
+            }
+        }
+    })
+}
+
+fn parse_tau_max(s: &str) -> Result<TauMax, Failure> {
+    match s {
+        "usable" => Ok(TauMax::Usable),
+        "full" => Ok(TauMax::Full),
+        t => t
+            .parse::<f64>()
+            .map(TauMax::Seconds)
+            .map_err(|_| Failure::input(anyhow!("--tau-max: expected usable, full or a time in seconds, got `{t}`"))),
+    }
+}
+
+fn read_input(args: &Args) -> Result<Recording, Failure> {
+    let stdin = args.file == Path::new("-");
+    let name = if stdin { PathBuf::from("<stdin>") } else { args.file.clone() };
+    let reader: Box<dyn Read> = if stdin {
+        Box::new(std::io::stdin().lock())
+    } else {
+        Box::new(std::fs::File::open(&args.file).map_err(|e| Failure::input(anyhow!("{}: {e}", args.file.display())))?)
+    };
+    let scale = if args.units == "rads" { gyroarray::units::DEG_PER_RAD } else { 1.0 };
+    let mut rec = if args.input_format == "f64" {
+        let rate = args.rate.ok_or_else(|| Failure::input(anyhow!("--input-format f64 needs --rate")))?;
+        let mut r = read_raw_f64(reader, &name, args.channels, rate)?;
+        r.channels.iter_mut().flatten().for_each(|v| *v *= scale);
+        r
+    } else {
+        let columns = if args.columns == "all" {
+            Columns::All
+        } else {
+            Columns::Named(args.columns.split(',').map(|c| c.trim().to_string()).collect())
+        };
+        let opts = CsvOptions { columns, time_column: Some(args.time_column.clone()), rate_hz: args.rate, scale };
+        read_csv(BufReader::with_capacity(1 << 20, reader), &name, &opts)?
+    };
+    if !(rec.rate_hz.is_finite() && rec.rate_hz > 0.0) {
+        return Err(Failure::input(anyhow!("{}: the sample rate {} Hz is not usable", name.display(), rec.rate_hz)));
+    }
+    rec.source = name;
+    Ok(rec)
+}
+
+/// A term in the JSON schema's units.
+#[derive(Serialize)]
+struct JsonTerm {
+    value: f64,
+    ci_low: f64,
+    ci_high: f64,
+    upper_bound_only: bool,
+}
+
+fn jt(t: &Term, factor: f64) -> JsonTerm {
+    JsonTerm {
+        value: t.value * factor,
+        ci_low: t.ci_low * factor,
+        ci_high: t.ci_high * factor,
+        upper_bound_only: t.upper_bound_only,
+    }
+}
+
+#[derive(Serialize)]
+struct JsonNoise {
+    quantization_deg: JsonTerm,
+    arw_deg_sqrt_h: JsonTerm,
+    bias_instability_deg_h: JsonTerm,
+    rrw_deg_h_sqrt_h: JsonTerm,
+    rate_ramp_deg_h2: JsonTerm,
+}
+
+#[derive(Serialize)]
+struct JsonPoint {
+    tau_s: f64,
+    m: usize,
+    dev: f64,
+    ci_low: f64,
+    ci_high: f64,
+    edf: f64,
+    alpha: i32,
+    alpha_identified: bool,
+}
+
+#[derive(Serialize)]
+struct JsonReadOff {
+    arw_deg_sqrt_h: Option<f64>,
+    bias_instability_deg_h: Option<f64>,
+    rrw_deg_h_sqrt_h: Option<f64>,
+}
+
+#[derive(Serialize)]
+struct JsonKalibr {
+    gyroscope_noise_density: f64,
+    gyroscope_random_walk: f64,
+}
+
+#[derive(Serialize)]
+struct JsonChannel {
+    name: String,
+    samples: usize,
+    points: Vec<JsonPoint>,
+    noise: Option<JsonNoise>,
+    read_off: Option<JsonReadOff>,
+    kalibr: Option<JsonKalibr>,
+}
+
+#[derive(Serialize)]
+struct JsonOut {
+    schema: &'static str,
+    rate_hz: f64,
+    units: &'static str,
+    deviation: &'static str,
+    ci_level: f64,
+    channels: Vec<JsonChannel>,
+}
+
+/// Unit factors from the canonical deg-based values to the reported units.
+const Q_DEG: f64 = 1.0;
+const N_DEG_SQRT_H: f64 = 60.0;
+const B_DEG_H: f64 = 3600.0;
+const K_DEG_H_SQRT_H: f64 = 3600.0 * 60.0;
+const R_DEG_H2: f64 = 3600.0 * 3600.0;
+
+struct Analysis {
+    name: String,
+    curve: Curve,
+    fit: Option<NoiseFit>,
+    read: Option<ReadOff>,
+}
+
+fn json(rec: &Recording, an: &[Analysis], dev: Deviation, level: f64) -> JsonOut {
+    JsonOut {
+        schema: "gyroarray.allan/1",
+        rate_hz: rec.rate_hz,
+        units: "deg/s",
+        deviation: dev.name(),
+        ci_level: level,
+        channels: an
+            .iter()
+            .map(|a| JsonChannel {
+                name: a.name.clone(),
+                samples: a.curve.samples,
+                points: a
+                    .curve
+                    .points
+                    .iter()
+                    .map(|p| JsonPoint {
+                        tau_s: p.tau_s,
+                        m: p.m,
+                        dev: p.dev,
+                        ci_low: p.ci_low,
+                        ci_high: p.ci_high,
+                        edf: p.edf,
+                        alpha: p.alpha,
+                        alpha_identified: p.alpha_identified,
+                    })
+                    .collect(),
+                noise: a.fit.as_ref().map(|f| JsonNoise {
+                    quantization_deg: jt(&f.quantization, Q_DEG),
+                    arw_deg_sqrt_h: jt(&f.arw, N_DEG_SQRT_H),
+                    bias_instability_deg_h: jt(&f.bias_instability, B_DEG_H),
+                    rrw_deg_h_sqrt_h: jt(&f.rrw, K_DEG_H_SQRT_H),
+                    rate_ramp_deg_h2: jt(&f.rate_ramp, R_DEG_H2),
+                }),
+                read_off: a.read.map(|r| JsonReadOff {
+                    arw_deg_sqrt_h: r.arw.map(|v| v * N_DEG_SQRT_H),
+                    bias_instability_deg_h: r.bias_instability.map(|v| v * B_DEG_H),
+                    rrw_deg_h_sqrt_h: r.rrw.map(|v| v * K_DEG_H_SQRT_H),
+                }),
+                kalibr: a.fit.as_ref().map(|f| JsonKalibr {
+                    gyroscope_noise_density: AngleRandomWalk::from_deg_per_sqrt_s(f.arw.value).rad_per_s_per_sqrt_hz(),
+                    gyroscope_random_walk: RateRandomWalk::from_deg_per_s_per_sqrt_s(f.rrw.value)
+                        .rad_per_s2_per_sqrt_hz(),
+                }),
+            })
+            .collect(),
+    }
+}
+
+fn fmt_term(t: &Term, factor: f64) -> String {
+    if t.upper_bound_only {
+        format!("<= {:.4}", t.value * factor)
+    } else {
+        format!("{:.4}  [{:.4}, {:.4}]", t.value * factor, t.ci_low * factor, t.ci_high * factor)
+    }
+}
+
+fn table(rec: &Recording, an: &[Analysis], dev: Deviation, level: f64) -> String {
+    let mut s = String::new();
+    let pct = level * 100.0;
+    s.push_str(&format!(
+        "{}: {} samples at {} Hz, {}, {pct:.1}% confidence intervals\n",
+        rec.source.display(),
+        an.first().map_or(0, |a| a.curve.samples),
+        rec.rate_hz,
+        dev.name()
+    ));
+    for a in an {
+        s.push_str(&format!("\n{}\n", a.name));
+        s.push_str(&format!(
+            "{:>12} {:>9} {:>13} {:>13} {:>13} {:>10} {:>6}\n",
+            "tau_s",
+            "m",
+            format!("{}_dps", dev.name()),
+            "ci_low",
+            "ci_high",
+            "edf",
+            "alpha"
+        ));
+        for p in &a.curve.points {
+            s.push_str(&format!(
+                "{:>12.6} {:>9} {:>13.6e} {:>13.6e} {:>13.6e} {:>10.1} {:>5}{}\n",
+                p.tau_s,
+                p.m,
+                p.dev,
+                p.ci_low,
+                p.ci_high,
+                p.edf,
+                p.alpha,
+                if p.alpha_identified { " " } else { "*" }
+            ));
+        }
+        match &a.fit {
+            Some(f) => {
+                s.push_str(&format!("  noise terms (weighted fit of IEEE 952, {pct:.1}% intervals):\n"));
+                s.push_str(&format!("    quantization Q       {} deg\n", fmt_term(&f.quantization, Q_DEG)));
+                s.push_str(&format!(
+                    "    angle random walk N  {} deg/sqrt(h)   = {:.4e} rad/s/sqrt(Hz) (Kalibr gyroscope_noise_density)\n",
+                    fmt_term(&f.arw, N_DEG_SQRT_H),
+                    AngleRandomWalk::from_deg_per_sqrt_s(f.arw.value).rad_per_s_per_sqrt_hz()
+                ));
+                s.push_str(&format!("    bias instability B   {} deg/h\n", fmt_term(&f.bias_instability, B_DEG_H)));
+                s.push_str(&format!(
+                    "    rate random walk K   {} deg/h/sqrt(h) = {:.4e} rad/s^2/sqrt(Hz) (Kalibr gyroscope_random_walk)\n",
+                    fmt_term(&f.rrw, K_DEG_H_SQRT_H),
+                    RateRandomWalk::from_deg_per_s_per_sqrt_s(f.rrw.value).rad_per_s2_per_sqrt_hz()
+                ));
+                s.push_str(&format!("    rate ramp R          {} deg/h^2\n", fmt_term(&f.rate_ramp, R_DEG_H2)));
+            }
+            None => s.push_str(&format!("  noise terms: the IEEE 952 fit needs oadev or adev, not {}\n", dev.name())),
+        }
+        if let Some(r) = a.read {
+            let o = |v: Option<f64>, f: f64| v.map_or("-".to_string(), |v| format!("{:.4}", v * f));
+            s.push_str(&format!(
+                "  slope read-off: N {} deg/sqrt(h), B {} deg/h, K {} deg/h/sqrt(h)\n",
+                o(r.arw, N_DEG_SQRT_H),
+                o(r.bias_instability, B_DEG_H),
+                o(r.rrw, K_DEG_H_SQRT_H)
+            ));
+        }
+    }
+    if an.iter().any(|a| a.curve.points.iter().any(|p| !p.alpha_identified)) {
+        s.push_str("\n* noise type carried on from a shorter tau (fewer than 30 averages to identify it here)\n");
+    }
+    s
+}
+
+fn csv(an: &[Analysis], dev: Deviation) -> String {
+    let mut s = format!("channel,tau_s,m,{},ci_low,ci_high,edf,alpha,alpha_identified\n", dev.name());
+    for a in an {
+        for p in &a.curve.points {
+            s.push_str(&format!(
+                "{},{},{},{},{},{},{},{},{}\n",
+                a.name, p.tau_s, p.m, p.dev, p.ci_low, p.ci_high, p.edf, p.alpha, p.alpha_identified
+            ));
+        }
+    }
+    s
+}
+
+pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
+    let dev = Deviation::from_name(&args.deviation).unwrap_or(Deviation::Oadev);
+    let taus = parse_taus(&args.taus)?;
+    let tau_max = parse_tau_max(&args.tau_max)?;
+    let rec = read_input(&args)?;
+    let len = rec.channels[0].len();
+    let src = rec.source.display().to_string();
+    let plan = AllanPlan::new(len, rec.rate_hz, &taus, dev, tau_max)
+        .and_then(|p| p.with_ci_level(args.ci.unwrap_or(ONE_SIGMA)))
+        .map_err(|e| Failure::input(anyhow!("{src}: {e}")))?;
+    let refs: Vec<&[f64]> = rec.channels.iter().map(Vec::as_slice).collect();
+    let curves =
+        plan.compute_many(&refs).map_err(|(c, e)| Failure::input(anyhow!("{src}: column `{}`: {e}", rec.names[c])))?;
+    let an: Vec<Analysis> = rec
+        .names
+        .iter()
+        .zip(curves)
+        .map(|(name, curve)| {
+            let min_m =
+                args.fit_tau_min.map_or(gyroarray::allan::FIT_MIN_M, |t| (t * rec.rate_hz).ceil().max(1.0) as usize);
+            let fit = NoiseFit::weighted_from(&curve, min_m).ok();
+            let read = matches!(dev, Deviation::Oadev | Deviation::Adev).then(|| read_off(&curve));
+            Analysis { name: name.clone(), curve, fit, read }
+        })
+        .collect();
+    let text = match args.format.as_str() {
+        "json" => {
+            let mut t = serde_json::to_string(&json(&rec, &an, dev, plan.ci_level())).map_err(Failure::internal)?;
+            t.push('\n');
+            t
+        }
+        "csv" => csv(&an, dev),
+        _ => table(&rec, &an, dev, plan.ci_level()),
+    };
+    let mut out = Output::open(args.output.as_deref())?;
+    out.write_all(text.as_bytes()).map_err(|e| Failure::write(&out.name(), e))?;
+    out.finish()
+}

@@ -1,0 +1,162 @@
+//! `gyroarray allan` end to end.
+
+use std::io::Write;
+use std::process::{Command, Output, Stdio};
+
+fn gyroarray(args: &[&str], stdin: Option<&[u8]>) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gyroarray"))
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    let mut input = child.stdin.take().expect("stdin");
+    if let Some(data) = stdin {
+        input.write_all(data).expect("write stdin");
+    }
+    drop(input);
+    child.wait_with_output().expect("finishes")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn json_schema_from_stdin_and_files_agree() {
+    let sim = gyroarray(&["simulate", "--preset", "paper", "--duration", "120", "-q"], None);
+    assert!(sim.status.success());
+    let o = gyroarray(&["allan", "-", "--format", "json", "--columns", "gyro_1,gyro_2"], Some(&sim.stdout));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON");
+    assert_eq!(v["schema"], "gyroarray.allan/1");
+    assert_eq!(v["rate_hz"], 150.0);
+    assert_eq!(v["units"], "deg/s");
+    assert_eq!(v["deviation"], "oadev");
+    assert!((v["ci_level"].as_f64().unwrap() - 0.6827).abs() < 1e-4);
+    let chans = v["channels"].as_array().unwrap();
+    assert_eq!(chans.len(), 2);
+    assert_eq!(chans[0]["name"], "gyro_1");
+    assert_eq!(chans[0]["samples"], 18000);
+    for p in chans[0]["points"].as_array().unwrap() {
+        for k in ["tau_s", "m", "dev", "ci_low", "ci_high", "edf", "alpha"] {
+            assert!(p[k].is_number(), "{k} in {p}");
+        }
+        assert!(p["ci_low"].as_f64() <= p["dev"].as_f64() && p["dev"].as_f64() <= p["ci_high"].as_f64());
+    }
+    for t in ["quantization_deg", "arw_deg_sqrt_h", "bias_instability_deg_h", "rrw_deg_h_sqrt_h", "rate_ramp_deg_h2"] {
+        let term = &chans[0]["noise"][t];
+        for k in ["value", "ci_low", "ci_high"] {
+            assert!(term[k].as_f64().is_some_and(f64::is_finite), "{t}.{k}: {term}");
+        }
+        assert!(term["upper_bound_only"].is_boolean());
+    }
+    // The same numbers from a file, in CSV form.
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("p.csv");
+    std::fs::write(&f, &sim.stdout).unwrap();
+    let c = gyroarray(&["allan", f.to_str().unwrap(), "--format", "csv", "--columns", "gyro_1"], None);
+    assert!(c.status.success(), "{}", stderr(&c));
+    let text = String::from_utf8(c.stdout).unwrap();
+    let first = text.lines().nth(1).unwrap();
+    let dev: f64 = first.split(',').nth(3).unwrap().parse().unwrap();
+    assert_eq!(dev, chans[0]["points"][0]["dev"].as_f64().unwrap());
+    // The table names the terms in the units users want.
+    let t = gyroarray(&["allan", f.to_str().unwrap()], None);
+    let table = String::from_utf8(t.stdout).unwrap();
+    for needle in ["deg/sqrt(h)", "deg/h/sqrt(h)", "rad/s/sqrt(Hz)", "gyroscope_random_walk", "gyro_4"] {
+        assert!(table.contains(needle), "{needle} missing from\n{table}");
+    }
+    assert!(!table.contains("truth\n"), "the truth column is not a gyro");
+    assert!(!table.contains("NaN"));
+}
+
+#[test]
+fn raw_f64_and_units() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut bytes = Vec::new();
+    let mut csv = String::from("time_s,x\n");
+    for k in 0..4000u64 {
+        let v = (((k * 7919) % 1009) as f64 / 1009.0 - 0.5) * 0.01; // rad/s
+        bytes.extend_from_slice(&v.to_le_bytes());
+        csv.push_str(&format!("{},{}\n", k as f64 / 100.0, v));
+    }
+    let bin = dir.path().join("x.bin");
+    let txt = dir.path().join("x.csv");
+    std::fs::write(&bin, &bytes).unwrap();
+    std::fs::write(&txt, &csv).unwrap();
+    let a = gyroarray(
+        &[
+            "allan",
+            bin.to_str().unwrap(),
+            "--input-format",
+            "f64",
+            "--rate",
+            "100",
+            "--units",
+            "rads",
+            "--format",
+            "csv",
+        ],
+        None,
+    );
+    let b = gyroarray(&["allan", txt.to_str().unwrap(), "--units", "rads", "--format", "csv"], None);
+    assert!(a.status.success() && b.status.success(), "{} {}", stderr(&a), stderr(&b));
+    let devs = |o: &Output| -> Vec<f64> {
+        String::from_utf8_lossy(&o.stdout)
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(3).unwrap().parse().unwrap())
+            .collect()
+    };
+    let (da, db) = (devs(&a), devs(&b));
+    assert_eq!(da.len(), db.len());
+    for (x, y) in da.iter().zip(&db) {
+        // The CSV's rate comes from its time stamps: equal to 1e-12.
+        assert!((x / y - 1.0).abs() < 1e-9, "{x} vs {y}");
+    }
+    // rad/s became deg/s: the first point is about 57.3 x the raw one.
+    let raw =
+        gyroarray(&["allan", bin.to_str().unwrap(), "--input-format", "f64", "--rate", "100", "--format", "csv"], None);
+    assert!((devs(&a)[0] / devs(&raw)[0] - 57.29577951308232).abs() < 1e-9);
+}
+
+#[test]
+fn bad_input_exits_2_with_file_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.txt");
+    let cases: &[(&str, &[u8], &[&str])] = &[
+        ("empty.csv", b"", &["empty.csv:1:1", "empty file"]),
+        ("header.csv", b"time_s,g\n", &["header.csv", "no data rows"]),
+        ("one.csv", b"time_s,g\n0,1\n", &["one.csv", "one sample"]),
+        ("nan.csv", b"time_s,g\n0,1\n0.1,NaN\n0.2,1\n", &["nan.csv:3:5", "not a finite number"]),
+        ("text.csv", b"time_s,g\n0,1\n0.1,abc\n", &["text.csv:3:5", "expected a number, found `abc`"]),
+        ("ragged.csv", b"time_s,g\n0,1\n0.1\n", &["ragged.csv:3:1", "expected 2 fields"]),
+        ("back.csv", b"time_s,g\n0,1\n0.1,2\n0.05,3\n", &["back.csv:4:1", "does not increase"]),
+        ("short.csv", b"time_s,g\n0,1\n0.1,2\n", &["short.csv", "no oadev point"]),
+    ];
+    for (name, content, needles) in cases {
+        let f = dir.path().join(name);
+        std::fs::write(&f, content).unwrap();
+        let o = gyroarray(&["allan", f.to_str().unwrap(), "-o", out.to_str().unwrap()], None);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+        for n in *needles {
+            assert!(err.contains(n), "{name}: `{n}` not in {err}");
+        }
+        assert!(!err.contains("panicked"));
+        assert!(!out.exists(), "{name}: output written");
+    }
+    let bin = dir.path().join("odd.bin");
+    std::fs::write(&bin, [0u8; 20]).unwrap();
+    let o = gyroarray(&["allan", bin.to_str().unwrap(), "--input-format", "f64", "--rate", "10"], None);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("20 bytes is not a whole number"), "{}", stderr(&o));
+    let o = gyroarray(&["allan", "/nonexistent/x.csv"], None);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("/nonexistent/x.csv"));
+    let o = gyroarray(&["allan", bin.to_str().unwrap(), "--taus", "sometimes"], None);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--taus"));
+}

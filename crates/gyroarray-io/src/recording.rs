@@ -1,0 +1,289 @@
+//! Rate recordings in: CSV with a header, and raw little-endian f64.
+
+use crate::IoError;
+use std::io::{BufRead, Read};
+use std::path::{Path, PathBuf};
+
+/// Channels of rate data sampled together.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Recording {
+    /// Where it came from (for messages).
+    pub source: PathBuf,
+    /// Channel names.
+    pub names: Vec<String>,
+    /// One vector of samples per channel.
+    pub channels: Vec<Vec<f64>>,
+    /// Sample rate, Hz.
+    pub rate_hz: f64,
+}
+
+/// Which columns of a CSV to read.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Columns {
+    /// Every column except the time column and a column named `truth` (the true rate of a
+    /// simulation).
+    All,
+    /// Columns by header name or 1-based index.
+    Named(Vec<String>),
+}
+
+/// How to read a CSV recording.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CsvOptions {
+    /// Columns to read.
+    pub columns: Columns,
+    /// Name of the time column (seconds); None with a `rate_hz` means no time column.
+    pub time_column: Option<String>,
+    /// Sample rate, Hz, when there is no time column.
+    pub rate_hz: Option<f64>,
+    /// Multiply every value by this (e.g. rad/s to deg/s).
+    pub scale: f64,
+}
+
+impl Default for CsvOptions {
+    fn default() -> Self {
+        Self { columns: Columns::All, time_column: Some("time_s".into()), rate_hz: None, scale: 1.0 }
+    }
+}
+
+fn parse_err(path: &Path, line: u64, column: u64, why: String) -> IoError {
+    IoError::Parse { path: path.to_path_buf(), line, column, why }
+}
+
+/// Reads a CSV recording with a header line. With a time column the rate is the sample count
+/// over the time span, and time must increase; otherwise `rate_hz` is required.
+pub fn read_csv<R: BufRead>(mut input: R, path: &Path, opts: &CsvOptions) -> Result<Recording, IoError> {
+    let mut line = String::new();
+    let mut ln: u64 = 0;
+    let io = |e: std::io::Error| IoError::io(path, e);
+    // Header: the first non-empty line.
+    let header = loop {
+        line.clear();
+        if input.read_line(&mut line).map_err(io)? == 0 {
+            return Err(parse_err(path, ln.max(1), 1, "empty file: expected a header line and data".into()));
+        }
+        ln += 1;
+        if !line.trim().is_empty() {
+            break line.trim().to_string();
+        }
+    };
+    let names: Vec<String> = header.split(',').map(|s| s.trim().trim_start_matches('#').trim().to_string()).collect();
+    if names.iter().all(|n| n.parse::<f64>().is_ok()) {
+        return Err(parse_err(
+            path,
+            ln,
+            1,
+            format!("expected a header line naming the columns, found data `{header}`"),
+        ));
+    }
+    let time_idx = match (&opts.time_column, opts.rate_hz) {
+        (Some(t), None) => Some(names.iter().position(|n| n == t).ok_or_else(|| {
+            parse_err(
+                path,
+                ln,
+                1,
+                format!("no time column `{t}` in the header {names:?}; name it with --time-column or give --rate"),
+            )
+        })?),
+        (Some(t), Some(_)) => names.iter().position(|n| n == t),
+        (None, _) => None,
+    };
+    if time_idx.is_none() && opts.rate_hz.is_none() {
+        return Err(parse_err(path, ln, 1, "no time column: give --rate".into()));
+    }
+    let picked: Vec<usize> = match &opts.columns {
+        Columns::All => (0..names.len()).filter(|&i| Some(i) != time_idx && names[i] != "truth").collect(),
+        Columns::Named(list) => {
+            let mut v = Vec::new();
+            for c in list {
+                let idx = match names.iter().position(|n| n == c) {
+                    Some(i) => i,
+                    None => match c.parse::<usize>() {
+                        Ok(k) if k >= 1 && k <= names.len() => k - 1,
+                        _ => {
+                            return Err(parse_err(
+                                path,
+                                ln,
+                                1,
+                                format!("no column `{c}`: the header has {names:?} (or give a 1-based index)"),
+                            ));
+                        }
+                    },
+                };
+                v.push(idx);
+            }
+            v
+        }
+    };
+    if picked.is_empty() {
+        return Err(parse_err(path, ln, 1, "no data columns besides the time column".into()));
+    }
+    let mut channels: Vec<Vec<f64>> = vec![Vec::new(); picked.len()];
+    let mut times: Vec<f64> = Vec::new();
+    loop {
+        line.clear();
+        if input.read_line(&mut line).map_err(io)? == 0 {
+            break;
+        }
+        ln += 1;
+        let text = line.trim_end_matches(['\n', '\r']);
+        if text.trim().is_empty() {
+            continue;
+        }
+        let fields: Vec<&str> = text.split(',').collect();
+        if fields.len() != names.len() {
+            return Err(parse_err(
+                path,
+                ln,
+                1,
+                format!("expected {} fields as in the header, found {}", names.len(), fields.len()),
+            ));
+        }
+        let col_of = |i: usize| -> u64 { fields[..i].iter().map(|f| f.len() as u64 + 1).sum::<u64>() + 1 };
+        let num = |i: usize| -> Result<f64, IoError> {
+            let f = fields[i].trim();
+            match f.parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                Ok(v) => {
+                    Err(parse_err(path, ln, col_of(i), format!("column `{}`: {v} is not a finite number", names[i])))
+                }
+                Err(_) => Err(parse_err(
+                    path,
+                    ln,
+                    col_of(i),
+                    format!("column `{}`: expected a number, found `{f}`", names[i]),
+                )),
+            }
+        };
+        if let Some(ti) = time_idx {
+            let t = num(ti)?;
+            if let Some(&prev) = times.last() {
+                if t <= prev {
+                    return Err(parse_err(
+                        path,
+                        ln,
+                        col_of(ti),
+                        format!("time {t} s does not increase after {prev} s"),
+                    ));
+                }
+            }
+            times.push(t);
+        }
+        for (c, &i) in picked.iter().enumerate() {
+            channels[c].push(num(i)? * opts.scale);
+        }
+    }
+    let n = channels[0].len();
+    if n == 0 {
+        return Err(parse_err(path, ln, 1, "no data rows after the header".into()));
+    }
+    let rate_hz = match (opts.rate_hz, times.len()) {
+        (Some(r), _) => r,
+        (None, k) if k >= 2 => (k - 1) as f64 / (times[k - 1] - times[0]),
+        _ => return Err(parse_err(path, ln, 1, "one sample: a rate needs at least two time stamps".into())),
+    };
+    Ok(Recording {
+        source: path.to_path_buf(),
+        names: picked.iter().map(|&i| names[i].clone()).collect(),
+        channels,
+        rate_hz,
+    })
+}
+
+/// Reads raw little-endian f64 samples, `channels` interleaved.
+pub fn read_raw_f64<R: Read>(mut input: R, path: &Path, channels: usize, rate_hz: f64) -> Result<Recording, IoError> {
+    if channels == 0 {
+        return Err(parse_err(path, 1, 1, "--channels must be >= 1".into()));
+    }
+    let mut bytes = Vec::new();
+    input.read_to_end(&mut bytes).map_err(|e| IoError::io(path, e))?;
+    let frame = 8 * channels;
+    if bytes.is_empty() {
+        return Err(IoError::Data { path: path.to_path_buf(), why: "empty file".into() });
+    }
+    if bytes.len() % frame != 0 {
+        return Err(IoError::Data {
+            path: path.to_path_buf(),
+            why: format!(
+                "{} bytes is not a whole number of {channels}-channel f64 frames ({frame} bytes); the last frame starts at byte offset {}",
+                bytes.len(),
+                bytes.len() / frame * frame
+            ),
+        });
+    }
+    let mut out: Vec<Vec<f64>> = vec![Vec::with_capacity(bytes.len() / frame); channels];
+    for (k, chunk) in bytes.chunks_exact(8).enumerate() {
+        let v = f64::from_le_bytes(chunk.try_into().unwrap_or([0; 8]));
+        if !v.is_finite() {
+            return Err(IoError::Data {
+                path: path.to_path_buf(),
+                why: format!(
+                    "value {v} at byte offset {} (sample {}, channel {}) is not finite",
+                    k * 8,
+                    k / channels,
+                    k % channels + 1
+                ),
+            });
+        }
+        out[k % channels].push(v);
+    }
+    Ok(Recording {
+        source: path.to_path_buf(),
+        names: (1..=channels).map(|i| format!("ch{i}")).collect(),
+        channels: out,
+        rate_hz,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn csv(text: &str, opts: &CsvOptions) -> Result<Recording, String> {
+        read_csv(text.as_bytes(), Path::new("d.csv"), opts).map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn reads_columns_and_rate() {
+        let r = csv("time_s,a,b\n0,1,2\n0.5,3,4\n1.0,5,6\n", &CsvOptions::default()).unwrap();
+        assert_eq!(r.names, vec!["a", "b"]);
+        assert_eq!(r.channels, vec![vec![1.0, 3.0, 5.0], vec![2.0, 4.0, 6.0]]);
+        assert_eq!(r.rate_hz, 2.0);
+        let o = CsvOptions { columns: Columns::Named(vec!["b".into(), "2".into()]), ..Default::default() };
+        let r = csv("time_s,a,b\n0,1,2\n1,3,4\n", &o).unwrap();
+        assert_eq!(r.channels, vec![vec![2.0, 4.0], vec![1.0, 3.0]]);
+        let o = CsvOptions { time_column: None, rate_hz: Some(100.0), scale: 2.0, ..Default::default() };
+        let r = csv("x\n1\n2\n", &o).unwrap();
+        assert_eq!(r.channels, vec![vec![2.0, 4.0]]);
+    }
+
+    #[test]
+    fn errors_name_line_and_column() {
+        let d = CsvOptions::default();
+        assert_eq!(csv("", &d).unwrap_err(), "d.csv:1:1: empty file: expected a header line and data");
+        assert_eq!(csv("time_s,a\n", &d).unwrap_err(), "d.csv:1:1: no data rows after the header");
+        assert_eq!(csv("time_s,a\n0,1\n1,x\n", &d).unwrap_err(), "d.csv:3:3: column `a`: expected a number, found `x`");
+        assert_eq!(csv("time_s,a\n0,1\n1,NaN\n", &d).unwrap_err(), "d.csv:3:3: column `a`: NaN is not a finite number");
+        assert_eq!(
+            csv("time_s,a\n0,1\n1\n", &d).unwrap_err(),
+            "d.csv:3:1: expected 2 fields as in the header, found 1"
+        );
+        assert!(csv("time_s,a\n1,1\n0.5,2\n", &d).unwrap_err().starts_with("d.csv:3:1: time 0.5 s does not increase"));
+        assert!(csv("time_s,a\n0,1\n", &d).unwrap_err().contains("one sample"));
+        assert!(csv("t,a\n0,1\n", &d).unwrap_err().contains("no time column `time_s`"));
+        assert!(csv("1,2\n3,4\n", &d).unwrap_err().contains("expected a header line"));
+        let o = CsvOptions { columns: Columns::Named(vec!["z".into()]), ..Default::default() };
+        assert!(csv("time_s,a\n0,1\n", &o).unwrap_err().contains("no column `z`"));
+    }
+
+    #[test]
+    fn raw_f64() {
+        let bytes: Vec<u8> = [1.0f64, 2.0, 3.0, 4.0].iter().flat_map(|v| v.to_le_bytes()).collect();
+        let r = read_raw_f64(&bytes[..], Path::new("r.bin"), 2, 10.0).unwrap();
+        assert_eq!(r.channels, vec![vec![1.0, 3.0], vec![2.0, 4.0]]);
+        let e = read_raw_f64(&bytes[..20], Path::new("r.bin"), 1, 10.0).unwrap_err().to_string();
+        assert!(e.contains("20 bytes is not a whole number"), "{e}");
+        let nan: Vec<u8> = [1.0f64, f64::NAN].iter().flat_map(|v| v.to_le_bytes()).collect();
+        assert!(read_raw_f64(&nan[..], Path::new("r.bin"), 1, 10.0).unwrap_err().to_string().contains("byte offset 8"));
+    }
+}
