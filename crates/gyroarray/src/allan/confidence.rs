@@ -5,8 +5,9 @@
 //!    data averaged in blocks of m, linear drift removed, differenced until the lag-1
 //!    autocorrelation r1 gives delta = r1 / (1 + r1) < 0.25; then alpha = -round(2 delta) - 2d
 //!    (alpha: 2 white PM, 1 flicker PM, 0 white FM = angle random walk, -1 flicker FM = bias
-//!    instability, -2 random-walk FM = rate random walk). It needs 30 block averages; at longer
-//!    taus the last identified alpha is carried on (and the point says so).
+//!    instability, -2 random-walk FM = rate random walk). It needs 30 block averages (and uses at
+//!    most the first 131,072); at longer taus the last identified alpha is carried on (and the
+//!    point says so).
 //! 2. Equivalent degrees of freedom by Greenhall & Riley's algorithm ("Uncertainty of stability
 //!    variances based on finite differences", PTTI 2003), for the d-th difference variances
 //!    with filter factor F and stride S (ADEV d=2 F=m S=1; OADEV d=2 F=m S=m; MDEV d=2 F=1 S=m;
@@ -25,6 +26,11 @@ pub const ONE_SIGMA: f64 = 0.682_689_492_137_085_9;
 
 /// Block averages shorter than this cannot be typed by the lag-1 method.
 pub const MIN_ID_POINTS: usize = 30;
+
+/// At most this many block averages (the first ones) are used to type the noise: r1 is then
+/// known to +-0.003, far finer than the 0.25 steps between noise types, and the short taus
+/// of a long record cost no more than the long ones.
+pub const MAX_ID_POINTS: usize = 1 << 17;
 
 /// The outcome of a lag-1 noise identification.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -81,6 +87,7 @@ pub fn noise_id(u: &[f64], m: usize, dmax: u32) -> Option<NoiseId> {
     if blocks < MIN_ID_POINTS {
         return None;
     }
+    let blocks = blocks.min(MAX_ID_POINTS);
     let mut x: Vec<f64> = (0..blocks).map(|j| (u[(j + 1) * m] - u[j * m]) / m as f64).collect();
     detrend_linear(&mut x);
     let mut d = 0u32;

@@ -259,7 +259,9 @@ impl AllanPlan {
         let n = self.deviation.terms(self.len, m);
         let mf = m as f64;
         let var = match self.deviation {
-            Deviation::Oadev => sum_sq(n, |k| u[k + 2 * m] - 2.0 * u[k + m] + u[k]) / (2.0 * mf * mf * n as f64),
+            Deviation::Oadev => {
+                second_difference_sq(&u[2 * m..2 * m + n], &u[m..m + n], &u[..n]) / (2.0 * mf * mf * n as f64)
+            }
             Deviation::Adev => {
                 sum_sq(n, |j| {
                     let k = j * m;
@@ -293,6 +295,25 @@ impl AllanPlan {
             ci_high: f64::NAN,
         }
     }
+}
+
+/// Sum of (a_k - 2 b_k + c_k)^2 over equal-length slices, four accumulators (the same
+/// association as [`sum_sq`]), written on slices so that it vectorises.
+fn second_difference_sq(a: &[f64], b: &[f64], c: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let (ac, bc, cc) = (a.chunks_exact(4), b.chunks_exact(4), c.chunks_exact(4));
+    let (ar, br, cr) = (ac.remainder(), bc.remainder(), cc.remainder());
+    for ((x, y), z) in ac.zip(bc).zip(cc) {
+        for l in 0..4 {
+            let d = x[l] - 2.0 * y[l] + z[l];
+            acc[l] += d * d;
+        }
+    }
+    for ((x, y), z) in ar.iter().zip(br).zip(cr) {
+        let d = x - 2.0 * y + z;
+        acc[0] += d * d;
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3])
 }
 
 /// Sum of f(k)^2 for k < n, four accumulators (vectorisable, and more accurate than one).
