@@ -59,6 +59,10 @@ pub struct Args {
     /// Output file (`-` or absent: stdout).
     #[arg(long, short, value_name = "FILE")]
     output: Option<PathBuf>,
+    /// Also write a Kalibr imu.yaml with the gyroscope noise density and random walk (the
+    /// largest over the analysed columns, the usual conservative choice for one IMU).
+    #[arg(long, value_name = "FILE.yaml")]
+    kalibr: Option<PathBuf>,
     /// Input format: csv, or f64 (raw little-endian, channels interleaved).
     #[arg(long, default_value = "csv", value_parser = ["csv", "f64"])]
     input_format: String,
@@ -340,6 +344,40 @@ fn table(rec: &Recording, an: &[Analysis], dev: Deviation, level: f64) -> String
     s
 }
 
+/// Kalibr's imu.yaml (gyroscope part), from the fits of the analysed columns.
+fn kalibr_yaml(rec: &Recording, an: &[Analysis]) -> Result<String, Failure> {
+    let fits: Vec<(&str, &NoiseFit)> = an.iter().filter_map(|a| a.fit.as_ref().map(|f| (a.name.as_str(), f))).collect();
+    if fits.is_empty() {
+        return Err(Failure::input(anyhow!(
+            "--kalibr: no column has a noise fit (it needs --deviation oadev or adev)"
+        )));
+    }
+    let nd = |f: &NoiseFit| AngleRandomWalk::from_deg_per_sqrt_s(f.arw.value).rad_per_s_per_sqrt_hz();
+    let rw = |f: &NoiseFit| RateRandomWalk::from_deg_per_s_per_sqrt_s(f.rrw.value).rad_per_s2_per_sqrt_hz();
+    let mut s = format!(
+        "# Kalibr IMU noise model, gyroscope part, from `gyroarray allan {}`.\n\
+         # White noise density in rad/s/sqrt(Hz) and random walk in rad/s^2/sqrt(Hz): the largest over\n\
+         # the columns below (fitted Allan terms; an upper bound is marked). Kalibr also needs the\n\
+         # accelerometer_* entries of the same IMU; add them before use. Many users inflate these\n\
+         # values (x2..x10) to cover unmodelled effects.\n",
+        rec.source.display()
+    );
+    for (name, f) in &fits {
+        s.push_str(&format!(
+            "#   {name}: noise density {:.6e}{}, random walk {:.6e}{}\n",
+            nd(f),
+            if f.arw.upper_bound_only { " (upper bound)" } else { "" },
+            rw(f),
+            if f.rrw.upper_bound_only { " (upper bound)" } else { "" }
+        ));
+    }
+    let max = |g: &dyn Fn(&NoiseFit) -> f64| fits.iter().map(|(_, f)| g(f)).fold(0.0, f64::max);
+    s.push_str(&format!("update_rate: {}\n", rec.rate_hz));
+    s.push_str(&format!("gyroscope_noise_density: {}\n", max(&nd)));
+    s.push_str(&format!("gyroscope_random_walk: {}\n", max(&rw)));
+    Ok(s)
+}
+
 fn csv(an: &[Analysis], dev: Deviation) -> String {
     let mut s = format!("channel,tau_s,m,{},ci_low,ci_high,edf,alpha,alpha_identified\n", dev.name());
     for a in an {
@@ -387,7 +425,13 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
         "csv" => csv(&an, dev),
         _ => table(&rec, &an, dev, plan.ci_level()),
     };
+    let kalibr = args.kalibr.as_ref().map(|p| kalibr_yaml(&rec, &an).map(|y| (p, y))).transpose()?;
     let mut out = Output::open(args.output.as_deref())?;
     out.write_all(text.as_bytes()).map_err(|e| Failure::write(&out.name(), e))?;
+    if let Some((path, yaml)) = kalibr {
+        let mut k = Output::open(Some(path))?;
+        k.write_all(yaml.as_bytes()).map_err(|e| Failure::write(&k.name(), e))?;
+        k.finish()?;
+    }
     out.finish()
 }

@@ -70,6 +70,25 @@ fn json_schema_from_stdin_and_files_agree() {
     }
     assert!(!table.contains("truth\n"), "the truth column is not a gyro");
     assert!(!table.contains("NaN"));
+    // Kalibr's imu.yaml: the largest noise density over the columns, in rad/s/sqrt(Hz).
+    let y = dir.path().join("imu.yaml");
+    let k = gyroarray(&["allan", f.to_str().unwrap(), "--kalibr", y.to_str().unwrap(), "--format", "json"], None);
+    assert!(k.status.success(), "{}", stderr(&k));
+    let yaml = std::fs::read_to_string(&y).unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&k.stdout).unwrap();
+    let max_nd = v["channels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["kalibr"]["gyroscope_noise_density"].as_f64().unwrap())
+        .fold(0.0, f64::max);
+    let line = yaml.lines().find(|l| l.starts_with("gyroscope_noise_density:")).expect("key");
+    let got: f64 = line.split(':').nth(1).unwrap().trim().parse().unwrap();
+    assert_eq!(got, max_nd);
+    assert!(yaml.contains("update_rate: 150"));
+    assert!(yaml.lines().any(|l| l.starts_with("gyroscope_random_walk:")));
+    // ARW near the preset's 0.70 deg/sqrt(h) = 2.04e-4 rad/s/sqrt(Hz) (a 40 Hz filter pulls it low).
+    assert!(got > 1.0e-4 && got < 3.0e-4, "{got}");
 }
 
 #[test]
