@@ -76,7 +76,7 @@ pub enum FitError {
 
 const TERMS: usize = 5;
 
-fn basis(tau: f64) -> [f64; TERMS] {
+pub(crate) fn basis(tau: f64) -> [f64; TERMS] {
     [3.0 / (tau * tau), 1.0 / tau, FLICKER_FLOOR_VAR, tau / 3.0, tau * tau / 2.0]
 }
 

@@ -25,10 +25,12 @@
 //! ```
 
 mod confidence;
+mod covariance;
 mod fit;
 mod taus;
 
 pub use confidence::{MIN_ID_POINTS, NoiseId, ONE_SIGMA, chi2_interval, edf_greenhall, noise_id};
+pub use covariance::{AllanCovariance, NoiseCovariance};
 pub use fit::{FIT_MIN_M, FitError, NoiseFit, ReadOff, Term, read_off};
 pub use taus::{TauMax, Taus};
 
