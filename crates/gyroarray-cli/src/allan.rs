@@ -59,6 +59,10 @@ pub struct Args {
     /// Output file (`-` or absent: stdout).
     #[arg(long, short, value_name = "FILE")]
     output: Option<PathBuf>,
+    /// Also write a log-log SVG plot: deviations with their intervals, the fitted model and
+    /// the -1/2, 0, +1/2 slope lines.
+    #[arg(long, value_name = "FILE.svg")]
+    plot: Option<PathBuf>,
     /// Also write a Kalibr imu.yaml with the gyroscope noise density and random walk (the
     /// largest over the analysed columns, the usual conservative choice for one IMU).
     #[arg(long, value_name = "FILE.yaml")]
@@ -426,8 +430,26 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
         _ => table(&rec, &an, dev, plan.ci_level()),
     };
     let kalibr = args.kalibr.as_ref().map(|p| kalibr_yaml(&rec, &an).map(|y| (p, y))).transpose()?;
+    let plot = match &args.plot {
+        Some(p) => {
+            let series: Vec<crate::plot::Series<'_>> = an
+                .iter()
+                .map(|a| crate::plot::Series { name: &a.name, curve: &a.curve, fit: a.fit.as_ref() })
+                .collect();
+            let title = format!("{} of {}", dev.name(), rec.source.display());
+            let svg = crate::plot::allan_svg(&series, &title, &format!("{}, deg/s", dev.name()))
+                .map_err(|e| Failure::input(anyhow!("--plot: {e}")))?;
+            Some((p, svg))
+        }
+        None => None,
+    };
     let mut out = Output::open(args.output.as_deref())?;
     out.write_all(text.as_bytes()).map_err(|e| Failure::write(&out.name(), e))?;
+    if let Some((path, svg)) = plot {
+        let mut k = Output::open(Some(path))?;
+        k.write_all(svg.as_bytes()).map_err(|e| Failure::write(&k.name(), e))?;
+        k.finish()?;
+    }
     if let Some((path, yaml)) = kalibr {
         let mut k = Output::open(Some(path))?;
         k.write_all(yaml.as_bytes()).map_err(|e| Failure::write(&k.name(), e))?;

@@ -6,6 +6,7 @@
 
 mod allan;
 mod output;
+mod plot;
 mod simulate;
 
 use clap::{Parser, Subcommand};

@@ -87,6 +87,18 @@ fn json_schema_from_stdin_and_files_agree() {
     assert_eq!(got, max_nd);
     assert!(yaml.contains("update_rate: 150"));
     assert!(yaml.lines().any(|l| l.starts_with("gyroscope_random_walk:")));
+    // The plot: an SVG with the channels, the models and the slope lines labelled.
+    let svg_path = dir.path().join("a.svg");
+    let p = gyroarray(
+        &["allan", f.to_str().unwrap(), "--columns", "gyro_1,gyro_2", "--plot", svg_path.to_str().unwrap()],
+        None,
+    );
+    assert!(p.status.success(), "{}", stderr(&p));
+    let svg = std::fs::read_to_string(&svg_path).unwrap();
+    assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+    for label in ["gyro_1", "gyro_2 model", "slope -1/2: N", "slope 0: 0.664 B", "averaging time tau, s"] {
+        assert!(svg.contains(label), "{label} not in the SVG");
+    }
     // ARW near the preset's 0.70 deg/sqrt(h) = 2.04e-4 rad/s/sqrt(Hz) (a 40 Hz filter pulls it low).
     assert!(got > 1.0e-4 && got < 3.0e-4, "{got}");
 }
