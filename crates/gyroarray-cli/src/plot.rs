@@ -88,12 +88,11 @@ pub fn allan_svg(series: &[Series<'_>], title: &str, ylabel: &str) -> Result<Str
             let n = p.arw.deg_per_sqrt_s_value();
             let b = p.bias_instability.deg_per_s_value() * gyroarray::noise::FLICKER_FLOOR;
             let k = p.rrw.deg_per_s_per_sqrt_s_value();
-            let refs: [(&str, f64, Box<dyn Fn(f64) -> f64>); 3] = [
-                ("slope -1/2: N", n, Box::new(move |t: f64| n / t.sqrt())),
-                ("slope 0: 0.664 B", b, Box::new(move |_| b)),
-                ("slope +1/2: K", k, Box::new(move |t: f64| k * (t / 3.0).sqrt())),
-            ];
-            for (label, v, line) in refs {
+            // (label, value at tau_ref, slope, tau_ref): N at 1 s, 0.664 B flat, K at 3 s.
+            let refs =
+                [("slope -1/2: N", n, -0.5, 1.0), ("slope 0: 0.664 B", b, 0.0, 1.0), ("slope +1/2: K", k, 0.5, 3.0)];
+            for (label, v, slope, tref) in refs {
+                let line = move |t: f64| v * (t / tref).powf(slope);
                 if v > 0.0 {
                     chart
                         .draw_series(LineSeries::new(
