@@ -190,49 +190,61 @@ pub fn read_csv<R: BufRead>(mut input: R, path: &Path, opts: &CsvOptions) -> Res
     })
 }
 
-/// Reads raw little-endian f64 samples, `channels` interleaved.
+/// Reads raw little-endian f64 samples, `channels` interleaved, in 1 MiB chunks (no copy of
+/// the whole file).
 pub fn read_raw_f64<R: Read>(mut input: R, path: &Path, channels: usize, rate_hz: f64) -> Result<Recording, IoError> {
     if channels == 0 {
         return Err(parse_err(path, 1, 1, "--channels must be >= 1".into()));
     }
-    let mut bytes = Vec::new();
-    input.read_to_end(&mut bytes).map_err(|e| IoError::io(path, e))?;
     let frame = 8 * channels;
-    if bytes.is_empty() {
+    let mut out: Vec<Vec<f64>> = vec![Vec::new(); channels];
+    let mut buf = vec![0u8; 1 << 20];
+    let mut have = 0usize; // bytes in buf not yet converted
+    let mut offset = 0u64; // file offset of buf[0]
+    let mut value_index = 0usize;
+    loop {
+        let got = input.read(&mut buf[have..]).map_err(|e| IoError::io(path, e))?;
+        have += got;
+        let whole = have / 8 * 8;
+        for chunk in buf[..whole].chunks_exact(8) {
+            let mut b = [0u8; 8];
+            b.copy_from_slice(chunk);
+            let v = f64::from_le_bytes(b);
+            if !v.is_finite() {
+                return Err(IoError::Data {
+                    path: path.to_path_buf(),
+                    why: format!(
+                        "value {v} at byte offset {} (sample {}, channel {}) is not finite",
+                        value_index * 8,
+                        value_index / channels,
+                        value_index % channels + 1
+                    ),
+                });
+            }
+            out[value_index % channels].push(v);
+            value_index += 1;
+        }
+        buf.copy_within(whole..have, 0);
+        offset += whole as u64;
+        have -= whole;
+        if got == 0 {
+            break;
+        }
+    }
+    let total = offset + have as u64;
+    if total == 0 {
         return Err(IoError::Data { path: path.to_path_buf(), why: "empty file".into() });
     }
-    if bytes.len() % frame != 0 {
+    if total % frame as u64 != 0 {
         return Err(IoError::Data {
             path: path.to_path_buf(),
             why: format!(
-                "{} bytes is not a whole number of {channels}-channel f64 frames ({frame} bytes); the last frame starts at byte offset {}",
-                bytes.len(),
-                bytes.len() / frame * frame
+                "{total} bytes is not a whole number of {channels}-channel f64 frames ({frame} bytes); the last frame starts at byte offset {}",
+                total / frame as u64 * frame as u64
             ),
         });
     }
-    let mut out: Vec<Vec<f64>> = vec![Vec::with_capacity(bytes.len() / frame); channels];
-    for (k, chunk) in bytes.chunks_exact(8).enumerate() {
-        let v = f64::from_le_bytes(chunk.try_into().unwrap_or([0; 8]));
-        if !v.is_finite() {
-            return Err(IoError::Data {
-                path: path.to_path_buf(),
-                why: format!(
-                    "value {v} at byte offset {} (sample {}, channel {}) is not finite",
-                    k * 8,
-                    k / channels,
-                    k % channels + 1
-                ),
-            });
-        }
-        out[k % channels].push(v);
-    }
-    Ok(Recording {
-        source: path.to_path_buf(),
-        names: (1..=channels).map(|i| format!("ch{i}")).collect(),
-        channels: out,
-        rate_hz,
-    })
+    Ok(Recording { source: path.to_path_buf(), names: (1..=channels).map(|i| format!("ch{i}")).collect(), channels: out, rate_hz })
 }
 
 #[cfg(test)]
