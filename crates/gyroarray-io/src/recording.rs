@@ -244,7 +244,12 @@ pub fn read_raw_f64<R: Read>(mut input: R, path: &Path, channels: usize, rate_hz
             ),
         });
     }
-    Ok(Recording { source: path.to_path_buf(), names: (1..=channels).map(|i| format!("ch{i}")).collect(), channels: out, rate_hz })
+    Ok(Recording {
+        source: path.to_path_buf(),
+        names: (1..=channels).map(|i| format!("ch{i}")).collect(),
+        channels: out,
+        rate_hz,
+    })
 }
 
 #[cfg(test)]

@@ -201,7 +201,8 @@ impl AllanPlan {
     /// The deviation curve of `rates` (deg/s).
     pub fn compute(&self, rates: &[f64]) -> Result<Curve, AllanError> {
         let u = self.integrate(rates)?;
-        let points = self.ms.par_iter().map(|&m| self.point(&u, m)).collect();
+        let sums = self.blocked_sums(&u);
+        let points = self.ms.par_iter().enumerate().map(|(i, &m)| self.point(&u, m, sums[i])).collect();
         Ok(self.curve(points))
     }
 
@@ -234,7 +235,14 @@ impl AllanPlan {
             .map(|(c, y)| self.integrate(y).map_err(|e| (c, e)))
             .collect::<Result<_, _>>()?;
         let jobs: Vec<(usize, usize)> = (0..us.len()).flat_map(|c| self.ms.iter().map(move |&m| (c, m))).collect();
-        let pts: Vec<Point> = jobs.par_iter().map(|&(c, m)| self.point(&us[c], m)).collect();
+        let sums: Vec<Vec<Option<f64>>> = us.iter().map(|u| self.blocked_sums(u)).collect();
+        let pts: Vec<Point> = jobs
+            .par_iter()
+            .map(|&(c, m)| {
+                let i = self.ms.iter().position(|&x| x == m).unwrap_or(0);
+                self.point(&us[c], m, sums[c][i])
+            })
+            .collect();
         Ok(pts.chunks(self.ms.len()).map(|p| self.curve(p.to_vec())).collect())
     }
 
@@ -257,12 +265,52 @@ impl AllanPlan {
         Ok(u)
     }
 
-    fn point(&self, u: &[f64], m: usize) -> Point {
+    /// The OADEV sums of squares of the short averaging factors (m <= BLOCKED_MAX_M), all in one
+    /// pass over cache-sized blocks of u (memory is read once for all of them instead of once
+    /// per tau), blocks in parallel and added in block order (deterministic). None for the
+    /// others, which get a pass of their own.
+    fn blocked_sums(&self, u: &[f64]) -> Vec<Option<f64>> {
+        if self.deviation != Deviation::Oadev {
+            return vec![None; self.ms.len()];
+        }
+        let small: Vec<(usize, usize)> =
+            self.ms.iter().enumerate().filter(|&(_, &m)| m <= BLOCKED_MAX_M).map(|(i, &m)| (i, m)).collect();
+        let mut out = vec![None; self.ms.len()];
+        if small.len() < 2 {
+            return out;
+        }
+        let n_max = small.iter().map(|&(_, m)| self.deviation.terms(self.len, m)).max().unwrap_or(0);
+        let blocks = n_max.div_ceil(BLOCK_LEN);
+        let partial: Vec<Vec<f64>> = (0..blocks)
+            .into_par_iter()
+            .map(|b| {
+                let k0 = b * BLOCK_LEN;
+                small
+                    .iter()
+                    .map(|&(_, m)| {
+                        let n = self.deviation.terms(self.len, m);
+                        let k1 = (k0 + BLOCK_LEN).min(n);
+                        if k0 >= k1 {
+                            return 0.0;
+                        }
+                        second_difference_sq(&u[k0 + 2 * m..k1 + 2 * m], &u[k0 + m..k1 + m], &u[k0..k1])
+                    })
+                    .collect()
+            })
+            .collect();
+        for (j, &(i, _)) in small.iter().enumerate() {
+            out[i] = Some(partial.iter().map(|p| p[j]).sum());
+        }
+        out
+    }
+
+    fn point(&self, u: &[f64], m: usize, oadev_sum: Option<f64>) -> Point {
         let n = self.deviation.terms(self.len, m);
         let mf = m as f64;
         let var = match self.deviation {
             Deviation::Oadev => {
-                second_difference_sq(&u[2 * m..2 * m + n], &u[m..m + n], &u[..n]) / (2.0 * mf * mf * n as f64)
+                oadev_sum.unwrap_or_else(|| second_difference_sq(&u[2 * m..2 * m + n], &u[m..m + n], &u[..n]))
+                    / (2.0 * mf * mf * n as f64)
             }
             Deviation::Adev => {
                 sum_sq(n, |j| {
@@ -298,6 +346,12 @@ impl AllanPlan {
         }
     }
 }
+
+/// Samples per block of the blocked OADEV pass (256 KiB of u).
+const BLOCK_LEN: usize = 1 << 15;
+/// Largest averaging factor computed in the blocked pass: the block and its two shifted
+/// copies stay in the core's cache.
+const BLOCKED_MAX_M: usize = 1 << 15;
 
 /// Sum of (a_k - 2 b_k + c_k)^2 over equal-length slices, four accumulators (the same
 /// association as [`sum_sq`]), written on slices so that it vectorises.
