@@ -73,6 +73,120 @@ pub struct Args {
     /// Channels in a raw f64 file.
     #[arg(long, default_value_t = 1, value_name = "N")]
     channels: usize,
+    /// Stream the input instead of loading it: memory stays bounded (about 16 MiB per
+    /// channel by default) for inputs of any length. OADEV at octave taus up to 2^18 samples,
+    /// or to --tau-max seconds (with --rate).
+    #[arg(long)]
+    stream: bool,
+}
+
+/// The default largest averaging factor of --stream.
+const STREAM_M_MAX: usize = 1 << 18;
+
+/// --stream: feeds one accumulator per channel, keeps nothing else.
+fn stream_input(args: &Args) -> Result<(Recording, Vec<Curve>), Failure> {
+    use gyroarray::allan::StreamingOadev;
+    if args.deviation != "oadev" || args.taus != "octave" {
+        return Err(Failure::input(anyhow!("--stream computes oadev at octave taus; drop --deviation/--taus")));
+    }
+    let m_max = match (parse_tau_max(&args.tau_max)?, args.rate) {
+        (TauMax::Seconds(t), Some(r)) => ((t * r).floor() as usize).max(1),
+        (TauMax::Seconds(_), None) => {
+            return Err(Failure::input(anyhow!("--stream with --tau-max in seconds needs --rate")));
+        }
+        _ => STREAM_M_MAX,
+    };
+    let stdin = args.file == Path::new("-");
+    let name = if stdin { PathBuf::from("<stdin>") } else { args.file.clone() };
+    let reader: Box<dyn Read> = if stdin {
+        Box::new(std::io::stdin().lock())
+    } else {
+        Box::new(std::fs::File::open(&args.file).map_err(|e| Failure::input(anyhow!("{}: {e}", args.file.display())))?)
+    };
+    let scale = if args.units == "rads" { gyroarray::units::DEG_PER_RAD } else { 1.0 };
+    let new_acc = || StreamingOadev::new(m_max).and_then(|a| a.with_ci_level(args.ci.unwrap_or(ONE_SIGMA)));
+    let mut acc: Vec<StreamingOadev> = Vec::new();
+    let (names, rate) = if args.input_format == "f64" {
+        let rate = args.rate.ok_or_else(|| Failure::input(anyhow!("--input-format f64 needs --rate")))?;
+        for _ in 0..args.channels {
+            acc.push(new_acc().map_err(Failure::input)?);
+        }
+        let mut reader = reader;
+        let mut buf = vec![0u8; 1 << 20];
+        let (mut have, mut total, mut idx) = (0usize, 0u64, 0usize);
+        loop {
+            let got = reader.read(&mut buf[have..]).map_err(|e| Failure::input(anyhow!("{}: {e}", name.display())))?;
+            have += got;
+            let whole = have / 8 * 8;
+            for chunk in buf[..whole].chunks_exact(8) {
+                let mut b = [0u8; 8];
+                b.copy_from_slice(chunk);
+                let v = f64::from_le_bytes(b);
+                if !v.is_finite() {
+                    return Err(Failure::input(anyhow!(
+                        "{}: value {v} at byte offset {} is not finite",
+                        name.display(),
+                        idx * 8
+                    )));
+                }
+                acc[idx % args.channels].push(v * scale);
+                idx += 1;
+            }
+            buf.copy_within(whole..have, 0);
+            have -= whole;
+            total += whole as u64;
+            if got == 0 {
+                break;
+            }
+        }
+        let total = total + have as u64;
+        if total == 0 || total % (8 * args.channels as u64) != 0 {
+            return Err(Failure::input(anyhow!(
+                "{}: {total} bytes is not a whole, non-zero number of {}-channel f64 frames",
+                name.display(),
+                args.channels
+            )));
+        }
+        ((1..=args.channels).map(|i| format!("ch{i}")).collect(), rate)
+    } else {
+        let columns = if args.columns == "all" {
+            Columns::All
+        } else {
+            Columns::Named(args.columns.split(',').map(|c| c.trim().to_string()).collect())
+        };
+        let opts = CsvOptions { columns, time_column: Some(args.time_column.clone()), rate_hz: args.rate, scale };
+        let mut err = None;
+        let info = gyroarray_io::for_each_csv_row(
+            BufReader::with_capacity(1 << 20, reader),
+            &name,
+            &opts,
+            |_| (),
+            |row| {
+                if acc.is_empty() {
+                    for _ in row {
+                        match new_acc() {
+                            Ok(a) => acc.push(a),
+                            Err(e) => err = Some(e),
+                        }
+                    }
+                }
+                for (a, v) in acc.iter_mut().zip(row) {
+                    a.push(*v);
+                }
+            },
+        )?;
+        if let Some(e) = err {
+            return Err(Failure::input(e));
+        }
+        (info.names, info.rate_hz)
+    };
+    let curves: Vec<Curve> = acc
+        .iter()
+        .map(|a| a.curve(rate))
+        .collect::<Result<_, _>>()
+        .map_err(|e| Failure::input(anyhow!("{}: {e}", name.display())))?;
+    let rec = Recording { source: name, channels: vec![Vec::new(); names.len()], names, rate_hz: rate };
+    Ok((rec, curves))
 }
 
 fn parse_taus(s: &str) -> Result<Taus, Failure> {
@@ -399,15 +513,23 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
     let dev = Deviation::from_name(&args.deviation).unwrap_or(Deviation::Oadev);
     let taus = parse_taus(&args.taus)?;
     let tau_max = parse_tau_max(&args.tau_max)?;
-    let rec = read_input(&args)?;
-    let len = rec.channels[0].len();
-    let src = rec.source.display().to_string();
-    let plan = AllanPlan::new(len, rec.rate_hz, &taus, dev, tau_max)
-        .and_then(|p| p.with_ci_level(args.ci.unwrap_or(ONE_SIGMA)))
-        .map_err(|e| Failure::input(anyhow!("{src}: {e}")))?;
-    let refs: Vec<&[f64]> = rec.channels.iter().map(Vec::as_slice).collect();
-    let curves =
-        plan.compute_many(&refs).map_err(|(c, e)| Failure::input(anyhow!("{src}: column `{}`: {e}", rec.names[c])))?;
+    let (rec, curves, ci_level) = if args.stream {
+        let (rec, curves) = stream_input(&args)?;
+        let level = curves.first().map_or(ONE_SIGMA, |c| c.ci_level);
+        (rec, curves, level)
+    } else {
+        let rec = read_input(&args)?;
+        let len = rec.channels[0].len();
+        let src = rec.source.display().to_string();
+        let plan = AllanPlan::new(len, rec.rate_hz, &taus, dev, tau_max)
+            .and_then(|p| p.with_ci_level(args.ci.unwrap_or(ONE_SIGMA)))
+            .map_err(|e| Failure::input(anyhow!("{src}: {e}")))?;
+        let refs: Vec<&[f64]> = rec.channels.iter().map(Vec::as_slice).collect();
+        let curves = plan
+            .compute_many(&refs)
+            .map_err(|(c, e)| Failure::input(anyhow!("{src}: column `{}`: {e}", rec.names[c])))?;
+        (rec, curves, plan.ci_level())
+    };
     let an: Vec<Analysis> = rec
         .names
         .iter()
@@ -422,12 +544,12 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
         .collect();
     let text = match args.format.as_str() {
         "json" => {
-            let mut t = serde_json::to_string(&json(&rec, &an, dev, plan.ci_level())).map_err(Failure::internal)?;
+            let mut t = serde_json::to_string(&json(&rec, &an, dev, ci_level)).map_err(Failure::internal)?;
             t.push('\n');
             t
         }
         "csv" => csv(&an, dev),
-        _ => table(&rec, &an, dev, plan.ci_level()),
+        _ => table(&rec, &an, dev, ci_level),
     };
     let kalibr = args.kalibr.as_ref().map(|p| kalibr_yaml(&rec, &an).map(|y| (p, y))).transpose()?;
     let plot = match &args.plot {

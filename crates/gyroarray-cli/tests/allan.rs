@@ -87,6 +87,15 @@ fn json_schema_from_stdin_and_files_agree() {
     assert_eq!(got, max_nd);
     assert!(yaml.contains("update_rate: 150"));
     assert!(yaml.lines().any(|l| l.starts_with("gyroscope_random_walk:")));
+    // --stream gives the same curve without loading the file.
+    let st = gyroarray(&["allan", "-", "--stream", "--format", "csv", "--columns", "gyro_1"], Some(&sim.stdout));
+    assert!(st.status.success(), "{}", stderr(&st));
+    let st_text = String::from_utf8(st.stdout).unwrap();
+    for (a, b) in st_text.lines().zip(text.lines()).skip(1) {
+        let (x, y): (f64, f64) =
+            (a.split(',').nth(3).unwrap().parse().unwrap(), b.split(',').nth(3).unwrap().parse().unwrap());
+        assert!((x / y - 1.0).abs() < 1e-9, "{a} vs {b}");
+    }
     // The plot: an SVG with the channels, the models and the slope lines labelled.
     let svg_path = dir.path().join("a.svg");
     let p = gyroarray(

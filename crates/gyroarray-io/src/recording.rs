@@ -50,9 +50,48 @@ fn parse_err(path: &Path, line: u64, column: u64, why: String) -> IoError {
     IoError::Parse { path: path.to_path_buf(), line, column, why }
 }
 
+/// What a streamed CSV turned out to hold.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CsvInfo {
+    /// Names of the columns read.
+    pub names: Vec<String>,
+    /// Sample rate, Hz.
+    pub rate_hz: f64,
+    /// Data rows.
+    pub rows: usize,
+}
+
 /// Reads a CSV recording with a header line. With a time column the rate is the sample count
 /// over the time span, and time must increase; otherwise `rate_hz` is required.
-pub fn read_csv<R: BufRead>(mut input: R, path: &Path, opts: &CsvOptions) -> Result<Recording, IoError> {
+pub fn read_csv<R: BufRead>(input: R, path: &Path, opts: &CsvOptions) -> Result<Recording, IoError> {
+    let mut channels: Vec<Vec<f64>> = Vec::new();
+    let info = for_each_csv_row(
+        input,
+        path,
+        opts,
+        |_| (),
+        |row| {
+            if channels.is_empty() {
+                channels = vec![Vec::new(); row.len()];
+            }
+            for (c, v) in channels.iter_mut().zip(row) {
+                c.push(*v);
+            }
+        },
+    )?;
+    Ok(Recording { source: path.to_path_buf(), names: info.names, channels, rate_hz: info.rate_hz })
+}
+
+/// Streams a CSV recording row by row without keeping it: `on_header` gets the names of the
+/// columns read, `on_row` each row's values of those columns (scaled). Same checks and
+/// errors as [`read_csv`]; memory does not grow with the file.
+pub fn for_each_csv_row<R: BufRead>(
+    mut input: R,
+    path: &Path,
+    opts: &CsvOptions,
+    mut on_header: impl FnMut(&[String]),
+    mut on_row: impl FnMut(&[f64]),
+) -> Result<CsvInfo, IoError> {
     let mut line = String::new();
     let mut ln: u64 = 0;
     let io = |e: std::io::Error| IoError::io(path, e);
@@ -118,8 +157,10 @@ pub fn read_csv<R: BufRead>(mut input: R, path: &Path, opts: &CsvOptions) -> Res
     if picked.is_empty() {
         return Err(parse_err(path, ln, 1, "no data columns besides the time column".into()));
     }
-    let mut channels: Vec<Vec<f64>> = vec![Vec::new(); picked.len()];
-    let mut times: Vec<f64> = Vec::new();
+    let picked_names: Vec<String> = picked.iter().map(|&i| names[i].clone()).collect();
+    on_header(&picked_names);
+    let mut row: Vec<f64> = vec![0.0; picked.len()];
+    let (mut rows, mut t_first, mut t_last) = (0usize, f64::NAN, f64::NAN);
     loop {
         line.clear();
         if input.read_line(&mut line).map_err(io)? == 0 {
@@ -157,37 +198,29 @@ pub fn read_csv<R: BufRead>(mut input: R, path: &Path, opts: &CsvOptions) -> Res
         };
         if let Some(ti) = time_idx {
             let t = num(ti)?;
-            if let Some(&prev) = times.last() {
-                if t <= prev {
-                    return Err(parse_err(
-                        path,
-                        ln,
-                        col_of(ti),
-                        format!("time {t} s does not increase after {prev} s"),
-                    ));
-                }
+            if rows > 0 && t <= t_last {
+                return Err(parse_err(path, ln, col_of(ti), format!("time {t} s does not increase after {t_last} s")));
             }
-            times.push(t);
+            if rows == 0 {
+                t_first = t;
+            }
+            t_last = t;
         }
         for (c, &i) in picked.iter().enumerate() {
-            channels[c].push(num(i)? * opts.scale);
+            row[c] = num(i)? * opts.scale;
         }
+        on_row(&row);
+        rows += 1;
     }
-    let n = channels[0].len();
-    if n == 0 {
+    if rows == 0 {
         return Err(parse_err(path, ln, 1, "no data rows after the header".into()));
     }
-    let rate_hz = match (opts.rate_hz, times.len()) {
-        (Some(r), _) => r,
-        (None, k) if k >= 2 => (k - 1) as f64 / (times[k - 1] - times[0]),
-        _ => return Err(parse_err(path, ln, 1, "one sample: a rate needs at least two time stamps".into())),
+    let rate_hz = match opts.rate_hz {
+        Some(r) => r,
+        None if time_idx.is_some() && rows >= 2 => (rows - 1) as f64 / (t_last - t_first),
+        None => return Err(parse_err(path, ln, 1, "one sample: a rate needs at least two time stamps".into())),
     };
-    Ok(Recording {
-        source: path.to_path_buf(),
-        names: picked.iter().map(|&i| names[i].clone()).collect(),
-        channels,
-        rate_hz,
-    })
+    Ok(CsvInfo { names: picked_names, rate_hz, rows })
 }
 
 /// Reads raw little-endian f64 samples, `channels` interleaved, in 1 MiB chunks (no copy of

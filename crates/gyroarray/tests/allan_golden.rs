@@ -238,3 +238,35 @@ fn nist_sp1065_test_sets() {
         }
     }
 }
+
+/// The streaming accumulator gives the batch path's numbers, on data far from zero mean.
+#[test]
+fn streaming_equals_batch() {
+    use gyroarray::allan::StreamingOadev;
+    for seed in 0..3u64 {
+        let mut s = Stream::new(seed, 11, 0);
+        let len = 150_000 + seed as usize * 12_345;
+        let mut walk = 0.0;
+        let y: Vec<f64> = (0..len)
+            .map(|_| {
+                walk += 1e-4 * s.normal();
+                250.0 + 0.05 * s.normal() + walk
+            })
+            .collect();
+        let mut st = StreamingOadev::new(1 << 12).expect("valid");
+        for &v in &y {
+            st.push(v);
+        }
+        let sc = st.curve(100.0).expect("points");
+        let ms: Vec<usize> = sc.points.iter().map(|p| p.m).collect();
+        let plan = AllanPlan::new(len, 100.0, &Taus::Factors(ms), Deviation::Oadev, TauMax::Full).expect("plan");
+        let bc = plan.compute(&y).expect("finite");
+        assert_eq!(sc.points.len(), 13);
+        for (a, b) in sc.points.iter().zip(&bc.points) {
+            assert_eq!((a.m, a.n, a.alpha, a.alpha_identified), (b.m, b.n, b.alpha, b.alpha_identified));
+            let rel = |x: f64, y: f64| (x - y).abs() / y.abs();
+            assert!(rel(a.dev, b.dev) < 1e-9, "m {}: {} vs {}", a.m, a.dev, b.dev);
+            assert!(rel(a.edf, b.edf) < 1e-12 && rel(a.ci_low, b.ci_low) < 1e-9 && rel(a.ci_high, b.ci_high) < 1e-9);
+        }
+    }
+}

@@ -27,11 +27,13 @@
 mod confidence;
 mod covariance;
 mod fit;
+mod stream;
 mod taus;
 
 pub use confidence::{MIN_ID_POINTS, NoiseId, ONE_SIGMA, chi2_interval, edf_greenhall, noise_id};
 pub use covariance::{AllanCovariance, NoiseCovariance};
 pub use fit::{FIT_MIN_M, FitError, NoiseFit, ReadOff, Term, read_off};
+pub use stream::StreamingOadev;
 pub use taus::{TauMax, Taus};
 
 use crate::error::ConfigError;
