@@ -39,7 +39,7 @@ fn two_sum(a: f64, b: f64) -> (f64, f64) {
 }
 
 impl StreamingOadev {
-    /// Octave factors 1, 2, 4, ... up to `m_max` (memory: 2 m_max + 1 pairs of f64, and
+    /// Octave factors 1, 2, 4, ... up to `m_max` (memory: 4 m_max pairs of f64, and
     /// up to 2^17 block values per factor for the noise typing). The sample rate is given to
     /// [`StreamingOadev::curve`], so a stream whose rate is known only at its end works too.
     pub fn new(m_max: usize) -> Result<Self, ConfigError> {
@@ -50,7 +50,8 @@ impl StreamingOadev {
             ));
         }
         let ms: Vec<usize> = (0..31).map(|j| 1usize << j).take_while(|&m| m <= m_max).collect();
-        let cap = 2 * ms[ms.len() - 1] + 1;
+        // A power of two >= 2 m_max + 1, so that ring positions are masks, not divisions.
+        let cap = (2 * ms[ms.len() - 1] + 1).next_power_of_two();
         Ok(Self {
             cap,
             ring_hi: vec![0.0; cap],
@@ -90,15 +91,16 @@ impl StreamingOadev {
         self.lo = lo;
         self.k += 1;
         let k = self.k; // index of the newest integrated value u_k
-        let slot = k % self.cap;
+        let mask = self.cap - 1;
+        let slot = k & mask;
         self.ring_hi[slot] = hi;
         self.ring_lo[slot] = lo;
         for (j, &m) in self.ms.iter().enumerate() {
             if k < 2 * m {
                 break;
             }
-            let a = (k - m) % self.cap;
-            let b = (k - 2 * m) % self.cap;
+            let a = (k - m) & mask;
+            let b = (k - 2 * m) & mask;
             // Differences of neighbours first: they are exact while the integral is large.
             let (ha, hb) = (self.ring_hi[a], self.ring_hi[b]);
             let (la, lb) = (self.ring_lo[a], self.ring_lo[b]);
@@ -106,7 +108,7 @@ impl StreamingOadev {
             self.sums[j] += d * d;
         }
         for (j, &m) in self.ms.iter().enumerate() {
-            if k % m == 0 && self.block_start[j].len() <= MAX_ID_POINTS {
+            if k & (m - 1) == 0 && self.block_start[j].len() <= MAX_ID_POINTS {
                 self.block_start[j].push(hi + lo);
             }
         }
