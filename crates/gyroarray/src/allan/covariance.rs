@@ -53,12 +53,8 @@ impl AllanPlan {
     /// The overlapping Allan covariance of several channels of the planned length.
     pub fn covariance(&self, channels: &[&[f64]]) -> Result<AllanCovariance, (usize, AllanError)> {
         let n = channels.len();
-        let curves = self.compute_many(channels)?;
-        let us: Vec<Vec<f64>> = channels
-            .iter()
-            .enumerate()
-            .map(|(c, y)| self.integrate(y).map_err(|e| (c, e)))
-            .collect::<Result<_, _>>()?;
+        let us = self.integrate_all(channels)?;
+        let curves = self.curves_of(&us);
         let matrices = self
             .factors()
             .par_iter()

@@ -231,21 +231,20 @@ impl AllanPlan {
 
     /// Curves of several channels of the planned length, channels and taus in parallel.
     pub fn compute_many(&self, channels: &[&[f64]]) -> Result<Vec<Curve>, (usize, AllanError)> {
-        let us: Vec<Vec<f64>> = channels
-            .par_iter()
-            .enumerate()
-            .map(|(c, y)| self.integrate(y).map_err(|e| (c, e)))
-            .collect::<Result<_, _>>()?;
-        let jobs: Vec<(usize, usize)> = (0..us.len()).flat_map(|c| self.ms.iter().map(move |&m| (c, m))).collect();
+        Ok(self.curves_of(&self.integrate_all(channels)?))
+    }
+
+    /// Every channel integrated (in parallel); the error names the channel.
+    fn integrate_all(&self, channels: &[&[f64]]) -> Result<Vec<Vec<f64>>, (usize, AllanError)> {
+        channels.par_iter().enumerate().map(|(c, y)| self.integrate(y).map_err(|e| (c, e))).collect()
+    }
+
+    /// The curves of integrated channels, channels and taus in parallel.
+    fn curves_of(&self, us: &[Vec<f64>]) -> Vec<Curve> {
+        let jobs: Vec<(usize, usize)> = (0..us.len()).flat_map(|c| (0..self.ms.len()).map(move |i| (c, i))).collect();
         let sums: Vec<Vec<Option<f64>>> = us.iter().map(|u| self.blocked_sums(u)).collect();
-        let pts: Vec<Point> = jobs
-            .par_iter()
-            .map(|&(c, m)| {
-                let i = self.ms.iter().position(|&x| x == m).unwrap_or(0);
-                self.point(&us[c], m, sums[c][i])
-            })
-            .collect();
-        Ok(pts.chunks(self.ms.len()).map(|p| self.curve(p.to_vec())).collect())
+        let pts: Vec<Point> = jobs.par_iter().map(|&(c, i)| self.point(&us[c], self.ms[i], sums[c][i])).collect();
+        pts.chunks(self.ms.len()).map(|p| self.curve(p.to_vec())).collect()
     }
 
     /// u_0 = 0, u_(k+1) = u_k + (y_k - mean): the phase in units of tau0.
