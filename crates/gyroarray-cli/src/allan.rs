@@ -46,8 +46,9 @@ pub struct Args {
     /// Deviation: oadev, adev, mdev, ohdev.
     #[arg(long, default_value = "oadev", value_parser = ["oadev", "adev", "mdev", "ohdev"])]
     deviation: String,
-    /// Fit the noise terms from this averaging time up, s (default: every tau). Use it to
-    /// skip the taus a sensor low-pass shapes (e.g. 0.1 for a 40 Hz filter).
+    /// Fit the noise terms from this averaging time up, s. Default: from the first tau from
+    /// which the IEEE 952 model describes the curve (reduced chi-square below 3), which skips
+    /// the taus a sensor low-pass or sample doubling shapes.
     #[arg(long, value_name = "S")]
     fit_tau_min: Option<f64>,
     /// Confidence level of the intervals (default 0.683, one sigma).
@@ -535,9 +536,11 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
         .iter()
         .zip(curves)
         .map(|(name, curve)| {
-            let min_m =
-                args.fit_tau_min.map_or(gyroarray::allan::FIT_MIN_M, |t| (t * rec.rate_hz).ceil().max(1.0) as usize);
-            let fit = NoiseFit::weighted_from(&curve, min_m).ok();
+            // From --fit-tau-min, or from the first tau the model describes (NoiseFit::auto).
+            let fit = match args.fit_tau_min {
+                Some(t) => NoiseFit::weighted_from(&curve, (t * rec.rate_hz).ceil().max(1.0) as usize).ok(),
+                None => NoiseFit::auto(&curve).ok(),
+            };
             let read = matches!(dev, Deviation::Oadev | Deviation::Adev).then(|| read_off(&curve));
             Analysis { name: name.clone(), curve, fit, read }
         })

@@ -33,11 +33,18 @@ fn fit_recovers_injected_terms() {
     let mut ratios: Vec<[f64; 3]> = Vec::new();
     let mut readoff_rrw_within = 0;
     let (mut false_q, mut false_r) = (0, 0);
+    let mut auto_from_first = 0;
     let mut worst_q = 0.0f64;
     for seed in 0..seeds {
         let y = sim.generate(500 + seed).column(0);
         let curve = plan.compute(&y).expect("finite");
         let fit = NoiseFit::weighted(&curve).expect("fit");
+        // The automatic start leaves a curve the model describes alone.
+        let auto = NoiseFit::auto(&curve).expect("fit");
+        if auto.from_m == 1 {
+            auto_from_first += 1;
+            assert_eq!(auto, fit);
+        }
         let terms = [fit.arw, fit.bias_instability, fit.rrw];
         let tol = [0.05, 0.30, 0.25];
         let mut r = [0.0; 3];
@@ -85,6 +92,8 @@ fn fit_recovers_injected_terms() {
         "absent terms reported as detected: Q in {false_q}/{seeds}, R in {false_r}/{seeds} seeds; Q's share of the ARW term at 0.16 s at most {worst_q:.3}"
     );
     assert!(false_q + false_r <= 25, "too many false detections");
+    eprintln!("the automatic fit start kept the first tau in {auto_from_first}/{seeds} seeds");
+    assert!(auto_from_first >= 45, "auto skipped taus of clean curves in {} seeds", seeds as usize - auto_from_first);
     for k in 0..3 {
         assert!(within[k] >= 45, "{}: only {} of 50 seeds within tolerance", names[k], within[k]);
         // 68% coverage over 50 seeds: 34 +- 3.3; accept 24..=44 (3 sigma).
@@ -94,5 +103,29 @@ fn fit_recovers_injected_terms() {
             names[k],
             covered[k]
         );
+    }
+}
+
+/// A sensor low-pass (the paper preset: 40 Hz at 150 Hz) shapes the shortest taus; the
+/// automatic fit start skips them and lands near the injected terms.
+#[test]
+fn auto_start_skips_a_low_pass() {
+    let sim = ArraySim::new(&gyroarray::sim::presets::paper()).expect("preset");
+    let d = sim.generate(1);
+    let plan = AllanPlan::new(d.len(), 150.0, &Taus::Octave, Deviation::Oadev, TauMax::Usable).expect("plan");
+    for g in 0..4 {
+        let curve = plan.compute(&d.column(g)).expect("finite");
+        let first = NoiseFit::weighted(&curve).expect("fit");
+        let auto = NoiseFit::auto(&curve).expect("fit");
+        let (nf, na) = (first.arw.value * 60.0, auto.arw.value * 60.0);
+        let (bf, ba) = (first.bias_instability.value * 3600.0, auto.bias_instability.value * 3600.0);
+        eprintln!(
+            "gyro {g}: from the first tau N {nf:.3} B {bf:.1}; auto (from m = {}) N {na:.3} B {ba:.1}",
+            auto.from_m
+        );
+        assert!(auto.from_m >= 4, "gyro {g}: auto kept m = {}", auto.from_m);
+        assert!(first.reduced_chi2 > 10.0 && auto.reduced_chi2 < 3.0);
+        assert!((na - 0.70).abs() < (nf - 0.70).abs() && (na / 0.70 - 1.0).abs() < 0.15, "gyro {g}: N {na}");
+        assert!((ba / 222.79 - 1.0).abs() < 0.1 && (ba - 222.79).abs() < (bf - 222.79).abs(), "gyro {g}: B {ba}");
     }
 }

@@ -61,6 +61,11 @@ pub struct NoiseFit {
     pub ci_level: f64,
     /// Points of the curve the fit used.
     pub points: usize,
+    /// The shortest averaging factor the fit used.
+    pub from_m: usize,
+    /// Reduced chi-square of the fit (about 1 when the model describes the data within the
+    /// points' own uncertainty; the intervals are widened by its square root when above 1).
+    pub reduced_chi2: f64,
 }
 
 /// Why a fit could not be made.
@@ -172,7 +177,7 @@ fn nnls(rows: &[[f64; TERMS]], y: &[f64], w: &[f64]) -> (Vec<usize>, [f64; TERMS
     (best.1, best.2)
 }
 
-/// The fit's default shortest averaging factor: every point. A sensor low-pass distorts the
+/// [`NoiseFit::weighted`]'s shortest averaging factor: every point. A sensor low-pass distorts the
 /// shortest taus (they describe the filter, not the gyro) and, with their huge degrees of
 /// freedom, pulls the fit: on the `paper` preset (40 Hz at 150 Hz) fitting from one sample
 /// gives ARW 0.50 instead of 0.70 deg/sqrt(h), from 0.1 s 0.65-0.74 on its four gyros, with
@@ -182,11 +187,39 @@ fn nnls(rows: &[[f64; TERMS]], y: &[f64], w: &[f64]) -> (Vec<usize>, [f64; TERMS
 /// samples up, ARW and RRW miss the acceptance bounds of tests/allan_fit.rs.
 pub const FIT_MIN_M: usize = 1;
 
+/// [`NoiseFit::auto`] accepts the first start whose reduced chi-square is below this.
+pub const AUTO_CHI2: f64 = 3.0;
+/// [`NoiseFit::auto`] tries at most this many points skipped.
+pub const AUTO_MAX_SKIP: usize = 8;
+
 impl NoiseFit {
     /// Fits the five terms to an Allan deviation curve from averaging factor [`FIT_MIN_M`] up
     /// (see the module docs).
     pub fn weighted(curve: &Curve) -> Result<Self, FitError> {
         Self::weighted_from(curve, FIT_MIN_M)
+    }
+
+    /// The fit from the first tau where the model describes the data: starting from each of
+    /// the first few points in turn, the first start whose reduced chi-square is below
+    /// [`AUTO_CHI2`] (or, when none is, the start with the smallest). A sensor low-pass, sample
+    /// doubling or other sampling-chain effects make the shortest taus disagree with every
+    /// IEEE 952 curve; this skips them, and leaves a clean curve's fit untouched.
+    pub fn auto(curve: &Curve) -> Result<Self, FitError> {
+        let ms: Vec<usize> = curve.points.iter().map(|p| p.m).take(AUTO_MAX_SKIP + 1).collect();
+        let mut best: Option<Self> = None;
+        for &m in &ms {
+            let Ok(f) = Self::weighted_from(curve, m) else { break };
+            if f.points < 4 {
+                break;
+            }
+            if f.reduced_chi2 < AUTO_CHI2 {
+                return Ok(f);
+            }
+            if best.as_ref().is_none_or(|b| f.reduced_chi2 < b.reduced_chi2) {
+                best = Some(f);
+            }
+        }
+        best.map_or_else(|| Self::weighted(curve), Ok)
     }
 
     /// [`NoiseFit::weighted`] on the points with averaging factor >= `min_m`.
@@ -235,7 +268,8 @@ impl NoiseFit {
         // leaves larger residuals, and the covariance is scaled up by the reduced chi-square
         // (the Birge ratio) so the intervals include that model error.
         let dof = (pts.len() as f64 / density.iter().sum::<f64>() * pts.len() as f64 - set.len() as f64).max(1.0);
-        let birge = (cost(&rows, &y, &w, &c) / dof).max(1.0);
+        let chi2 = cost(&rows, &y, &w, &c) / dof;
+        let birge = chi2.max(1.0);
         let z = Normal::standard().inverse_cdf(0.5 + curve.ci_level / 2.0) * birge.sqrt();
         let term = |j: usize| -> Term {
             // Standard error of c_j with j in the active set (added to it when fitted as zero).
@@ -282,6 +316,8 @@ impl NoiseFit {
             rate_ramp: term(4),
             ci_level: curve.ci_level,
             points: pts.len(),
+            from_m: pts[0].m,
+            reduced_chi2: chi2,
         })
     }
 

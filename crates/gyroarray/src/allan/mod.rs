@@ -32,7 +32,7 @@ mod taus;
 
 pub use confidence::{MIN_ID_POINTS, NoiseId, ONE_SIGMA, chi2_interval, edf_greenhall, noise_id};
 pub use covariance::{AllanCovariance, NoiseCovariance};
-pub use fit::{FIT_MIN_M, FitError, NoiseFit, ReadOff, Term, read_off};
+pub use fit::{AUTO_CHI2, AUTO_MAX_SKIP, FIT_MIN_M, FitError, NoiseFit, ReadOff, Term, read_off};
 pub use stream::StreamingOadev;
 pub use taus::{TauMax, Taus};
 
