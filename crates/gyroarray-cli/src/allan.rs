@@ -81,6 +81,15 @@ pub struct Args {
     stream: bool,
 }
 
+/// The input (stdin for `-`) and its name for messages.
+fn open_input(args: &Args) -> Result<(PathBuf, Box<dyn Read>), Failure> {
+    if args.file == Path::new("-") {
+        return Ok((PathBuf::from("<stdin>"), Box::new(std::io::stdin().lock())));
+    }
+    let f = std::fs::File::open(&args.file).map_err(|e| Failure::input(anyhow!("{}: {e}", args.file.display())))?;
+    Ok((args.file.clone(), Box::new(f)))
+}
+
 /// The default largest averaging factor of --stream.
 const STREAM_M_MAX: usize = 1 << 18;
 
@@ -97,13 +106,7 @@ fn stream_input(args: &Args) -> Result<(Recording, Vec<Curve>), Failure> {
         }
         _ => STREAM_M_MAX,
     };
-    let stdin = args.file == Path::new("-");
-    let name = if stdin { PathBuf::from("<stdin>") } else { args.file.clone() };
-    let reader: Box<dyn Read> = if stdin {
-        Box::new(std::io::stdin().lock())
-    } else {
-        Box::new(std::fs::File::open(&args.file).map_err(|e| Failure::input(anyhow!("{}: {e}", args.file.display())))?)
-    };
+    let (name, reader) = open_input(args)?;
     let scale = if args.units == "rads" { gyroarray::units::DEG_PER_RAD } else { 1.0 };
     let new_acc = || StreamingOadev::new(m_max).and_then(|a| a.with_ci_level(args.ci.unwrap_or(ONE_SIGMA)));
     let mut acc: Vec<StreamingOadev> = Vec::new();
@@ -112,42 +115,7 @@ fn stream_input(args: &Args) -> Result<(Recording, Vec<Curve>), Failure> {
         for _ in 0..args.channels {
             acc.push(new_acc().map_err(Failure::input)?);
         }
-        let mut reader = reader;
-        let mut buf = vec![0u8; 1 << 20];
-        let (mut have, mut total, mut idx) = (0usize, 0u64, 0usize);
-        loop {
-            let got = reader.read(&mut buf[have..]).map_err(|e| Failure::input(anyhow!("{}: {e}", name.display())))?;
-            have += got;
-            let whole = have / 8 * 8;
-            for chunk in buf[..whole].chunks_exact(8) {
-                let mut b = [0u8; 8];
-                b.copy_from_slice(chunk);
-                let v = f64::from_le_bytes(b);
-                if !v.is_finite() {
-                    return Err(Failure::input(anyhow!(
-                        "{}: value {v} at byte offset {} is not finite",
-                        name.display(),
-                        idx * 8
-                    )));
-                }
-                acc[idx % args.channels].push(v * scale);
-                idx += 1;
-            }
-            buf.copy_within(whole..have, 0);
-            have -= whole;
-            total += whole as u64;
-            if got == 0 {
-                break;
-            }
-        }
-        let total = total + have as u64;
-        if total == 0 || total % (8 * args.channels as u64) != 0 {
-            return Err(Failure::input(anyhow!(
-                "{}: {total} bytes is not a whole, non-zero number of {}-channel f64 frames",
-                name.display(),
-                args.channels
-            )));
-        }
+        gyroarray_io::for_each_raw_f64(reader, &name, args.channels, |c, v| acc[c].push(v * scale))?;
         ((1..=args.channels).map(|i| format!("ch{i}")).collect(), rate)
     } else {
         let columns = if args.columns == "all" {
@@ -221,13 +189,7 @@ fn parse_tau_max(s: &str) -> Result<TauMax, Failure> {
 }
 
 fn read_input(args: &Args) -> Result<Recording, Failure> {
-    let stdin = args.file == Path::new("-");
-    let name = if stdin { PathBuf::from("<stdin>") } else { args.file.clone() };
-    let reader: Box<dyn Read> = if stdin {
-        Box::new(std::io::stdin().lock())
-    } else {
-        Box::new(std::fs::File::open(&args.file).map_err(|e| Failure::input(anyhow!("{}: {e}", args.file.display())))?)
-    };
+    let (name, reader) = open_input(args)?;
     let scale = if args.units == "rads" { gyroarray::units::DEG_PER_RAD } else { 1.0 };
     let mut rec = if args.input_format == "f64" {
         let rate = args.rate.ok_or_else(|| Failure::input(anyhow!("--input-format f64 needs --rate")))?;

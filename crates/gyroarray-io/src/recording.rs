@@ -223,17 +223,35 @@ pub fn for_each_csv_row<R: BufRead>(
     Ok(CsvInfo { names: picked_names, rate_hz, rows })
 }
 
-/// Reads raw little-endian f64 samples, `channels` interleaved, in 1 MiB chunks (no copy of
-/// the whole file).
-pub fn read_raw_f64<R: Read>(mut input: R, path: &Path, channels: usize, rate_hz: f64) -> Result<Recording, IoError> {
+/// Reads raw little-endian f64 samples, `channels` interleaved.
+pub fn read_raw_f64<R: Read>(input: R, path: &Path, channels: usize, rate_hz: f64) -> Result<Recording, IoError> {
+    let mut out: Vec<Vec<f64>> = vec![Vec::new(); channels];
+    for_each_raw_f64(input, path, channels, |c, v| out[c].push(v))?;
+    Ok(Recording {
+        source: path.to_path_buf(),
+        names: (1..=channels).map(|i| format!("ch{i}")).collect(),
+        channels: out,
+        rate_hz,
+    })
+}
+
+/// Streams raw little-endian f64 samples, `channels` interleaved, in 1 MiB chunks:
+/// `on_value(channel, value)` for each. Returns the number of frames. Non-finite values, an
+/// empty input and a length that is not a whole number of frames are errors naming the byte
+/// offset.
+pub fn for_each_raw_f64<R: Read>(
+    mut input: R,
+    path: &Path,
+    channels: usize,
+    mut on_value: impl FnMut(usize, f64),
+) -> Result<u64, IoError> {
     if channels == 0 {
         return Err(parse_err(path, 1, 1, "--channels must be >= 1".into()));
     }
-    let frame = 8 * channels;
-    let mut out: Vec<Vec<f64>> = vec![Vec::new(); channels];
+    let frame = 8 * channels as u64;
     let mut buf = vec![0u8; 1 << 20];
     let mut have = 0usize; // bytes in buf not yet converted
-    let mut offset = 0u64; // file offset of buf[0]
+    let mut done = 0u64; // bytes converted
     let mut value_index = 0usize;
     loop {
         let got = input.read(&mut buf[have..]).map_err(|e| IoError::io(path, e))?;
@@ -254,35 +272,30 @@ pub fn read_raw_f64<R: Read>(mut input: R, path: &Path, channels: usize, rate_hz
                     ),
                 });
             }
-            out[value_index % channels].push(v);
+            on_value(value_index % channels, v);
             value_index += 1;
         }
         buf.copy_within(whole..have, 0);
-        offset += whole as u64;
+        done += whole as u64;
         have -= whole;
         if got == 0 {
             break;
         }
     }
-    let total = offset + have as u64;
+    let total = done + have as u64;
     if total == 0 {
         return Err(IoError::Data { path: path.to_path_buf(), why: "empty file".into() });
     }
-    if total % frame as u64 != 0 {
+    if total % frame != 0 {
         return Err(IoError::Data {
             path: path.to_path_buf(),
             why: format!(
                 "{total} bytes is not a whole number of {channels}-channel f64 frames ({frame} bytes); the last frame starts at byte offset {}",
-                total / frame as u64 * frame as u64
+                total / frame * frame
             ),
         });
     }
-    Ok(Recording {
-        source: path.to_path_buf(),
-        names: (1..=channels).map(|i| format!("ch{i}")).collect(),
-        channels: out,
-        rate_hz,
-    })
+    Ok(total / frame)
 }
 
 #[cfg(test)]
