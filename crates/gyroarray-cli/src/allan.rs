@@ -150,7 +150,7 @@ fn stream_input(args: &Args) -> Result<(Recording, Vec<Curve>), Failure> {
         (info.names, info.rate_hz)
     };
     let curves: Vec<Curve> = acc
-        .iter()
+        .iter_mut()
         .map(|a| a.curve(rate))
         .collect::<Result<_, _>>()
         .map_err(|e| Failure::input(anyhow!("{}: {e}", name.display())))?;

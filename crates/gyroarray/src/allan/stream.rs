@@ -29,7 +29,12 @@ pub struct StreamingOadev {
     /// the first MAX_ID_POINTS blocks), from which block averages come.
     block_start: Vec<Vec<f64>>,
     ci_level: f64,
+    /// Samples pushed but not yet integrated.
+    pending: Vec<f64>,
 }
+
+/// Samples buffered before a flush.
+const PUSH_BLOCK: usize = 4096;
 
 #[inline]
 fn two_sum(a: f64, b: f64) -> (f64, f64) {
@@ -50,8 +55,9 @@ impl StreamingOadev {
             ));
         }
         let ms: Vec<usize> = (0..31).map(|j| 1usize << j).take_while(|&m| m <= m_max).collect();
-        // A power of two >= 2 m_max + 1, so that ring positions are masks, not divisions.
-        let cap = (2 * ms[ms.len() - 1] + 1).next_power_of_two();
+        // A power of two >= 2 m_max + 1 + one block, so that ring positions are masks, not
+        // divisions, and a block never overwrites a value its own differences still read.
+        let cap = (2 * ms[ms.len() - 1] + 1 + PUSH_BLOCK).next_power_of_two();
         Ok(Self {
             cap,
             ring_hi: vec![0.0; cap],
@@ -64,6 +70,7 @@ impl StreamingOadev {
             block_start: ms.iter().map(|_| vec![0.0]).collect(),
             ms,
             ci_level: super::ONE_SIGMA,
+            pending: Vec::with_capacity(PUSH_BLOCK),
         })
     }
 
@@ -78,45 +85,65 @@ impl StreamingOadev {
 
     /// Samples pushed so far.
     pub fn samples(&self) -> usize {
-        self.k
+        self.k + self.pending.len()
     }
 
     /// Adds one rate sample (deg/s). Non-finite samples are the caller's to reject.
     #[inline]
     pub fn push(&mut self, y: f64) {
-        let off = *self.offset.get_or_insert(y);
-        let (s, e) = two_sum(self.hi, y - off);
-        let (hi, lo) = two_sum(s, self.lo + e);
-        self.hi = hi;
-        self.lo = lo;
-        self.k += 1;
-        let k = self.k; // index of the newest integrated value u_k
-        let mask = self.cap - 1;
-        let slot = k & mask;
-        self.ring_hi[slot] = hi;
-        self.ring_lo[slot] = lo;
-        for (j, &m) in self.ms.iter().enumerate() {
-            if k < 2 * m {
-                break;
-            }
-            let a = (k - m) & mask;
-            let b = (k - 2 * m) & mask;
-            // Differences of neighbours first: they are exact while the integral is large.
-            let (ha, hb) = (self.ring_hi[a], self.ring_hi[b]);
-            let (la, lb) = (self.ring_lo[a], self.ring_lo[b]);
-            let d = ((hi - ha) - (ha - hb)) + ((lo - la) - (la - lb));
-            self.sums[j] += d * d;
+        self.pending.push(y);
+        if self.pending.len() == PUSH_BLOCK {
+            self.flush();
         }
-        for (j, &m) in self.ms.iter().enumerate() {
-            if k & (m - 1) == 0 && self.block_start[j].len() <= MAX_ID_POINTS {
-                self.block_start[j].push(hi + lo);
+    }
+
+    /// Integrates the pending samples into the ring, then runs each factor's second
+    /// differences over the whole block (one sequential sweep per factor instead of 19
+    /// scattered ring reads per sample). Sums accumulate in sample order, as one at a time.
+    fn flush(&mut self) {
+        let k0 = self.k;
+        let mask = self.cap - 1;
+        for i in 0..self.pending.len() {
+            let y = self.pending[i];
+            let off = *self.offset.get_or_insert(y);
+            let (s, e) = two_sum(self.hi, y - off);
+            let (hi, lo) = two_sum(s, self.lo + e);
+            self.hi = hi;
+            self.lo = lo;
+            self.k += 1;
+            let k = self.k; // index of the newest integrated value u_k
+            self.ring_hi[k & mask] = hi;
+            self.ring_lo[k & mask] = lo;
+            // Block boundaries: the factors dividing k (powers of two: stop at the first that does not).
+            for (j, &m) in self.ms.iter().enumerate() {
+                if k & (m - 1) != 0 {
+                    break;
+                }
+                if self.block_start[j].len() <= MAX_ID_POINTS {
+                    self.block_start[j].push(hi + lo);
+                }
             }
+        }
+        self.pending.clear();
+        for (j, &m) in self.ms.iter().enumerate() {
+            let first = (k0 + 1).max(2 * m);
+            let mut sum = self.sums[j];
+            for k in first..=self.k {
+                let (c, a, b) = (k & mask, (k - m) & mask, (k - 2 * m) & mask);
+                // Differences of neighbours first: they are exact while the integral is large.
+                let (h, ha, hb) = (self.ring_hi[c], self.ring_hi[a], self.ring_hi[b]);
+                let (l, la, lb) = (self.ring_lo[c], self.ring_lo[a], self.ring_lo[b]);
+                let d = ((h - ha) - (ha - hb)) + ((l - la) - (la - lb));
+                sum += d * d;
+            }
+            self.sums[j] = sum;
         }
     }
 
     /// The curve so far, with the batch path's noise typing, degrees of freedom and intervals
     /// (points with fewer than two terms are left out).
-    pub fn curve(&self, rate_hz: f64) -> Result<Curve, ConfigError> {
+    pub fn curve(&mut self, rate_hz: f64) -> Result<Curve, ConfigError> {
+        self.flush();
         let plan = AllanPlan::new(self.k, rate_hz, &Taus::Factors(vec![1]), Deviation::Oadev, TauMax::Full)
             .and_then(|p| p.with_ci_level(self.ci_level))?;
         let mut points = Vec::new();
