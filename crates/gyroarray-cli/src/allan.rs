@@ -81,6 +81,16 @@ pub struct Args {
     stream: bool,
 }
 
+/// How to read the CSV input: the columns, time column, rate and unit scale of the flags.
+fn csv_options(args: &Args, scale: f64) -> CsvOptions {
+    let columns = if args.columns == "all" {
+        Columns::All
+    } else {
+        Columns::Named(args.columns.split(',').map(|c| c.trim().to_string()).collect())
+    };
+    CsvOptions { columns, time_column: Some(args.time_column.clone()), rate_hz: args.rate, scale }
+}
+
 /// The input (stdin for `-`) and its name for messages.
 fn open_input(args: &Args) -> Result<(PathBuf, Box<dyn Read>), Failure> {
     if args.file == Path::new("-") {
@@ -118,12 +128,7 @@ fn stream_input(args: &Args) -> Result<(Recording, Vec<Curve>), Failure> {
         gyroarray_io::for_each_raw_f64(reader, &name, args.channels, |c, v| acc[c].push(v * scale))?;
         ((1..=args.channels).map(|i| format!("ch{i}")).collect(), rate)
     } else {
-        let columns = if args.columns == "all" {
-            Columns::All
-        } else {
-            Columns::Named(args.columns.split(',').map(|c| c.trim().to_string()).collect())
-        };
-        let opts = CsvOptions { columns, time_column: Some(args.time_column.clone()), rate_hz: args.rate, scale };
+        let opts = csv_options(args, scale);
         let mut err = None;
         let info = gyroarray_io::for_each_csv_row(
             BufReader::with_capacity(1 << 20, reader),
@@ -197,12 +202,7 @@ fn read_input(args: &Args) -> Result<Recording, Failure> {
         r.channels.iter_mut().flatten().for_each(|v| *v *= scale);
         r
     } else {
-        let columns = if args.columns == "all" {
-            Columns::All
-        } else {
-            Columns::Named(args.columns.split(',').map(|c| c.trim().to_string()).collect())
-        };
-        let opts = CsvOptions { columns, time_column: Some(args.time_column.clone()), rate_hz: args.rate, scale };
+        let opts = csv_options(args, scale);
         read_csv(BufReader::with_capacity(1 << 20, reader), &name, &opts)?
     };
     if !(rec.rate_hz.is_finite() && rec.rate_hz > 0.0) {

@@ -288,6 +288,15 @@ pub fn edf_greenhall(alpha: i32, d: u32, m: f64, n: usize, overlapping: bool, mo
     1.0 / inv
 }
 
+/// A confidence level, checked to lie in (0, 1).
+pub(crate) fn check_level(level: f64) -> Result<f64, crate::error::ConfigError> {
+    if level > 0.0 && level < 1.0 {
+        Ok(level)
+    } else {
+        Err(crate::error::ConfigError::invalid("ci", format!("a confidence level must lie in (0, 1), got {level}")))
+    }
+}
+
 /// The (low, high) deviation bounds at confidence `level` for a deviation `dev` with `edf`
 /// degrees of freedom.
 pub fn chi2_interval(dev: f64, edf: f64, level: f64) -> (f64, f64) {

@@ -173,10 +173,7 @@ impl AllanPlan {
 
     /// Sets the confidence level of the intervals (default [`ONE_SIGMA`], 68.3%).
     pub fn with_ci_level(mut self, level: f64) -> Result<Self, ConfigError> {
-        if !(level > 0.0 && level < 1.0) {
-            return Err(ConfigError::invalid("ci", format!("a confidence level must lie in (0, 1), got {level}")));
-        }
-        self.ci_level = level;
+        self.ci_level = confidence::check_level(level)?;
         Ok(self)
     }
 

@@ -76,10 +76,7 @@ impl StreamingOadev {
 
     /// Sets the confidence level of the intervals.
     pub fn with_ci_level(mut self, level: f64) -> Result<Self, ConfigError> {
-        if !(level > 0.0 && level < 1.0) {
-            return Err(ConfigError::invalid("ci", format!("a confidence level must lie in (0, 1), got {level}")));
-        }
-        self.ci_level = level;
+        self.ci_level = super::confidence::check_level(level)?;
         Ok(self)
     }
 
