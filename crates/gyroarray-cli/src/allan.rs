@@ -92,12 +92,16 @@ fn csv_options(args: &Args, scale: f64) -> CsvOptions {
 }
 
 /// The input (stdin for `-`) and its name for messages.
-fn open_input(args: &Args) -> Result<(PathBuf, Box<dyn Read>), Failure> {
+/// An opened input: its name, a reader, and its length in bytes when it is a regular file.
+type Input = (PathBuf, Box<dyn Read>, Option<u64>);
+
+fn open_input(args: &Args) -> Result<Input, Failure> {
     if args.file == Path::new("-") {
-        return Ok((PathBuf::from("<stdin>"), Box::new(std::io::stdin().lock())));
+        return Ok((PathBuf::from("<stdin>"), Box::new(std::io::stdin().lock()), None));
     }
     let f = std::fs::File::open(&args.file).map_err(|e| Failure::input(anyhow!("{}: {e}", args.file.display())))?;
-    Ok((args.file.clone(), Box::new(f)))
+    let size = f.metadata().ok().filter(|m| m.is_file()).map(|m| m.len());
+    Ok((args.file.clone(), Box::new(f), size))
 }
 
 /// The default largest averaging factor of --stream.
@@ -116,7 +120,7 @@ fn stream_input(args: &Args) -> Result<(Recording, Vec<Curve>), Failure> {
         }
         _ => STREAM_M_MAX,
     };
-    let (name, reader) = open_input(args)?;
+    let (name, reader, _) = open_input(args)?;
     let scale = if args.units == "rads" { gyroarray::units::DEG_PER_RAD } else { 1.0 };
     let new_acc = || StreamingOadev::new(m_max).and_then(|a| a.with_ci_level(args.ci.unwrap_or(ONE_SIGMA)));
     let mut acc: Vec<StreamingOadev> = Vec::new();
@@ -194,12 +198,14 @@ fn parse_tau_max(s: &str) -> Result<TauMax, Failure> {
 }
 
 fn read_input(args: &Args) -> Result<Recording, Failure> {
-    let (name, reader) = open_input(args)?;
+    let (name, reader, size) = open_input(args)?;
     let scale = if args.units == "rads" { gyroarray::units::DEG_PER_RAD } else { 1.0 };
     let mut rec = if args.input_format == "f64" {
         let rate = args.rate.ok_or_else(|| Failure::input(anyhow!("--input-format f64 needs --rate")))?;
-        let mut r = read_raw_f64(reader, &name, args.channels, rate)?;
-        r.channels.iter_mut().flatten().for_each(|v| *v *= scale);
+        let mut r = read_raw_f64(reader, &name, args.channels, rate, size)?;
+        if scale != 1.0 {
+            r.channels.iter_mut().flatten().for_each(|v| *v *= scale);
+        }
         r
     } else {
         let opts = csv_options(args, scale);
@@ -487,9 +493,10 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
         let plan = AllanPlan::new(len, rec.rate_hz, &taus, dev, tau_max)
             .and_then(|p| p.with_ci_level(args.ci.unwrap_or(ONE_SIGMA)))
             .map_err(|e| Failure::input(anyhow!("{src}: {e}")))?;
-        let refs: Vec<&[f64]> = rec.channels.iter().map(Vec::as_slice).collect();
+        let mut rec = rec;
+        let channels = std::mem::take(&mut rec.channels);
         let curves = plan
-            .compute_many(&refs)
+            .compute_many_owned(channels)
             .map_err(|(c, e)| Failure::input(anyhow!("{src}: column `{}`: {e}", rec.names[c])))?;
         (rec, curves, plan.ci_level())
     };

@@ -223,10 +223,29 @@ pub fn for_each_csv_row<R: BufRead>(
     Ok(CsvInfo { names: picked_names, rate_hz, rows })
 }
 
-/// Reads raw little-endian f64 samples, `channels` interleaved.
-pub fn read_raw_f64<R: Read>(input: R, path: &Path, channels: usize, rate_hz: f64) -> Result<Recording, IoError> {
-    let mut out: Vec<Vec<f64>> = vec![Vec::new(); channels];
-    for_each_raw_f64(input, path, channels, |c, v| out[c].push(v))?;
+/// Reads raw little-endian f64 samples, `channels` interleaved. `size_hint` (the file's
+/// length in bytes, when known) sizes the channels once, with room for one more value each
+/// (the Allan engine integrates in place and needs it).
+pub fn read_raw_f64<R: Read>(
+    input: R,
+    path: &Path,
+    channels: usize,
+    rate_hz: f64,
+    size_hint: Option<u64>,
+) -> Result<Recording, IoError> {
+    let per_channel = size_hint.map_or(0, |b| (b / 8 / channels.max(1) as u64) as usize + 1);
+    let mut out: Vec<Vec<f64>> = (0..channels).map(|_| Vec::with_capacity(per_channel)).collect();
+    for_each_raw_f64_frames(input, path, channels, |frames| {
+        if let [one] = out.as_mut_slice() {
+            one.extend_from_slice(frames);
+        } else {
+            for f in frames.chunks_exact(channels) {
+                for (o, &v) in out.iter_mut().zip(f) {
+                    o.push(v);
+                }
+            }
+        }
+    })?;
     Ok(Recording {
         source: path.to_path_buf(),
         names: (1..=channels).map(|i| format!("ch{i}")).collect(),
@@ -235,53 +254,77 @@ pub fn read_raw_f64<R: Read>(input: R, path: &Path, channels: usize, rate_hz: f6
     })
 }
 
-/// Streams raw little-endian f64 samples, `channels` interleaved, in 1 MiB chunks:
-/// `on_value(channel, value)` for each. Returns the number of frames. Non-finite values, an
-/// empty input and a length that is not a whole number of frames are errors naming the byte
-/// offset.
+/// Streams raw little-endian f64 samples, `channels` interleaved: `on_value(channel, value)`
+/// for each. See [`for_each_raw_f64_frames`].
 pub fn for_each_raw_f64<R: Read>(
-    mut input: R,
+    input: R,
     path: &Path,
     channels: usize,
     mut on_value: impl FnMut(usize, f64),
 ) -> Result<u64, IoError> {
+    for_each_raw_f64_frames(input, path, channels, |frames| {
+        for f in frames.chunks_exact(channels) {
+            for (c, &v) in f.iter().enumerate() {
+                on_value(c, v);
+            }
+        }
+    })
+}
+
+/// Streams raw little-endian f64 samples, `channels` interleaved, in 1 MiB chunks:
+/// `on_frames(values)` with a whole number of frames each time. Returns the number of frames.
+/// Non-finite values, an empty input and a length that is not a whole number of frames are
+/// errors naming the byte offset.
+pub fn for_each_raw_f64_frames<R: Read>(
+    mut input: R,
+    path: &Path,
+    channels: usize,
+    mut on_frames: impl FnMut(&[f64]),
+) -> Result<u64, IoError> {
     if channels == 0 {
         return Err(parse_err(path, 1, 1, "--channels must be >= 1".into()));
     }
-    let frame = 8 * channels as u64;
-    let mut buf = vec![0u8; 1 << 20];
+    let frame = 8 * channels;
+    let chunk = (1 << 20) / frame * frame;
+    let mut buf = vec![0u8; chunk];
+    let mut values = vec![0.0f64; chunk / 8];
     let mut have = 0usize; // bytes in buf not yet converted
     let mut done = 0u64; // bytes converted
-    let mut value_index = 0usize;
     loop {
         let got = input.read(&mut buf[have..]).map_err(|e| IoError::io(path, e))?;
         have += got;
-        let whole = have / 8 * 8;
-        for chunk in buf[..whole].chunks_exact(8) {
-            let mut b = [0u8; 8];
-            b.copy_from_slice(chunk);
-            let v = f64::from_le_bytes(b);
-            if !v.is_finite() {
+        let whole = have / frame * frame;
+        if whole > 0 && (have == buf.len() || got == 0) {
+            let vals = &mut values[..whole / 8];
+            for (v, b) in vals.iter_mut().zip(buf[..whole].chunks_exact(8)) {
+                let mut a = [0u8; 8];
+                a.copy_from_slice(b);
+                *v = f64::from_le_bytes(a);
+            }
+            if !vals.iter().fold(true, |ok, v| ok & v.is_finite()) {
+                let i = vals.iter().position(|v| !v.is_finite()).unwrap_or(0);
+                let value_index = done as usize / 8 + i;
                 return Err(IoError::Data {
                     path: path.to_path_buf(),
                     why: format!(
-                        "value {v} at byte offset {} (sample {}, channel {}) is not finite",
+                        "value {} at byte offset {} (sample {}, channel {}) is not finite",
+                        vals[i],
                         value_index * 8,
                         value_index / channels,
                         value_index % channels + 1
                     ),
                 });
             }
-            on_value(value_index % channels, v);
-            value_index += 1;
+            on_frames(vals);
+            buf.copy_within(whole..have, 0);
+            done += whole as u64;
+            have -= whole;
         }
-        buf.copy_within(whole..have, 0);
-        done += whole as u64;
-        have -= whole;
         if got == 0 {
             break;
         }
     }
+    let frame = frame as u64;
     let total = done + have as u64;
     if total == 0 {
         return Err(IoError::Data { path: path.to_path_buf(), why: "empty file".into() });
@@ -342,11 +385,16 @@ mod tests {
     #[test]
     fn raw_f64() {
         let bytes: Vec<u8> = [1.0f64, 2.0, 3.0, 4.0].iter().flat_map(|v| v.to_le_bytes()).collect();
-        let r = read_raw_f64(&bytes[..], Path::new("r.bin"), 2, 10.0).unwrap();
+        let r = read_raw_f64(&bytes[..], Path::new("r.bin"), 2, 10.0, None).unwrap();
         assert_eq!(r.channels, vec![vec![1.0, 3.0], vec![2.0, 4.0]]);
-        let e = read_raw_f64(&bytes[..20], Path::new("r.bin"), 1, 10.0).unwrap_err().to_string();
+        let e = read_raw_f64(&bytes[..20], Path::new("r.bin"), 1, 10.0, Some(20)).unwrap_err().to_string();
         assert!(e.contains("20 bytes is not a whole number"), "{e}");
         let nan: Vec<u8> = [1.0f64, f64::NAN].iter().flat_map(|v| v.to_le_bytes()).collect();
-        assert!(read_raw_f64(&nan[..], Path::new("r.bin"), 1, 10.0).unwrap_err().to_string().contains("byte offset 8"));
+        assert!(
+            read_raw_f64(&nan[..], Path::new("r.bin"), 1, 10.0, None)
+                .unwrap_err()
+                .to_string()
+                .contains("byte offset 8")
+        );
     }
 }

@@ -19,6 +19,7 @@
 //! which implement the same papers (the golden tests compare them).
 
 use super::Deviation;
+use super::kernel::lanes_sum;
 use statrs::distribution::{ChiSquared, ContinuousCDF};
 
 /// The one-sigma confidence level, erf(1/sqrt(2)) = 0.6827.
@@ -53,26 +54,22 @@ fn round_half_even(x: f64) -> f64 {
 
 /// r1 of a series: sum (x_n - mu)(x_(n+1) - mu) / sum (x_n - mu)^2.
 fn lag1_acf(x: &[f64]) -> f64 {
-    let mu = x.iter().sum::<f64>() / x.len() as f64;
-    let mut a = 0.0;
-    for w in x.windows(2) {
-        a += (w[0] - mu) * (w[1] - mu);
-    }
-    let b: f64 = x.iter().map(|v| (v - mu) * (v - mu)).sum();
+    let n = x.len();
+    let mu = lanes_sum(n, |k| x[k]) / n as f64;
+    let a = lanes_sum(n - 1, |k| (x[k] - mu) * (x[k + 1] - mu));
+    let b = lanes_sum(n, |k| (x[k] - mu) * (x[k] - mu));
     if b > 0.0 { a / b } else { 0.0 }
 }
 
 /// Removes the least-squares line over index 0..n.
 fn detrend_linear(x: &mut [f64]) {
-    let n = x.len() as f64;
-    let tm = (n - 1.0) / 2.0;
-    let xm = x.iter().sum::<f64>() / n;
-    let (mut sxy, mut sxx) = (0.0, 0.0);
-    for (t, v) in x.iter().enumerate() {
-        let dt = t as f64 - tm;
-        sxy += dt * (v - xm);
-        sxx += dt * dt;
-    }
+    let n = x.len();
+    let tm = (n as f64 - 1.0) / 2.0;
+    let xm = lanes_sum(n, |k| x[k]) / n as f64;
+    let sxy = lanes_sum(n, |k| (k as f64 - tm) * (x[k] - xm));
+    // sum (t - tm)^2 over t = 0..n-1, exactly: n (n^2 - 1) / 12.
+    let nf = n as f64;
+    let sxx = nf * (nf * nf - 1.0) / 12.0;
     let slope = if sxx > 0.0 { sxy / sxx } else { 0.0 };
     for (t, v) in x.iter_mut().enumerate() {
         *v -= xm + slope * (t as f64 - tm);

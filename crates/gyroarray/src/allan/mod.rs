@@ -27,6 +27,7 @@
 mod confidence;
 mod covariance;
 mod fit;
+mod kernel;
 mod stream;
 mod taus;
 
@@ -80,6 +81,9 @@ pub enum AllanError {
         /// Given length.
         got: usize,
     },
+    /// The samples are finite but their sum overflows (values near 1e308).
+    #[error("the samples' sum overflows (values near the largest f64)")]
+    Overflow,
     /// A sample is NaN or infinite.
     #[error("sample {index} is not a finite number ({value})")]
     NotFinite {
@@ -231,6 +235,18 @@ impl AllanPlan {
         Ok(self.curves_of(&self.integrate_all(channels)?))
     }
 
+    /// [`AllanPlan::compute_many`] on channels it may overwrite: each is integrated in place
+    /// (no second copy of a long record; a capacity of one more than the length spares a
+    /// reallocation).
+    pub fn compute_many_owned(&self, channels: Vec<Vec<f64>>) -> Result<Vec<Curve>, (usize, AllanError)> {
+        let us: Vec<Vec<f64>> = channels
+            .into_par_iter()
+            .enumerate()
+            .map(|(c, y)| self.integrate_owned(y).map_err(|e| (c, e)))
+            .collect::<Result<_, _>>()?;
+        Ok(self.curves_of(&us))
+    }
+
     /// Every channel integrated (in parallel); the error names the channel.
     fn integrate_all(&self, channels: &[&[f64]]) -> Result<Vec<Vec<f64>>, (usize, AllanError)> {
         channels.par_iter().enumerate().map(|(c, y)| self.integrate(y).map_err(|e| (c, e))).collect()
@@ -246,68 +262,69 @@ impl AllanPlan {
 
     /// u_0 = 0, u_(k+1) = u_k + (y_k - mean): the phase in units of tau0.
     fn integrate(&self, y: &[f64]) -> Result<Vec<f64>, AllanError> {
-        if y.len() != self.len {
-            return Err(AllanError::Length { expected: self.len, got: y.len() });
+        let mut v = Vec::with_capacity(y.len() + 1);
+        v.extend_from_slice(y);
+        self.integrate_owned(v)
+    }
+
+    /// [`AllanPlan::integrate`] in place. The running sum is formed in fixed chunks of
+    /// [`INTEGRATE_CHUNK`] samples in parallel, each chunk starting from the sum of the
+    /// chunks before it: the same numbers for any number of threads.
+    fn integrate_owned(&self, mut y: Vec<f64>) -> Result<Vec<f64>, AllanError> {
+        let len = y.len();
+        if len != self.len {
+            return Err(AllanError::Length { expected: self.len, got: len });
         }
-        if let Some((index, &value)) = y.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(AllanError::NotFinite { index, value });
+        let total = pairwise_sum(&y);
+        if !total.is_finite() {
+            return Err(match y.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+                Some((index, &value)) => AllanError::NotFinite { index, value },
+                None => AllanError::Overflow,
+            });
         }
-        let mean = pairwise_sum(y) / y.len() as f64;
-        let mut u = Vec::with_capacity(y.len() + 1);
+        let mean = total / len as f64;
+        // Chunk c reads y_k for k in [c C, (c + 1) C) and writes u_(k+1) one position on, so
+        // its first input (which chunk c - 1 overwrites) is saved first.
+        let firsts: Vec<f64> = y.iter().step_by(INTEGRATE_CHUNK).copied().collect();
+        let sums: Vec<f64> = y.par_chunks(INTEGRATE_CHUNK).map(|c| sum_minus(c, mean)).collect();
+        let mut offsets = Vec::with_capacity(sums.len());
         let mut acc = 0.0;
-        u.push(0.0);
-        for v in y {
-            acc += v - mean;
-            u.push(acc);
+        for s in &sums {
+            offsets.push(acc);
+            acc += s;
         }
-        Ok(u)
+        y.push(0.0);
+        y[1..].par_chunks_mut(INTEGRATE_CHUNK).zip(firsts.par_iter().zip(&offsets)).for_each(|(out, (&first, &o))| {
+            let mut acc = o;
+            let mut prev = first;
+            for v in out.iter_mut() {
+                let next = *v;
+                acc += prev - mean;
+                *v = acc;
+                prev = next;
+            }
+        });
+        y[0] = 0.0;
+        Ok(y)
     }
 
-    /// The OADEV sums of squares of the short averaging factors (m <= BLOCKED_MAX_M), all in one
-    /// pass over cache-sized blocks of u (memory is read once for all of them instead of once
-    /// per tau), blocks in parallel and added in block order (deterministic). None for the
-    /// others, which get a pass of their own.
+    /// The sums of squares of the overlapping deviations (OADEV, OHDEV) for every factor, in
+    /// the cache-blocked pass of [`kernel::sums`]; None for the others, which sum in `point`.
     fn blocked_sums(&self, u: &[f64]) -> Vec<Option<f64>> {
-        if self.deviation != Deviation::Oadev {
-            return vec![None; self.ms.len()];
-        }
-        let small: Vec<(usize, usize)> =
-            self.ms.iter().enumerate().filter(|&(_, &m)| m <= BLOCKED_MAX_M).map(|(i, &m)| (i, m)).collect();
-        let mut out = vec![None; self.ms.len()];
-        if small.len() < 2 {
-            return out;
-        }
-        let n_max = small.iter().map(|&(_, m)| self.deviation.terms(self.len, m)).max().unwrap_or(0);
-        let blocks = n_max.div_ceil(BLOCK_LEN);
-        let partial: Vec<Vec<f64>> = (0..blocks)
-            .into_par_iter()
-            .map(|b| {
-                let k0 = b * BLOCK_LEN;
-                small
-                    .iter()
-                    .map(|&(_, m)| {
-                        let n = self.deviation.terms(self.len, m);
-                        let k1 = (k0 + BLOCK_LEN).min(n);
-                        if k0 >= k1 {
-                            return 0.0;
-                        }
-                        second_difference_sq(&u[k0 + 2 * m..k1 + 2 * m], &u[k0 + m..k1 + m], &u[k0..k1])
-                    })
-                    .collect()
-            })
-            .collect();
-        for (j, &(i, _)) in small.iter().enumerate() {
-            out[i] = Some(partial.iter().map(|p| p[j]).sum());
-        }
-        out
+        let order = match self.deviation {
+            Deviation::Oadev => kernel::Order::Second,
+            Deviation::Ohdev => kernel::Order::Third,
+            Deviation::Adev | Deviation::Mdev => return vec![None; self.ms.len()],
+        };
+        kernel::sums(u, &self.ms, order, |m| self.deviation.terms(self.len, m)).into_iter().map(Some).collect()
     }
 
-    fn point(&self, u: &[f64], m: usize, oadev_sum: Option<f64>) -> Point {
+    fn point(&self, u: &[f64], m: usize, blocked: Option<f64>) -> Point {
         let n = self.deviation.terms(self.len, m);
         let mf = m as f64;
         let var = match self.deviation {
             Deviation::Oadev => {
-                oadev_sum.unwrap_or_else(|| second_difference_sq(&u[2 * m..2 * m + n], &u[m..m + n], &u[..n]))
+                blocked.unwrap_or_else(|| kernel::d2_sq(&u[2 * m..2 * m + n], &u[m..m + n], &u[..n]))
                     / (2.0 * mf * mf * n as f64)
             }
             Deviation::Adev => {
@@ -317,7 +334,9 @@ impl AllanPlan {
                 }) / (2.0 * mf * mf * n as f64)
             }
             Deviation::Ohdev => {
-                sum_sq(n, |k| u[k + 3 * m] - 3.0 * u[k + 2 * m] + 3.0 * u[k + m] - u[k]) / (6.0 * mf * mf * n as f64)
+                blocked
+                    .unwrap_or_else(|| kernel::d3_sq(&u[3 * m..3 * m + n], &u[2 * m..2 * m + n], &u[m..m + n], &u[..n]))
+                    / (6.0 * mf * mf * n as f64)
             }
             Deviation::Mdev => {
                 let mut v: f64 = (0..m).map(|i| u[i + 2 * m] - 2.0 * u[i + m] + u[i]).sum();
@@ -345,31 +364,6 @@ impl AllanPlan {
     }
 }
 
-/// Samples per block of the blocked OADEV pass (256 KiB of u).
-const BLOCK_LEN: usize = 1 << 15;
-/// Largest averaging factor computed in the blocked pass: the block and its two shifted
-/// copies stay in the core's cache.
-const BLOCKED_MAX_M: usize = 1 << 15;
-
-/// Sum of (a_k - 2 b_k + c_k)^2 over equal-length slices, four accumulators (the same
-/// association as [`sum_sq`]), written on slices so that it vectorises.
-fn second_difference_sq(a: &[f64], b: &[f64], c: &[f64]) -> f64 {
-    let mut acc = [0.0f64; 4];
-    let (ac, bc, cc) = (a.chunks_exact(4), b.chunks_exact(4), c.chunks_exact(4));
-    let (ar, br, cr) = (ac.remainder(), bc.remainder(), cc.remainder());
-    for ((x, y), z) in ac.zip(bc).zip(cc) {
-        for l in 0..4 {
-            let d = x[l] - 2.0 * y[l] + z[l];
-            acc[l] += d * d;
-        }
-    }
-    for ((x, y), z) in ar.iter().zip(br).zip(cr) {
-        let d = x - 2.0 * y + z;
-        acc[0] += d * d;
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3])
-}
-
 /// Sum of f(k)^2 for k < n, four accumulators (vectorisable, and more accurate than one).
 #[inline]
 fn sum_sq(n: usize, f: impl Fn(usize) -> f64) -> f64 {
@@ -390,11 +384,67 @@ fn sum_sq(n: usize, f: impl Fn(usize) -> f64) -> f64 {
     (acc[0] + acc[1]) + (acc[2] + acc[3])
 }
 
-/// Pairwise summation (error growing as log n).
+/// Samples per chunk of the parallel running sum.
+const INTEGRATE_CHUNK: usize = 1 << 18;
+
+/// sum (x_k - mean), eight accumulators.
+fn sum_minus(x: &[f64], mean: f64) -> f64 {
+    kernel::lanes_sum(x.len(), |k| x[k] - mean)
+}
+
+/// Pairwise summation (error growing as log n), halves in parallel above 2^20 values (the
+/// same association either way).
 fn pairwise_sum(x: &[f64]) -> f64 {
     if x.len() <= 256 {
-        return x.iter().sum();
+        return sum_minus(x, 0.0);
     }
     let (a, b) = x.split_at(x.len() / 2);
-    pairwise_sum(a) + pairwise_sum(b)
+    if x.len() > 1 << 20 {
+        let (sa, sb) = rayon::join(|| pairwise_sum(a), || pairwise_sum(b));
+        sa + sb
+    } else {
+        pairwise_sum(a) + pairwise_sum(b)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The chunked, parallel, in-place running sum equals a plain sequential one (to
+    /// rounding), across chunk boundaries, and the owned path gives the borrowed path's curve.
+    #[test]
+    fn integration_in_chunks_matches_a_plain_running_sum() {
+        for (seed, len) in [(1u64, 2 * INTEGRATE_CHUNK + 123), (2, INTEGRATE_CHUNK), (3, 1000)] {
+            let mut s = crate::rng::Stream::new(seed, 0, 0);
+            let y: Vec<f64> = (0..len).map(|k| 3.0 + s.normal() + 1e-6 * k as f64).collect();
+            let plan = AllanPlan::new(len, 10.0, &Taus::Octave, Deviation::Oadev, TauMax::Usable).expect("plan");
+            let u = plan.integrate(&y).expect("finite");
+            let mean = y.iter().sum::<f64>() / len as f64;
+            let mut acc = 0.0;
+            let scale = y.iter().map(|v| (v - mean).abs()).sum::<f64>();
+            assert_eq!(u.len(), len + 1);
+            assert_eq!(u[0], 0.0);
+            for (k, v) in y.iter().enumerate() {
+                acc += v - mean;
+                assert!((u[k + 1] - acc).abs() <= 1e-12 * scale, "k {k}: {} vs {acc}", u[k + 1]);
+            }
+            let a = plan.compute(&y).expect("finite");
+            let b = plan.compute_many_owned(vec![y.clone()]).expect("finite");
+            assert_eq!(a, b[0]);
+        }
+    }
+
+    #[test]
+    fn non_finite_and_overflowing_samples_are_errors() {
+        let plan = AllanPlan::new(10, 1.0, &Taus::Octave, Deviation::Oadev, TauMax::Usable).expect("plan");
+        let mut y = vec![1.0; 10];
+        y[7] = f64::NAN;
+        assert!(matches!(plan.compute(&y), Err(AllanError::NotFinite { index: 7, value }) if value.is_nan()));
+        y[7] = 1.0;
+        y[3] = f64::NEG_INFINITY;
+        assert_eq!(plan.compute(&y), Err(AllanError::NotFinite { index: 3, value: f64::NEG_INFINITY }));
+        let y = vec![1.5e308; 10];
+        assert_eq!(plan.compute(&y), Err(AllanError::Overflow));
+    }
 }
