@@ -32,6 +32,6 @@ pub use csv_out::{SimCsvWriter, write_f64};
 pub use error::IoError;
 pub use profile::{parse_profile_csv, read_profile_csv};
 pub use recording::{
-    Columns, CsvInfo, CsvOptions, Recording, for_each_csv_row, for_each_raw_f64, for_each_raw_f64_frames, read_csv,
-    read_raw_f64,
+    Columns, CsvInfo, CsvOptions, Recording, for_each_csv_row, for_each_raw_f64, for_each_raw_f64_frames, long_vec,
+    read_csv, read_raw_f64,
 };
