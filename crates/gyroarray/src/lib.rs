@@ -17,6 +17,8 @@
 
 pub mod allan;
 pub mod error;
+pub mod filter;
+pub mod fusion;
 pub mod noise;
 pub mod rng;
 pub mod sim;

@@ -1,0 +1,674 @@
+//! The array Kalman filter (MODEL.md section 2, the paper's (2)-(15)).
+//!
+//! State X = [b_1 .. b_N, w] (the gyros' biases and the true rate, deg/s), A = I,
+//! H = [I_N | 1_N], so gyro i reads z_i = b_i + w + v_i. Each step: predict (X- = X,
+//! P- = P + Q), then update with the array sample: S = H P- H^T + R factored by Cholesky (never
+//! inverted), K = P- H^T S^-1, X = X- + K e, and the Joseph form
+//! P = (I - K H) P- (I - K H)^T + K R K^T, symmetrised. This is exactly filterpy's
+//! `kf.predict(); kf.update(z)` with F = I (the golden tests compare to 1e-9). The output is
+//! the w component of the posterior.
+//!
+//! The common part of the biases and w are not separable with A = I (adding c to every b_i and
+//! subtracting it from w changes no measurement): the filter keeps the split its prior gives
+//! it. Our choice, documented and used by every tuning here: the biases start at 0 with a small
+//! variance (the gyros are taken as calibrated at rest, or their common offset is accepted as
+//! part of the rate), the rate starts at the first fused sample with a large one. What the
+//! filter learns are the differences between the gyros' biases, which are observable.
+//!
+//! Sizes: N = 1..=16 gyros, each compiled with fixed-size matrices (no allocation per step).
+//! A NaN in an array sample means that gyro is missing: its row is left out of the update
+//! (exactly: its innovation and gain are zero and its noise is decoupled); when every gyro is
+//! missing only the prediction is made.
+
+use super::sage_husa::{Adaptive, SageHusaParams};
+use super::{Denoiser, FilterError, check_sample};
+use crate::allan::{AllanPlan, Deviation, TauMax, Taus};
+use crate::error::ConfigError;
+use crate::fusion::{Weights, check_covariance};
+use crate::units::SQRT_S_PER_H;
+use nalgebra::{SMatrix, SVector};
+
+/// Largest array the Kalman filters are compiled for.
+pub const MAX_GYROS: usize = 16;
+
+/// The bandwidth the default tuning gives the rate estimate when no q_omega is given, Hz.
+pub const DEFAULT_BANDWIDTH_HZ: f64 = 2.0;
+
+/// Discrete matrices of the array Kalman filter for N gyros, state order [b_1 .. b_N, w],
+/// rates in deg/s. Checked once on construction.
+#[derive(Debug, Clone, PartialEq)]
+pub struct KalmanModel {
+    n: usize,
+    dt: f64,
+    q: Vec<f64>,
+    r: Vec<f64>,
+    x0: Vec<f64>,
+    p0: Vec<f64>,
+}
+
+impl KalmanModel {
+    /// From explicit discrete matrices (row-major): `q` (N+1)x(N+1), `r` NxN, `x0` N+1,
+    /// `p0` (N+1)x(N+1). Q and P0 must be symmetric positive semi-definite, R positive definite.
+    pub fn new(dt: f64, q: Vec<f64>, r: Vec<f64>, x0: Vec<f64>, p0: Vec<f64>) -> Result<Self, ConfigError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(ConfigError::invalid("dt", format!("must be a finite number > 0, got {dt}")));
+        }
+        if x0.len() < 2 || x0.len() > MAX_GYROS + 1 {
+            return Err(ConfigError::invalid(
+                "x0",
+                format!("must hold N + 1 values for N = 1..={MAX_GYROS} gyros, got {} values", x0.len()),
+            ));
+        }
+        if let Some(i) = x0.iter().position(|v| !v.is_finite()) {
+            return Err(ConfigError::invalid("x0", format!("element [{i}] is not finite")));
+        }
+        let n = x0.len() - 1;
+        let s = n + 1;
+        check_covariance(&q, s, "q")?;
+        check_covariance(&p0, s, "p0")?;
+        let rm = check_covariance(&r, n, "r")?;
+        if rm.cholesky().is_none() {
+            return Err(ConfigError::invalid("r", "must be positive definite (every gyro has some white noise)"));
+        }
+        Ok(Self { n, dt, q: symmetrise(&q, s), r: symmetrise(&r, n), x0, p0: symmetrise(&p0, s) })
+    }
+
+    /// From noise terms (see [`NoiseTuning`]).
+    pub fn from_noise(t: &NoiseTuning) -> Result<Self, ConfigError> {
+        let n = t.arw_deg_sqrt_h.len();
+        if n == 0 || n > MAX_GYROS {
+            return Err(ConfigError::invalid("arw_deg_sqrt_h", format!("needs 1..={MAX_GYROS} gyros, got {n}")));
+        }
+        if !(t.rate_hz.is_finite() && t.rate_hz > 0.0) {
+            return Err(ConfigError::invalid("rate_hz", format!("must be a finite number > 0, got {}", t.rate_hz)));
+        }
+        let dt = 1.0 / t.rate_hz;
+        let corr = |c: &[f64], field: &str| -> Result<Vec<f64>, ConfigError> {
+            if c.is_empty() {
+                return Ok((0..n * n).map(|k| if k / n == k % n { 1.0 } else { 0.0 }).collect());
+            }
+            check_covariance(c, n, field)?;
+            Ok(c.to_vec())
+        };
+        let (ca, cr) = (corr(&t.arw_correlation, "arw_correlation")?, corr(&t.rrw_correlation, "rrw_correlation")?);
+        if t.rrw_deg_h_sqrt_h.len() != n {
+            return Err(ConfigError::invalid("rrw_deg_h_sqrt_h", format!("needs {n} values, one per gyro")));
+        }
+        // White sample std N / sqrt(dt); RRW increment std K sqrt(dt) (MODEL.md section 1).
+        let s: Vec<f64> = t.arw_deg_sqrt_h.iter().map(|a| a / SQRT_S_PER_H / dt.sqrt()).collect();
+        let k: Vec<f64> = t.rrw_deg_h_sqrt_h.iter().map(|v| v / 3600.0 / SQRT_S_PER_H * dt.sqrt()).collect();
+        let mut r = vec![0.0; n * n];
+        let mut q = vec![0.0; (n + 1) * (n + 1)];
+        for i in 0..n {
+            for j in 0..n {
+                r[i * n + j] = ca[i * n + j] * s[i] * s[j];
+                q[i * (n + 1) + j] = cr[i * n + j] * k[i] * k[j];
+            }
+        }
+        let r_eq = fused_variance(&r, n)?;
+        let q_w = match t.q_omega {
+            Some(v) if v.is_finite() && v >= 0.0 => v * dt,
+            Some(v) => return Err(ConfigError::invalid("q_omega", format!("must be finite and >= 0, got {v}"))),
+            None => q_w_for_bandwidth(r_eq, DEFAULT_BANDWIDTH_HZ, dt),
+        };
+        q[n * (n + 1) + n] = q_w;
+        let mut p0 = vec![0.0; (n + 1) * (n + 1)];
+        for i in 0..n {
+            p0[i * (n + 1) + i] = 1e-2 * r[i * n + i];
+        }
+        p0[n * (n + 1) + n] = r.iter().step_by(n + 1).fold(0.0f64, |a, v| a.max(*v));
+        let mut x0 = vec![0.0; n + 1];
+        x0[n] = t.initial_rate_dps;
+        Self::new(dt, q, r, x0, p0)
+    }
+
+    /// Tuned from the data's own Allan covariance (OADEV, octave taus, Vaccaro & Zaki): R from
+    /// the white-noise covariance, Q_b from the rate-random-walk covariance, both projected to
+    /// be positive (semi-)definite; q_w as given (deg/s)^2/s, or the default bandwidth; the rate
+    /// starts at the first fused sample. Needs at least a few hundred samples.
+    pub fn from_data(channels: &[&[f64]], rate_hz: f64, q_omega: Option<f64>) -> Result<Self, ConfigError> {
+        let n = channels.len();
+        if n == 0 || n > MAX_GYROS {
+            return Err(ConfigError::invalid("columns", format!("needs 1..={MAX_GYROS} gyros, got {n}")));
+        }
+        let len = channels[0].len();
+        if channels.iter().any(|c| c.len() != len) {
+            return Err(ConfigError::invalid("columns", "the channels differ in length"));
+        }
+        let plan = AllanPlan::new(len, rate_hz, &Taus::Octave, Deviation::Oadev, TauMax::Usable)?;
+        let cov = plan
+            .covariance(channels)
+            .map_err(|(c, e)| ConfigError::invalid(format!("column {}", c + 1), e.to_string()))?;
+        let fit = cov.fit().map_err(|e| ConfigError::invalid("data", format!("the Allan fit failed: {e}")))?;
+        let dt = 1.0 / rate_hz;
+        let arw = psd_projection(&fit.arw, n, 1e-6);
+        let r: Vec<f64> = arw.iter().map(|v| v / dt).collect();
+        if r.iter().step_by(n + 1).any(|v| v.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)) {
+            return Err(ConfigError::invalid("data", "no white noise (angle random walk) found to set R from"));
+        }
+        let rrw = psd_projection(&fit.rrw, n, 0.0);
+        let mut q = vec![0.0; (n + 1) * (n + 1)];
+        for i in 0..n {
+            for j in 0..n {
+                q[i * (n + 1) + j] = rrw[i * n + j] * dt;
+            }
+        }
+        let r_eq = fused_variance(&r, n)?;
+        q[n * (n + 1) + n] = match q_omega {
+            Some(v) if v.is_finite() && v >= 0.0 => v * dt,
+            Some(v) => return Err(ConfigError::invalid("q_omega", format!("must be finite and >= 0, got {v}"))),
+            None => q_w_for_bandwidth(r_eq, DEFAULT_BANDWIDTH_HZ, dt),
+        };
+        let mut p0 = vec![0.0; (n + 1) * (n + 1)];
+        for i in 0..n {
+            p0[i * (n + 1) + i] = 1e-2 * r[i * n + i];
+        }
+        p0[n * (n + 1) + n] = r.iter().step_by(n + 1).fold(0.0f64, |a, v| a.max(*v));
+        let w = Weights::optimal(&r, n)?;
+        let first: Vec<f64> = channels.iter().map(|c| c.first().copied().unwrap_or(0.0)).collect();
+        let mut x0 = vec![0.0; n + 1];
+        x0[n] = w.fuse(&first);
+        Self::new(dt, q, r, x0, p0)
+    }
+
+    /// Gyros.
+    pub fn gyros(&self) -> usize {
+        self.n
+    }
+    /// Sample interval, s.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+    /// Q, row-major (N+1)x(N+1).
+    pub fn q(&self) -> &[f64] {
+        &self.q
+    }
+    /// R, row-major NxN.
+    pub fn r(&self) -> &[f64] {
+        &self.r
+    }
+    /// x0.
+    pub fn x0(&self) -> &[f64] {
+        &self.x0
+    }
+    /// P0, row-major.
+    pub fn p0(&self) -> &[f64] {
+        &self.p0
+    }
+    /// The same model with R multiplied by `f` (e.g. to start an adaptive filter off).
+    pub fn with_r_scaled(mut self, f: f64) -> Result<Self, ConfigError> {
+        if !(f.is_finite() && f > 0.0) {
+            return Err(ConfigError::invalid("r_scale", format!("must be finite and > 0, got {f}")));
+        }
+        self.r.iter_mut().for_each(|v| *v *= f);
+        Ok(self)
+    }
+    /// The same model with x0's rate set.
+    pub fn with_initial_rate(mut self, w: f64) -> Self {
+        if w.is_finite() {
+            self.x0[self.n] = w;
+        }
+        self
+    }
+}
+
+/// Noise terms to tune the array Kalman filter from (per gyro, the IEEE 952 units).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct NoiseTuning {
+    /// Sample rate, Hz.
+    pub rate_hz: f64,
+    /// Angle random walk per gyro, deg/sqrt(h).
+    pub arw_deg_sqrt_h: Vec<f64>,
+    /// Rate random walk per gyro, deg/h/sqrt(h).
+    pub rrw_deg_h_sqrt_h: Vec<f64>,
+    /// Correlation of the white noises, row-major NxN (empty: uncorrelated).
+    pub arw_correlation: Vec<f64>,
+    /// Correlation of the rate-random-walk drivers (empty: uncorrelated).
+    pub rrw_correlation: Vec<f64>,
+    /// PSD of the true rate's random walk, (deg/s)^2/s (None: [`DEFAULT_BANDWIDTH_HZ`]).
+    pub q_omega: Option<f64>,
+    /// The rate's starting value, deg/s.
+    pub initial_rate_dps: f64,
+}
+
+/// 1 / (1' R^-1 1), the variance of the best linear combination.
+fn fused_variance(r: &[f64], n: usize) -> Result<f64, ConfigError> {
+    let w = Weights::optimal(r, n)?;
+    Ok(w.output_variance(r))
+}
+
+/// q_w per step that gives a random-walk Kalman filter on white noise of variance `r_eq` a
+/// -3 dB bandwidth of about `f_hz`: steady-state gain k = 1 - exp(-2 pi f dt), and
+/// k^2 / (1 - k) = q / r for the scalar filter.
+pub fn q_w_for_bandwidth(r_eq: f64, f_hz: f64, dt: f64) -> f64 {
+    let k = 1.0 - (-2.0 * std::f64::consts::PI * f_hz * dt).exp();
+    r_eq * k * k / (1.0 - k).max(1e-12)
+}
+
+fn symmetrise(m: &[f64], n: usize) -> Vec<f64> {
+    let mut out = m.to_vec();
+    for i in 0..n {
+        for j in 0..n {
+            out[i * n + j] = 0.5 * (m[i * n + j] + m[j * n + i]);
+        }
+    }
+    out
+}
+
+/// The nearest symmetric matrix with eigenvalues >= floor * the largest (row-major).
+fn psd_projection(m: &[f64], n: usize, floor: f64) -> Vec<f64> {
+    let d = nalgebra::DMatrix::from_row_slice(n, n, &symmetrise(m, n));
+    let e = d.symmetric_eigen();
+    let top = e.eigenvalues.iter().fold(0.0f64, |a, v| a.max(*v));
+    let l = e.eigenvalues.map(|v| v.max(floor * top).max(0.0));
+    let p = &e.eigenvectors * nalgebra::DMatrix::from_diagonal(&l) * e.eigenvectors.transpose();
+    let mut out = vec![0.0; n * n];
+    for i in 0..n {
+        for j in 0..n {
+            out[i * n + j] = 0.5 * (p[(i, j)] + p[(j, i)]);
+        }
+    }
+    out
+}
+
+/// What happened in the last step (for callers that watch the filter).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct StepInfo {
+    /// The innovation e = z - H X- (0 for missing gyros), deg/s.
+    pub innovation: Vec<f64>,
+    /// Normalised innovation squared e' S^-1 e (chi-squared with N - missing degrees of freedom
+    /// when the filter is consistent).
+    pub nis: f64,
+    /// Gyros missing (NaN) in this sample.
+    pub missing: usize,
+    /// The update was skipped (every gyro missing, or S not positive definite).
+    pub update_skipped: bool,
+    /// The state came out non-finite and the step was undone.
+    pub rolled_back: bool,
+    /// Sage-Husa: the fading weight d_k used.
+    pub d: f64,
+    /// Sage-Husa: R^ was clipped to [R_min, R_max] (or made positive definite).
+    pub r_clipped: bool,
+    /// Sage-Husa: Q^ was made positive semi-definite.
+    pub q_clipped: bool,
+    /// Sage-Husa: the innovation test fired and P- was inflated by this factor (1: not fired).
+    pub p_inflation: f64,
+}
+
+/// The fixed-size engine behind [`ArrayKalman`] and [`super::SageHusa`].
+pub(crate) trait Engine: Send {
+    fn step(&mut self, z: &[f64]) -> f64;
+    fn reset(&mut self);
+    fn info(&self) -> &StepInfo;
+    fn state(&self) -> (Vec<f64>, Vec<f64>);
+    fn r_now(&self) -> Vec<f64>;
+}
+
+/// Lower Cholesky factor of a symmetric positive definite matrix (None if it is not).
+pub(crate) fn cholesky<const M: usize>(a: &SMatrix<f64, M, M>) -> Option<SMatrix<f64, M, M>> {
+    let mut l = SMatrix::<f64, M, M>::zeros();
+    for j in 0..M {
+        let mut d = a[(j, j)];
+        for k in 0..j {
+            d -= l[(j, k)] * l[(j, k)];
+        }
+        if !(d > 0.0 && d.is_finite()) {
+            return None;
+        }
+        let d = d.sqrt();
+        l[(j, j)] = d;
+        for i in j + 1..M {
+            let mut s = a[(i, j)];
+            for k in 0..j {
+                s -= l[(i, k)] * l[(j, k)];
+            }
+            l[(i, j)] = s / d;
+        }
+    }
+    Some(l)
+}
+
+/// Solves L L' X = B in place (B: M x C).
+pub(crate) fn cholesky_solve<const M: usize, const C: usize>(l: &SMatrix<f64, M, M>, b: &mut SMatrix<f64, M, C>) {
+    for c in 0..C {
+        for i in 0..M {
+            let mut s = b[(i, c)];
+            for k in 0..i {
+                s -= l[(i, k)] * b[(k, c)];
+            }
+            b[(i, c)] = s / l[(i, i)];
+        }
+        for i in (0..M).rev() {
+            let mut s = b[(i, c)];
+            for k in i + 1..M {
+                s -= l[(k, i)] * b[(k, c)];
+            }
+            b[(i, c)] = s / l[(i, i)];
+        }
+    }
+}
+
+/// The filter for N gyros and S = N + 1 states.
+pub(crate) struct Core<const N: usize, const S: usize> {
+    pub(crate) x: SVector<f64, S>,
+    pub(crate) p: SMatrix<f64, S, S>,
+    pub(crate) q: SMatrix<f64, S, S>,
+    pub(crate) r: SMatrix<f64, N, N>,
+    init: (SVector<f64, S>, SMatrix<f64, S, S>, SMatrix<f64, S, S>, SMatrix<f64, N, N>),
+    pub(crate) adapt: Option<Adaptive<N, S>>,
+    info: StepInfo,
+}
+
+impl<const N: usize, const S: usize> Core<N, S> {
+    pub(crate) fn new(m: &KalmanModel, adapt: Option<SageHusaParams>) -> Self {
+        let x = SVector::<f64, S>::from_column_slice(&m.x0);
+        let p = SMatrix::<f64, S, S>::from_row_slice(&m.p0);
+        let q = SMatrix::<f64, S, S>::from_row_slice(&m.q);
+        let r = SMatrix::<f64, N, N>::from_row_slice(&m.r);
+        let adapt = adapt.map(|a| Adaptive::new(a, &r, &q));
+        let info = StepInfo { innovation: vec![0.0; N], p_inflation: 1.0, ..Default::default() };
+        Self { x, p, q, r, init: (x, p, q, r), adapt, info }
+    }
+
+    /// H P H' for H = [I | 1] from P H' (S x N).
+    #[inline]
+    fn hph(pht: &SMatrix<f64, S, N>) -> SMatrix<f64, N, N> {
+        let mut out = SMatrix::<f64, N, N>::zeros();
+        for j in 0..N {
+            for i in 0..N {
+                out[(i, j)] = pht[(i, j)] + pht[(N, j)];
+            }
+        }
+        out
+    }
+
+    /// P H' with missing gyros' columns zeroed.
+    #[inline]
+    fn pht(p: &SMatrix<f64, S, S>, present: &[bool; N]) -> SMatrix<f64, S, N> {
+        let mut out = SMatrix::<f64, S, N>::zeros();
+        for j in 0..N {
+            if present[j] {
+                for a in 0..S {
+                    out[(a, j)] = p[(a, j)] + p[(a, N)];
+                }
+            }
+        }
+        out
+    }
+
+    fn run(&mut self, z: &[f64]) -> f64 {
+        let mut present = [true; N];
+        let mut zv = SVector::<f64, N>::zeros();
+        let mut missing = 0;
+        for i in 0..N {
+            if z[i].is_nan() {
+                present[i] = false;
+                missing += 1;
+            } else {
+                zv[i] = z[i];
+            }
+        }
+        let info = &mut self.info;
+        info.missing = missing;
+        info.update_skipped = false;
+        info.rolled_back = false;
+        info.r_clipped = false;
+        info.q_clipped = false;
+        info.p_inflation = 1.0;
+        let (x_prev, p_prev) = (self.x, self.p);
+        // Predict (A = I).
+        let adaptive = self.adapt.is_some() && missing == 0;
+        if let Some(a) = self.adapt.as_mut() {
+            if adaptive {
+                a.advance();
+                info.d = a.d;
+                self.q = a.q_hat.unwrap_or(self.q);
+                if let Some(qm) = a.q_mean {
+                    self.x += qm;
+                }
+            }
+        }
+        self.p += self.q;
+        if missing == N {
+            info.update_skipped = true;
+            info.innovation.iter_mut().for_each(|v| *v = 0.0);
+            info.nis = 0.0;
+            return self.x[N];
+        }
+        // Innovation.
+        let mut e = SVector::<f64, N>::zeros();
+        for i in 0..N {
+            if present[i] {
+                e[i] = zv[i] - self.x[i] - self.x[N];
+            }
+        }
+        let e_raw = e;
+        if let Some(a) = self.adapt.as_ref() {
+            if adaptive {
+                if let Some(rm) = a.r_mean {
+                    e -= rm;
+                }
+            }
+        }
+        let mut pht = Self::pht(&self.p, &present);
+        let mut hph = Self::hph(&pht);
+        // Sage-Husa: the R estimate before the gain, and the innovation test.
+        if adaptive {
+            if let Some(a) = self.adapt.as_mut() {
+                if let Some((clipped, r)) = a.update_r_before(&e, &hph) {
+                    self.r = r;
+                    info.r_clipped = clipped;
+                }
+                let f = a.inflation(&e, &hph, &self.r);
+                if f > 1.0 {
+                    self.p *= f;
+                    info.p_inflation = f;
+                    pht = Self::pht(&self.p, &present);
+                    hph = Self::hph(&pht);
+                }
+            }
+        }
+        let mut r_eff = self.r;
+        if missing > 0 {
+            for i in 0..N {
+                if !present[i] {
+                    for j in 0..N {
+                        r_eff[(i, j)] = 0.0;
+                        r_eff[(j, i)] = 0.0;
+                    }
+                    r_eff[(i, i)] = 1.0;
+                }
+            }
+        }
+        let s_mat = hph + r_eff;
+        let Some(l) = cholesky(&s_mat) else {
+            info.update_skipped = true;
+            return self.x[N];
+        };
+        let mut kt = pht.transpose();
+        cholesky_solve(&l, &mut kt);
+        let k = kt.transpose();
+        let mut se = SMatrix::<f64, N, 1>::from_column_slice(e.as_slice());
+        cholesky_solve(&l, &mut se);
+        info.nis = e.dot(&se.column(0));
+        self.x += k * e;
+        let mut ikh = SMatrix::<f64, S, S>::identity();
+        for a in 0..S {
+            let mut row = 0.0;
+            for j in 0..N {
+                ikh[(a, j)] -= k[(a, j)];
+                row += k[(a, j)];
+            }
+            ikh[(a, N)] -= row;
+        }
+        let p = ikh * self.p * ikh.transpose() + k * r_eff * k.transpose();
+        self.p = (p + p.transpose()) * 0.5;
+        for (d, v) in info.innovation.iter_mut().zip(e.iter()) {
+            *d = *v;
+        }
+        if adaptive {
+            if let Some(a) = self.adapt.as_mut() {
+                let (rc, qc) = a.update_after(&zv, &e_raw, &self.x, &x_prev, &self.p, &p_prev, &k, &e, &mut self.r);
+                info.r_clipped |= rc;
+                info.q_clipped = qc;
+            }
+        }
+        if !(self.x.iter().all(|v| v.is_finite()) && self.p.iter().all(|v| v.is_finite())) {
+            self.x = x_prev;
+            self.p = p_prev + self.q;
+            info.rolled_back = true;
+        }
+        self.x[N]
+    }
+}
+
+impl<const N: usize, const S: usize> Engine for Core<N, S> {
+    fn step(&mut self, z: &[f64]) -> f64 {
+        self.run(z)
+    }
+
+    fn reset(&mut self) {
+        (self.x, self.p, self.q, self.r) = self.init;
+        if let Some(a) = self.adapt.as_mut() {
+            a.reset(&self.r, &self.q);
+        }
+        self.info = StepInfo { innovation: vec![0.0; N], p_inflation: 1.0, ..Default::default() };
+    }
+
+    fn info(&self) -> &StepInfo {
+        &self.info
+    }
+
+    fn state(&self) -> (Vec<f64>, Vec<f64>) {
+        let mut p = Vec::with_capacity(S * S);
+        for i in 0..S {
+            for j in 0..S {
+                p.push(self.p[(i, j)]);
+            }
+        }
+        (self.x.iter().copied().collect(), p)
+    }
+
+    fn r_now(&self) -> Vec<f64> {
+        let mut r = Vec::with_capacity(N * N);
+        for i in 0..N {
+            for j in 0..N {
+                r.push(self.r[(i, j)]);
+            }
+        }
+        r
+    }
+}
+
+/// Builds the fixed-size engine for the model's N.
+pub(crate) fn engine(m: &KalmanModel, adapt: Option<SageHusaParams>) -> Box<dyn Engine> {
+    macro_rules! sizes {
+        ($($n:literal => $s:literal),*) => {
+            match m.n {
+                $($n => Box::new(Core::<$n, $s>::new(m, adapt)),)*
+                _ => unreachable!("KalmanModel::new allows 1..=MAX_GYROS gyros"),
+            }
+        };
+    }
+    sizes!(1 => 2, 2 => 3, 3 => 4, 4 => 5, 5 => 6, 6 => 7, 7 => 8, 8 => 9, 9 => 10, 10 => 11, 11 => 12,
+           12 => 13, 13 => 14, 14 => 15, 15 => 16, 16 => 17)
+}
+
+/// The array Kalman filter as a [`Denoiser`].
+pub struct ArrayKalman {
+    n: usize,
+    engine: Box<dyn Engine>,
+    started: bool,
+}
+
+impl ArrayKalman {
+    /// A filter with these matrices.
+    pub fn new(model: &KalmanModel) -> Self {
+        Self { n: model.n, engine: engine(model, None), started: false }
+    }
+
+    /// What happened in the last step.
+    pub fn info(&self) -> &StepInfo {
+        self.engine.info()
+    }
+
+    /// The posterior state and covariance (row-major).
+    pub fn state(&self) -> (Vec<f64>, Vec<f64>) {
+        self.engine.state()
+    }
+}
+
+impl Denoiser for ArrayKalman {
+    fn width(&self) -> usize {
+        self.n
+    }
+
+    fn step(&mut self, z: &[f64]) -> Result<f64, FilterError> {
+        check_sample(z, self.n)?;
+        self.started |= z.iter().any(|v| !v.is_nan());
+        let y = self.engine.step(z);
+        Ok(if self.started { y } else { f64::NAN })
+    }
+
+    fn reset(&mut self) {
+        self.engine.reset();
+        self.started = false;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn model(n: usize) -> KalmanModel {
+        let t = NoiseTuning {
+            rate_hz: 100.0,
+            arw_deg_sqrt_h: vec![0.7; n],
+            rrw_deg_h_sqrt_h: vec![200.0; n],
+            arw_correlation: (0..n * n).map(|k| if k / n == k % n { 1.0 } else { 0.1 }).collect(),
+            q_omega: Some(1e-4),
+            ..Default::default()
+        };
+        KalmanModel::from_noise(&t).expect("valid")
+    }
+
+    #[test]
+    fn cholesky_solves() {
+        let a = SMatrix::<f64, 3, 3>::from_row_slice(&[4.0, 2.0, 0.4, 2.0, 3.0, 0.5, 0.4, 0.5, 2.0]);
+        let l = cholesky(&a).expect("SPD");
+        let mut b = SMatrix::<f64, 3, 2>::from_row_slice(&[1.0, 0.0, 2.0, 1.0, 3.0, -1.0]);
+        let b0 = b;
+        cholesky_solve(&l, &mut b);
+        assert!((a * b - b0).abs().max() < 1e-14);
+        assert!(cholesky(&SMatrix::<f64, 2, 2>::from_row_slice(&[1.0, 2.0, 2.0, 1.0])).is_none());
+    }
+
+    #[test]
+    fn a_constant_input_is_followed_and_missing_gyros_are_skipped() {
+        let mut f = ArrayKalman::new(&model(4));
+        let mut y = 0.0;
+        for k in 0..2000 {
+            let z = if k % 7 == 0 { [1.0, f64::NAN, 1.0, 1.0] } else { [1.0; 4] };
+            y = f.step(&z).expect("ok");
+        }
+        // Within the share the bias random walks take of a common offset (unobservable, see
+        // the module docs): here q_b / (q_b + q_w) is about 1%.
+        assert!((y - 1.0).abs() < 1e-2, "{y}");
+        let y2 = f.step(&[f64::NAN; 4]).expect("ok");
+        assert!(f.info().update_skipped && y2.is_finite());
+        f.reset();
+        assert!(f.step(&[f64::NAN; 4]).expect("ok").is_nan());
+    }
+
+    #[test]
+    fn bad_models_are_rejected() {
+        let ok = model(2);
+        let bad_r = KalmanModel::new(0.01, ok.q.clone(), vec![1.0, 0.0, 0.0, 0.0], ok.x0.clone(), ok.p0.clone());
+        assert!(bad_r.unwrap_err().why().contains("positive definite"));
+        let bad_dt = KalmanModel::new(0.0, ok.q.clone(), ok.r.clone(), ok.x0.clone(), ok.p0.clone());
+        assert_eq!(bad_dt.unwrap_err().field(), "dt");
+        let bad_q = KalmanModel::new(0.01, vec![1.0; 4], ok.r.clone(), ok.x0.clone(), ok.p0.clone());
+        assert!(bad_q.unwrap_err().why().contains("9 values"));
+        assert!(KalmanModel::new(0.01, vec![], vec![], vec![0.0; 18], vec![]).is_err());
+    }
+}

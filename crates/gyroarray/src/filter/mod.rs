@@ -1,0 +1,158 @@
+//! Filters that turn array samples (N rates, deg/s) into one fused, filtered rate, all behind
+//! one streaming trait, [`Denoiser`]: `step` one array sample at a time, `reset`, a stated
+//! `delay`, and batch helpers on top that allocate nothing per sample.
+//!
+//! - [`Average`]: a weighted average ([`crate::fusion::Weights`]), no memory, delay 0;
+//! - [`ArrayKalman`]: the array Kalman filter of MODEL.md section 2 (N = 1 is the single-gyro
+//!   filter);
+//! - [`SageHusa`]: the improved Sage-Husa adaptive filter of MODEL.md section 3.
+//!
+//! A NaN in a slot of an array sample means that gyro is missing at that step: the average
+//! leaves it out, the Kalman filters skip its update.
+
+mod kalman;
+mod sage_husa;
+
+pub use kalman::{ArrayKalman, DEFAULT_BANDWIDTH_HZ, KalmanModel, MAX_GYROS, NoiseTuning, StepInfo, q_w_for_bandwidth};
+pub use sage_husa::{Adapt, DEFAULT_FORGETTING, RUpdate, SageHusa, SageHusaBuilder};
+
+use crate::fusion::Weights;
+
+/// A failure while filtering (the parameters were fine; the data was not).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FilterError {
+    /// An array sample had the wrong number of rates.
+    #[error("an array sample has {got} rates, the filter was built for {expected}")]
+    Width {
+        /// Gyros the filter was built for.
+        expected: usize,
+        /// Rates given.
+        got: usize,
+    },
+    /// A rate is infinite (NaN means missing and is allowed).
+    #[error("gyro {gyro} has the infinite rate {value}")]
+    Infinite {
+        /// 0-based gyro index.
+        gyro: usize,
+        /// The value.
+        value: f64,
+    },
+    /// A batch's output buffer does not fit its input.
+    #[error("the output holds {got} samples, the input has {expected}")]
+    Output {
+        /// Samples in the input.
+        expected: usize,
+        /// Room in the output.
+        got: usize,
+    },
+}
+
+/// A streaming filter of array samples.
+pub trait Denoiser {
+    /// Gyros per array sample.
+    fn width(&self) -> usize;
+
+    /// One array sample in (`width()` rates, deg/s; NaN = that gyro missing), one fused,
+    /// filtered rate out (deg/s). The output is always finite once a finite sample has been
+    /// seen (before that, NaN).
+    fn step(&mut self, z: &[f64]) -> Result<f64, FilterError>;
+
+    /// Samples between an input and the output that describes it (0 for causal filters).
+    fn delay(&self) -> usize {
+        0
+    }
+
+    /// Whether the output at a step depends only on samples up to that step.
+    fn causal(&self) -> bool {
+        true
+    }
+
+    /// Back to the state right after construction.
+    fn reset(&mut self);
+
+    /// Filters `zs` (interleaved, `width()` rates per sample) into `out` (one per sample),
+    /// without allocating.
+    fn process_into(&mut self, zs: &[f64], out: &mut [f64]) -> Result<(), FilterError> {
+        let w = self.width();
+        if w == 0 || zs.len() % w != 0 {
+            return Err(FilterError::Width { expected: w, got: zs.len() % w.max(1) });
+        }
+        if out.len() != zs.len() / w {
+            return Err(FilterError::Output { expected: zs.len() / w, got: out.len() });
+        }
+        for (z, o) in zs.chunks_exact(w).zip(out.iter_mut()) {
+            *o = self.step(z)?;
+        }
+        Ok(())
+    }
+
+    /// [`Denoiser::process_into`] into a new vector.
+    fn process(&mut self, zs: &[f64]) -> Result<Vec<f64>, FilterError> {
+        let mut out = vec![0.0; zs.len() / self.width().max(1)];
+        self.process_into(zs, &mut out)?;
+        Ok(out)
+    }
+}
+
+/// Checks one array sample's width and values.
+pub(crate) fn check_sample(z: &[f64], width: usize) -> Result<(), FilterError> {
+    if z.len() != width {
+        return Err(FilterError::Width { expected: width, got: z.len() });
+    }
+    if let Some((gyro, &value)) = z.iter().enumerate().find(|(_, v)| v.is_infinite()) {
+        return Err(FilterError::Infinite { gyro, value });
+    }
+    Ok(())
+}
+
+/// The weighted average of the array, sample by sample (delay 0). When every gyro is missing
+/// it repeats the last output.
+#[derive(Debug, Clone)]
+pub struct Average {
+    weights: Weights,
+    last: f64,
+}
+
+impl Average {
+    /// An average with these weights.
+    pub fn new(weights: Weights) -> Self {
+        Self { weights, last: f64::NAN }
+    }
+}
+
+impl Denoiser for Average {
+    fn width(&self) -> usize {
+        self.weights.len()
+    }
+
+    fn step(&mut self, z: &[f64]) -> Result<f64, FilterError> {
+        check_sample(z, self.weights.len())?;
+        let y = self.weights.fuse(z);
+        if !y.is_nan() {
+            self.last = y;
+        }
+        Ok(self.last)
+    }
+
+    fn reset(&mut self) {
+        self.last = f64::NAN;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn average_steps_and_batches_alike_and_checks_widths() {
+        let mut a = Average::new(Weights::equal(2).expect("n > 0"));
+        let zs = [1.0, 3.0, 2.0, f64::NAN, f64::NAN, f64::NAN];
+        assert_eq!(a.process(&zs).expect("ok"), vec![2.0, 2.0, 2.0]);
+        assert_eq!(a.step(&[1.0]), Err(FilterError::Width { expected: 2, got: 1 }));
+        assert!(matches!(a.step(&[1.0, f64::INFINITY]), Err(FilterError::Infinite { gyro: 1, .. })));
+        let mut out = [0.0; 2];
+        assert!(matches!(a.process_into(&zs, &mut out), Err(FilterError::Output { .. })));
+        a.reset();
+        assert!(a.step(&[f64::NAN, f64::NAN]).expect("ok").is_nan());
+    }
+}

@@ -1,0 +1,52 @@
+//! The array Kalman filter against filterpy 1.4.5's KalmanFilter (F = I, H = [I | 1],
+//! predict then update, Joseph form): golden file from tools/oracles/kalman_golden.py.
+
+use gyroarray::filter::{ArrayKalman, Denoiser, KalmanModel};
+use serde_json::Value;
+
+fn golden() -> Value {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/golden/kalman_filterpy.json");
+    serde_json::from_str(&std::fs::read_to_string(path).expect("golden file")).expect("valid JSON")
+}
+
+fn flat(v: &Value) -> Vec<f64> {
+    match v {
+        Value::Array(a) => a.iter().flat_map(flat).collect(),
+        Value::Number(n) => vec![n.as_f64().expect("number")],
+        _ => panic!("not a number array"),
+    }
+}
+
+#[test]
+fn kalman_equals_filterpy_for_1_4_and_8_gyros() {
+    let g = golden();
+    let cases = g["cases"].as_array().expect("cases");
+    assert_eq!(cases.len(), 6);
+    for c in cases {
+        let n = c["n"].as_u64().expect("n") as usize;
+        let m = &c["model"];
+        let model = KalmanModel::new(
+            m["dt"].as_f64().expect("dt"),
+            flat(&m["q"]),
+            flat(&m["r"]),
+            flat(&m["x0"]),
+            flat(&m["p0"]),
+        )
+        .expect("valid model");
+        let z = flat(&c["z"]);
+        let want = flat(&c["w"]);
+        let mut f = ArrayKalman::new(&model);
+        let got = f.process(&z).expect("runs");
+        assert_eq!(got.len(), want.len());
+        let worst = got.iter().zip(&want).map(|(a, b)| (a - b).abs()).fold(0.0f64, f64::max);
+        assert!(worst < 1e-9, "N = {n}: worst |w - filterpy| = {worst:e}");
+        let (x, p) = f.state();
+        for (a, b) in x.iter().zip(flat(&c["x_final"])) {
+            assert!((a - b).abs() < 1e-9, "N = {n}: x {a} vs {b}");
+        }
+        for (a, b) in p.iter().zip(flat(&c["p_final"])) {
+            assert!((a - b).abs() < 1e-12, "N = {n}: P {a} vs {b}");
+        }
+        eprintln!("N = {n}, seed {}: worst |w - filterpy| = {worst:.2e} deg/s", c["seed"]);
+    }
+}
