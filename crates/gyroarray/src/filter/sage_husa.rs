@@ -7,9 +7,22 @@
 //! - [`RUpdate::Paper`], eq. (27): R^ = lambda R^ + d (e e' - H P- H') before the gain; it can
 //!   lose positive definiteness (then clipping repairs it);
 //! - [`RUpdate::Biased`]: R^ = lambda R^ + d e e' (drops - H P- H'; overestimates R by H P- H');
-//! - [`RUpdate::Residual`] (the default): R^ = lambda R^ + d (e+ e+' + H P+ H') after the update,
-//!   with e+ = z - H X+: positive definite by construction and unbiased at steady state (it is
-//!   used from the next step on).
+//! - [`RUpdate::Residual`]: R^ = lambda R^ + d (e+ e+' + H P+ H') after the update, with
+//!   e+ = z - H X+: positive definite by construction and unbiased at steady state (it is used
+//!   from the next step on);
+//! - [`RUpdate::DifferentialScale`] (the default): R = s R0, the scale s from the residual's
+//!   components orthogonal to 1 only.
+//!
+//! Why the default is not one of the paper's forms: every error of the rate estimate reaches
+//! all gyros alike (H's last column is 1), so on a moving input the common mode of the
+//! residual carries the filter's tracking lag, which the full-matrix forms take for noise. R^
+//! then grows along 1, the gain drops, the lag grows: on the sine 20 sin(0.628 t) deg/s with
+//! the true R from the start, the residual form ran away to 5x the oracle's RMSE (R^ 10x the
+//! truth after 100 s). The differential components see the noise and the bias errors but
+//! never the rate, so the scale they give is immune to motion: within 1% of the oracle static
+//! and moving, from R0 100x too large or too small alike (tests/sage_husa.rs). The price: the
+//! correlation structure of R is taken from R0 (from the data's own Allan covariance by
+//! default), only its scale adapts.
 //!
 //! Safeguards, each selectable: eigenvalue clipping of R^ to [R_min, R_max] (default 1e-4..1e4
 //! times the starting R's mean variance; a cheap Cholesky test first, a Jacobi eigen
@@ -38,8 +51,13 @@ pub enum RUpdate {
     Paper,
     /// lambda R + d e e', before the gain.
     Biased,
-    /// lambda R + d (e+ e+' + H P+ H'), after the update (default).
+    /// lambda R + d (e+ e+' + H P+ H'), after the update.
     Residual,
+    /// R = s R0 with the scale s estimated, after the update, from the residual's
+    /// differential part only (the components orthogonal to 1, which the rate's tracking
+    /// error never reaches): s = lambda s + d (|P e+|^2 + tr(P P_bb P)) / tr(P R0 P), with
+    /// P = I - 1 1'/N. The default for N >= 2 (for one gyro it is the residual form).
+    DifferentialScale,
 }
 
 /// What the filter adapts.
@@ -143,15 +161,15 @@ pub struct SageHusa {
 }
 
 impl SageHusa {
-    /// A builder starting from `model`'s matrices, with the defaults: b = 0.99, residual R
-    /// update, adapt R only, R bounds 1e-4..1e4, no d floor, no start offset, no innovation
+    /// A builder starting from `model`'s matrices, with the defaults: b = 0.99, the
+    /// differential-scale R update, adapt R only, R bounds 1e-4..1e4, no d floor, no start offset, no innovation
     /// test, no noise means.
     pub fn builder(model: KalmanModel) -> SageHusaBuilder {
         SageHusaBuilder {
             model,
             p: SageHusaParams {
                 b: DEFAULT_FORGETTING,
-                r_update: RUpdate::Residual,
+                r_update: RUpdate::DifferentialScale,
                 adapt: Adapt::R,
                 r_bounds: (1e-4, 1e4),
                 d_floor: 0.0,
@@ -202,6 +220,10 @@ pub(crate) struct Adaptive<const N: usize, const S: usize> {
     bpow: f64,
     pub(crate) d: f64,
     r_hat: SMatrix<f64, N, N>,
+    r0: SMatrix<f64, N, N>,
+    scale: f64,
+    /// tr(P R0 P), P = I - 1 1'/N.
+    r0_diff: f64,
     r_lo: f64,
     r_hi: f64,
     pub(crate) q_hat: Option<SMatrix<f64, S, S>>,
@@ -212,10 +234,14 @@ pub(crate) struct Adaptive<const N: usize, const S: usize> {
 impl<const N: usize, const S: usize> Adaptive<N, S> {
     pub(crate) fn new(p: SageHusaParams, r0: &SMatrix<f64, N, N>, q0: &SMatrix<f64, S, S>) -> Self {
         let mean_var = r0.trace() / N as f64;
+        let r0_diff = r0.trace() - r0.sum() / N as f64;
         let mut a = Self {
             bpow: 1.0,
             d: 1.0,
             r_hat: *r0,
+            r0: *r0,
+            scale: 1.0,
+            r0_diff,
             r_lo: p.r_bounds.0 * mean_var,
             r_hi: p.r_bounds.1 * mean_var,
             q_hat: None,
@@ -231,6 +257,7 @@ impl<const N: usize, const S: usize> Adaptive<N, S> {
         self.bpow = self.p.b.powf(self.p.start_offset as f64);
         self.d = 1.0;
         self.r_hat = *r0;
+        self.scale = 1.0;
         self.q_hat = (self.p.adapt == Adapt::RQ).then_some(*q0);
         self.q_mean = self.p.estimate_means.then(SVector::zeros);
         self.r_mean = self.p.estimate_means.then(SVector::zeros);
@@ -253,7 +280,7 @@ impl<const N: usize, const S: usize> Adaptive<N, S> {
         let r = match self.p.r_update {
             RUpdate::Paper => self.r_hat * lam + (eet - hph) * self.d,
             RUpdate::Biased => self.r_hat * lam + eet * self.d,
-            RUpdate::Residual => return None,
+            RUpdate::Residual | RUpdate::DifferentialScale => return None,
         };
         let (clipped, r) = clip(&r, self.r_lo, self.r_hi);
         self.r_hat = r;
@@ -289,7 +316,28 @@ impl<const N: usize, const S: usize> Adaptive<N, S> {
     ) -> (bool, bool) {
         let (d, lam) = (self.d, 1.0 - self.d);
         let mut rc = false;
-        if self.p.r_update == RUpdate::Residual {
+        let differential = self.p.r_update == RUpdate::DifferentialScale && N >= 2 && self.r0_diff > 0.0;
+        if differential {
+            let mut ep = SVector::<f64, N>::zeros();
+            for i in 0..N {
+                ep[i] = z[i] - x_post[i] - x_post[N];
+            }
+            let mean = ep.sum() / N as f64;
+            let ep2: f64 = ep.iter().map(|v| (v - mean) * (v - mean)).sum();
+            let (mut tr, mut all) = (0.0, 0.0);
+            for i in 0..N {
+                tr += p_post[(i, i)];
+                for j in 0..N {
+                    all += p_post[(i, j)];
+                }
+            }
+            let sample = (ep2 + tr - all / N as f64) / self.r0_diff;
+            let s = (self.scale * lam + sample * d).clamp(self.p.r_bounds.0, self.p.r_bounds.1);
+            rc = s != self.scale * lam + sample * d;
+            self.scale = s;
+            self.r_hat = self.r0 * s;
+            *r_out = self.r_hat;
+        } else if matches!(self.p.r_update, RUpdate::Residual | RUpdate::DifferentialScale) {
             let mut ep = SVector::<f64, N>::zeros();
             let mut hph = SMatrix::<f64, N, N>::zeros();
             for i in 0..N {
