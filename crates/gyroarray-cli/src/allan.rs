@@ -1,5 +1,6 @@
 //! `gyroarray allan`: Allan-family deviations with confidence intervals and the noise terms.
 
+use crate::input::Input;
 use crate::output::Output;
 use crate::{Failure, Global};
 use anyhow::anyhow;
@@ -7,8 +8,8 @@ use gyroarray::allan::{AllanPlan, Curve, Deviation, NoiseFit, ONE_SIGMA, ReadOff
 use gyroarray::units::{AngleRandomWalk, RateRandomWalk};
 use gyroarray_io::{Columns, CsvOptions, Recording, read_csv, read_raw_f64};
 use serde::Serialize;
-use std::io::{BufReader, Read, Write};
-use std::path::{Path, PathBuf};
+use std::io::{BufReader, Write};
+use std::path::PathBuf;
 
 #[derive(clap::Args)]
 #[command(after_help = "\
@@ -91,17 +92,8 @@ fn csv_options(args: &Args, scale: f64) -> CsvOptions {
     CsvOptions { columns, time_column: Some(args.time_column.clone()), rate_hz: args.rate, scale }
 }
 
-/// The input (stdin for `-`) and its name for messages.
-/// An opened input: its name, a reader, and its length in bytes when it is a regular file.
-type Input = (PathBuf, Box<dyn Read>, Option<u64>);
-
 fn open_input(args: &Args) -> Result<Input, Failure> {
-    if args.file == Path::new("-") {
-        return Ok((PathBuf::from("<stdin>"), Box::new(std::io::stdin().lock()), None));
-    }
-    let f = std::fs::File::open(&args.file).map_err(|e| Failure::input(anyhow!("{}: {e}", args.file.display())))?;
-    let size = f.metadata().ok().filter(|m| m.is_file()).map(|m| m.len());
-    Ok((args.file.clone(), Box::new(f), size))
+    crate::input::open(&args.file)
 }
 
 /// The default largest averaging factor of --stream.

@@ -5,6 +5,8 @@
 //! line or key, and what was expected).
 
 mod allan;
+mod denoise;
+mod input;
 mod output;
 mod plot;
 mod simulate;
@@ -29,6 +31,8 @@ enum Command {
     Simulate(simulate::Args),
     /// Allan deviation with confidence intervals, and the fitted noise terms.
     Allan(allan::Args),
+    /// Fuse and filter an array into one rate: average, Kalman or Sage-Husa.
+    Denoise(denoise::Args),
 }
 
 /// An error with the exit code it deserves.
@@ -76,6 +80,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Simulate(args) => simulate::run(args, &global),
         Command::Allan(args) => allan::run(args, &global),
+        Command::Denoise(args) => denoise::run(args, &global),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -23,6 +23,7 @@ mod atomic;
 mod config;
 mod csv_out;
 mod error;
+mod model;
 mod profile;
 mod recording;
 
@@ -30,6 +31,7 @@ pub use atomic::AtomicFile;
 pub use config::{config_to_toml, load_sim_config, parse_sim_config};
 pub use csv_out::{SimCsvWriter, write_f64};
 pub use error::IoError;
+pub use model::{load_kalman_model, parse_kalman_model};
 pub use profile::{parse_profile_csv, read_profile_csv};
 pub use recording::{
     Columns, CsvInfo, CsvOptions, Recording, for_each_csv_row, for_each_raw_f64, for_each_raw_f64_frames, long_vec,

@@ -1,0 +1,157 @@
+//! `gyroarray denoise` end to end.
+
+use serde_json::Value;
+use std::io::Write;
+use std::process::{Command, Output, Stdio};
+
+fn gyroarray(args: &[&str], stdin: Option<&[u8]>) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gyroarray"))
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    let mut input = child.stdin.take().expect("stdin");
+    if let Some(data) = stdin {
+        input.write_all(data).expect("write stdin");
+    }
+    drop(input);
+    child.wait_with_output().expect("finishes")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn column(csv: &[u8], name: &str) -> Vec<f64> {
+    let text = String::from_utf8_lossy(csv);
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let i = header.iter().position(|h| *h == name).expect("column");
+    lines.map(|l| l.split(',').nth(i).expect("field").parse().expect("number")).collect()
+}
+
+/// `--model` with the filterpy golden cases: the CLI's output (through CSV both ways) equals
+/// filterpy's to 1e-9 deg/s.
+#[test]
+fn kalman_with_a_model_file_equals_filterpy() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/golden/kalman_filterpy.json");
+    let g: Value = serde_json::from_str(&std::fs::read_to_string(path).expect("golden")).expect("JSON");
+    let dir = tempfile::tempdir().expect("tempdir");
+    for c in g["cases"].as_array().expect("cases") {
+        let n = c["n"].as_u64().expect("n") as usize;
+        let model = dir.path().join(format!("model{n}.json"));
+        std::fs::write(&model, c["model"].to_string()).expect("write model");
+        let mut csv = String::from("time_s");
+        for i in 1..=n {
+            csv += &format!(",g{i}");
+        }
+        csv.push('\n');
+        let dt = c["model"]["dt"].as_f64().expect("dt");
+        for (k, row) in c["z"].as_array().expect("z").iter().enumerate() {
+            csv += &format!("{}", k as f64 * dt);
+            for v in row.as_array().expect("row") {
+                csv += &format!(",{}", v.as_f64().expect("number"));
+            }
+            csv.push('\n');
+        }
+        let m = model.to_str().expect("utf-8 path");
+        let o = gyroarray(&["denoise", "-", "--method", "kalman", "--model", m], Some(csv.as_bytes()));
+        assert!(o.status.success(), "{}", stderr(&o));
+        let got = column(&o.stdout, "rate");
+        let want: Vec<f64> = c["w"].as_array().expect("w").iter().map(|v| v.as_f64().expect("number")).collect();
+        assert_eq!(got.len(), want.len());
+        let worst = got.iter().zip(&want).map(|(a, b)| (a - b).abs()).fold(0.0f64, f64::max);
+        assert!(worst < 1e-9, "N = {n}: {worst:e}");
+    }
+}
+
+/// Every method runs on the paper preset, lowers the noise of the raw average, and writes
+/// shortest round-trip floats; a file output appears whole.
+#[test]
+fn every_method_lowers_the_noise_of_the_paper_array() {
+    let sim = gyroarray(&["simulate", "--preset", "paper", "--duration", "120", "-q"], None);
+    assert!(sim.status.success());
+    let raw: Vec<Vec<f64>> = (1..=4).map(|i| column(&sim.stdout, &format!("gyro_{i}"))).collect();
+    let std = |y: &[f64]| {
+        let m = y.iter().sum::<f64>() / y.len() as f64;
+        (y.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / y.len() as f64).sqrt()
+    };
+    let single = std(&raw[0]);
+    let dir = tempfile::tempdir().expect("tempdir");
+    for method in ["average", "kalman", "sage-husa"] {
+        let out = dir.path().join(format!("{method}.csv"));
+        let o = gyroarray(&["denoise", "-", "--method", method, "-o", out.to_str().expect("utf-8")], Some(&sim.stdout));
+        assert!(o.status.success(), "{method}: {}", stderr(&o));
+        let text = std::fs::read(&out).expect("output");
+        assert!(text.starts_with(b"time_s,rate\n"));
+        let y = column(&text, "rate");
+        assert_eq!(y.len(), raw[0].len());
+        assert!(y.iter().all(|v| v.is_finite()));
+        let s = std(&y[150..]);
+        assert!(s < 0.6 * single, "{method}: std {s} vs single gyro {single}");
+        // Full precision, shortest form: each value has exactly the significant digits of
+        // the shortest string that reads back to the same f64 (Rust's `{:e}` gives those).
+        let digits = |s: &str| {
+            let m = s.split(['e', 'E']).next().unwrap_or("");
+            m.chars()
+                .filter(char::is_ascii_digit)
+                .collect::<String>()
+                .trim_start_matches('0')
+                .trim_end_matches('0')
+                .len()
+        };
+        for line in String::from_utf8_lossy(&text).lines().skip(1).take(200) {
+            let v = line.split(',').nth(1).expect("rate");
+            let x: f64 = v.parse().expect("number");
+            assert_eq!(digits(v), digits(&format!("{x:e}")), "{v}");
+        }
+    }
+}
+
+#[test]
+fn bad_input_exits_2_naming_the_problem_and_writes_nothing() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("out.csv");
+    let o_arg = out.to_str().expect("utf-8").to_string();
+    let model = dir.path().join("m.json");
+    std::fs::write(&model, r#"{"dt":0.01,"q":[[1e-6,0],[0,1e-3]],"r":[[0.01]],"x0":[0,0],"p0":[[1,0],[0,1]]}"#)
+        .expect("write");
+    let m = model.to_str().expect("utf-8").to_string();
+    let bad_json = dir.path().join("bad.json");
+    std::fs::write(&bad_json, "{\"dt\": 0.01,\n \"q\": [[1]").expect("write");
+    let bj = bad_json.to_str().expect("utf-8").to_string();
+    let two = b"time_s,a,b\n0,1,2\n0.01,1,2\n0.02,1,2\n".as_slice();
+    let cases: Vec<(Vec<&str>, &[u8], &str)> = vec![
+        (vec!["denoise", "-", "--method", "kalman", "--model", &m, "-o", &o_arg], two, "1 gyros"),
+        (vec!["denoise", "-", "--method", "kalman", "--model", &bj, "-o", &o_arg], two, "bad.json:"),
+        (
+            vec![
+                "denoise",
+                "-",
+                "--method",
+                "sage-husa",
+                "--forgetting",
+                "1.5",
+                "--model",
+                &m,
+                "--columns",
+                "a",
+                "-o",
+                &o_arg,
+            ],
+            two,
+            "--forgetting",
+        ),
+        (vec!["denoise", "-", "-o", &o_arg], b"time_s,a\n0,1\n0.01,x\n", "<stdin>:3:6"),
+        (vec!["denoise", "-", "-o", &o_arg], b"time_s,a\n", "no data rows"),
+        (vec!["denoise", "-", "--method", "kalman", "-o", &o_arg], two, "tune"),
+    ];
+    for (args, input, want) in cases {
+        let o = gyroarray(&args, Some(input));
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(want), "{args:?}: {}", stderr(&o));
+        assert!(!out.exists(), "{args:?} left an output file");
+    }
+}
