@@ -20,7 +20,7 @@
 //! (exactly: its innovation and gain are zero and its noise is decoupled); when every gyro is
 //! missing only the prediction is made.
 
-use super::sage_husa::{Adaptive, SageHusaParams};
+use super::sage_husa::{Adaptive, SageHusaParams, jacobi_eigen, rebuild};
 use super::{Denoiser, FilterError, check_sample};
 use crate::allan::{AllanPlan, Deviation, TauMax, Taus};
 use crate::error::ConfigError;
@@ -285,13 +285,15 @@ pub struct StepInfo {
     pub update_skipped: bool,
     /// The state came out non-finite and the step was undone.
     pub rolled_back: bool,
+    /// P lost its positive definiteness (round-off, or an adaptive step) and was repaired.
+    pub p_repaired: bool,
     /// Sage-Husa: the fading weight d_k used.
     pub d: f64,
     /// Sage-Husa: R^ was clipped to [R_min, R_max] (or made positive definite).
     pub r_clipped: bool,
     /// Sage-Husa: Q^ was made positive semi-definite.
     pub q_clipped: bool,
-    /// Sage-Husa: the innovation test fired and P- was inflated by this factor (1: not fired).
+    /// Sage-Husa: the innovation test fired and Q was faded up by this factor (1: not fired).
     pub p_inflation: f64,
 }
 
@@ -412,6 +414,7 @@ impl<const N: usize, const S: usize> Core<N, S> {
         info.missing = missing;
         info.update_skipped = false;
         info.rolled_back = false;
+        info.p_repaired = false;
         info.r_clipped = false;
         info.q_clipped = false;
         info.p_inflation = 1.0;
@@ -461,7 +464,9 @@ impl<const N: usize, const S: usize> Core<N, S> {
                 }
                 let f = a.inflation(&e, &hph, &self.r);
                 if f > 1.0 {
-                    self.p *= f;
+                    // P- += (f - 1) Q: the process noise faded up (growth stays linear even
+                    // along the unobservable common-bias direction, which P * f would blow up).
+                    self.p += self.q * (f - 1.0);
                     info.p_inflation = f;
                     pht = Self::pht(&self.p, &present);
                     hph = Self::hph(&pht);
@@ -503,6 +508,14 @@ impl<const N: usize, const S: usize> Core<N, S> {
         }
         let p = ikh * self.p * ikh.transpose() + k * r_eff * k.transpose();
         self.p = (p + p.transpose()) * 0.5;
+        if cholesky(&self.p).is_none() {
+            // Round-off (or an adaptive step) cost P its definiteness: eigenvalues floored at
+            // 1e-12 of the largest, which keeps its condition number factorable.
+            let (l, v) = jacobi_eigen(&self.p);
+            let top = l.iter().fold(0.0f64, |a, x| a.max(*x));
+            self.p = rebuild(&l.map(|x| x.max(1e-12 * top)), &v);
+            info.p_repaired = true;
+        }
         for (d, v) in info.innovation.iter_mut().zip(e.iter()) {
             *d = *v;
         }

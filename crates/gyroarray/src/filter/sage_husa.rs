@@ -28,8 +28,9 @@
 //! times the starting R's mean variance; a cheap Cholesky test first, a Jacobi eigen
 //! decomposition only when it fails); a floor on d_k; a start offset k0 (d_k computed at
 //! k + k0, so the first sample does not throw the prior away); the innovation test
-//! e'e > gamma tr(H P- H' + R^), which inflates P- by the ratio (a strong-tracking fading
-//! factor, off by default); adapting R only (the default) or R and Q (eq. (29), Q^ kept
+//! e'e > gamma tr(H P- H' + R^), which fades the process noise up by the ratio f
+//! (P- += (f - 1) Q, f at most [`MAX_INFLATION`]; scaling P- itself, the usual strong-tracking
+//! form, blows up the unobservable common-bias direction; off by default); adapting R only (the default) or R and Q (eq. (29), Q^ kept
 //! positive semi-definite); the noise means r^ and q^ (eqs. (26), (28)), off by default since
 //! they duplicate the bias states. Missing gyros (NaN) make a step a plain Kalman step.
 //!
@@ -40,6 +41,9 @@ use super::kalman::{Engine, KalmanModel, StepInfo, cholesky, engine};
 use super::{Denoiser, FilterError, check_sample};
 use crate::error::ConfigError;
 use nalgebra::{SMatrix, SVector};
+
+/// The largest factor the innovation test fades Q up by in one step.
+pub const MAX_INFLATION: f64 = 100.0;
 
 /// The default forgetting factor b.
 pub const DEFAULT_FORGETTING: f64 = 0.99;
@@ -226,6 +230,8 @@ pub(crate) struct Adaptive<const N: usize, const S: usize> {
     r0_diff: f64,
     r_lo: f64,
     r_hi: f64,
+    /// The largest eigenvalue Q^ may have: the R bound's upper ratio times Q0's mean variance.
+    q_hi: f64,
     pub(crate) q_hat: Option<SMatrix<f64, S, S>>,
     pub(crate) q_mean: Option<SVector<f64, S>>,
     pub(crate) r_mean: Option<SVector<f64, N>>,
@@ -234,6 +240,7 @@ pub(crate) struct Adaptive<const N: usize, const S: usize> {
 impl<const N: usize, const S: usize> Adaptive<N, S> {
     pub(crate) fn new(p: SageHusaParams, r0: &SMatrix<f64, N, N>, q0: &SMatrix<f64, S, S>) -> Self {
         let mean_var = r0.trace() / N as f64;
+        let q_hi = p.r_bounds.1 * (q0.trace() / S as f64).max(f64::MIN_POSITIVE);
         let r0_diff = r0.trace() - r0.sum() / N as f64;
         let mut a = Self {
             bpow: 1.0,
@@ -244,6 +251,7 @@ impl<const N: usize, const S: usize> Adaptive<N, S> {
             r0_diff,
             r_lo: p.r_bounds.0 * mean_var,
             r_hi: p.r_bounds.1 * mean_var,
+            q_hi,
             q_hat: None,
             q_mean: None,
             r_mean: None,
@@ -293,7 +301,7 @@ impl<const N: usize, const S: usize> Adaptive<N, S> {
             Some(g) => {
                 let tr = (hph + r).trace();
                 let ete = e.dot(e);
-                if ete > g * tr && tr > 0.0 { (ete / (g * tr)).min(1e6) } else { 1.0 }
+                if ete > g * tr && tr > 0.0 { (ete / (g * tr)).min(MAX_INFLATION) } else { 1.0 }
             }
             None => 1.0,
         }
@@ -360,7 +368,7 @@ impl<const N: usize, const S: usize> Adaptive<N, S> {
             let ke = k * e;
             let q_prev = self.q_hat.unwrap_or_else(SMatrix::zeros);
             let q = q_prev * lam + (ke * ke.transpose() + p_post - p_prev) * d;
-            let (c, q) = clip_psd(&q);
+            let (c, q) = clip_psd(&q, self.q_hi);
             self.q_hat = Some(q);
             qc = c;
         }
@@ -373,7 +381,7 @@ impl<const N: usize, const S: usize> Adaptive<N, S> {
 
 /// Symmetric eigen decomposition by cyclic Jacobi rotations: (eigenvalues, eigenvectors as
 /// columns). Small matrices only; no allocation.
-fn jacobi_eigen<const M: usize>(a: &SMatrix<f64, M, M>) -> (SVector<f64, M>, SMatrix<f64, M, M>) {
+pub(crate) fn jacobi_eigen<const M: usize>(a: &SMatrix<f64, M, M>) -> (SVector<f64, M>, SMatrix<f64, M, M>) {
     let mut a = (a + a.transpose()) * 0.5;
     let mut v = SMatrix::<f64, M, M>::identity();
     for _sweep in 0..60 {
@@ -419,7 +427,7 @@ fn jacobi_eigen<const M: usize>(a: &SMatrix<f64, M, M>) -> (SVector<f64, M>, SMa
 }
 
 /// V diag(f(lambda)) V'.
-fn rebuild<const M: usize>(l: &SVector<f64, M>, v: &SMatrix<f64, M, M>) -> SMatrix<f64, M, M> {
+pub(crate) fn rebuild<const M: usize>(l: &SVector<f64, M>, v: &SMatrix<f64, M, M>) -> SMatrix<f64, M, M> {
     let mut out = SMatrix::<f64, M, M>::zeros();
     for k in 0..M {
         let col = v.column(k);
@@ -443,18 +451,19 @@ fn clip<const M: usize>(r: &SMatrix<f64, M, M>, lo: f64, hi: f64) -> (bool, SMat
     (true, rebuild(&l.map(|x| x.clamp(lo, hi)), &v))
 }
 
-/// Q made positive semi-definite (negative eigenvalues set to zero). Returns (clipped, Q).
-fn clip_psd<const M: usize>(q: &SMatrix<f64, M, M>) -> (bool, SMatrix<f64, M, M>) {
+/// Q made positive semi-definite with eigenvalues at most `hi` (a runaway Q^ otherwise
+/// inflates P without bound). Returns (clipped, Q).
+fn clip_psd<const M: usize>(q: &SMatrix<f64, M, M>, hi: f64) -> (bool, SMatrix<f64, M, M>) {
     if !q.iter().all(|v| v.is_finite()) {
         return (true, SMatrix::zeros());
     }
     let scale = q.trace().abs() / M as f64;
     let id = SMatrix::<f64, M, M>::identity();
-    if cholesky(&(q + id * (1e-12 * scale + f64::MIN_POSITIVE))).is_some() {
+    if cholesky(&(q + id * (1e-12 * scale + f64::MIN_POSITIVE))).is_some() && cholesky(&(id * hi - q)).is_some() {
         return (false, *q);
     }
     let (l, v) = jacobi_eigen(q);
-    (true, rebuild(&l.map(|x| x.max(0.0)), &v))
+    (true, rebuild(&l.map(|x| x.clamp(0.0, hi)), &v))
 }
 
 #[cfg(test)]
