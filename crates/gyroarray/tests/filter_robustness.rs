@@ -32,17 +32,7 @@ fn segment() -> impl Strategy<Value = (Segment, usize)> {
 }
 
 fn model() -> KalmanModel {
-    let uni: Vec<f64> = (0..GYROS * GYROS).map(|k| if k / GYROS == k % GYROS { 1.0 } else { 0.1 }).collect();
-    KalmanModel::from_noise(&NoiseTuning {
-        rate_hz: 100.0,
-        arw_deg_sqrt_h: vec![0.7; GYROS],
-        rrw_deg_h_sqrt_h: vec![200.0; GYROS],
-        arw_correlation: uni.clone(),
-        rrw_correlation: uni,
-        q_omega: None,
-        initial_rate_dps: 0.0,
-    })
-    .expect("valid")
+    KalmanModel::from_noise(&NoiseTuning::uniform(GYROS, 100.0, 0.7, 200.0, 0.1)).expect("valid")
 }
 
 fn spd(p: &[f64]) -> bool {

@@ -28,6 +28,10 @@ use crate::fusion::{Weights, check_covariance};
 use crate::units::SQRT_S_PER_H;
 use nalgebra::{SMatrix, SVector};
 
+/// The plain filter tests P's definiteness every this many steps (the Joseph form keeps it
+/// to round-off; the adaptive filter tests every step).
+const PD_CHECK_EVERY: u64 = 256;
+
 /// Largest array the Kalman filters are compiled for.
 pub const MAX_GYROS: usize = 16;
 
@@ -231,6 +235,24 @@ pub struct NoiseTuning {
     pub initial_rate_dps: f64,
 }
 
+impl NoiseTuning {
+    /// `n` alike gyros at `rate_hz` with ARW `arw_deg_sqrt_h`, RRW `rrw_deg_h_sqrt_h`, and
+    /// one correlation `rho` between every pair (white noises and RRW drivers alike); the
+    /// default q_omega, starting at 0 deg/s.
+    pub fn uniform(n: usize, rate_hz: f64, arw_deg_sqrt_h: f64, rrw_deg_h_sqrt_h: f64, rho: f64) -> Self {
+        let corr: Vec<f64> = (0..n * n).map(|k| if k / n == k % n { 1.0 } else { rho }).collect();
+        Self {
+            rate_hz,
+            arw_deg_sqrt_h: vec![arw_deg_sqrt_h; n],
+            rrw_deg_h_sqrt_h: vec![rrw_deg_h_sqrt_h; n],
+            arw_correlation: corr.clone(),
+            rrw_correlation: corr,
+            q_omega: None,
+            initial_rate_dps: 0.0,
+        }
+    }
+}
+
 /// 1 / (1' R^-1 1), the variance of the best linear combination.
 fn fused_variance(r: &[f64], n: usize) -> Result<f64, ConfigError> {
     let w = Weights::optimal(r, n)?;
@@ -306,6 +328,43 @@ pub(crate) trait Engine: Send {
     fn r_now(&self) -> Vec<f64>;
 }
 
+/// A B' for small fixed sizes (plain loops the compiler unrolls; faster than the generic
+/// product at these sizes).
+#[inline(always)]
+fn mul_abt<const R: usize, const C: usize, const M: usize>(
+    a: &SMatrix<f64, R, M>,
+    b: &SMatrix<f64, C, M>,
+) -> SMatrix<f64, R, C> {
+    let mut out = SMatrix::<f64, R, C>::zeros();
+    for l in 0..M {
+        for j in 0..C {
+            let bj = b[(j, l)];
+            for i in 0..R {
+                out[(i, j)] += a[(i, l)] * bj;
+            }
+        }
+    }
+    out
+}
+
+/// A B for small fixed sizes.
+#[inline(always)]
+fn mul_ab<const R: usize, const C: usize, const M: usize>(
+    a: &SMatrix<f64, R, M>,
+    b: &SMatrix<f64, M, C>,
+) -> SMatrix<f64, R, C> {
+    let mut out = SMatrix::<f64, R, C>::zeros();
+    for j in 0..C {
+        for l in 0..M {
+            let blj = b[(l, j)];
+            for i in 0..R {
+                out[(i, j)] += a[(i, l)] * blj;
+            }
+        }
+    }
+    out
+}
+
 /// Lower Cholesky factor of a symmetric positive definite matrix (None if it is not).
 pub(crate) fn cholesky<const M: usize>(a: &SMatrix<f64, M, M>) -> Option<SMatrix<f64, M, M>> {
     let mut l = SMatrix::<f64, M, M>::zeros();
@@ -332,20 +391,33 @@ pub(crate) fn cholesky<const M: usize>(a: &SMatrix<f64, M, M>) -> Option<SMatrix
 
 /// Solves L L' X = B in place (B: M x C).
 pub(crate) fn cholesky_solve<const M: usize, const C: usize>(l: &SMatrix<f64, M, M>, b: &mut SMatrix<f64, M, C>) {
-    for c in 0..C {
-        for i in 0..M {
-            let mut s = b[(i, c)];
-            for k in 0..i {
-                s -= l[(i, k)] * b[(k, c)];
+    // One division per row, not per element (divisions are the slow part at these sizes).
+    let mut inv = [0.0; M];
+    for (i, v) in inv.iter_mut().enumerate() {
+        *v = 1.0 / l[(i, i)];
+    }
+    // Rows outer, right-hand sides inner: the C substitutions run side by side instead of
+    // one after another (each alone is a chain of dependent multiply-adds).
+    for i in 0..M {
+        for k in 0..i {
+            let lik = l[(i, k)];
+            for c in 0..C {
+                b[(i, c)] -= lik * b[(k, c)];
             }
-            b[(i, c)] = s / l[(i, i)];
         }
-        for i in (0..M).rev() {
-            let mut s = b[(i, c)];
-            for k in i + 1..M {
-                s -= l[(k, i)] * b[(k, c)];
+        for c in 0..C {
+            b[(i, c)] *= inv[i];
+        }
+    }
+    for i in (0..M).rev() {
+        for k in i + 1..M {
+            let lki = l[(k, i)];
+            for c in 0..C {
+                b[(i, c)] -= lki * b[(k, c)];
             }
-            b[(i, c)] = s / l[(i, i)];
+        }
+        for c in 0..C {
+            b[(i, c)] *= inv[i];
         }
     }
 }
@@ -359,6 +431,7 @@ pub(crate) struct Core<const N: usize, const S: usize> {
     init: (SVector<f64, S>, SMatrix<f64, S, S>, SMatrix<f64, S, S>, SMatrix<f64, N, N>),
     pub(crate) adapt: Option<Adaptive<N, S>>,
     info: StepInfo,
+    steps: u64,
 }
 
 impl<const N: usize, const S: usize> Core<N, S> {
@@ -369,7 +442,7 @@ impl<const N: usize, const S: usize> Core<N, S> {
         let r = SMatrix::<f64, N, N>::from_row_slice(&m.r);
         let adapt = adapt.map(|a| Adaptive::new(a, &r, &q));
         let info = StepInfo { innovation: vec![0.0; N], p_inflation: 1.0, ..Default::default() };
-        Self { x, p, q, r, init: (x, p, q, r), adapt, info }
+        Self { x, p, q, r, init: (x, p, q, r), adapt, info, steps: 0 }
     }
 
     /// H P H' for H = [I | 1] from P H' (S x N).
@@ -496,19 +569,27 @@ impl<const N: usize, const S: usize> Core<N, S> {
         let mut se = SMatrix::<f64, N, 1>::from_column_slice(e.as_slice());
         cholesky_solve(&l, &mut se);
         info.nis = e.dot(&se.column(0));
-        self.x += k * e;
-        let mut ikh = SMatrix::<f64, S, S>::identity();
-        for a in 0..S {
-            let mut row = 0.0;
+        for i in 0..S {
+            let mut acc = 0.0;
             for j in 0..N {
-                ikh[(a, j)] -= k[(a, j)];
-                row += k[(a, j)];
+                acc += k[(i, j)] * e[j];
             }
-            ikh[(a, N)] -= row;
+            self.x[i] += acc;
         }
-        let p = ikh * self.p * ikh.transpose() + k * r_eff * k.transpose();
+        // Joseph form P = (I - K H) P- (I - K H)' + K R K', with H = [I | 1] used for
+        // structure: (I - K H) P- = P- - K (H P-) and A (I - K H)' = A - (A H') K'.
+        let a = self.p - mul_abt(&k, &pht);
+        let mut aht = SMatrix::<f64, S, N>::zeros();
+        for j in 0..N {
+            for i in 0..S {
+                aht[(i, j)] = a[(i, j)] + a[(i, N)];
+            }
+        }
+        let kr = mul_ab(&k, &r_eff);
+        let p = a - mul_abt(&aht, &k) + mul_abt(&kr, &k);
         self.p = (p + p.transpose()) * 0.5;
-        if cholesky(&self.p).is_none() {
+        self.steps = self.steps.wrapping_add(1);
+        if (self.steps % PD_CHECK_EVERY == 0 || adaptive) && cholesky(&self.p).is_none() {
             // Round-off (or an adaptive step) cost P its definiteness: eigenvalues floored at
             // 1e-12 of the largest, which keeps its condition number factorable.
             let (l, v) = jacobi_eigen(&self.p);
@@ -526,7 +607,8 @@ impl<const N: usize, const S: usize> Core<N, S> {
                 info.q_clipped = qc;
             }
         }
-        if !(self.x.iter().all(|v| v.is_finite()) && self.p.iter().all(|v| v.is_finite())) {
+        // A NaN or an infinity anywhere makes the sum non-finite (one vectorised pass).
+        if !(self.x.sum() + self.p.sum()).is_finite() {
             self.x = x_prev;
             self.p = p_prev + self.q;
             info.rolled_back = true;
