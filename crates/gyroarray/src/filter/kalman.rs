@@ -366,6 +366,7 @@ fn mul_ab<const R: usize, const C: usize, const M: usize>(
 }
 
 /// Lower Cholesky factor of a symmetric positive definite matrix (None if it is not).
+#[inline(always)]
 pub(crate) fn cholesky<const M: usize>(a: &SMatrix<f64, M, M>) -> Option<SMatrix<f64, M, M>> {
     let mut l = SMatrix::<f64, M, M>::zeros();
     for j in 0..M {
@@ -390,6 +391,7 @@ pub(crate) fn cholesky<const M: usize>(a: &SMatrix<f64, M, M>) -> Option<SMatrix
 }
 
 /// Solves L L' X = B in place (B: M x C).
+#[inline(always)]
 pub(crate) fn cholesky_solve<const M: usize, const C: usize>(l: &SMatrix<f64, M, M>, b: &mut SMatrix<f64, M, C>) {
     // One division per row, not per element (divisions are the slow part at these sizes).
     let mut inv = [0.0; M];
@@ -432,6 +434,8 @@ pub(crate) struct Core<const N: usize, const S: usize> {
     pub(crate) adapt: Option<Adaptive<N, S>>,
     info: StepInfo,
     steps: u64,
+    /// The CPU has AVX2.
+    avx2: bool,
 }
 
 impl<const N: usize, const S: usize> Core<N, S> {
@@ -442,7 +446,11 @@ impl<const N: usize, const S: usize> Core<N, S> {
         let r = SMatrix::<f64, N, N>::from_row_slice(&m.r);
         let adapt = adapt.map(|a| Adaptive::new(a, &r, &q));
         let info = StepInfo { innovation: vec![0.0; N], p_inflation: 1.0, ..Default::default() };
-        Self { x, p, q, r, init: (x, p, q, r), adapt, info, steps: 0 }
+        #[cfg(target_arch = "x86_64")]
+        let avx2 = std::arch::is_x86_feature_detected!("avx2");
+        #[cfg(not(target_arch = "x86_64"))]
+        let avx2 = false;
+        Self { x, p, q, r, init: (x, p, q, r), adapt, info, steps: 0, avx2 }
     }
 
     /// H P H' for H = [I | 1] from P H' (S x N).
@@ -471,6 +479,15 @@ impl<const N: usize, const S: usize> Core<N, S> {
         out
     }
 
+    /// [`Core::run`] compiled for AVX2 (the same operations in the same order, no FMA: the
+    /// same bits as the portable build, with more registers and wider moves).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn run_avx2(&mut self, z: &[f64]) -> f64 {
+        self.run(z)
+    }
+
+    #[inline(always)]
     fn run(&mut self, z: &[f64]) -> f64 {
         let mut present = [true; N];
         let mut zv = SVector::<f64, N>::zeros();
@@ -619,6 +636,11 @@ impl<const N: usize, const S: usize> Core<N, S> {
 
 impl<const N: usize, const S: usize> Engine for Core<N, S> {
     fn step(&mut self, z: &[f64]) -> f64 {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: `avx2` is set only when the CPU has AVX2 (checked at construction).
+            return unsafe { self.run_avx2(z) };
+        }
         self.run(z)
     }
 
@@ -725,6 +747,20 @@ mod tests {
             ..Default::default()
         };
         KalmanModel::from_noise(&t).expect("valid")
+    }
+
+    #[test]
+    fn the_avx2_build_gives_the_portable_bits() {
+        let m = model(4);
+        let mut a = Core::<4, 5>::new(&m, None);
+        let mut b = Core::<4, 5>::new(&m, None);
+        b.avx2 = false;
+        let mut s = crate::rng::Stream::new(5, 0, 0);
+        for k in 0..5000 {
+            let z: Vec<f64> = (0..4).map(|i| if (k + i) % 97 == 0 { f64::NAN } else { 0.1 * s.normal() }).collect();
+            assert_eq!(a.step(&z).to_bits(), b.step(&z).to_bits(), "step {k}");
+        }
+        assert_eq!(a.p, b.p);
     }
 
     #[test]
