@@ -100,7 +100,13 @@ fn drive<F: Denoiser>(
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 3, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig {
+        cases: 3,
+        // A fixed seed: CI sees the same cases every run (the regressions file adds the
+        // ones that once failed).
+        rng_seed: proptest::test_runner::RngSeed::Fixed(20_261_213),
+        ..ProptestConfig::default()
+    })]
 
     #[test]
     fn kalman_and_sage_husa_stay_finite_and_positive_definite(

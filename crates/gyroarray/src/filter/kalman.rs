@@ -29,7 +29,7 @@ use crate::units::SQRT_S_PER_H;
 use nalgebra::{SMatrix, SVector};
 
 /// The plain filter tests P's definiteness every this many steps (the Joseph form keeps it
-/// to round-off; the adaptive filter tests every step).
+/// to round-off); Sage-Husa, whose adaptive steps can cost it more, tests every step.
 const PD_CHECK_EVERY: u64 = 256;
 
 /// Largest array the Kalman filters are compiled for.
@@ -368,13 +368,19 @@ fn mul_ab<const R: usize, const C: usize, const M: usize>(
 /// Lower Cholesky factor of a symmetric positive definite matrix (None if it is not).
 #[inline(always)]
 pub(crate) fn cholesky<const M: usize>(a: &SMatrix<f64, M, M>) -> Option<SMatrix<f64, M, M>> {
+    factor(a, 0.0)
+}
+
+/// The Cholesky factor, None unless every pivot exceeds `floor`.
+#[inline(always)]
+fn factor<const M: usize>(a: &SMatrix<f64, M, M>, floor: f64) -> Option<SMatrix<f64, M, M>> {
     let mut l = SMatrix::<f64, M, M>::zeros();
     for j in 0..M {
         let mut d = a[(j, j)];
         for k in 0..j {
             d -= l[(j, k)] * l[(j, k)];
         }
-        if !(d > 0.0 && d.is_finite()) {
+        if !(d > floor && d.is_finite()) {
             return None;
         }
         let d = d.sqrt();
@@ -388,6 +394,13 @@ pub(crate) fn cholesky<const M: usize>(a: &SMatrix<f64, M, M>) -> Option<SMatrix
         }
     }
     Some(l)
+}
+
+/// Whether a symmetric matrix factors with every Cholesky pivot above 1e-11 of the largest
+/// diagonal element (positive definite with a condition number well inside f64's reach).
+fn well_conditioned<const M: usize>(a: &SMatrix<f64, M, M>) -> bool {
+    let top = (0..M).fold(0.0f64, |m, i| m.max(a[(i, i)]));
+    factor(a, 1e-11 * top).is_some()
 }
 
 /// Solves L L' X = B in place (B: M x C).
@@ -606,12 +619,12 @@ impl<const N: usize, const S: usize> Core<N, S> {
         let p = a - mul_abt(&aht, &k) + mul_abt(&kr, &k);
         self.p = (p + p.transpose()) * 0.5;
         self.steps = self.steps.wrapping_add(1);
-        if (self.steps % PD_CHECK_EVERY == 0 || adaptive) && cholesky(&self.p).is_none() {
-            // Round-off (or an adaptive step) cost P its definiteness: eigenvalues floored at
-            // 1e-12 of the largest, which keeps its condition number factorable.
+        if (self.adapt.is_some() || self.steps % PD_CHECK_EVERY == 0) && !well_conditioned(&self.p) {
+            // Round-off (or an adaptive step) cost P its definiteness, or brought it to the
+            // edge of it: eigenvalues floored at 1e-10 of the largest.
             let (l, v) = jacobi_eigen(&self.p);
             let top = l.iter().fold(0.0f64, |a, x| a.max(*x));
-            self.p = rebuild(&l.map(|x| x.max(1e-12 * top)), &v);
+            self.p = rebuild(&l.map(|x| x.max(1e-10 * top)), &v);
             info.p_repaired = true;
         }
         for (d, v) in info.innovation.iter_mut().zip(e.iter()) {
