@@ -1,12 +1,12 @@
 //! `gyroarray allan`: Allan-family deviations with confidence intervals and the noise terms.
 
-use crate::input::Input;
+use crate::input::{CsvArgs, Input};
 use crate::output::Output;
 use crate::{Failure, Global};
 use anyhow::anyhow;
 use gyroarray::allan::{AllanPlan, Curve, Deviation, NoiseFit, ONE_SIGMA, ReadOff, TauMax, Taus, Term, read_off};
 use gyroarray::units::{AngleRandomWalk, RateRandomWalk};
-use gyroarray_io::{Columns, CsvOptions, Recording, read_csv, read_raw_f64};
+use gyroarray_io::{Recording, read_raw_f64};
 use serde::Serialize;
 use std::io::{BufReader, Write};
 use std::path::PathBuf;
@@ -26,18 +26,8 @@ Examples:
 pub struct Args {
     /// Input file (`-` for stdin): CSV with a header, or raw f64 with --input-format f64.
     file: PathBuf,
-    /// Columns to analyse, by header name or 1-based index, comma-separated, or `all`.
-    #[arg(long, default_value = "all")]
-    columns: String,
-    /// Sample rate, Hz (needed when there is no time column).
-    #[arg(long, value_name = "HZ")]
-    rate: Option<f64>,
-    /// Name of the time column, seconds.
-    #[arg(long, default_value = "time_s", value_name = "NAME")]
-    time_column: String,
-    /// Units of the input rates: dps (deg/s) or rads (rad/s).
-    #[arg(long, default_value = "dps", value_parser = ["dps", "rads"])]
-    units: String,
+    #[command(flatten)]
+    input: CsvArgs,
     /// Averaging times: octave, decade, all, per-decade:N, or seconds T1,T2,...
     #[arg(long, default_value = "octave", value_name = "GRID")]
     taus: String,
@@ -82,16 +72,6 @@ pub struct Args {
     stream: bool,
 }
 
-/// How to read the CSV input: the columns, time column, rate and unit scale of the flags.
-fn csv_options(args: &Args, scale: f64) -> CsvOptions {
-    let columns = if args.columns == "all" {
-        Columns::All
-    } else {
-        Columns::Named(args.columns.split(',').map(|c| c.trim().to_string()).collect())
-    };
-    CsvOptions { columns, time_column: Some(args.time_column.clone()), rate_hz: args.rate, scale }
-}
-
 fn open_input(args: &Args) -> Result<Input, Failure> {
     crate::input::open(&args.file)
 }
@@ -105,7 +85,7 @@ fn stream_input(args: &Args) -> Result<(Recording, Vec<Curve>), Failure> {
     if args.deviation != "oadev" || args.taus != "octave" {
         return Err(Failure::input(anyhow!("--stream computes oadev at octave taus; drop --deviation/--taus")));
     }
-    let m_max = match (parse_tau_max(&args.tau_max)?, args.rate) {
+    let m_max = match (parse_tau_max(&args.tau_max)?, args.input.rate) {
         (TauMax::Seconds(t), Some(r)) => ((t * r).floor() as usize).max(1),
         (TauMax::Seconds(_), None) => {
             return Err(Failure::input(anyhow!("--stream with --tau-max in seconds needs --rate")));
@@ -113,18 +93,18 @@ fn stream_input(args: &Args) -> Result<(Recording, Vec<Curve>), Failure> {
         _ => STREAM_M_MAX,
     };
     let (name, reader, _) = open_input(args)?;
-    let scale = if args.units == "rads" { gyroarray::units::DEG_PER_RAD } else { 1.0 };
+    let scale = args.input.scale();
     let new_acc = || StreamingOadev::new(m_max).and_then(|a| a.with_ci_level(args.ci.unwrap_or(ONE_SIGMA)));
     let mut acc: Vec<StreamingOadev> = Vec::new();
     let (names, rate) = if args.input_format == "f64" {
-        let rate = args.rate.ok_or_else(|| Failure::input(anyhow!("--input-format f64 needs --rate")))?;
+        let rate = args.input.rate.ok_or_else(|| Failure::input(anyhow!("--input-format f64 needs --rate")))?;
         for _ in 0..args.channels {
             acc.push(new_acc().map_err(Failure::input)?);
         }
         gyroarray_io::for_each_raw_f64(reader, &name, args.channels, |c, v| acc[c].push(v * scale))?;
         ((1..=args.channels).map(|i| format!("ch{i}")).collect(), rate)
     } else {
-        let opts = csv_options(args, scale);
+        let opts = args.input.options();
         let mut err = None;
         let info = gyroarray_io::for_each_csv_row(
             BufReader::with_capacity(1 << 20, reader),
@@ -191,23 +171,16 @@ fn parse_tau_max(s: &str) -> Result<TauMax, Failure> {
 
 fn read_input(args: &Args) -> Result<Recording, Failure> {
     let (name, reader, size) = open_input(args)?;
-    let scale = if args.units == "rads" { gyroarray::units::DEG_PER_RAD } else { 1.0 };
-    let mut rec = if args.input_format == "f64" {
-        let rate = args.rate.ok_or_else(|| Failure::input(anyhow!("--input-format f64 needs --rate")))?;
-        let mut r = read_raw_f64(reader, &name, args.channels, rate, size)?;
-        if scale != 1.0 {
-            r.channels.iter_mut().flatten().for_each(|v| *v *= scale);
-        }
-        r
-    } else {
-        let opts = csv_options(args, scale);
-        read_csv(BufReader::with_capacity(1 << 20, reader), &name, &opts)?
-    };
-    if !(rec.rate_hz.is_finite() && rec.rate_hz > 0.0) {
-        return Err(Failure::input(anyhow!("{}: the sample rate {} Hz is not usable", name.display(), rec.rate_hz)));
+    if args.input_format != "f64" {
+        return crate::input::read_csv_recording(name, reader, &args.input);
     }
-    rec.source = name;
-    Ok(rec)
+    let rate = args.input.rate.ok_or_else(|| Failure::input(anyhow!("--input-format f64 needs --rate")))?;
+    let mut rec = read_raw_f64(reader, &name, args.channels, rate, size)?;
+    let scale = args.input.scale();
+    if scale != 1.0 {
+        rec.channels.iter_mut().flatten().for_each(|v| *v *= scale);
+    }
+    crate::input::usable(rec, name)
 }
 
 /// A term in the JSON schema's units.

@@ -6,8 +6,8 @@ use anyhow::anyhow;
 use clap::Args as ClapArgs;
 use gyroarray::filter::{Adapt, ArrayKalman, Average, Denoiser, KalmanModel, RUpdate, SageHusa};
 use gyroarray::fusion::Weights;
-use gyroarray_io::{Columns, CsvOptions, Recording, load_kalman_model, read_csv, write_f64};
-use std::io::{BufReader, Write};
+use gyroarray_io::{Recording, load_kalman_model, write_f64};
+use std::io::Write;
 use std::path::PathBuf;
 
 #[derive(ClapArgs)]
@@ -27,19 +27,8 @@ pub struct Args {
     /// Filter: average (optimal weights), kalman (the array Kalman filter), sage-husa.
     #[arg(long, default_value = "sage-husa", value_parser = ["average", "kalman", "sage-husa"])]
     method: String,
-    /// Gyro columns, by header name or 1-based index, comma-separated, or `all` (every
-    /// column but the time and `truth`).
-    #[arg(long, default_value = "all")]
-    columns: String,
-    /// Sample rate, Hz (needed when there is no time column).
-    #[arg(long, value_name = "HZ")]
-    rate: Option<f64>,
-    /// Name of the time column, seconds.
-    #[arg(long, default_value = "time_s", value_name = "NAME")]
-    time_column: String,
-    /// Units of the input rates: dps (deg/s) or rads (rad/s). The output is deg/s.
-    #[arg(long, default_value = "dps", value_parser = ["dps", "rads"])]
-    units: String,
+    #[command(flatten)]
+    input: crate::input::CsvArgs,
     /// Explicit discrete matrices: {"dt":DT,"q":[[..]],"r":[[..]],"x0":[..],"p0":[[..]]},
     /// state order [b_1..b_N, w], deg/s. For sage-husa, the starting matrices.
     #[arg(long, value_name = "FILE.json")]
@@ -64,19 +53,7 @@ pub struct Args {
 
 fn read(args: &Args) -> Result<Recording, Failure> {
     let (name, reader, _) = crate::input::open(&args.file)?;
-    let scale = if args.units == "rads" { gyroarray::units::DEG_PER_RAD } else { 1.0 };
-    let columns = if args.columns == "all" {
-        Columns::All
-    } else {
-        Columns::Named(args.columns.split(',').map(|c| c.trim().to_string()).collect())
-    };
-    let opts = CsvOptions { columns, time_column: Some(args.time_column.clone()), rate_hz: args.rate, scale };
-    let mut rec = read_csv(BufReader::with_capacity(1 << 20, reader), &name, &opts)?;
-    if !(rec.rate_hz.is_finite() && rec.rate_hz > 0.0) {
-        return Err(Failure::input(anyhow!("{}: the sample rate {} Hz is not usable", name.display(), rec.rate_hz)));
-    }
-    rec.source = name;
-    Ok(rec)
+    crate::input::read_csv_recording(name, reader, &args.input)
 }
 
 fn model(args: &Args, rec: &Recording) -> Result<KalmanModel, Failure> {

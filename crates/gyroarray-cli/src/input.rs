@@ -1,9 +1,60 @@
-//! Opening an input file (`-` for stdin).
+//! Opening an input file (`-` for stdin) and the CSV flags every reading subcommand shares.
 
 use crate::Failure;
 use anyhow::anyhow;
-use std::io::Read;
+use gyroarray_io::{Columns, CsvOptions, Recording, read_csv};
+use std::io::{BufReader, Read};
 use std::path::{Path, PathBuf};
+
+/// How to read a CSV recording (flattened into each subcommand's flags).
+#[derive(clap::Args)]
+pub struct CsvArgs {
+    /// Columns, by header name or 1-based index, comma-separated, or `all` (every column but
+    /// the time and `truth`).
+    #[arg(long, default_value = "all")]
+    pub columns: String,
+    /// Sample rate, Hz (needed when there is no time column).
+    #[arg(long, value_name = "HZ")]
+    pub rate: Option<f64>,
+    /// Name of the time column, seconds.
+    #[arg(long, default_value = "time_s", value_name = "NAME")]
+    pub time_column: String,
+    /// Units of the input rates: dps (deg/s) or rads (rad/s). Results are in deg/s.
+    #[arg(long, default_value = "dps", value_parser = ["dps", "rads"])]
+    pub units: String,
+}
+
+impl CsvArgs {
+    /// The factor that takes input rates to deg/s.
+    pub fn scale(&self) -> f64 {
+        if self.units == "rads" { gyroarray::units::DEG_PER_RAD } else { 1.0 }
+    }
+
+    /// The reader's options for these flags.
+    pub fn options(&self) -> CsvOptions {
+        let columns = if self.columns == "all" {
+            Columns::All
+        } else {
+            Columns::Named(self.columns.split(',').map(|c| c.trim().to_string()).collect())
+        };
+        CsvOptions { columns, time_column: Some(self.time_column.clone()), rate_hz: self.rate, scale: self.scale() }
+    }
+}
+
+/// Reads a whole CSV recording from `reader` and checks its sample rate.
+pub fn read_csv_recording(name: PathBuf, reader: Box<dyn Read>, args: &CsvArgs) -> Result<Recording, Failure> {
+    let rec = read_csv(BufReader::with_capacity(1 << 20, reader), &name, &args.options())?;
+    usable(rec, name)
+}
+
+/// `rec` named `name`, if its sample rate is usable.
+pub fn usable(mut rec: Recording, name: PathBuf) -> Result<Recording, Failure> {
+    if !(rec.rate_hz.is_finite() && rec.rate_hz > 0.0) {
+        return Err(Failure::input(anyhow!("{}: the sample rate {} Hz is not usable", name.display(), rec.rate_hz)));
+    }
+    rec.source = name;
+    Ok(rec)
+}
 
 /// An opened input: its name for messages, a reader, and its length in bytes when it is a
 /// regular file.

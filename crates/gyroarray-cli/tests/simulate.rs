@@ -1,14 +1,13 @@
 //! `gyroarray simulate` end to end: reproducibility, errors, exit codes.
 
+mod common;
+
+use common::stderr;
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn gyroarray(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_gyroarray")).args(args).output().expect("the binary runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
+    common::gyroarray(args, None)
 }
 
 /// FNV-1a, 64 bit: a fingerprint of a file's bytes.
