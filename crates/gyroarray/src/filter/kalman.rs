@@ -102,27 +102,46 @@ impl KalmanModel {
         let s: Vec<f64> = t.arw_deg_sqrt_h.iter().map(|a| a / SQRT_S_PER_H / dt.sqrt()).collect();
         let k: Vec<f64> = t.rrw_deg_h_sqrt_h.iter().map(|v| v / 3600.0 / SQRT_S_PER_H * dt.sqrt()).collect();
         let mut r = vec![0.0; n * n];
-        let mut q = vec![0.0; (n + 1) * (n + 1)];
+        let mut q_b = vec![0.0; n * n];
         for i in 0..n {
             for j in 0..n {
                 r[i * n + j] = ca[i * n + j] * s[i] * s[j];
-                q[i * (n + 1) + j] = cr[i * n + j] * k[i] * k[j];
+                q_b[i * n + j] = cr[i * n + j] * k[i] * k[j];
             }
         }
-        let r_eq = fused_variance(&r, n)?;
-        let q_w = match t.q_omega {
+        Self::tuned(dt, r, &q_b, t.q_omega, |_| t.initial_rate_dps)
+    }
+
+    /// The model for discrete R and Q_b (both n x n): q_w from `q_omega` ((deg/s)^2/s) or the
+    /// default bandwidth, the biases starting at 0 with 1% of each gyro's R, the rate at
+    /// `initial(optimal weights)` with the largest R (see the module docs).
+    fn tuned(
+        dt: f64,
+        r: Vec<f64>,
+        q_b: &[f64],
+        q_omega: Option<f64>,
+        initial: impl FnOnce(&Weights) -> f64,
+    ) -> Result<Self, ConfigError> {
+        let n = (r.len() as f64).sqrt() as usize;
+        let s = n + 1;
+        let w = Weights::optimal(&r, n)?;
+        let q_w = match q_omega {
             Some(v) if v.is_finite() && v >= 0.0 => v * dt,
             Some(v) => return Err(ConfigError::invalid("q_omega", format!("must be finite and >= 0, got {v}"))),
-            None => q_w_for_bandwidth(r_eq, DEFAULT_BANDWIDTH_HZ, dt),
+            None => q_w_for_bandwidth(w.output_variance(&r), DEFAULT_BANDWIDTH_HZ, dt),
         };
-        q[n * (n + 1) + n] = q_w;
-        let mut p0 = vec![0.0; (n + 1) * (n + 1)];
+        let mut q = vec![0.0; s * s];
+        let mut p0 = vec![0.0; s * s];
         for i in 0..n {
-            p0[i * (n + 1) + i] = 1e-2 * r[i * n + i];
+            for j in 0..n {
+                q[i * s + j] = q_b[i * n + j];
+            }
+            p0[i * s + i] = 1e-2 * r[i * n + i];
         }
-        p0[n * (n + 1) + n] = r.iter().step_by(n + 1).fold(0.0f64, |a, v| a.max(*v));
-        let mut x0 = vec![0.0; n + 1];
-        x0[n] = t.initial_rate_dps;
+        q[n * s + n] = q_w;
+        p0[n * s + n] = r.iter().step_by(n + 1).fold(0.0f64, |a, v| a.max(*v));
+        let mut x0 = vec![0.0; s];
+        x0[n] = initial(&w);
         Self::new(dt, q, r, x0, p0)
     }
 
@@ -150,29 +169,9 @@ impl KalmanModel {
         if r.iter().step_by(n + 1).any(|v| v.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)) {
             return Err(ConfigError::invalid("data", "no white noise (angle random walk) found to set R from"));
         }
-        let rrw = psd_projection(&fit.rrw, n, 0.0);
-        let mut q = vec![0.0; (n + 1) * (n + 1)];
-        for i in 0..n {
-            for j in 0..n {
-                q[i * (n + 1) + j] = rrw[i * n + j] * dt;
-            }
-        }
-        let r_eq = fused_variance(&r, n)?;
-        q[n * (n + 1) + n] = match q_omega {
-            Some(v) if v.is_finite() && v >= 0.0 => v * dt,
-            Some(v) => return Err(ConfigError::invalid("q_omega", format!("must be finite and >= 0, got {v}"))),
-            None => q_w_for_bandwidth(r_eq, DEFAULT_BANDWIDTH_HZ, dt),
-        };
-        let mut p0 = vec![0.0; (n + 1) * (n + 1)];
-        for i in 0..n {
-            p0[i * (n + 1) + i] = 1e-2 * r[i * n + i];
-        }
-        p0[n * (n + 1) + n] = r.iter().step_by(n + 1).fold(0.0f64, |a, v| a.max(*v));
-        let w = Weights::optimal(&r, n)?;
+        let q_b: Vec<f64> = psd_projection(&fit.rrw, n, 0.0).iter().map(|v| v * dt).collect();
         let first: Vec<f64> = channels.iter().map(|c| c.first().copied().unwrap_or(0.0)).collect();
-        let mut x0 = vec![0.0; n + 1];
-        x0[n] = w.fuse(&first);
-        Self::new(dt, q, r, x0, p0)
+        Self::tuned(dt, r, &q_b, q_omega, |w| w.fuse(&first))
     }
 
     /// Gyros.
@@ -253,12 +252,6 @@ impl NoiseTuning {
     }
 }
 
-/// 1 / (1' R^-1 1), the variance of the best linear combination.
-fn fused_variance(r: &[f64], n: usize) -> Result<f64, ConfigError> {
-    let w = Weights::optimal(r, n)?;
-    Ok(w.output_variance(r))
-}
-
 /// q_w per step that gives a random-walk Kalman filter on white noise of variance `r_eq` a
 /// -3 dB bandwidth of about `f_hz`: steady-state gain k = 1 - exp(-2 pi f dt), and
 /// k^2 / (1 - k) = q / r for the scalar filter.
@@ -321,6 +314,7 @@ pub struct StepInfo {
 
 /// The fixed-size engine behind [`ArrayKalman`] and [`super::SageHusa`].
 pub(crate) trait Engine: Send {
+    fn width(&self) -> usize;
     fn step(&mut self, z: &[f64]) -> f64;
     fn reset(&mut self);
     fn info(&self) -> &StepInfo;
@@ -648,6 +642,10 @@ impl<const N: usize, const S: usize> Core<N, S> {
 }
 
 impl<const N: usize, const S: usize> Engine for Core<N, S> {
+    fn width(&self) -> usize {
+        N
+    }
+
     fn step(&mut self, z: &[f64]) -> f64 {
         #[cfg(target_arch = "x86_64")]
         if self.avx2 {
@@ -704,37 +702,29 @@ pub(crate) fn engine(m: &KalmanModel, adapt: Option<SageHusaParams>) -> Box<dyn 
            12 => 13, 13 => 14, 14 => 15, 15 => 16, 16 => 17)
 }
 
-/// The array Kalman filter as a [`Denoiser`].
-pub struct ArrayKalman {
-    n: usize,
-    engine: Box<dyn Engine>,
+/// A fixed-size engine behind the [`Denoiser`] interface: checks each sample, and outputs
+/// NaN until the first sample with a gyro present. Shared by [`ArrayKalman`] and
+/// [`super::SageHusa`].
+pub(crate) struct Running {
+    pub(crate) engine: Box<dyn Engine>,
+    /// `engine.width()`, asked once (not a second virtual call per step).
+    width: usize,
     started: bool,
 }
 
-impl ArrayKalman {
-    /// A filter with these matrices.
-    pub fn new(model: &KalmanModel) -> Self {
-        Self { n: model.n, engine: engine(model, None), started: false }
-    }
-
-    /// What happened in the last step.
-    pub fn info(&self) -> &StepInfo {
-        self.engine.info()
-    }
-
-    /// The posterior state and covariance (row-major).
-    pub fn state(&self) -> (Vec<f64>, Vec<f64>) {
-        self.engine.state()
+impl Running {
+    pub(crate) fn new(engine: Box<dyn Engine>) -> Self {
+        Self { width: engine.width(), engine, started: false }
     }
 }
 
-impl Denoiser for ArrayKalman {
+impl Denoiser for Running {
     fn width(&self) -> usize {
-        self.n
+        self.width
     }
 
     fn step(&mut self, z: &[f64]) -> Result<f64, FilterError> {
-        check_sample(z, self.n)?;
+        check_sample(z, self.width)?;
         self.started |= z.iter().any(|v| !v.is_nan());
         let y = self.engine.step(z);
         Ok(if self.started { y } else { f64::NAN })
@@ -743,6 +733,38 @@ impl Denoiser for ArrayKalman {
     fn reset(&mut self) {
         self.engine.reset();
         self.started = false;
+    }
+}
+
+/// The array Kalman filter as a [`Denoiser`].
+pub struct ArrayKalman(Running);
+
+impl ArrayKalman {
+    /// A filter with these matrices.
+    pub fn new(model: &KalmanModel) -> Self {
+        Self(Running::new(engine(model, None)))
+    }
+
+    /// What happened in the last step.
+    pub fn info(&self) -> &StepInfo {
+        self.0.engine.info()
+    }
+
+    /// The posterior state and covariance (row-major).
+    pub fn state(&self) -> (Vec<f64>, Vec<f64>) {
+        self.0.engine.state()
+    }
+}
+
+impl Denoiser for ArrayKalman {
+    fn width(&self) -> usize {
+        self.0.width()
+    }
+    fn step(&mut self, z: &[f64]) -> Result<f64, FilterError> {
+        self.0.step(z)
+    }
+    fn reset(&mut self) {
+        self.0.reset()
     }
 }
 

@@ -37,8 +37,8 @@
 //! The default forgetting factor is 0.99, by measurement (see the tests and BENCHMARKS.md: on
 //! a 4-gyro array b = 0.97 costs a few per cent of RMSE against the oracle filter, 0.99 about 1%).
 
-use super::kalman::{Engine, KalmanModel, StepInfo, cholesky, engine};
-use super::{Denoiser, FilterError, check_sample};
+use super::kalman::{KalmanModel, Running, StepInfo, cholesky, engine};
+use super::{Denoiser, FilterError};
 use crate::error::ConfigError;
 use nalgebra::{SMatrix, SVector};
 
@@ -153,21 +153,17 @@ impl SageHusaBuilder {
                 return Err(ConfigError::invalid("innovation_test", format!("gamma must be finite and > 0, got {g}")));
             }
         }
-        Ok(SageHusa { n: self.model.gyros(), engine: engine(&self.model, Some(self.p.clone())), started: false })
+        Ok(SageHusa(Running::new(engine(&self.model, Some(self.p.clone())))))
     }
 }
 
 /// The improved Sage-Husa adaptive filter as a [`Denoiser`].
-pub struct SageHusa {
-    n: usize,
-    engine: Box<dyn Engine>,
-    started: bool,
-}
+pub struct SageHusa(Running);
 
 impl SageHusa {
     /// A builder starting from `model`'s matrices, with the defaults: b = 0.99, the
-    /// differential-scale R update, adapt R only, R bounds 1e-4..1e4, no d floor, no start offset, no innovation
-    /// test, no noise means.
+    /// differential-scale R update, adapt R only, R bounds 1e-4..1e4, no d floor, no start
+    /// offset, no innovation test, no noise means.
     pub fn builder(model: KalmanModel) -> SageHusaBuilder {
         SageHusaBuilder {
             model,
@@ -186,35 +182,29 @@ impl SageHusa {
 
     /// What happened in the last step.
     pub fn info(&self) -> &StepInfo {
-        self.engine.info()
+        self.0.engine.info()
     }
 
     /// The current R estimate, row-major NxN.
     pub fn r_estimate(&self) -> Vec<f64> {
-        self.engine.r_now()
+        self.0.engine.r_now()
     }
 
     /// The posterior state and covariance (row-major).
     pub fn state(&self) -> (Vec<f64>, Vec<f64>) {
-        self.engine.state()
+        self.0.engine.state()
     }
 }
 
 impl Denoiser for SageHusa {
     fn width(&self) -> usize {
-        self.n
+        self.0.width()
     }
-
     fn step(&mut self, z: &[f64]) -> Result<f64, FilterError> {
-        check_sample(z, self.n)?;
-        self.started |= z.iter().any(|v| !v.is_nan());
-        let y = self.engine.step(z);
-        Ok(if self.started { y } else { f64::NAN })
+        self.0.step(z)
     }
-
     fn reset(&mut self) {
-        self.engine.reset();
-        self.started = false;
+        self.0.reset()
     }
 }
 
@@ -340,8 +330,9 @@ impl<const N: usize, const S: usize> Adaptive<N, S> {
                 }
             }
             let sample = (ep2 + tr - all / N as f64) / self.r0_diff;
-            let s = (self.scale * lam + sample * d).clamp(self.p.r_bounds.0, self.p.r_bounds.1);
-            rc = s != self.scale * lam + sample * d;
+            let raw = self.scale * lam + sample * d;
+            let s = raw.clamp(self.p.r_bounds.0, self.p.r_bounds.1);
+            rc = s != raw;
             self.scale = s;
             self.r_hat = self.r0 * s;
             *r_out = self.r_hat;
