@@ -23,6 +23,7 @@ pub mod noise;
 pub mod rng;
 pub mod sim;
 pub mod units;
+pub mod wavelet;
 
 pub use error::ConfigError;
 pub use noise::NoiseParams;

@@ -1,0 +1,313 @@
+//! Wavelet threshold denoising, offline: decimated (DWT), translation invariant (SWT), or
+//! cycle-spun DWT.
+
+use super::dwt::Scratch;
+use super::threshold::noise_sigma;
+use super::{Coeffs, Mode, Plan, Rule, Thresholding, Wavelet, WaveletError, iswt, max_level, swt};
+use crate::ConfigError;
+
+/// Which transform the thresholds act on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Transform {
+    /// The decimated transform (`wavedec` / `waverec`).
+    Dwt,
+    /// The stationary transform (`swt` / `iswt`): translation invariant, periodic at the
+    /// ends. A length that is not a multiple of 2^level is first extended at the end
+    /// (symmetric), and the output cut back.
+    Swt,
+}
+
+/// Where the noise level of each band comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NoiseLevel {
+    /// One sigma from the finest details `cD_1`, for every band (white noise; the default).
+    Finest,
+    /// A sigma per band from its own details (coloured noise).
+    PerLevel,
+}
+
+/// Everything that defines an offline wavelet denoiser.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DenoiseConfig {
+    /// The wavelet.
+    pub wavelet: Wavelet,
+    /// The extension mode (DWT only; the SWT is periodic).
+    pub mode: Mode,
+    /// Decomposition level; None: the deepest useful one ([`max_level`]).
+    pub level: Option<usize>,
+    /// The threshold rule.
+    pub rule: Rule,
+    /// How coefficients are shrunk.
+    pub thresholding: Thresholding,
+    /// Where sigma comes from.
+    pub noise: NoiseLevel,
+    /// DWT or SWT.
+    pub transform: Transform,
+    /// Cycle spinning (DWT): the average over this many circular shifts 0..S of the signal
+    /// (1 = none).
+    pub shifts: usize,
+}
+
+impl DenoiseConfig {
+    /// PyWavelets' usual recipe: `wavelet`, symmetric, the deepest level, universal soft
+    /// thresholds from the finest details' noise, approximation untouched.
+    pub fn new(wavelet: Wavelet) -> Self {
+        Self {
+            wavelet,
+            mode: Mode::Symmetric,
+            level: None,
+            rule: Rule::Universal,
+            thresholding: Thresholding::Soft,
+            noise: NoiseLevel::Finest,
+            transform: Transform::Dwt,
+            shifts: 1,
+        }
+    }
+}
+
+/// An offline denoiser planned for one signal length; run it on many signals of that length
+/// without allocating.
+#[derive(Debug, Clone)]
+pub struct WaveletDenoiser {
+    config: DenoiseConfig,
+    n: usize,
+    level: usize,
+    plan: Option<Plan>,
+    coeffs: Option<Coeffs>,
+    scratch: Scratch,
+    sort: Vec<f64>,
+    shifted: Vec<f64>,
+    part: Vec<f64>,
+    thresholds: Vec<f64>,
+}
+
+impl WaveletDenoiser {
+    /// A denoiser for signals of `n` samples.
+    pub fn new(config: &DenoiseConfig, n: usize) -> Result<Self, ConfigError> {
+        if n < 2 {
+            return Err(ConfigError::invalid("length", format!("{n} samples: wavelet denoising needs at least 2")));
+        }
+        if config.shifts == 0 || config.shifts > n {
+            return Err(ConfigError::invalid("shifts", format!("{} shifts: 1..={n} expected", config.shifts)));
+        }
+        let f = config.wavelet.len();
+        let max = max_level(n, f);
+        let level = config.level.unwrap_or(max);
+        if config.level == Some(0) {
+            return Err(ConfigError::invalid("level", "level 0 leaves nothing to threshold; 1 or more expected"));
+        }
+        if level == 0 {
+            return Err(ConfigError::invalid(
+                "length",
+                format!("{n} samples are too few for {} ({f} taps): at least {} needed", config.wavelet.name(), f - 1),
+            ));
+        }
+        let (plan, coeffs) = match config.transform {
+            Transform::Dwt => {
+                let plan = Plan::new(config.wavelet.clone(), config.mode, n, Some(level))?;
+                let coeffs = plan.coeffs();
+                (Some(plan), Some(coeffs))
+            }
+            Transform::Swt => {
+                if level > max {
+                    return Err(ConfigError::invalid(
+                        "level",
+                        format!(
+                            "level {level} is above the maximum {max} for {n} samples with {}",
+                            config.wavelet.name()
+                        ),
+                    ));
+                }
+                if config.shifts != 1 {
+                    return Err(ConfigError::invalid("shifts", "the stationary transform is already shift invariant"));
+                }
+                (None, None)
+            }
+        };
+        let scratch = plan.as_ref().map(Plan::scratch).unwrap_or_default();
+        Ok(Self {
+            config: config.clone(),
+            n,
+            level,
+            plan,
+            coeffs,
+            scratch,
+            sort: Vec::with_capacity(n),
+            shifted: vec![0.0; if config.shifts > 1 { n } else { 0 }],
+            part: vec![0.0; if config.shifts > 1 { n } else { 0 }],
+            thresholds: vec![0.0; level],
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &DenoiseConfig {
+        &self.config
+    }
+
+    /// The decomposition level used.
+    pub fn level(&self) -> usize {
+        self.level
+    }
+
+    /// Signal length.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// Never true.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// The thresholds of the last run, finest level first (for cycle spinning, the last
+    /// shift's).
+    pub fn thresholds(&self) -> &[f64] {
+        &self.thresholds
+    }
+
+    /// Denoises `x` into `out` (both `len()` samples).
+    pub fn denoise_into(&mut self, x: &[f64], out: &mut [f64]) -> Result<(), WaveletError> {
+        if x.len() != self.n {
+            return Err(WaveletError::Length { expected: self.n, got: x.len() });
+        }
+        if out.len() != self.n {
+            return Err(WaveletError::Output { expected: self.n, got: out.len() });
+        }
+        if let Some((index, &value)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(WaveletError::NotFinite { index, value });
+        }
+        match self.config.transform {
+            Transform::Swt => self.swt_denoise(x, out),
+            Transform::Dwt if self.config.shifts == 1 => self.dwt_denoise(x, out),
+            Transform::Dwt => {
+                // Cycle spinning: shift, denoise, shift back, average.
+                let (n, s) = (self.n, self.config.shifts);
+                let mut shifted = std::mem::take(&mut self.shifted);
+                let mut part = std::mem::take(&mut self.part);
+                out.fill(0.0);
+                for k in 0..s {
+                    shifted[..n - k].copy_from_slice(&x[k..]);
+                    shifted[n - k..].copy_from_slice(&x[..k]);
+                    self.dwt_denoise(&shifted, &mut part)?;
+                    for (i, &v) in part.iter().enumerate() {
+                        out[(i + k) % n] += v;
+                    }
+                }
+                for v in out.iter_mut() {
+                    *v /= s as f64;
+                }
+                self.shifted = shifted;
+                self.part = part;
+                Ok(())
+            }
+        }
+    }
+
+    /// [`WaveletDenoiser::denoise_into`] into a new vector.
+    pub fn denoise(&mut self, x: &[f64]) -> Result<Vec<f64>, WaveletError> {
+        let mut out = vec![0.0; self.n];
+        self.denoise_into(x, &mut out)?;
+        Ok(out)
+    }
+
+    fn dwt_denoise(&mut self, x: &[f64], out: &mut [f64]) -> Result<(), WaveletError> {
+        let (Some(plan), Some(c)) = (self.plan.as_ref(), self.coeffs.as_mut()) else {
+            unreachable!("a DWT denoiser has its plan");
+        };
+        plan.wavedec_into(x, c, &mut self.scratch)?;
+        let finest = noise_sigma(c.detail(1), &mut self.sort);
+        for l in 1..=self.level {
+            let band = c.detail_mut(l);
+            let sigma = match self.config.noise {
+                NoiseLevel::Finest => finest,
+                NoiseLevel::PerLevel => noise_sigma(band, &mut self.sort),
+            };
+            let t = self.config.rule.threshold(band, sigma, self.n, &mut self.sort);
+            self.config.thresholding.apply(band, t);
+            self.thresholds[l - 1] = t;
+        }
+        plan.waverec_into(c, out, &mut self.scratch)
+    }
+
+    fn swt_denoise(&mut self, x: &[f64], out: &mut [f64]) -> Result<(), WaveletError> {
+        let block = 1usize << self.level;
+        let padded = self.n.div_ceil(block) * block;
+        let mut ext = x.to_vec();
+        // Symmetric extension at the end up to a multiple of 2^level.
+        for k in 0..padded - self.n {
+            ext.push(x[self.n - 1 - k % self.n]);
+        }
+        let Ok(mut c) = swt(&ext, &self.config.wavelet, self.level) else {
+            unreachable!("the length is a multiple of 2^level");
+        };
+        let finest = noise_sigma(&c[self.level - 1].1, &mut self.sort);
+        for (k, (_, d)) in c.iter_mut().enumerate() {
+            let l = self.level - k;
+            let sigma = match self.config.noise {
+                NoiseLevel::Finest => finest,
+                NoiseLevel::PerLevel => noise_sigma(d, &mut self.sort),
+            };
+            let t = self.config.rule.threshold(d, sigma, self.n, &mut self.sort);
+            self.config.thresholding.apply(d, t);
+            self.thresholds[l - 1] = t;
+        }
+        let y = iswt(&c, &self.config.wavelet)?;
+        out.copy_from_slice(&y[..self.n]);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Stream;
+
+    fn noisy_sine(seed: u64, n: usize, sigma: f64) -> (Vec<f64>, Vec<f64>) {
+        let mut s = Stream::new(seed, 0, 0);
+        let truth: Vec<f64> = (0..n).map(|k| (k as f64 * 0.02).sin() * 3.0).collect();
+        let x = truth.iter().map(|t| t + sigma * s.normal()).collect();
+        (truth, x)
+    }
+
+    fn rmse(a: &[f64], b: &[f64]) -> f64 {
+        (a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>() / a.len() as f64).sqrt()
+    }
+
+    #[test]
+    fn every_variant_removes_most_of_the_noise() {
+        let (truth, x) = noisy_sine(1, 4000, 1.0);
+        let raw = rmse(&truth, &x);
+        let base = DenoiseConfig::new(Wavelet::new("sym8").expect("sym8"));
+        for rule in [Rule::Universal, Rule::Sure, Rule::HeurSure, Rule::Minimax, Rule::Bayes] {
+            for thresholding in [Thresholding::Soft, Thresholding::Hard, Thresholding::Garrote] {
+                for (transform, shifts) in [(Transform::Dwt, 1), (Transform::Dwt, 4), (Transform::Swt, 1)] {
+                    let cfg = DenoiseConfig { rule, thresholding, transform, shifts, ..base.clone() };
+                    let mut d = WaveletDenoiser::new(&cfg, x.len()).expect("config");
+                    let y = d.denoise(&x).expect("finite");
+                    let e = rmse(&truth, &y);
+                    assert!(e < 0.5 * raw, "{rule:?} {thresholding:?} {transform:?}x{shifts}: {e} vs raw {raw}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn translation_invariance_helps_and_bad_parameters_are_refused() {
+        let (truth, x) = noisy_sine(2, 2048, 1.0);
+        let base = DenoiseConfig::new(Wavelet::new("db4").expect("db4"));
+        let run = |cfg: &DenoiseConfig| WaveletDenoiser::new(cfg, x.len()).expect("ok").denoise(&x).expect("ok");
+        let dwt = rmse(&truth, &run(&base));
+        let swt = rmse(&truth, &run(&DenoiseConfig { transform: Transform::Swt, ..base.clone() }));
+        let spun = rmse(&truth, &run(&DenoiseConfig { shifts: 8, ..base.clone() }));
+        assert!(swt < dwt && spun < dwt, "dwt {dwt}, swt {swt}, spun {spun}");
+        assert_eq!(
+            WaveletDenoiser::new(&DenoiseConfig { level: Some(12), ..base.clone() }, 2048).expect_err("deep").field(),
+            "level"
+        );
+        assert_eq!(WaveletDenoiser::new(&base, 5).expect_err("short").field(), "length");
+        let mut d = WaveletDenoiser::new(&base, 100).expect("ok");
+        let mut bad = vec![0.0; 100];
+        bad[7] = f64::NAN;
+        assert!(matches!(d.denoise(&bad), Err(WaveletError::NotFinite { index: 7, .. })));
+    }
+}

@@ -1,0 +1,267 @@
+//! Thresholding and threshold rules for wavelet denoising.
+//!
+//! Thresholding follows `pywt.threshold`: soft `x * max(1 - t/|x|, 0)`, hard (`|x| < t` to
+//! zero), non-negative garrote `x * max(1 - t^2/x^2, 0)`; the one difference is a zero
+//! coefficient under a zero threshold, which stays 0 here (PyWavelets gives NaN).
+//!
+//! The rules (each gives the threshold for one band of detail coefficients, `sigma` the
+//! noise standard deviation there):
+//! - universal (VisuShrink, Donoho and Johnstone 1994): `sigma sqrt(2 ln n)`, `n` the signal
+//!   length;
+//! - SURE (`rigrsure` in MATLAB): the threshold minimising Stein's unbiased risk estimate on
+//!   the band scaled by `1/sigma`;
+//! - heuristic SURE (`heursure`): universal when the band looks like noise
+//!   (`(|x|^2 - n)/n < log2(n)^1.5 / sqrt(n)`), otherwise the smaller of SURE and universal;
+//! - minimax (`minimaxi`): `sigma (0.3936 + 0.1829 log2 n)` for n > 32, 0 below;
+//! - BayesShrink (Chang, Yu and Vetterli 2000, as scikit-image computes it):
+//!   `sigma^2 / sqrt(max(mean(x^2) - sigma^2, eps))`.
+//!
+//! The noise is estimated robustly as `median(|cD|) / 0.6745`.
+
+use crate::ConfigError;
+use std::str::FromStr;
+
+/// How a coefficient is shrunk by a threshold.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Thresholding {
+    /// `x * max(1 - t/|x|, 0)`: everything shrinks by t.
+    Soft,
+    /// Zero below t, unchanged above.
+    Hard,
+    /// Non-negative garrote, `x * max(1 - t^2/x^2, 0)`: between the two.
+    Garrote,
+}
+
+impl Thresholding {
+    /// One coefficient, thresholded by `t`.
+    #[inline]
+    pub fn value(self, x: f64, t: f64) -> f64 {
+        let m = x.abs();
+        match self {
+            Thresholding::Hard => {
+                if m < t {
+                    0.0
+                } else {
+                    x
+                }
+            }
+            _ if m == 0.0 => x,
+            Thresholding::Soft => x * clip(1.0 - t / m),
+            Thresholding::Garrote => x * clip(1.0 - (t * t) / (m * m)),
+        }
+    }
+
+    /// A band, thresholded by `t` in place.
+    pub fn apply(self, band: &mut [f64], t: f64) {
+        for v in band {
+            *v = self.value(*v, t);
+        }
+    }
+}
+
+/// `numpy.clip(r, 0, None)`.
+#[inline]
+fn clip(r: f64) -> f64 {
+    if r < 0.0 { 0.0 } else { r }
+}
+
+impl FromStr for Thresholding {
+    type Err = ConfigError;
+
+    fn from_str(s: &str) -> Result<Self, ConfigError> {
+        match s.to_ascii_lowercase().as_str() {
+            "soft" => Ok(Self::Soft),
+            "hard" => Ok(Self::Hard),
+            "garrote" | "garotte" => Ok(Self::Garrote),
+            _ => Err(ConfigError::invalid(
+                "thresholding",
+                format!("unknown thresholding {s:?}; one of soft, hard, garrote"),
+            )),
+        }
+    }
+}
+
+/// How the threshold of a band is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Rule {
+    /// `sigma sqrt(2 ln n)` (VisuShrink).
+    Universal,
+    /// Stein's unbiased risk estimate, minimised per band.
+    Sure,
+    /// SURE unless the band looks like pure noise, then universal.
+    HeurSure,
+    /// The minimax threshold of Donoho and Johnstone.
+    Minimax,
+    /// BayesShrink: `sigma^2 / sigma_x` per band.
+    Bayes,
+}
+
+impl FromStr for Rule {
+    type Err = ConfigError;
+
+    fn from_str(s: &str) -> Result<Self, ConfigError> {
+        match s.to_ascii_lowercase().as_str() {
+            "universal" | "visushrink" | "sqtwolog" => Ok(Self::Universal),
+            "sure" | "rigrsure" => Ok(Self::Sure),
+            "heursure" => Ok(Self::HeurSure),
+            "minimax" | "minimaxi" => Ok(Self::Minimax),
+            "bayes" | "bayesshrink" => Ok(Self::Bayes),
+            _ => Err(ConfigError::invalid(
+                "threshold",
+                format!("unknown threshold rule {s:?}; one of universal, sure, heursure, minimax, bayes"),
+            )),
+        }
+    }
+}
+
+impl Rule {
+    /// The threshold for `band`, noise `sigma` in it, the signal `n` samples long.
+    /// `scratch` is reused for sorting.
+    pub fn threshold(self, band: &[f64], sigma: f64, n: usize, scratch: &mut Vec<f64>) -> f64 {
+        match self {
+            Rule::Universal => universal(sigma, n),
+            Rule::Minimax => minimax(sigma, n),
+            Rule::Sure => sure(band, sigma, scratch),
+            Rule::HeurSure => heursure(band, sigma, scratch),
+            Rule::Bayes => bayes(band, sigma),
+        }
+    }
+}
+
+/// `numpy.median(|band|)`, sorting a copy in `scratch` (0 for an empty band).
+pub fn median_abs(band: &[f64], scratch: &mut Vec<f64>) -> f64 {
+    scratch.clear();
+    scratch.extend(band.iter().map(|v| v.abs()));
+    let n = scratch.len();
+    if n == 0 {
+        return 0.0;
+    }
+    let k = n / 2;
+    let (low, &mut mid, _) = scratch.select_nth_unstable_by(k, f64::total_cmp);
+    if n % 2 == 1 {
+        return mid;
+    }
+    let below = low.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    (below + mid) / 2.0
+}
+
+/// The robust noise estimate of a band of detail coefficients, `median(|d|) / 0.6745`.
+pub fn noise_sigma(band: &[f64], scratch: &mut Vec<f64>) -> f64 {
+    median_abs(band, scratch) / 0.6745
+}
+
+/// `sigma sqrt(2 ln n)`.
+pub fn universal(sigma: f64, n: usize) -> f64 {
+    sigma * (2.0 * (n as f64).ln()).sqrt()
+}
+
+/// `sigma (0.3936 + 0.1829 log2 n)`, 0 for n <= 32.
+pub fn minimax(sigma: f64, n: usize) -> f64 {
+    if n <= 32 { 0.0 } else { sigma * (0.3936 + 0.1829 * (n as f64).log2()) }
+}
+
+/// The SURE threshold of `band` (noise `sigma`): for the band scaled to unit noise, the
+/// |x| that minimises `n - 2 #{|x_i| <= t} + sum min(x_i^2, t^2)`; 0 for an empty band or
+/// no noise.
+pub fn sure(band: &[f64], sigma: f64, scratch: &mut Vec<f64>) -> f64 {
+    let n = band.len();
+    if n == 0 || sigma <= 0.0 {
+        return 0.0;
+    }
+    scratch.clear();
+    scratch.extend(band.iter().map(|v| (v / sigma) * (v / sigma)));
+    scratch.sort_unstable_by(f64::total_cmp);
+    let nf = n as f64;
+    let (mut cum, mut best, mut best_risk) = (0.0, 0.0, f64::INFINITY);
+    for (k, &s) in scratch.iter().enumerate() {
+        cum += s;
+        let risk = (nf - 2.0 * (k + 1) as f64 + cum + (n - 1 - k) as f64 * s) / nf;
+        if risk < best_risk {
+            best_risk = risk;
+            best = s;
+        }
+    }
+    best.sqrt() * sigma
+}
+
+/// Heuristic SURE: universal when the band's energy is within noise of `n sigma^2`, else the
+/// smaller of SURE and universal (with `n` the band's length, as MATLAB's `heursure`).
+pub fn heursure(band: &[f64], sigma: f64, scratch: &mut Vec<f64>) -> f64 {
+    let n = band.len();
+    if n == 0 || sigma <= 0.0 {
+        return 0.0;
+    }
+    let nf = n as f64;
+    let energy: f64 = band.iter().map(|v| (v / sigma) * (v / sigma)).sum();
+    let eta = (energy - nf) / nf;
+    let crit = nf.log2().powf(1.5) / nf.sqrt();
+    let uni = universal(sigma, n);
+    if eta < crit { uni } else { uni.min(sure(band, sigma, scratch)) }
+}
+
+/// BayesShrink's `sigma^2 / sqrt(max(mean(band^2) - sigma^2, eps))` (a band with no signal
+/// above the noise gets a threshold that removes it).
+pub fn bayes(band: &[f64], sigma: f64) -> f64 {
+    if band.is_empty() {
+        return 0.0;
+    }
+    let var = sigma * sigma;
+    let mean_sq = band.iter().map(|v| v * v).sum::<f64>() / band.len() as f64;
+    var / (mean_sq - var).max(f64::EPSILON).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Stream;
+
+    /// SURE's risk at threshold t, straight from its definition.
+    fn risk(x: &[f64], t: f64) -> f64 {
+        let n = x.len() as f64;
+        let kept = x.iter().filter(|v| v.abs() <= t).count() as f64;
+        n - 2.0 * kept + x.iter().map(|v| (v * v).min(t * t)).sum::<f64>()
+    }
+
+    #[test]
+    fn sure_picks_the_threshold_of_least_risk() {
+        let mut s = Stream::new(11, 0, 0);
+        let mut scratch = Vec::new();
+        for case in 0..20 {
+            // Sparse signal in unit noise: a few large coefficients.
+            let x: Vec<f64> = (0..200).map(|i| s.normal() + if i % (7 + case) == 0 { 6.0 } else { 0.0 }).collect();
+            let t = sure(&x, 1.0, &mut scratch);
+            let best = x.iter().map(|v| v.abs()).fold(f64::INFINITY, |m, c| m.min(risk(&x, c)));
+            assert!((risk(&x, t) - best).abs() < 1e-9, "case {case}: {} vs {best}", risk(&x, t));
+            // Scaling the noise scales the threshold.
+            let x3: Vec<f64> = x.iter().map(|v| 3.0 * v).collect();
+            assert!((sure(&x3, 3.0, &mut scratch) - 3.0 * t).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn rules_and_thresholding_follow_their_formulas() {
+        assert!((universal(2.0, 1000) - 2.0 * (2.0 * 1000f64.ln()).sqrt()).abs() < 1e-15);
+        assert_eq!(minimax(1.0, 32), 0.0);
+        assert!((minimax(1.0, 1024) - (0.3936 + 0.1829 * 10.0)).abs() < 1e-15);
+        // Pure noise: heursure falls back to universal.
+        let mut s = Stream::new(5, 0, 0);
+        let noise: Vec<f64> = (0..4096).map(|_| s.normal()).collect();
+        let mut scratch = Vec::new();
+        assert_eq!(heursure(&noise, 1.0, &mut scratch), universal(1.0, 4096));
+        // Pure noise: BayesShrink removes (almost) everything.
+        assert!(bayes(&noise, 1.0) > 3.0, "{}", bayes(&noise, 1.0));
+        let sigma = noise_sigma(&noise, &mut scratch);
+        assert!((sigma - 1.0).abs() < 0.05, "{sigma}");
+        assert_eq!(median_abs(&[3.0, -1.0, 2.0, -4.0], &mut scratch), 2.5);
+        assert_eq!(median_abs(&[3.0, -1.0, 2.0], &mut scratch), 2.0);
+        assert_eq!(Thresholding::Soft.value(-3.0, 1.0), -2.0);
+        assert_eq!(Thresholding::Soft.value(0.5, 1.0), 0.0);
+        assert_eq!(Thresholding::Hard.value(0.5, 1.0), 0.0);
+        assert_eq!(Thresholding::Hard.value(-1.5, 1.0), -1.5);
+        assert_eq!(Thresholding::Garrote.value(2.0, 1.0), 1.5);
+        assert_eq!(Thresholding::Soft.value(0.0, 0.0), 0.0);
+        assert_eq!("garotte".parse::<Thresholding>().expect("alias"), Thresholding::Garrote);
+        assert_eq!("rigrsure".parse::<Rule>().expect("alias"), Rule::Sure);
+        assert_eq!("wiener".parse::<Rule>().expect_err("unknown").field(), "threshold");
+    }
+}
