@@ -6,7 +6,7 @@ use crate::{Failure, Global};
 use anyhow::anyhow;
 use gyroarray::allan::{AllanPlan, Curve, Deviation, NoiseFit, ONE_SIGMA, ReadOff, TauMax, Taus, Term, read_off};
 use gyroarray::units::{AngleRandomWalk, RateRandomWalk};
-use gyroarray_io::{Recording, read_raw_f64};
+use gyroarray_io::Recording;
 use serde::Serialize;
 use std::io::{BufReader, Write};
 use std::path::PathBuf;
@@ -59,12 +59,8 @@ pub struct Args {
     /// largest over the analysed columns, the usual conservative choice for one IMU).
     #[arg(long, value_name = "FILE.yaml")]
     kalibr: Option<PathBuf>,
-    /// Input format: csv, or f64 (raw little-endian, channels interleaved).
-    #[arg(long, default_value = "csv", value_parser = ["csv", "f64"])]
-    input_format: String,
-    /// Channels in a raw f64 file.
-    #[arg(long, default_value_t = 1, value_name = "N")]
-    channels: usize,
+    #[command(flatten)]
+    raw: crate::input::RawArgs,
     /// Stream the input instead of loading it: memory stays bounded (about 16 MiB per
     /// channel by default) for inputs of any length. OADEV at octave taus up to 2^18 samples,
     /// or to --tau-max seconds (with --rate).
@@ -96,13 +92,13 @@ fn stream_input(args: &Args) -> Result<(Recording, Vec<Curve>), Failure> {
     let scale = args.input.scale();
     let new_acc = || StreamingOadev::new(m_max).and_then(|a| a.with_ci_level(args.ci.unwrap_or(ONE_SIGMA)));
     let mut acc: Vec<StreamingOadev> = Vec::new();
-    let (names, rate) = if args.input_format == "f64" {
+    let (names, rate) = if args.raw.is_raw() {
         let rate = args.input.rate.ok_or_else(|| Failure::input(anyhow!("--input-format f64 needs --rate")))?;
-        for _ in 0..args.channels {
+        for _ in 0..args.raw.channels {
             acc.push(new_acc().map_err(Failure::input)?);
         }
-        gyroarray_io::for_each_raw_f64(reader, &name, args.channels, |c, v| acc[c].push(v * scale))?;
-        ((1..=args.channels).map(|i| format!("ch{i}")).collect(), rate)
+        gyroarray_io::for_each_raw_f64(reader, &name, args.raw.channels, |c, v| acc[c].push(v * scale))?;
+        ((1..=args.raw.channels).map(|i| format!("ch{i}")).collect(), rate)
     } else {
         let opts = args.input.options();
         let mut err = None;
@@ -170,17 +166,7 @@ fn parse_tau_max(s: &str) -> Result<TauMax, Failure> {
 }
 
 fn read_input(args: &Args) -> Result<Recording, Failure> {
-    let (name, reader, size) = open_input(args)?;
-    if args.input_format != "f64" {
-        return crate::input::read_csv_recording(name, reader, &args.input);
-    }
-    let rate = args.input.rate.ok_or_else(|| Failure::input(anyhow!("--input-format f64 needs --rate")))?;
-    let mut rec = read_raw_f64(reader, &name, args.channels, rate, size)?;
-    let scale = args.input.scale();
-    if scale != 1.0 {
-        rec.channels.iter_mut().flatten().for_each(|v| *v *= scale);
-    }
-    crate::input::usable(rec, name)
+    crate::input::read_recording(open_input(args)?, &args.input, &args.raw)
 }
 
 /// A term in the JSON schema's units.

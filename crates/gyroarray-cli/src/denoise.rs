@@ -4,8 +4,11 @@ use crate::output::{Output, progress};
 use crate::{Failure, Global};
 use anyhow::anyhow;
 use clap::Args as ClapArgs;
-use gyroarray::filter::{Adapt, ArrayKalman, Average, Denoiser, KalmanModel, RUpdate, SageHusa};
+use gyroarray::filter::{
+    Adapt, ArrayKalman, Average, CausalWavelet, Denoiser, KalmanModel, MovingAverage, RUpdate, RunningMean, SageHusa,
+};
 use gyroarray::fusion::Weights;
+use gyroarray::wavelet::{DenoiseConfig, Mode, NoiseLevel, Rule, Thresholding, Transform, Wavelet, WaveletDenoiser};
 use gyroarray_io::{Recording, load_kalman_model, write_f64};
 use std::io::Write;
 use std::path::PathBuf;
@@ -14,23 +17,33 @@ use std::path::PathBuf;
 #[command(after_help = "\
 Without --model the filters tune themselves from the data: R and the bias random walk from
 the recording's own Allan covariance, the rate's random walk from --q-omega or a 2 Hz
-bandwidth. The output is `time_s,rate` in deg/s, full precision.
+bandwidth. The moving average and the wavelet denoiser filter the array's weighted average
+(optimal weights from the same R, or --weights equal), or each column with --each. The output
+is `time_s,rate` in deg/s (with --each, `time_s` and the input's column names), full
+precision, or raw f64 with --output-format f64.
 
 Examples:
   gyroarray simulate --preset paper -o paper.csv
   gyroarray denoise paper.csv --method sage-husa -o fused.csv
   gyroarray denoise paper.csv --method kalman --model model.json -o fused.csv
-  gyroarray denoise paper.csv --method average --columns gyro_1,gyro_2")]
+  gyroarray denoise paper.csv --method average --columns gyro_1,gyro_2
+  gyroarray denoise paper.csv --method moving-average --window 15 --centered
+  gyroarray denoise paper.csv --method wavelet --wavelet sym8 --threshold sure --transform swt
+  gyroarray denoise paper.csv --method wavelet --causal-window 256 --causal-delay 32 --each")]
 pub struct Args {
-    /// Input CSV with a header (`-` for stdin); the gyro columns form the array.
+    /// Input file (`-` for stdin): CSV with a header, or raw f64 with --input-format f64.
     file: PathBuf,
-    /// Filter: average (optimal weights), kalman (the array Kalman filter), sage-husa.
-    #[arg(long, default_value = "sage-husa", value_parser = ["average", "kalman", "sage-husa"])]
+    /// Filter: average, kalman (the array Kalman filter), sage-husa, moving-average, wavelet.
+    #[arg(long, default_value = "sage-husa",
+          value_parser = ["average", "kalman", "sage-husa", "moving-average", "wavelet"])]
     method: String,
     #[command(flatten)]
     input: crate::input::CsvArgs,
+    #[command(flatten)]
+    raw: crate::input::RawArgs,
     /// Explicit discrete matrices: {"dt":DT,"q":[[..]],"r":[[..]],"x0":[..],"p0":[[..]]},
-    /// state order [b_1..b_N, w], deg/s. For sage-husa, the starting matrices.
+    /// state order [b_1..b_N, w], deg/s. For sage-husa, the starting matrices; for average,
+    /// moving-average and wavelet, R gives the weights.
     #[arg(long, value_name = "FILE.json")]
     model: Option<PathBuf>,
     /// Sage-Husa forgetting factor b, in (0, 1).
@@ -46,14 +59,60 @@ pub struct Args {
     /// that gives the rate estimate a 2 Hz bandwidth.
     #[arg(long, value_name = "Q")]
     q_omega: Option<f64>,
+    /// Weights of the array average: optimal (from R, correlations included) or equal.
+    #[arg(long, default_value = "optimal", value_parser = ["optimal", "equal"])]
+    weights: String,
+    /// Moving average and wavelet: filter each column on its own instead of the average.
+    #[arg(long)]
+    each: bool,
+    /// Moving average: window, samples.
+    #[arg(long, value_name = "M")]
+    window: Option<usize>,
+    /// Moving average: centred (offline, no delay) instead of causal (delay (M-1)/2).
+    #[arg(long)]
+    centered: bool,
+    /// Wavelet: haar, db1..db20, sym2..sym20, coif1..coif17.
+    #[arg(long, default_value = "db4", value_name = "NAME")]
+    wavelet: String,
+    /// Wavelet: decomposition level (default: the deepest, floor(log2(n / (taps - 1)))).
+    #[arg(long, value_name = "L")]
+    level: Option<usize>,
+    /// Wavelet: extension mode (zero, constant, symmetric, reflect, periodic, smooth,
+    /// antisymmetric, antireflect, periodization).
+    #[arg(long, default_value = "symmetric", value_name = "MODE")]
+    mode: String,
+    /// Wavelet: threshold rule: universal, sure, heursure, minimax, bayes.
+    #[arg(long, default_value = "universal", value_name = "RULE")]
+    threshold: String,
+    /// Wavelet: soft, hard or garrote.
+    #[arg(long, default_value = "soft", value_name = "KIND")]
+    thresholding: String,
+    /// Wavelet: dwt (decimated) or swt (stationary, translation invariant).
+    #[arg(long, default_value = "dwt", value_parser = ["dwt", "swt"])]
+    transform: String,
+    /// Wavelet: noise sigma from the finest details (finest) or per level (per-level).
+    #[arg(long, default_value = "finest", value_parser = ["finest", "per-level"])]
+    noise: String,
+    /// Wavelet (dwt): cycle spinning, the average over this many circular shifts.
+    #[arg(long, default_value_t = 1, value_name = "S")]
+    shifts: usize,
+    /// Wavelet: denoise in real time over a sliding window of W samples.
+    #[arg(long, value_name = "W")]
+    causal_window: Option<usize>,
+    /// Wavelet with --causal-window: output delay D, samples (0 <= D < W).
+    #[arg(long, default_value_t = 0, value_name = "D")]
+    causal_delay: usize,
+    /// Output format: csv (time_s and the rates) or f64 (raw little-endian rates, interleaved).
+    #[arg(long, default_value = "csv", value_parser = ["csv", "f64"])]
+    output_format: String,
     /// Output file (`-` or absent: stdout).
     #[arg(long, short, value_name = "FILE")]
     output: Option<PathBuf>,
 }
 
-fn read(args: &Args) -> Result<Recording, Failure> {
-    let (name, reader, _) = crate::input::open(&args.file)?;
-    crate::input::read_csv_recording(name, reader, &args.input)
+/// A bad flag value (exit 2), named as the user typed it.
+fn flag(name: &str, e: impl std::fmt::Display) -> Failure {
+    Failure::input(anyhow!("--{name}: {e}"))
 }
 
 fn model(args: &Args, rec: &Recording) -> Result<KalmanModel, Failure> {
@@ -78,54 +137,274 @@ fn model(args: &Args, rec: &Recording) -> Result<KalmanModel, Failure> {
     Ok(m)
 }
 
-fn filter(args: &Args, m: KalmanModel) -> Result<Box<dyn Denoiser>, Failure> {
-    Ok(match args.method.as_str() {
-        "average" => {
-            let w = Weights::optimal(m.r(), m.gyros()).map_err(|e| Failure::input(anyhow!("R: {e}")))?;
-            Box::new(Average::new(w))
-        }
-        "kalman" => Box::new(ArrayKalman::new(&m)),
-        _ => {
-            let update = match args.r_update.as_str() {
-                "residual" => RUpdate::Residual,
-                "paper" => RUpdate::Paper,
-                "biased" => RUpdate::Biased,
-                _ => RUpdate::DifferentialScale,
-            };
-            let adapt = if args.adapt == "rq" { Adapt::RQ } else { Adapt::R };
-            let sh = SageHusa::builder(m)
-                .forgetting(args.forgetting)
-                .r_update(update)
-                .adapt(adapt)
-                .check()
-                .map_err(|e| Failure::input(anyhow!("--{}: {}", e.field().replace('_', "-"), e.why())))?;
-            Box::new(sh)
-        }
+/// The array average's weights.
+fn weights(args: &Args, rec: &Recording) -> Result<Weights, Failure> {
+    let n = rec.channels.len();
+    if n == 1 || args.weights == "equal" {
+        return Weights::equal(n).map_err(|e| flag("columns", e));
+    }
+    let m = model(args, rec)?;
+    Weights::optimal(m.r(), n).map_err(|e| Failure::input(anyhow!("R: {e}")))
+}
+
+fn kalman_filter(args: &Args, m: KalmanModel) -> Result<Box<dyn Denoiser>, Failure> {
+    if args.method == "kalman" {
+        return Ok(Box::new(ArrayKalman::new(&m)));
+    }
+    let update = match args.r_update.as_str() {
+        "residual" => RUpdate::Residual,
+        "paper" => RUpdate::Paper,
+        "biased" => RUpdate::Biased,
+        _ => RUpdate::DifferentialScale,
+    };
+    let adapt = if args.adapt == "rq" { Adapt::RQ } else { Adapt::R };
+    let sh = SageHusa::builder(m)
+        .forgetting(args.forgetting)
+        .r_update(update)
+        .adapt(adapt)
+        .check()
+        .map_err(|e| flag(&e.field().replace('_', "-"), e.why()))?;
+    Ok(Box::new(sh))
+}
+
+fn wavelet_config(args: &Args) -> Result<DenoiseConfig, Failure> {
+    let wavelet = Wavelet::new(&args.wavelet).map_err(|e| flag("wavelet", e.why()))?;
+    let mode: Mode = args.mode.parse().map_err(|e: gyroarray::ConfigError| flag("mode", e.why()))?;
+    let rule: Rule = args.threshold.parse().map_err(|e: gyroarray::ConfigError| flag("threshold", e.why()))?;
+    let thresholding: Thresholding =
+        args.thresholding.parse().map_err(|e: gyroarray::ConfigError| flag("thresholding", e.why()))?;
+    Ok(DenoiseConfig {
+        mode,
+        level: args.level,
+        rule,
+        thresholding,
+        noise: if args.noise == "per-level" { NoiseLevel::PerLevel } else { NoiseLevel::Finest },
+        transform: if args.transform == "swt" { Transform::Swt } else { Transform::Dwt },
+        shifts: args.shifts,
+        ..DenoiseConfig::new(wavelet)
     })
 }
 
-pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
-    let rec = read(&args)?;
-    let m = model(&args, &rec)?;
-    let mut f = filter(&args, m)?;
-    let n = rec.channels.len();
-    let len = rec.channels[0].len();
-    let mut out = Output::open(args.output.as_deref())?;
-    let bar = progress(len as u64, "samples", global.quiet);
-    let mut buf = Vec::with_capacity(1 << 20);
-    buf.extend_from_slice(b"time_s,rate\n");
-    let mut z = vec![0.0; n];
-    let dt = 1.0 / rec.rate_hz;
+/// A wavelet parameter error, named by its flag.
+fn wavelet_flag(e: gyroarray::ConfigError, causal: bool) -> Failure {
+    let name = match e.field() {
+        "length" if causal => "causal-window",
+        "length" => "file",
+        "window" => "causal-window",
+        "delay" => "causal-delay",
+        f => f,
+    };
+    if name == "file" {
+        return Failure::input(anyhow!("the data: {}", e.why()));
+    }
+    flag(name, e.why())
+}
+
+/// Runs a streaming filter over the array samples `zs` (interleaved, `width` per sample).
+fn stream(
+    f: &mut dyn Denoiser,
+    cols: &[&[f64]],
+    source: &str,
+    bar: &indicatif::ProgressBar,
+) -> Result<Vec<f64>, Failure> {
+    let len = cols[0].len();
+    let mut out = Vec::with_capacity(len);
+    let mut z = vec![0.0; cols.len()];
     for k in 0..len {
-        for (zi, c) in z.iter_mut().zip(&rec.channels) {
+        for (zi, c) in z.iter_mut().zip(cols) {
             *zi = c[k];
         }
-        let y = f.step(&z).map_err(|e| Failure::input(anyhow!("{}: sample {}: {e}", rec.source.display(), k + 1)))?;
-        write_f64(&mut buf, k as f64 * dt);
-        buf.push(b',');
-        write_f64(&mut buf, y);
+        out.push(f.step(&z).map_err(|e| Failure::input(anyhow!("{source}: sample {}: {e}", k + 1)))?);
+        if k % (1 << 16) == 0 {
+            bar.inc(1 << 16);
+        }
+    }
+    Ok(out)
+}
+
+/// The array's weighted average, a gyro missing (NaN) left out; a sample with every gyro
+/// missing takes the last average (the first, at the start).
+fn fused(w: &Weights, cols: &[&[f64]], source: &str) -> Result<Vec<f64>, Failure> {
+    let mut avg = Average::new(w.clone());
+    let mut y = stream(&mut avg, cols, source, &indicatif::ProgressBar::hidden())?;
+    match y.iter().position(|v| !v.is_nan()) {
+        None => return Err(Failure::input(anyhow!("{source}: every sample is missing (NaN)"))),
+        Some(first) => {
+            let v = y[first];
+            y[..first].fill(v);
+        }
+    }
+    Ok(y)
+}
+
+/// One output series per input series (the average, or each column).
+fn offline(args: &Args, series: &[Vec<f64>], rate: f64, verbose: bool) -> Result<Vec<Vec<f64>>, Failure> {
+    let len = series[0].len();
+    let mut outs = Vec::with_capacity(series.len());
+    if args.method == "moving-average" {
+        let m = window(args, len)?;
+        for x in series {
+            let mut y = vec![0.0; len];
+            RunningMean::centered(m, x, &mut y).map_err(|e| flag("window", e.why()))?;
+            outs.push(y);
+        }
+        if verbose {
+            eprintln!(
+                "moving average of {m} samples, centred (offline, no delay): -3 dB at {:.4} Hz",
+                0.443 * rate / m as f64
+            );
+        }
+        return Ok(outs);
+    }
+    let cfg = wavelet_config(args)?;
+    let mut d = WaveletDenoiser::new(&cfg, len).map_err(|e| wavelet_flag(e, false))?;
+    for x in series {
+        outs.push(d.denoise(x).map_err(|e| Failure::input(anyhow!("the data: {e}")))?);
+    }
+    if verbose {
+        let t: Vec<String> = d.thresholds().iter().map(|t| format!("{t:.4}")).collect();
+        eprintln!(
+            "wavelet {} {} level {} ({:?}, {:?}, {:?}, offline): thresholds finest first [{}] deg/s",
+            cfg.wavelet.name(),
+            cfg.mode,
+            d.level(),
+            cfg.transform,
+            cfg.rule,
+            cfg.thresholding,
+            t.join(", ")
+        );
+    }
+    Ok(outs)
+}
+
+fn window(args: &Args, len: usize) -> Result<usize, Failure> {
+    let m = args.window.ok_or_else(|| Failure::input(anyhow!("--method moving-average needs --window M (samples)")))?;
+    if m == 0 {
+        return Err(flag("window", "the window must hold at least 1 sample"));
+    }
+    if m > len {
+        return Err(flag("window", format!("a window of {m} samples is longer than the data ({len} samples)")));
+    }
+    Ok(m)
+}
+
+/// A causal single-series or array filter for the moving average or the causal wavelet.
+fn causal(args: &Args, w: Weights, len: usize, rate: f64, verbose: bool) -> Result<Box<dyn Denoiser>, Failure> {
+    if args.method == "moving-average" {
+        let m = window(args, len)?;
+        let f = MovingAverage::new(w, m).map_err(|e| flag("window", e.why()))?;
+        if verbose {
+            eprintln!(
+                "moving average of {m} samples, causal: delay {} samples ({:.4} s), -3 dB at {:.4} Hz",
+                f.group_delay(),
+                f.group_delay() / rate,
+                0.443 * rate / m as f64
+            );
+        }
+        return Ok(Box::new(f));
+    }
+    let cfg = wavelet_config(args)?;
+    let win = args.causal_window.unwrap_or(0);
+    if win > len {
+        return Err(flag(
+            "causal-window",
+            format!("a window of {win} samples is longer than the data ({len} samples)"),
+        ));
+    }
+    let f = CausalWavelet::new(w, &cfg, win, args.causal_delay).map_err(|e| wavelet_flag(e, true))?;
+    if verbose {
+        eprintln!(
+            "wavelet {} {} over a sliding window of {win} samples, causal: delay {} samples ({:.4} s)",
+            cfg.wavelet.name(),
+            cfg.mode,
+            args.causal_delay,
+            args.causal_delay as f64 / rate
+        );
+    }
+    Ok(Box::new(f))
+}
+
+pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
+    let rec = crate::input::read_recording(crate::input::open(&args.file)?, &args.input, &args.raw)?;
+    let src = rec.source.display().to_string();
+    let cols: Vec<&[f64]> = rec.channels.iter().map(Vec::as_slice).collect();
+    let len = cols[0].len();
+    let verbose = !global.quiet;
+    let smoothing = matches!(args.method.as_str(), "moving-average" | "wavelet");
+    if args.each && !smoothing {
+        return Err(flag("each", "filters each column with --method moving-average or wavelet only"));
+    }
+    if args.method != "moving-average" && (args.window.is_some() || args.centered) {
+        return Err(flag("window", "--window and --centered are for --method moving-average"));
+    }
+    if args.method == "wavelet" {
+        wavelet_config(&args)?; // bad wavelet flags before any tuning
+    }
+    let bar = progress(len as u64 * if args.each { cols.len() as u64 } else { 1 }, "samples", global.quiet);
+    let live =
+        args.method == "wavelet" && args.causal_window.is_some() || args.method == "moving-average" && !args.centered;
+    let (names, outs): (Vec<String>, Vec<Vec<f64>>) = if !smoothing {
+        let mut f: Box<dyn Denoiser> = if args.method == "average" {
+            Box::new(Average::new(weights(&args, &rec)?))
+        } else {
+            kalman_filter(&args, model(&args, &rec)?)?
+        };
+        (vec!["rate".into()], vec![stream(f.as_mut(), &cols, &src, &bar)?])
+    } else if args.each {
+        let mut outs = Vec::with_capacity(cols.len());
+        for c in &cols {
+            if live {
+                let mut f = causal(&args, Weights::equal(1).map_err(|e| flag("each", e))?, len, rec.rate_hz, verbose)?;
+                outs.push(stream(f.as_mut(), &[c], &src, &bar)?);
+            } else {
+                let x = fused(&Weights::equal(1).map_err(|e| flag("each", e))?, &[c], &src)?;
+                outs.extend(offline(&args, &[x], rec.rate_hz, verbose && outs.is_empty())?);
+            }
+        }
+        (rec.names.clone(), outs)
+    } else {
+        let w = weights(&args, &rec)?;
+        let outs = if live {
+            let mut f = causal(&args, w, len, rec.rate_hz, verbose)?;
+            vec![stream(f.as_mut(), &cols, &src, &bar)?]
+        } else {
+            offline(&args, &[fused(&w, &cols, &src)?], rec.rate_hz, verbose)?
+        };
+        (vec!["rate".into()], outs)
+    };
+    bar.finish_and_clear();
+    write(&args, &outs, &names, rec.rate_hz, global)
+}
+
+fn write(args: &Args, outs: &[Vec<f64>], names: &[String], rate: f64, global: &Global) -> Result<(), Failure> {
+    let len = outs[0].len();
+    let mut out = Output::open(args.output.as_deref())?;
+    let bar = progress(len as u64, "rows", global.quiet);
+    let mut buf = Vec::with_capacity(1 << 20);
+    let raw = args.output_format == "f64";
+    if !raw {
+        buf.extend_from_slice(b"time_s");
+        for n in names {
+            buf.push(b',');
+            buf.extend_from_slice(n.as_bytes());
+        }
         buf.push(b'\n');
-        if buf.len() > (1 << 20) - 64 {
+    }
+    let dt = 1.0 / rate;
+    for k in 0..len {
+        if raw {
+            for o in outs {
+                buf.extend_from_slice(&o[k].to_le_bytes());
+            }
+        } else {
+            write_f64(&mut buf, k as f64 * dt);
+            for o in outs {
+                buf.push(b',');
+                write_f64(&mut buf, o[k]);
+            }
+            buf.push(b'\n');
+        }
+        if buf.len() > (1 << 20) - 64 * (outs.len() + 1) {
             out.write_all(&buf).map_err(|e| Failure::write(&out.name(), e))?;
             buf.clear();
             bar.set_position(k as u64);

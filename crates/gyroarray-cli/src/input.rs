@@ -2,7 +2,7 @@
 
 use crate::Failure;
 use anyhow::anyhow;
-use gyroarray_io::{Columns, CsvOptions, Recording, read_csv};
+use gyroarray_io::{Columns, CsvOptions, Recording, read_csv, read_raw_f64};
 use std::io::{BufReader, Read};
 use std::path::{Path, PathBuf};
 
@@ -39,6 +39,39 @@ impl CsvArgs {
         };
         CsvOptions { columns, time_column: Some(self.time_column.clone()), rate_hz: self.rate, scale: self.scale() }
     }
+}
+
+/// The raw-file flags of the reading subcommands.
+#[derive(clap::Args)]
+pub struct RawArgs {
+    /// Input format: csv, or f64 (raw little-endian, channels interleaved; needs --rate).
+    #[arg(long, default_value = "csv", value_parser = ["csv", "f64"])]
+    pub input_format: String,
+    /// Channels in a raw f64 file.
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub channels: usize,
+}
+
+impl RawArgs {
+    /// Whether the input is raw f64.
+    pub fn is_raw(&self) -> bool {
+        self.input_format == "f64"
+    }
+}
+
+/// Reads a whole recording, CSV or raw f64, in deg/s, and checks its sample rate.
+pub fn read_recording(input: Input, csv: &CsvArgs, raw: &RawArgs) -> Result<Recording, Failure> {
+    let (name, reader, size) = input;
+    if !raw.is_raw() {
+        return read_csv_recording(name, reader, csv);
+    }
+    let rate = csv.rate.ok_or_else(|| Failure::input(anyhow!("--input-format f64 needs --rate")))?;
+    let mut rec = read_raw_f64(reader, &name, raw.channels, rate, size)?;
+    let scale = csv.scale();
+    if scale != 1.0 {
+        rec.channels.iter_mut().flatten().for_each(|v| *v *= scale);
+    }
+    usable(rec, name)
 }
 
 /// Reads a whole CSV recording from `reader` and checks its sample rate.

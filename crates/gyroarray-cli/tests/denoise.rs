@@ -61,9 +61,22 @@ fn every_method_lowers_the_noise_of_the_paper_array() {
     };
     let single = std(&raw[0]);
     let dir = tempfile::tempdir().expect("tempdir");
-    for method in ["average", "kalman", "sage-husa"] {
-        let out = dir.path().join(format!("{method}.csv"));
-        let o = gyroarray(&["denoise", "-", "--method", method, "-o", out.to_str().expect("utf-8")], Some(&sim.stdout));
+    let methods: [&[&str]; 8] = [
+        &["average"],
+        &["kalman"],
+        &["sage-husa"],
+        &["moving-average", "--window", "15"],
+        &["moving-average", "--window", "15", "--centered"],
+        &["wavelet"],
+        &["wavelet", "--transform", "swt", "--threshold", "sure", "--wavelet", "sym8"],
+        &["wavelet", "--causal-window", "128", "--causal-delay", "16"],
+    ];
+    for spec in methods {
+        let method = spec.join(" ");
+        let out = dir.path().join("out.csv");
+        let mut args = vec!["denoise", "-", "-q", "-o", out.to_str().expect("utf-8"), "--method"];
+        args.extend_from_slice(spec);
+        let o = gyroarray(&args, Some(&sim.stdout));
         assert!(o.status.success(), "{method}: {}", stderr(&o));
         let text = std::fs::read(&out).expect("output");
         assert!(text.starts_with(b"time_s,rate\n"));
@@ -128,6 +141,37 @@ fn bad_input_exits_2_naming_the_problem_and_writes_nothing() {
         (vec!["denoise", "-", "-o", &o_arg], b"time_s,a\n0,1\n0.01,x\n", "<stdin>:3:6"),
         (vec!["denoise", "-", "-o", &o_arg], b"time_s,a\n", "no data rows"),
         (vec!["denoise", "-", "--method", "kalman", "-o", &o_arg], two, "tune"),
+        (vec!["denoise", "-", "--method", "wavelet", "--wavelet", "db42", "-o", &o_arg], two, "--wavelet: unknown"),
+        (vec!["denoise", "-", "--method", "wavelet", "--weights", "equal", "-o", &o_arg], two, "too few for db4"),
+        (
+            vec![
+                "denoise",
+                "-",
+                "--method",
+                "wavelet",
+                "--level",
+                "9",
+                "--wavelet",
+                "haar",
+                "--weights",
+                "equal",
+                "-o",
+                &o_arg,
+            ],
+            two,
+            "--level",
+        ),
+        (
+            vec!["denoise", "-", "--method", "moving-average", "--window", "0", "--weights", "equal", "-o", &o_arg],
+            two,
+            "--window",
+        ),
+        (
+            vec!["denoise", "-", "--method", "moving-average", "--window", "4", "--weights", "equal", "-o", &o_arg],
+            two,
+            "longer than the data",
+        ),
+        (vec!["denoise", "-", "--method", "kalman", "--each", "-o", &o_arg], two, "--each"),
     ];
     for (args, input, want) in cases {
         let o = gyroarray(&args, Some(input));
@@ -135,4 +179,51 @@ fn bad_input_exits_2_naming_the_problem_and_writes_nothing() {
         assert!(stderr(&o).contains(want), "{args:?}: {}", stderr(&o));
         assert!(!out.exists(), "{args:?} left an output file");
     }
+}
+
+/// The wavelet method on one column is the engine's offline denoiser (the one equal to
+/// PyWavelets) on that column, through CSV both ways; --each names its columns; raw output
+/// carries the same doubles.
+#[test]
+fn wavelet_output_is_the_engine_denoiser_and_each_keeps_the_columns() {
+    use gyroarray::wavelet::{DenoiseConfig, Wavelet, WaveletDenoiser};
+    let sim = gyroarray(&["simulate", "--preset", "mpu6050", "--duration", "20", "-q"], None);
+    assert!(sim.status.success());
+    let x = column(&sim.stdout, "gyro_1");
+    let o = gyroarray(
+        &["denoise", "-", "-q", "--method", "wavelet", "--columns", "gyro_1", "--wavelet", "sym6"],
+        Some(&sim.stdout),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let cfg = DenoiseConfig::new(Wavelet::new("sym6").expect("sym6"));
+    let want = WaveletDenoiser::new(&cfg, x.len()).expect("config").denoise(&x).expect("finite");
+    assert_eq!(column(&o.stdout, "rate"), want);
+    let raw = gyroarray(
+        &[
+            "denoise",
+            "-",
+            "-q",
+            "--method",
+            "wavelet",
+            "--columns",
+            "gyro_1",
+            "--wavelet",
+            "sym6",
+            "--output-format",
+            "f64",
+        ],
+        Some(&sim.stdout),
+    );
+    let doubles: Vec<f64> =
+        raw.stdout.chunks_exact(8).map(|b| f64::from_le_bytes(b.try_into().expect("8 bytes"))).collect();
+    assert_eq!(doubles, want);
+    let paper = gyroarray(&["simulate", "--preset", "paper", "--duration", "5", "-q"], None);
+    let each = gyroarray(
+        &["denoise", "-", "-q", "--method", "moving-average", "--window", "5", "--each"],
+        Some(&paper.stdout),
+    );
+    assert!(each.status.success(), "{}", stderr(&each));
+    let text = String::from_utf8_lossy(&each.stdout);
+    let header = text.lines().next().expect("header");
+    assert!(header.starts_with("time_s,gyro_1,gyro_2"), "{header}");
 }

@@ -5,16 +5,24 @@
 //! - [`Average`]: a weighted average ([`crate::fusion::Weights`]), no memory, delay 0;
 //! - [`ArrayKalman`]: the array Kalman filter of MODEL.md section 2 (N = 1 is the single-gyro
 //!   filter);
-//! - [`SageHusa`]: the improved Sage-Husa adaptive filter of MODEL.md section 3.
+//! - [`SageHusa`]: the improved Sage-Husa adaptive filter of MODEL.md section 3;
+//! - [`MovingAverage`]: a running mean of the average, delay (M-1)/2 ([`RunningMean`] for
+//!   one signal, and the centred offline form);
+//! - [`CausalWavelet`]: wavelet threshold denoising of a sliding window of the average, in
+//!   real time with a chosen delay.
 //!
 //! A NaN in a slot of an array sample means that gyro is missing at that step: the average
 //! leaves it out, the Kalman filters skip its update.
 
 mod kalman;
+mod moving_average;
 mod sage_husa;
+mod wavelet;
 
 pub use kalman::{ArrayKalman, DEFAULT_BANDWIDTH_HZ, KalmanModel, MAX_GYROS, NoiseTuning, StepInfo, q_w_for_bandwidth};
+pub use moving_average::{MovingAverage, RunningMean};
 pub use sage_husa::{Adapt, DEFAULT_FORGETTING, RUpdate, SageHusa, SageHusaBuilder};
+pub use wavelet::CausalWavelet;
 
 use crate::fusion::Weights;
 
@@ -57,9 +65,16 @@ pub trait Denoiser {
     /// seen (before that, NaN).
     fn step(&mut self, z: &[f64]) -> Result<f64, FilterError>;
 
-    /// Samples between an input and the output that describes it (0 for causal filters).
+    /// Samples between an input and the output that describes it: 0 for the Kalman
+    /// filters; for a filter that smooths over a window, its (group) delay, rounded down.
     fn delay(&self) -> usize {
         0
+    }
+
+    /// The group delay in samples, fractional where it is (a moving average of an even
+    /// number of samples).
+    fn group_delay(&self) -> f64 {
+        self.delay() as f64
     }
 
     /// Whether the output at a step depends only on samples up to that step.
@@ -105,37 +120,62 @@ pub(crate) fn check_sample(z: &[f64], width: usize) -> Result<(), FilterError> {
     Ok(())
 }
 
-/// The weighted average of the array, sample by sample (delay 0). When every gyro is missing
-/// it repeats the last output.
+/// The weighted average of an array sample; when every gyro is missing, the last one again
+/// (None before the first).
 #[derive(Debug, Clone)]
-pub struct Average {
+pub(crate) struct Fuser {
     weights: Weights,
     last: f64,
 }
 
-impl Average {
-    /// An average with these weights.
-    pub fn new(weights: Weights) -> Self {
+impl Fuser {
+    pub(crate) fn new(weights: Weights) -> Self {
         Self { weights, last: f64::NAN }
     }
-}
 
-impl Denoiser for Average {
-    fn width(&self) -> usize {
+    pub(crate) fn width(&self) -> usize {
         self.weights.len()
     }
 
-    fn step(&mut self, z: &[f64]) -> Result<f64, FilterError> {
+    pub(crate) fn fuse(&mut self, z: &[f64]) -> Result<Option<f64>, FilterError> {
         check_sample(z, self.weights.len())?;
         let y = self.weights.fuse(z);
         if !y.is_nan() {
             self.last = y;
         }
-        Ok(self.last)
+        Ok(if self.last.is_nan() { None } else { Some(self.last) })
+    }
+
+    pub(crate) fn reset(&mut self) {
+        self.last = f64::NAN;
+    }
+}
+
+/// The weighted average of the array, sample by sample (delay 0). When every gyro is missing
+/// it repeats the last output.
+#[derive(Debug, Clone)]
+pub struct Average {
+    fuser: Fuser,
+}
+
+impl Average {
+    /// An average with these weights.
+    pub fn new(weights: Weights) -> Self {
+        Self { fuser: Fuser::new(weights) }
+    }
+}
+
+impl Denoiser for Average {
+    fn width(&self) -> usize {
+        self.fuser.width()
+    }
+
+    fn step(&mut self, z: &[f64]) -> Result<f64, FilterError> {
+        Ok(self.fuser.fuse(z)?.unwrap_or(f64::NAN))
     }
 
     fn reset(&mut self) {
-        self.last = f64::NAN;
+        self.fuser.reset();
     }
 }
 
