@@ -22,6 +22,7 @@ pub mod fusion;
 pub mod noise;
 pub mod rng;
 pub mod sim;
+mod simd;
 pub mod units;
 pub mod wavelet;
 

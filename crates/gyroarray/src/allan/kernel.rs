@@ -136,53 +136,27 @@ pub(super) fn lanes_sum(n: usize, f: impl Fn(usize) -> f64) -> f64 {
     reduce8(&acc)
 }
 
-/// The instruction set the kernels run with, chosen once.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Isa {
-    Portable,
-    #[cfg(target_arch = "x86_64")]
-    Avx2,
-    #[cfg(target_arch = "x86_64")]
-    Avx512,
-}
-
-fn isa() -> Isa {
-    static ISA: std::sync::OnceLock<Isa> = std::sync::OnceLock::new();
-    *ISA.get_or_init(|| {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx512f") {
-                return Isa::Avx512;
-            }
-            if std::arch::is_x86_feature_detected!("avx2") {
-                return Isa::Avx2;
-            }
-        }
-        Isa::Portable
-    })
-}
-
 /// sum_k (a_k - 2 b_k + c_k)^2 over the common length.
 pub(super) fn d2_sq(a: &[f64], b: &[f64], c: &[f64]) -> f64 {
-    match isa() {
+    match crate::simd::isa() {
         // SAFETY: `isa` picked these only on CPUs that have the features.
         #[cfg(target_arch = "x86_64")]
-        Isa::Avx512 => unsafe { x86::d2_avx512(a, b, c) },
+        crate::simd::Isa::Avx512 => unsafe { x86::d2_avx512(a, b, c) },
         #[cfg(target_arch = "x86_64")]
-        Isa::Avx2 => unsafe { x86::d2_avx2(a, b, c) },
-        Isa::Portable => d2_body(a, b, c),
+        crate::simd::Isa::Avx2 => unsafe { x86::d2_avx2(a, b, c) },
+        crate::simd::Isa::Portable => d2_body(a, b, c),
     }
 }
 
 /// sum_k (a_k - 3 b_k + 3 c_k - e_k)^2 over the common length.
 pub(super) fn d3_sq(a: &[f64], b: &[f64], c: &[f64], e: &[f64]) -> f64 {
-    match isa() {
+    match crate::simd::isa() {
         // SAFETY: `isa` picked these only on CPUs that have the features.
         #[cfg(target_arch = "x86_64")]
-        Isa::Avx512 => unsafe { x86::d3_avx512(a, b, c, e) },
+        crate::simd::Isa::Avx512 => unsafe { x86::d3_avx512(a, b, c, e) },
         #[cfg(target_arch = "x86_64")]
-        Isa::Avx2 => unsafe { x86::d3_avx2(a, b, c, e) },
-        Isa::Portable => d3_body(a, b, c, e),
+        crate::simd::Isa::Avx2 => unsafe { x86::d3_avx2(a, b, c, e) },
+        crate::simd::Isa::Portable => d3_body(a, b, c, e),
     }
 }
 

@@ -180,28 +180,123 @@ pub(crate) fn dwt_level(x: &[f64], w: &Wavelet, mode: Mode, ca: &mut [f64], cd: 
         cd[o] = edge_sum(x, &s.left, &s.right, w.dec_hi(), 1, mode, i);
     }
     if hi > lo {
-        s.even.clear();
-        s.even.extend(x.iter().step_by(2));
-        s.odd.clear();
-        s.odd.extend(x.iter().skip(1).step_by(2));
-        decimate(&s.even, &s.odd, w.dec_lo(), w.dec_hi(), i0 + 2 * lo, &mut ca[lo..hi], &mut cd[lo..hi]);
+        s.even.resize(BLOCK + f, 0.0);
+        s.odd.resize(BLOCK + f, 0.0);
+        decimate(x, w.dec_lo(), w.dec_hi(), i0 + 2 * lo, &mut ca[lo..hi], &mut cd[lo..hi], &mut s.even, &mut s.odd);
     }
 }
 
-/// Interior decomposition outputs: `ca[o] = sum_j lo[j] x[q + 2o - j]` (and `cd` with `hi`),
-/// taps in order, `x` split into its even and odd samples.
-fn decimate(even: &[f64], odd: &[f64], lo: &[f64], hi: &[f64], q: usize, ca: &mut [f64], cd: &mut [f64]) {
-    for (b, (ca, cd)) in ca.chunks_mut(BLOCK).zip(cd.chunks_mut(BLOCK)).enumerate() {
-        ca.fill(0.0);
-        cd.fill(0.0);
-        let base = q + 2 * b * BLOCK;
-        for (j, (&c, &h)) in lo.iter().zip(hi).enumerate() {
-            let p = base - j;
-            let src = if p % 2 == 0 { &even[p / 2..] } else { &odd[p / 2..] };
-            let src = &src[..ca.len()];
-            for ((a, d), &v) in ca.iter_mut().zip(cd.iter_mut()).zip(src) {
-                *a += c * v;
-                *d += h * v;
+crate::simd::multiversion! {
+    /// Interior decomposition outputs: `ca[o] = sum_j lo[j] x[q + 2o - j]` (and `cd` with
+    /// `hi`), taps in order; per block of outputs, the inputs split into even and odd samples
+    /// (in L1) so that each tap is one unit-stride vector loop over the block.
+    fn decimate(x: &[f64], lo: &[f64], hi: &[f64], q: usize, ca: &mut [f64], cd: &mut [f64], ev: &mut [f64], od: &mut [f64]) {
+        let f = lo.len();
+        for (b, (ca, cd)) in ca.chunks_mut(BLOCK).zip(cd.chunks_mut(BLOCK)).enumerate() {
+            let len = ca.len();
+            let base = q + 2 * b * BLOCK;
+            let start = base + 1 - f;
+            let src = &x[start..base + 2 * (len - 1) + 1];
+            let pairs = src.chunks_exact(2);
+            if let [last] = pairs.remainder() {
+                ev[src.len() / 2] = *last;
+            }
+            for ((e, o), pair) in ev.iter_mut().zip(od.iter_mut()).zip(pairs) {
+                *e = pair[0];
+                *o = pair[1];
+            }
+            for (j, (&c, &h)) in lo.iter().zip(hi).enumerate() {
+                let r = f - 1 - j;
+                let from = if r % 2 == 0 { &ev[r / 2..r / 2 + len] } else { &od[r / 2..r / 2 + len] };
+                if j == 0 {
+                    // 0 + the first term, as PyWavelets' sum starts.
+                    for ((a, d), &v) in ca.iter_mut().zip(cd.iter_mut()).zip(from) {
+                        *a = 0.0 + c * v;
+                        *d = 0.0 + h * v;
+                    }
+                    continue;
+                }
+                for ((a, d), &v) in ca.iter_mut().zip(cd.iter_mut()).zip(from) {
+                    *a += c * v;
+                    *d += h * v;
+                }
+            }
+        }
+    }
+}
+
+crate::simd::multiversion! {
+    /// Interior reconstruction outputs outside periodization: pairs m of `out`, each the sum of
+    /// a's terms plus the sum of d's terms, taps in order.
+    fn upsample(a: &[f64], d: &[f64], lo: &[f64], hi: &[f64], out: &mut [f64]) {
+        let h = lo.len() / 2;
+        let count = out.len() / 2;
+        let mut acc = [[0.0; BLOCK]; 4];
+        for start in (0..count).step_by(BLOCK) {
+            let len = BLOCK.min(count - start);
+            let [ae, ao, de, dd] = &mut acc;
+            let (ae, ao, de, dd) = (&mut ae[..len], &mut ao[..len], &mut de[..len], &mut dd[..len]);
+            for t in 0..h {
+                let base = h - 1 + start - t;
+                let (sa, sd) = (&a[base..base + len], &d[base..base + len]);
+                let (le, lo_, he, ho) = (lo[2 * t], lo[2 * t + 1], hi[2 * t], hi[2 * t + 1]);
+                if t == 0 {
+                    // 0 + the first term, as PyWavelets' sums start.
+                    for ((((e, o), &v), (f, g)), &u) in
+                        ae.iter_mut().zip(ao.iter_mut()).zip(sa).zip(de.iter_mut().zip(dd.iter_mut())).zip(sd)
+                    {
+                        *e = 0.0 + le * v;
+                        *o = 0.0 + lo_ * v;
+                        *f = 0.0 + he * u;
+                        *g = 0.0 + ho * u;
+                    }
+                    continue;
+                }
+                for ((e, o), &v) in ae.iter_mut().zip(ao.iter_mut()).zip(sa) {
+                    *e += le * v;
+                    *o += lo_ * v;
+                }
+                for ((e, o), &v) in de.iter_mut().zip(dd.iter_mut()).zip(sd) {
+                    *e += he * v;
+                    *o += ho * v;
+                }
+            }
+            let dst = &mut out[2 * start..2 * (start + len)];
+            for ((pair, (&e, &f)), (&o, &g)) in dst.chunks_exact_mut(2).zip(ae.iter().zip(de.iter())).zip(ao.iter().zip(dd.iter())) {
+                pair[0] = 0.0 + e + f;
+                pair[1] = 0.0 + o + g;
+            }
+        }
+    }
+}
+
+crate::simd::multiversion! {
+    /// Interior periodization outputs for i in `first..first + count`: one running sum per
+    /// output of a's terms then d's, taps in order, written at `out[k + 2m]`, `out[k + 2m + 1]`.
+    fn upsample_periodic(a: &[f64], d: &[f64], lo: &[f64], hi: &[f64], first: usize, count: usize, k: usize, out: &mut [f64]) {
+        let h = lo.len() / 2;
+        let mut acc = [[0.0; BLOCK]; 2];
+        for block in (0..count).step_by(BLOCK) {
+            let len = BLOCK.min(count - block);
+            let i0 = first + block;
+            let [ev, od] = &mut acc;
+            let (ev, od) = (&mut ev[..len], &mut od[..len]);
+            ev.fill(0.0);
+            od.fill(0.0);
+            for (c, fl) in [(a, lo), (d, hi)] {
+                for t in 0..h {
+                    let src = &c[i0 - t..i0 - t + len];
+                    let (fe, fo) = (fl[2 * t], fl[2 * t + 1]);
+                    for ((e, o), &v) in ev.iter_mut().zip(od.iter_mut()).zip(src) {
+                        *e += fe * v;
+                        *o += fo * v;
+                    }
+                }
+            }
+            let dst = &mut out[k + 2 * block..k + 2 * (block + len)];
+            for ((pair, &e), &o) in dst.chunks_exact_mut(2).zip(ev.iter()).zip(od.iter()) {
+                pair[0] = e;
+                pair[1] = o;
             }
         }
     }
@@ -216,31 +311,7 @@ pub(crate) fn idwt_level(a: &[f64], d: &[f64], w: &Wavelet, mode: Mode, out: &mu
     if mode != Mode::Periodization {
         // Only the outputs where every tap meets a coefficient: i = h - 1 + m, m <= n - h.
         // PyWavelets sums a's and d's terms apart and adds them to the (zero) output.
-        let mut acc = [[0.0; BLOCK]; 4];
-        let count = (n + 1).saturating_sub(h);
-        for start in (0..count).step_by(BLOCK) {
-            let len = BLOCK.min(count - start);
-            for v in acc.iter_mut() {
-                v[..len].fill(0.0);
-            }
-            let [ae, ao, de, dd] = &mut acc;
-            for t in 0..h {
-                let base = h - 1 + start - t;
-                let (sa, sd) = (&a[base..base + len], &d[base..base + len]);
-                let (le, lo_, he, ho) = (lo[2 * t], lo[2 * t + 1], hi[2 * t], hi[2 * t + 1]);
-                for m in 0..len {
-                    ae[m] += le * sa[m];
-                    ao[m] += lo_ * sa[m];
-                    de[m] += he * sd[m];
-                    dd[m] += ho * sd[m];
-                }
-            }
-            let dst = &mut out[2 * start..2 * (start + len)];
-            for (m, pair) in dst.chunks_exact_mut(2).enumerate() {
-                pair[0] = 0.0 + ae[m] + de[m];
-                pair[1] = 0.0 + ao[m] + dd[m];
-            }
-        }
+        upsample(a, d, lo, hi, out);
         return;
     }
     // Periodization: i runs over start..start + n, its two outputs at 2(i - start) + shift
@@ -257,27 +328,8 @@ pub(crate) fn idwt_level(a: &[f64], d: &[f64], w: &Wavelet, mode: Mode, out: &mu
         out[k] = e;
         out[(k + 1) % (2 * n)] = o;
     }
-    let mut acc = [[0.0; BLOCK]; 2];
-    for first in interior.clone().step_by(BLOCK) {
-        let len = BLOCK.min(interior.end - first);
-        let [ev, od] = &mut acc;
-        ev[..len].fill(0.0);
-        od[..len].fill(0.0);
-        for (c, fl) in [(a, lo), (d, hi)] {
-            for t in 0..h {
-                let src = &c[first - t..first - t + len];
-                let (fe, fo) = (fl[2 * t], fl[2 * t + 1]);
-                for m in 0..len {
-                    ev[m] += fe * src[m];
-                    od[m] += fo * src[m];
-                }
-            }
-        }
-        let k = place(first);
-        for m in 0..len {
-            out[k + 2 * m] = ev[m];
-            out[k + 2 * m + 1] = od[m];
-        }
+    if !interior.is_empty() {
+        upsample_periodic(a, d, lo, hi, interior.start, interior.len(), place(interior.start), out);
     }
 }
 
@@ -522,10 +574,16 @@ impl Plan {
             let m = self.lens[l];
             let a: &[f64] = if l == self.level { c.approx() } else { &ping[..m] };
             let r = idwt_len(m, f, self.mode);
+            if l == 1 && r == out.len() {
+                idwt_level(a, c.detail(l), &self.wavelet, self.mode, out);
+                break;
+            }
             idwt_level(a, c.detail(l), &self.wavelet, self.mode, &mut pong[..r]);
             std::mem::swap(&mut ping, &mut pong);
+            if l == 1 {
+                out.copy_from_slice(&ping[..self.lens[0]]);
+            }
         }
-        out.copy_from_slice(&ping[..self.lens[0]]);
         s.ping = ping;
         s.pong = pong;
         Ok(())
@@ -602,6 +660,40 @@ pub(crate) mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn every_instruction_set_gives_the_same_bits() {
+        use crate::simd::{FORCE, available};
+        use crate::wavelet::{DenoiseConfig, Thresholding, Transform, WaveletDenoiser, iswt, swt};
+        let x = signal(5, 5003);
+        let run = || {
+            let mut all = Vec::new();
+            for (name, mode) in [("db4", Mode::Symmetric), ("sym9", Mode::Periodization), ("coif3", Mode::Antireflect)] {
+                let w = Wavelet::new(name).expect("known");
+                let plan = Plan::new(w.clone(), mode, x.len(), None).expect("plan");
+                let c = plan.wavedec(&x).expect("dec");
+                all.extend_from_slice(c.as_flat());
+                all.extend(plan.waverec(&c).expect("rec"));
+                let s = swt(&x[..4096], &w, 4).expect("swt");
+                all.extend(iswt(&s, &w).expect("iswt"));
+                for thresholding in [Thresholding::Soft, Thresholding::Hard, Thresholding::Garrote] {
+                    let cfg = DenoiseConfig { mode, thresholding, ..DenoiseConfig::new(w.clone()) };
+                    all.extend(WaveletDenoiser::new(&cfg, x.len()).expect("ok").denoise(&x).expect("ok"));
+                }
+                let cfg = DenoiseConfig { transform: Transform::Swt, ..DenoiseConfig::new(w) };
+                all.extend(WaveletDenoiser::new(&cfg, x.len()).expect("ok").denoise(&x).expect("ok"));
+            }
+            all
+        };
+        let isas = available();
+        FORCE.with(|f| f.set(Some(isas[0])));
+        let portable = run();
+        for &isa in &isas[1..] {
+            FORCE.with(|f| f.set(Some(isa)));
+            assert!(run().iter().zip(&portable).all(|(a, b)| a.to_bits() == b.to_bits()), "{isa:?}");
+        }
+        FORCE.with(|f| f.set(None));
     }
 
     #[test]

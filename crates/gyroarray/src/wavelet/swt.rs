@@ -29,15 +29,14 @@ pub fn swt(x: &[f64], wavelet: &Wavelet, level: usize) -> Result<SwtCoeffs, Conf
             format!("the stationary transform of {n} samples takes levels 1..={max} (n must be a multiple of 2^level)"),
         ));
     }
-    let mut out = Vec::with_capacity(level);
-    let mut a = x.to_vec();
+    let mut out: SwtCoeffs = Vec::with_capacity(level);
     let (mut left, mut right) = (Vec::new(), Vec::new());
     for l in 1..=level {
         let fstep = 1usize << (l - 1);
-        let ca = swt_band(&a, wavelet.dec_lo(), fstep, &mut left, &mut right);
-        let cd = swt_band(&a, wavelet.dec_hi(), fstep, &mut left, &mut right);
-        out.push((ca.clone(), cd));
-        a = ca;
+        let src: &[f64] = if l == 1 { x } else { &out[l - 2].0 };
+        let ca = swt_band(src, wavelet.dec_lo(), fstep, &mut left, &mut right);
+        let cd = swt_band(src, wavelet.dec_hi(), fstep, &mut left, &mut right);
+        out.push((ca, cd));
     }
     out.reverse();
     Ok(out)
@@ -57,15 +56,36 @@ fn swt_band(x: &[f64], f: &[f64], fstep: usize, left: &mut Vec<f64>, right: &mut
     for o in (0..lo).chain(hi..n) {
         y[o] = edge_sum(x, left, right, f, fstep, Mode::Periodization, o + half);
     }
-    for (o, out) in y.iter_mut().enumerate().take(hi).skip(lo) {
-        let i = o + half;
-        let mut sum = 0.0;
-        for (t, &c) in f.iter().enumerate() {
-            sum += c * x[i - t * fstep];
-        }
-        *out = sum;
+    if hi > lo {
+        interior(x, f, fstep, lo + half, &mut y[lo..hi]);
     }
     y
+}
+
+/// Outputs per block of the interior kernel.
+const BLOCK: usize = 256;
+
+crate::simd::multiversion! {
+    /// `y[o] = sum_t f[t] x[i0 + o - t fstep]`, every term inside `x`, taps in order; tap by
+    /// tap over blocks of outputs.
+    fn interior(x: &[f64], f: &[f64], fstep: usize, i0: usize, y: &mut [f64]) {
+        for (b, yb) in y.chunks_mut(BLOCK).enumerate() {
+            let base = i0 + b * BLOCK;
+            for (t, &c) in f.iter().enumerate() {
+                let p = base - t * fstep;
+                let src = &x[p..p + yb.len()];
+                if t == 0 {
+                    for (o, &v) in yb.iter_mut().zip(src) {
+                        *o = 0.0 + c * v;
+                    }
+                } else {
+                    for (o, &v) in yb.iter_mut().zip(src) {
+                        *o += c * v;
+                    }
+                }
+            }
+        }
+    }
 }
 
 /// `pywt.iswt(coeffs, wavelet)` for coefficients in [`swt`]'s order.
@@ -85,31 +105,39 @@ pub fn iswt(coeffs: &[(Vec<f64>, Vec<f64>)], wavelet: &Wavelet) -> Result<Vec<f6
     if levels > swt_max_level(n) {
         return Err(WaveletError::Coefficients { index: 0, expected: n << (levels - swt_max_level(n)), got: n });
     }
+    // PyWavelets' loop, reorganised (the same operations on every value): at level j, for
+    // each of the 2^(j-1) interleaved subsequences, the periodization inverse of its even-
+    // and of its odd-indexed halves, the second rolled by one, averaged. The subsequences are
+    // gathered in one pass (not one pass each), inverted, and scattered back in one pass.
     let mut out = first.clone();
-    let (mut ea, mut ed, mut oa, mut od) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let (mut x1, mut x2) = (Vec::new(), Vec::new());
+    let half = n / 2;
+    let (mut ea, mut ed, mut oa, mut od) = (vec![0.0; half], vec![0.0; half], vec![0.0; half], vec![0.0; half]);
+    let (mut x1, mut x2) = (vec![0.0; n], vec![0.0; n]);
     for j in (1..=levels).rev() {
-        let step = 1usize << (j - 1);
+        let (shift, step) = (j - 1, 1usize << (j - 1));
+        let m = n / step / 2;
         let d = &coeffs[levels - j].1;
-        for first in 0..step {
-            ea.clear();
-            ed.clear();
-            oa.clear();
-            od.clear();
-            for (k, idx) in (first..n).step_by(step).enumerate() {
-                let (va, vd) = if k % 2 == 0 { (&mut ea, &mut ed) } else { (&mut oa, &mut od) };
-                va.push(out[idx]);
-                vd.push(d[idx]);
+        for (idx, (&v, &dv)) in out.iter().zip(d).enumerate() {
+            let (s, k) = (idx & (step - 1), idx >> shift);
+            let at = s * m + k / 2;
+            if k % 2 == 0 {
+                ea[at] = v;
+                ed[at] = dv;
+            } else {
+                oa[at] = v;
+                od[at] = dv;
             }
-            let m = ea.len();
-            x1.resize(2 * m, 0.0);
-            x2.resize(2 * m, 0.0);
-            idwt_level(&ea, &ed, wavelet, Mode::Periodization, &mut x1);
-            idwt_level(&oa, &od, wavelet, Mode::Periodization, &mut x2);
-            for (k, idx) in (first..n).step_by(step).enumerate() {
-                let rolled = x2[(k + 2 * m - 1) % (2 * m)];
-                out[idx] = (x1[k] + rolled) / 2.0;
-            }
+        }
+        for s in 0..step {
+            let (c, r) = (s * m..(s + 1) * m, 2 * s * m..2 * (s + 1) * m);
+            idwt_level(&ea[c.clone()], &ed[c.clone()], wavelet, Mode::Periodization, &mut x1[r.clone()]);
+            idwt_level(&oa[c.clone()], &od[c], wavelet, Mode::Periodization, &mut x2[r]);
+        }
+        for (idx, o) in out.iter_mut().enumerate() {
+            let (s, k) = (idx & (step - 1), idx >> shift);
+            let back = if k == 0 { 2 * m - 1 } else { k - 1 };
+            // x / 2 and x * 0.5 are the same double.
+            *o = (x1[2 * s * m + k] + x2[2 * s * m + back]) * 0.5;
         }
     }
     Ok(out)

@@ -45,24 +45,56 @@ impl Thresholding {
                     x
                 }
             }
-            _ if m == 0.0 => x,
-            Thresholding::Soft => x * clip(1.0 - t / m),
-            Thresholding::Garrote => x * clip(1.0 - (t * t) / (m * m)),
+            Thresholding::Soft => x * shrink(1.0 - t / m, m),
+            Thresholding::Garrote => x * shrink(1.0 - (t * t) / (m * m), m),
         }
     }
 
     /// A band, thresholded by `t` in place.
     pub fn apply(self, band: &mut [f64], t: f64) {
-        for v in band {
-            *v = self.value(*v, t);
+        match self {
+            Thresholding::Hard => apply_hard(band, t),
+            Thresholding::Soft => apply_soft(band, t),
+            Thresholding::Garrote => apply_garrote(band, t),
         }
     }
 }
 
-/// `numpy.clip(r, 0, None)`.
-#[inline]
-fn clip(r: f64) -> f64 {
-    if r < 0.0 { 0.0 } else { r }
+crate::simd::multiversion! {
+    fn apply_hard(band: &mut [f64], t: f64) {
+        for v in band {
+            *v = Thresholding::Hard.value(*v, t);
+        }
+    }
+}
+
+crate::simd::multiversion! {
+    fn apply_soft(band: &mut [f64], t: f64) {
+        for v in band {
+            *v = Thresholding::Soft.value(*v, t);
+        }
+    }
+}
+
+crate::simd::multiversion! {
+    fn apply_garrote(band: &mut [f64], t: f64) {
+        for v in band {
+            *v = Thresholding::Garrote.value(*v, t);
+        }
+    }
+}
+
+/// `numpy.clip(r, 0, None)` of the factor `r` of a coefficient of magnitude `m`; a zero
+/// coefficient keeps its value (PyWavelets: NaN when t = 0 too).
+#[inline(always)]
+fn shrink(r: f64, m: f64) -> f64 {
+    if r >= 0.0 {
+        r
+    } else if m == 0.0 {
+        1.0
+    } else {
+        0.0
+    }
 }
 
 impl FromStr for Thresholding {
