@@ -669,7 +669,8 @@ pub(crate) mod tests {
         let x = signal(5, 5003);
         let run = || {
             let mut all = Vec::new();
-            for (name, mode) in [("db4", Mode::Symmetric), ("sym9", Mode::Periodization), ("coif3", Mode::Antireflect)] {
+            for (name, mode) in [("db4", Mode::Symmetric), ("sym9", Mode::Periodization), ("coif3", Mode::Antireflect)]
+            {
                 let w = Wavelet::new(name).expect("known");
                 let plan = Plan::new(w.clone(), mode, x.len(), None).expect("plan");
                 let c = plan.wavedec(&x).expect("dec");
