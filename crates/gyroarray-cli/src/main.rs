@@ -5,6 +5,7 @@
 //! line or key, and what was expected).
 
 mod allan;
+mod compare;
 mod denoise;
 mod input;
 mod output;
@@ -31,8 +32,11 @@ enum Command {
     Simulate(simulate::Args),
     /// Allan deviation with confidence intervals, and the fitted noise terms.
     Allan(allan::Args),
-    /// Fuse and filter an array into one rate: average, Kalman or Sage-Husa.
+    /// Fuse and filter an array into one rate: average, Kalman, Sage-Husa, moving average, wavelet.
     Denoise(denoise::Args),
+    /// The paper's experiment: every method, single gyro and array, static and moving, with
+    /// each filter's bandwidth and delay; markdown, JSON or an HTML report.
+    Compare(compare::Args),
 }
 
 /// An error with the exit code it deserves.
@@ -81,6 +85,7 @@ fn main() -> ExitCode {
         Command::Simulate(args) => simulate::run(args, &global),
         Command::Allan(args) => allan::run(args, &global),
         Command::Denoise(args) => denoise::run(args, &global),
+        Command::Compare(args) => compare::run(args, &global),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

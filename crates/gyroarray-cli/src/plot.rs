@@ -116,3 +116,80 @@ pub fn allan_svg(series: &[Series<'_>], title: &str, ylabel: &str) -> Result<Str
     }
     Ok(svg)
 }
+
+/// One named set of (x, y) points for [`xy_svg`].
+pub struct Line<'a> {
+    pub name: &'a str,
+    pub points: Vec<(f64, f64)>,
+    /// Joined by a line (else markers only).
+    pub joined: bool,
+}
+
+/// A plot of lines or markers, linear or log axes.
+pub fn xy_svg(lines: &[Line<'_>], title: &str, xlabel: &str, ylabel: &str, log: bool) -> Result<String, String> {
+    let pts = lines
+        .iter()
+        .flat_map(|l| l.points.iter())
+        .filter(|(x, y)| x.is_finite() && y.is_finite() && (!log || (*x > 0.0 && *y > 0.0)));
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for &(x, y) in pts {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    if !(x0.is_finite() && x1 > x0 && y0.is_finite() && y1 >= y0) {
+        return Err("no points to plot".into());
+    }
+    let (x0, x1, y0, y1) = if log {
+        (x0 / 1.5, x1 * 1.5, y0 / 1.5, y1 * 1.5)
+    } else {
+        let pad = (y1 - y0).max(1e-12) * 0.08;
+        (x0, x1, y0 - pad, y1 + pad)
+    };
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 520)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let mut builder = ChartBuilder::on(&root);
+        builder.caption(title, ("sans-serif", 20)).margin(16).x_label_area_size(44).y_label_area_size(72);
+        macro_rules! draw {
+            ($chart:expr) => {{
+                let mut chart = $chart;
+                chart.configure_mesh().x_desc(xlabel).y_desc(ylabel).draw().map_err(|e| e.to_string())?;
+                for (c, l) in lines.iter().enumerate() {
+                    let color = COLORS[c % COLORS.len()];
+                    let pts: Vec<(f64, f64)> =
+                        l.points.iter().copied().filter(|(x, y)| x.is_finite() && y.is_finite()).collect();
+                    if l.joined {
+                        chart
+                            .draw_series(LineSeries::new(pts, color.stroke_width(2)))
+                            .map_err(|e| e.to_string())?
+                            .label(l.name)
+                            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+                    } else {
+                        chart
+                            .draw_series(pts.iter().map(|&p| Circle::new(p, 5, color.filled())))
+                            .map_err(|e| e.to_string())?
+                            .label(l.name)
+                            .legend(move |(x, y)| Circle::new((x + 10, y), 5, color.filled()));
+                    }
+                }
+                chart
+                    .configure_series_labels()
+                    .background_style(WHITE.mix(0.85))
+                    .border_style(BLACK.mix(0.3))
+                    .position(SeriesLabelPosition::UpperRight)
+                    .draw()
+                    .map_err(|e| e.to_string())?;
+            }};
+        }
+        if log {
+            draw!(builder.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale()).map_err(|e| e.to_string())?);
+        } else {
+            draw!(builder.build_cartesian_2d(x0..x1, y0..y1).map_err(|e| e.to_string())?);
+        }
+        root.present().map_err(|e| e.to_string())?;
+    }
+    Ok(svg)
+}

@@ -17,8 +17,10 @@
 
 pub mod allan;
 pub mod error;
+pub mod experiment;
 pub mod filter;
 pub mod fusion;
+pub mod metrics;
 pub mod noise;
 pub mod rng;
 pub mod sim;

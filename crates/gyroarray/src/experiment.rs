@@ -1,0 +1,430 @@
+//! The paper's experiment, end to end and honest: every method on the single gyro and on the
+//! array, static (std, bias, Allan terms), dynamic (error against a known truth, lag), and
+//! what each filter costs (its measured -3 dB bandwidth and delay), side by side.
+//!
+//! The filters are tuned once, from the static data (as a user calibrates at rest), and run
+//! unchanged on the dynamic data and on the bandwidth probe. The probe is a multi-tone signal
+//! (tones from about 10 cycles per record to 0.45 fs, Schroeder phases) added to the static
+//! data's own noise, through the same `step` path as the data, so adaptive and thresholding
+//! filters are measured at the noise they see.
+
+use crate::ConfigError;
+use crate::allan::{AllanPlan, Deviation, NoiseFit, TauMax, Taus, Term};
+use crate::filter::{ArrayKalman, Average, DEFAULT_BANDWIDTH_HZ, Denoiser, KalmanModel, MovingAverage, SageHusa};
+use crate::fusion::Weights;
+use crate::metrics::{self, Probe};
+use crate::wavelet::{DenoiseConfig, Transform, Wavelet, WaveletDenoiser};
+
+/// A method compared.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// The single gyro as it is; for the array, the plain mean.
+    Raw,
+    /// The array's optimal weighted average (array only).
+    Average,
+    /// The array Kalman filter (N = 1 for the single gyro), tuned from the data.
+    Kalman,
+    /// A causal moving average with the Kalman filter's default bandwidth.
+    MovingAverage,
+    /// Wavelet threshold denoising, db4, universal soft threshold (offline).
+    Wavelet,
+    /// The translation-invariant (stationary) wavelet denoiser, sym8 (offline).
+    WaveletSwt,
+    /// The improved Sage-Husa adaptive filter.
+    SageHusa,
+}
+
+impl Method {
+    /// Every method, in report order.
+    pub const ALL: [Method; 7] = [
+        Method::Raw,
+        Method::Average,
+        Method::Kalman,
+        Method::MovingAverage,
+        Method::Wavelet,
+        Method::WaveletSwt,
+        Method::SageHusa,
+    ];
+
+    /// The name in reports and JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Raw => "raw",
+            Method::Average => "average",
+            Method::Kalman => "kalman",
+            Method::MovingAverage => "moving-average",
+            Method::Wavelet => "wavelet",
+            Method::WaveletSwt => "wavelet-swt",
+            Method::SageHusa => "sage-husa",
+        }
+    }
+
+    /// The method of this name.
+    pub fn from_name(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| m.name() == s)
+    }
+
+    /// Whether its output at a step uses only samples up to that step.
+    pub fn causal(self) -> bool {
+        !matches!(self, Method::Wavelet | Method::WaveletSwt)
+    }
+}
+
+/// Single gyro or the whole array.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Signal {
+    /// One gyro (a width-1 filter).
+    Single,
+    /// Every gyro.
+    Array,
+}
+
+impl Signal {
+    /// `single` or `array`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Signal::Single => "single",
+            Signal::Array => "array",
+        }
+    }
+}
+
+/// One method on one signal.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    /// Single or array.
+    pub signal: Signal,
+    /// The method.
+    pub method: Method,
+    /// 1-sigma std of the static output, deg/s.
+    pub std_dps: f64,
+    /// Mean of the static output, deg/s.
+    pub bias_dps: f64,
+    /// Angle random walk fitted to the static output's Allan deviation, deg/sqrt(h).
+    pub arw_deg_sqrt_h: Option<Term>,
+    /// Bias instability fitted likewise, deg/h.
+    pub bias_instability_deg_h: Option<Term>,
+    /// The fit used averaging times below the filter's time constant 1/(2 pi bandwidth): its
+    /// ARW describes the filter, not the sensor.
+    pub allan_below_filter: bool,
+    /// RMSE against the truth on the dynamic data, deg/s.
+    pub rmse_dps: f64,
+    /// Std of the error against the truth, deg/s.
+    pub error_std_dps: f64,
+    /// Delay of the output behind the truth on the dynamic data, s.
+    pub lag_s: f64,
+    /// Measured -3 dB bandwidth, Hz (None: above the highest probe tone).
+    pub bandwidth_hz: Option<f64>,
+    /// Measured delay (the probe's phase slope well inside the pass band), s.
+    pub delay_s: f64,
+    /// Whether the method is causal.
+    pub causal: bool,
+}
+
+/// What to compare.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Setup {
+    /// Methods (Average is skipped for the single gyro).
+    pub methods: Vec<Method>,
+    /// Which gyro is "the single gyro" (0-based).
+    pub single: usize,
+    /// Seconds at the start of every output left out of the figures (filters settling).
+    pub burn_in_s: f64,
+    /// The Kalman-type filters' bandwidth when tuned from data (sets q_w), Hz.
+    pub bandwidth_hz: f64,
+}
+
+impl Default for Setup {
+    fn default() -> Self {
+        Self { methods: Method::ALL.to_vec(), single: 0, burn_in_s: 2.0, bandwidth_hz: DEFAULT_BANDWIDTH_HZ }
+    }
+}
+
+/// The data: static channels and, optionally, dynamic channels with their truth (same rate).
+#[derive(Debug, Clone, Copy)]
+pub struct Data<'a> {
+    /// Sample rate, Hz.
+    pub rate_hz: f64,
+    /// Static recording, one slice per gyro, deg/s.
+    pub static_channels: &'a [&'a [f64]],
+    /// A moving recording, one slice per gyro, deg/s.
+    pub dynamic_channels: &'a [&'a [f64]],
+    /// The true rate of the moving recording, deg/s.
+    pub truth: &'a [f64],
+}
+
+/// Outputs of every method, for plots.
+#[derive(Debug, Clone, Default)]
+pub struct Traces {
+    /// (signal, method, static output).
+    pub static_out: Vec<(Signal, Method, Vec<f64>)>,
+    /// (signal, method, dynamic output).
+    pub dynamic_out: Vec<(Signal, Method, Vec<f64>)>,
+}
+
+/// A failure to run the comparison on these data.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CompareError {
+    /// A parameter or the data's shape is wrong.
+    #[error("{0}")]
+    Config(#[from] ConfigError),
+    /// A filter refused the data.
+    #[error("{method} on the {signal} signal: {why}")]
+    Filter {
+        /// The method.
+        method: &'static str,
+        /// single or array.
+        signal: &'static str,
+        /// What it said.
+        why: String,
+    },
+}
+
+/// The tuned filters' models.
+struct Tuning {
+    single: KalmanModel,
+    array: KalmanModel,
+}
+
+fn q_omega(bandwidth_hz: f64, model_r: &[f64], n: usize, rate: f64) -> Option<f64> {
+    // The value from_data would choose for DEFAULT_BANDWIDTH_HZ is its default; other
+    // bandwidths scale the rate's random walk through the fused noise.
+    if (bandwidth_hz - DEFAULT_BANDWIDTH_HZ).abs() < 1e-12 {
+        return None;
+    }
+    let w = Weights::optimal(model_r, n).ok()?;
+    let r_eq = w.output_variance(model_r);
+    Some(crate::filter::q_w_for_bandwidth(r_eq, bandwidth_hz, 1.0 / rate))
+}
+
+fn tune(setup: &Setup, data: &Data<'_>) -> Result<Tuning, CompareError> {
+    let n = data.static_channels.len();
+    let rate = data.rate_hz;
+    let single_ch = [data.static_channels[setup.single]];
+    let single0 = KalmanModel::from_data(&single_ch, rate, None)?;
+    let array0 = KalmanModel::from_data(data.static_channels, rate, None)?;
+    let single = match q_omega(setup.bandwidth_hz, single0.r(), 1, rate) {
+        Some(q) => KalmanModel::from_data(&single_ch, rate, Some(q))?,
+        None => single0,
+    };
+    let array = match q_omega(setup.bandwidth_hz, array0.r(), n, rate) {
+        Some(q) => KalmanModel::from_data(data.static_channels, rate, Some(q))?,
+        None => array0,
+    };
+    Ok(Tuning { single, array })
+}
+
+/// Runs `method` over `cols` (one slice per gyro) and returns one fused output per sample.
+fn run(method: Method, cols: &[&[f64]], model: &KalmanModel, setup: &Setup, rate: f64) -> Result<Vec<f64>, String> {
+    let n = cols.len();
+    let len = cols[0].len();
+    let optimal = || Weights::optimal(model.r(), n).map_err(|e| e.to_string());
+    let mut f: Box<dyn Denoiser> = match method {
+        Method::Raw => Box::new(Average::new(Weights::equal(n).map_err(|e| e.to_string())?)),
+        Method::Average => Box::new(Average::new(optimal()?)),
+        Method::Kalman => Box::new(ArrayKalman::new(model)),
+        Method::SageHusa => Box::new(SageHusa::builder(model.clone()).check().map_err(|e| e.to_string())?),
+        Method::MovingAverage => {
+            Box::new(MovingAverage::new(optimal()?, ma_window(setup, rate)).map_err(|e| e.to_string())?)
+        }
+        Method::Wavelet | Method::WaveletSwt => {
+            let mut avg = Average::new(optimal()?);
+            let x = stream(&mut avg, cols)?;
+            let cfg = if method == Method::Wavelet {
+                DenoiseConfig::new(Wavelet::new("db4").map_err(|e| e.to_string())?)
+            } else {
+                DenoiseConfig {
+                    transform: Transform::Swt,
+                    ..DenoiseConfig::new(Wavelet::new("sym8").map_err(|e| e.to_string())?)
+                }
+            };
+            let mut d = WaveletDenoiser::new(&cfg, len).map_err(|e| e.to_string())?;
+            return d.denoise(&x).map_err(|e| e.to_string());
+        }
+    };
+    stream(f.as_mut(), cols)
+}
+
+/// The moving average's window: the one with the Kalman filters' bandwidth
+/// (-3 dB at 0.443 fs / M).
+pub fn ma_window(setup: &Setup, rate_hz: f64) -> usize {
+    ((0.443 * rate_hz / setup.bandwidth_hz).round() as usize).max(1)
+}
+
+fn stream(f: &mut dyn Denoiser, cols: &[&[f64]]) -> Result<Vec<f64>, String> {
+    let len = cols[0].len();
+    let mut z = vec![0.0; cols.len()];
+    let mut out = Vec::with_capacity(len);
+    for k in 0..len {
+        for (zi, c) in z.iter_mut().zip(cols) {
+            *zi = c[k];
+        }
+        out.push(f.step(&z).map_err(|e| format!("sample {}: {e}", k + 1))?);
+    }
+    // Leading NaN (every gyro missing at the start): the first output.
+    if let Some(first) = out.iter().position(|v| !v.is_nan()) {
+        let v = out[first];
+        out[..first].fill(v);
+    }
+    Ok(out)
+}
+
+/// Runs the comparison. `progress` is called after each unit of work with (done, total).
+pub fn compare(
+    setup: &Setup,
+    data: &Data<'_>,
+    mut progress: impl FnMut(usize, usize),
+) -> Result<(Vec<Row>, Traces), CompareError> {
+    let n = data.static_channels.len();
+    if n == 0 || setup.single >= n {
+        return Err(ConfigError::invalid("single", format!("gyro {} of {n}", setup.single + 1)).into());
+    }
+    let len = data.static_channels[0].len();
+    let rate = data.rate_hz;
+    let burn = (setup.burn_in_s * rate) as usize;
+    if len < burn + 64 || data.dynamic_channels.len() != n || data.truth.len() < burn + 64 {
+        return Err(ConfigError::invalid(
+            "data",
+            format!("{len} static samples: too few for a {} s burn-in", setup.burn_in_s),
+        )
+        .into());
+    }
+    let tuning = tune(setup, data)?;
+    let plan = AllanPlan::new(len - burn, rate, &Taus::Octave, Deviation::Oadev, TauMax::Usable)?;
+    // The probe: tones over the static data's own noise.
+    let single_std = metrics::std(&data.static_channels[setup.single][burn..]);
+    let window = len - burn;
+    let probe = Probe::new(rate, window, 24, 10.0 * rate / window as f64, 0.45 * rate, 5.0 * single_std.max(1e-6));
+    let tones = probe.signal(len);
+    let jobs: Vec<(Signal, Method)> = [Signal::Single, Signal::Array]
+        .into_iter()
+        .flat_map(|s| setup.methods.iter().map(move |&m| (s, m)))
+        .filter(|&(s, m)| !(s == Signal::Single && m == Method::Average))
+        .collect();
+    let mut rows = Vec::new();
+    let mut traces = Traces::default();
+    for (done, &(signal, method)) in jobs.iter().enumerate() {
+        let (model, pick): (&KalmanModel, Vec<usize>) = match signal {
+            Signal::Single => (&tuning.single, vec![setup.single]),
+            Signal::Array => (&tuning.array, (0..n).collect()),
+        };
+        let err = |why: String| CompareError::Filter { method: method.name(), signal: signal.name(), why };
+        let st: Vec<&[f64]> = pick.iter().map(|&i| data.static_channels[i]).collect();
+        let dy: Vec<&[f64]> = pick.iter().map(|&i| data.dynamic_channels[i]).collect();
+        let y = run(method, &st, model, setup, rate).map_err(err)?;
+        let yd = run(method, &dy, model, setup, rate).map_err(err)?;
+        // The probe over each gyro's own noise (its mean removed).
+        let noisy: Vec<Vec<f64>> = st
+            .iter()
+            .map(|c| {
+                let m = metrics::mean(c);
+                c.iter().zip(&tones).map(|(v, p)| v - m + p).collect()
+            })
+            .collect();
+        let noisy_refs: Vec<&[f64]> = noisy.iter().map(Vec::as_slice).collect();
+        let yp = run(method, &noisy_refs, model, setup, rate).map_err(err)?;
+        let response = probe.response(&yp);
+        let ys = &y[burn..];
+        let fit = plan.compute(ys).ok().and_then(|c| NoiseFit::auto(&c).ok());
+        let scale = |t: Term, k: f64| Term { value: t.value * k, ci_low: t.ci_low * k, ci_high: t.ci_high * k, ..t };
+        let allan_below_filter = match (&fit, response.bandwidth_hz) {
+            (Some(f), Some(bw)) => (f.from_m as f64 / rate) < 1.0 / (2.0 * std::f64::consts::PI * bw),
+            _ => false,
+        };
+        let yds = &yd[burn..];
+        let truth = &data.truth[burn..yd.len()];
+        rows.push(Row {
+            signal,
+            method,
+            std_dps: metrics::std(ys),
+            bias_dps: metrics::mean(ys),
+            arw_deg_sqrt_h: fit.as_ref().map(|f| scale(f.arw, 60.0)),
+            bias_instability_deg_h: fit.as_ref().map(|f| scale(f.bias_instability, 3600.0)),
+            allan_below_filter,
+            rmse_dps: metrics::rmse(yds, truth),
+            error_std_dps: metrics::error_std(yds, truth),
+            lag_s: metrics::lag(yds, truth, rate, (2.0 * rate) as usize),
+            bandwidth_hz: response.bandwidth_hz,
+            delay_s: response.delay_s,
+            causal: method.causal(),
+        });
+        traces.static_out.push((signal, method, y));
+        traces.dynamic_out.push((signal, method, yd));
+        progress(done + 1, jobs.len());
+    }
+    Ok((rows, traces))
+}
+
+/// The paper's Table 1 and Allan figures (MODEL.md section 6), for the paper preset.
+pub mod paper {
+    use super::{Method, Signal};
+
+    /// The paper's 1-sigma std, deg/s, of a method on a signal (None: not reported).
+    pub fn std_dps(signal: Signal, method: Method) -> Option<f64> {
+        let (single, array) = match method {
+            Method::Raw => (0.4784, 0.1723),
+            Method::Kalman => (0.1255, 0.0735),
+            Method::MovingAverage => (0.1185, 0.0482),
+            Method::Wavelet => (0.0877, 0.0375),
+            Method::SageHusa => (0.0275, 0.0066),
+            _ => return None,
+        };
+        Some(if signal == Signal::Single { single } else { array })
+    }
+
+    /// The paper's ARW (deg/sqrt(h)) and bias instability (deg/h) before (raw) and after
+    /// Sage-Husa.
+    pub fn allan(signal: Signal, method: Method) -> Option<(f64, f64)> {
+        match (signal, method) {
+            (Signal::Single, Method::Raw) => Some((0.70, 222.79)),
+            (Signal::Single, Method::SageHusa) => Some((0.17, 31.61)),
+            (Signal::Array, Method::Raw) => Some((0.40, 71.11)),
+            (Signal::Array, Method::SageHusa) => Some((0.03, 5.83)),
+            _ => None,
+        }
+    }
+
+    /// The paper's dynamic test: std of the error before and after Sage-Husa, deg/s.
+    pub fn dynamic_error_std(method: Method) -> Option<f64> {
+        match method {
+            Method::Raw => Some(0.0385),
+            Method::SageHusa => Some(0.0168),
+            _ => None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::{ArraySim, ProfileSpec, presets};
+
+    #[test]
+    fn on_the_paper_preset_every_row_is_finite_and_every_filter_helps() {
+        let mut cfg = presets::paper();
+        cfg.duration_s = Some(120.0);
+        cfg.samples = None;
+        let st = ArraySim::new(&cfg).expect("valid").generate(1);
+        cfg.profile =
+            Some(ProfileSpec::Sine { amplitude_dps: 20.0, frequency_hz: 0.1, phase_deg: 0.0, offset_dps: 0.0 });
+        let dy = ArraySim::new(&cfg).expect("valid").generate(2);
+        let (sc, dc): (Vec<Vec<f64>>, Vec<Vec<f64>>) = (0..4).map(|i| (st.column(i), dy.column(i))).unzip();
+        let s: Vec<&[f64]> = sc.iter().map(Vec::as_slice).collect();
+        let d: Vec<&[f64]> = dc.iter().map(Vec::as_slice).collect();
+        let data = Data { rate_hz: st.rate_hz, static_channels: &s, dynamic_channels: &d, truth: &dy.truth };
+        let (rows, _) = compare(&Setup::default(), &data, |_, _| {}).expect("runs");
+        assert_eq!(rows.len(), 6 + 7);
+        let raw = |sig| rows.iter().find(|r| r.signal == sig && r.method == Method::Raw).expect("raw").std_dps;
+        assert!(raw(Signal::Array) < raw(Signal::Single));
+        for r in &rows {
+            assert!(r.std_dps.is_finite() && r.rmse_dps.is_finite() && r.delay_s.is_finite(), "{r:?}");
+            if !matches!(r.method, Method::Raw | Method::Average) {
+                assert!(r.std_dps < raw(r.signal), "{r:?}");
+            }
+        }
+        // The moving average was given the Kalman filter's bandwidth: it measures so.
+        let ma = rows.iter().find(|r| r.signal == Signal::Array && r.method == Method::MovingAverage).expect("ma");
+        let bw = ma.bandwidth_hz.expect("low-pass");
+        assert!((bw - 2.0).abs() < 0.3, "{bw}");
+    }
+}

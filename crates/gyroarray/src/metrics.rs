@@ -1,0 +1,218 @@
+//! Figures of merit: 1-sigma std, bias, error against truth, lag, and a filter's measured
+//! frequency response (-3 dB bandwidth and delay) from a multi-tone probe.
+
+use std::f64::consts::PI;
+
+/// Mean.
+pub fn mean(x: &[f64]) -> f64 {
+    if x.is_empty() {
+        return f64::NAN;
+    }
+    x.iter().sum::<f64>() / x.len() as f64
+}
+
+/// 1-sigma standard deviation (divided by n - 1).
+pub fn std(x: &[f64]) -> f64 {
+    if x.len() < 2 {
+        return f64::NAN;
+    }
+    let m = mean(x);
+    (x.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / (x.len() - 1) as f64).sqrt()
+}
+
+/// Root mean square of `y - truth`.
+pub fn rmse(y: &[f64], truth: &[f64]) -> f64 {
+    let n = y.len().min(truth.len());
+    if n == 0 {
+        return f64::NAN;
+    }
+    (y.iter().zip(truth).map(|(a, b)| (a - b) * (a - b)).sum::<f64>() / n as f64).sqrt()
+}
+
+/// Std of the error `y - truth` (its bias removed).
+pub fn error_std(y: &[f64], truth: &[f64]) -> f64 {
+    let e: Vec<f64> = y.iter().zip(truth).map(|(a, b)| a - b).collect();
+    std(&e)
+}
+
+/// The delay of `y` behind `truth`, seconds (positive: `y` late): the shift within
+/// `±max_lag` samples that best aligns them (least squares), refined between samples by a
+/// parabola through the best three shifts.
+pub fn lag(y: &[f64], truth: &[f64], rate_hz: f64, max_lag: usize) -> f64 {
+    let n = y.len().min(truth.len());
+    if n <= 2 * max_lag + 2 {
+        return f64::NAN;
+    }
+    let cost = |d: isize| {
+        // mean of (y[t] - truth[t - d])^2 over the common part
+        let lo = max_lag as isize;
+        let hi = (n - max_lag) as isize;
+        (lo..hi).map(|t| (y[t as usize] - truth[(t - d) as usize]).powi(2)).sum::<f64>()
+    };
+    let m = max_lag as isize;
+    let costs: Vec<f64> = (-m..=m).map(cost).collect();
+    let (best, _) = costs.iter().enumerate().fold((0, f64::INFINITY), |b, (i, &c)| if c < b.1 { (i, c) } else { b });
+    let mut shift = best as f64 - m as f64;
+    if best > 0 && best + 1 < costs.len() {
+        let (a, b, c) = (costs[best - 1], costs[best], costs[best + 1]);
+        let den = a - 2.0 * b + c;
+        if den > 0.0 {
+            shift += 0.5 * (a - c) / den;
+        }
+    }
+    shift / rate_hz
+}
+
+/// A multi-tone probe: tones on exact DFT bins of a window, Schroeder phases (a low crest
+/// factor), each of amplitude `amplitude`.
+#[derive(Debug, Clone)]
+pub struct Probe {
+    /// Tone frequencies, Hz, ascending.
+    pub freqs_hz: Vec<f64>,
+    /// Tone phases, rad.
+    pub phases: Vec<f64>,
+    /// Amplitude of each tone.
+    pub amplitude: f64,
+    rate_hz: f64,
+    /// The analysis window: the last `window` samples.
+    window: usize,
+}
+
+/// A filter's measured response at the probe's tones.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Response {
+    /// Tone frequencies, Hz.
+    pub freqs_hz: Vec<f64>,
+    /// |H| at each tone.
+    pub gain: Vec<f64>,
+    /// arg H at each tone, rad (unwrapped from the lowest tone up).
+    pub phase: Vec<f64>,
+    /// The first frequency where the gain falls below 1/sqrt(2) (log-interpolated between
+    /// tones); None when it never does up to the highest tone.
+    pub bandwidth_hz: Option<f64>,
+    /// Delay, s: the slope of the phase over the tones below a quarter of the bandwidth (the
+    /// low-frequency group delay of a low-pass filter).
+    pub delay_s: f64,
+}
+
+impl Probe {
+    /// `tones` tones log-spaced from `f_lo` to `f_hi` Hz, analysed over the last `window`
+    /// samples of `len` at `rate_hz` (bins that coincide are merged).
+    pub fn new(rate_hz: f64, window: usize, tones: usize, f_lo: f64, f_hi: f64, amplitude: f64) -> Self {
+        let bin = rate_hz / window as f64;
+        let mut bins: Vec<usize> = (0..tones)
+            .map(|k| {
+                let f = f_lo * (f_hi / f_lo).powf(k as f64 / (tones.max(2) - 1) as f64);
+                ((f / bin).round() as usize).max(1)
+            })
+            .collect();
+        bins.dedup();
+        let k = bins.len() as f64;
+        let phases = (0..bins.len()).map(|i| -PI * (i as f64) * (i as f64 + 1.0) / k).collect();
+        Self { freqs_hz: bins.iter().map(|&b| b as f64 * bin).collect(), phases, amplitude, rate_hz, window }
+    }
+
+    /// The probe signal, `len` samples.
+    pub fn signal(&self, len: usize) -> Vec<f64> {
+        (0..len)
+            .map(|t| {
+                let ts = t as f64 / self.rate_hz;
+                self.freqs_hz.iter().zip(&self.phases).map(|(f, p)| (2.0 * PI * f * ts + p).sin()).sum::<f64>()
+                    * self.amplitude
+            })
+            .collect()
+    }
+
+    /// The response of a filter whose output to (this probe + noise) is `y`, `len` samples
+    /// (the last `window` are analysed).
+    pub fn response(&self, y: &[f64]) -> Response {
+        let len = y.len();
+        let start = len.saturating_sub(self.window);
+        let x = self.signal(len);
+        let project = |s: &[f64], f: f64| {
+            let (mut c, mut q) = (0.0, 0.0);
+            for (t, v) in s.iter().enumerate().skip(start) {
+                let a = 2.0 * PI * f * t as f64 / self.rate_hz;
+                c += v * a.cos();
+                q += v * a.sin();
+            }
+            (c, q)
+        };
+        let (mut gain, mut phase) = (Vec::new(), Vec::new());
+        let mut last = 0.0;
+        for &f in &self.freqs_hz {
+            let (yc, ys) = project(y, f);
+            let (xc, xs) = project(&x, f);
+            // H = Y / X with Y = ys + i yc (the sine's phasor convention).
+            let (yr, yi) = (ys, yc);
+            let (xr, xi) = (xs, xc);
+            let den = xr * xr + xi * xi;
+            let (hr, hi) = ((yr * xr + yi * xi) / den, (yi * xr - yr * xi) / den);
+            gain.push((hr * hr + hi * hi).sqrt());
+            let mut p = hi.atan2(hr);
+            while p - last > PI {
+                p -= 2.0 * PI;
+            }
+            while p - last < -PI {
+                p += 2.0 * PI;
+            }
+            last = p;
+            phase.push(p);
+        }
+        let cut = std::f64::consts::FRAC_1_SQRT_2;
+        let bandwidth_hz = gain.iter().position(|&g| g < cut).map(|k| {
+            if k == 0 {
+                return self.freqs_hz[0];
+            }
+            let (f0, f1, g0, g1) = (self.freqs_hz[k - 1], self.freqs_hz[k], gain[k - 1], gain[k]);
+            let w = ((g0 / cut).ln() / (g0 / g1).ln()).clamp(0.0, 1.0);
+            f0 * (f1 / f0).powf(w)
+        });
+        // Delay: the least-squares slope of -phase against omega over the tones well inside
+        // the pass band (below a quarter of the bandwidth; at least the lowest tone).
+        let top = bandwidth_hz.map_or(0.1 * self.rate_hz, |b| b / 4.0);
+        let (mut num, mut den) = (0.0, 0.0);
+        for (k, (&f, &p)) in self.freqs_hz.iter().zip(&phase).enumerate() {
+            if k == 0 || f <= top {
+                let w = 2.0 * PI * f;
+                num -= w * p;
+                den += w * w;
+            }
+        }
+        let delay_s = num / den;
+        Response { freqs_hz: self.freqs_hz.clone(), gain, phase, bandwidth_hz, delay_s }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::filter::RunningMean;
+
+    #[test]
+    fn a_moving_average_measures_as_its_theory() {
+        // M = 15 at 150 Hz: -3 dB at 0.443 * 150 / 15 = 4.43 Hz, delay 7 samples.
+        let (rate, n) = (150.0, 30_000);
+        let probe = Probe::new(rate, n - 300, 40, 0.05, 60.0, 1.0);
+        let x = probe.signal(n);
+        let mut f = RunningMean::new(15).expect("m > 0");
+        let y: Vec<f64> = x.iter().map(|&v| f.push(v)).collect();
+        let r = probe.response(&y);
+        let bw = r.bandwidth_hz.expect("a low-pass");
+        assert!((bw - 4.43).abs() < 0.15, "{bw}");
+        assert!((r.delay_s - 7.0 / rate).abs() < 1e-3, "{}", r.delay_s);
+        assert!((r.gain[0] - 1.0).abs() < 1e-3, "{}", r.gain[0]);
+    }
+
+    #[test]
+    fn lag_finds_a_known_shift_and_errors_are_measured() {
+        let rate = 100.0;
+        let truth: Vec<f64> = (0..5000).map(|k| (k as f64 * 0.01 * 2.0 * PI * 0.5).sin()).collect();
+        let late: Vec<f64> = (0..5000).map(|k| ((k as f64 - 7.3) * 0.01 * 2.0 * PI * 0.5).sin()).collect();
+        let l = lag(&late, &truth, rate, 50);
+        assert!((l - 0.073).abs() < 0.002, "{l}");
+        assert!((std(&[1.0, 2.0, 3.0, 4.0]) - 1.2909944487358056).abs() < 1e-15);
+        assert_eq!(rmse(&[1.0, 3.0], &[0.0, 3.0]), (0.5f64).sqrt());
+        assert!((error_std(&[1.0, 2.0, 3.0], &[0.0, 1.0, 2.0])).abs() < 1e-15);
+    }
+}
