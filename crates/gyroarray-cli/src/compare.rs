@@ -18,7 +18,8 @@ use std::path::PathBuf;
 #[command(after_help = "\
 With no FILE it runs on a simulation, by default the paper's 4-gyro MPU-6050 array (150 Hz,
 72,000 samples): static, and again with the true rate 20 sin(0.628 t) deg/s. On a FILE (a
-static recording) the moving test adds that sine to the recording's own noise. The filters
+static recording) the moving test adds that sine to the recording's own noise; --moving takes
+it from a recording with a `truth` column instead. The filters
 are tuned from the static data; the bandwidth and delay are measured with a multi-tone probe
 over the data's noise, through the same path as the data.
 
@@ -48,6 +49,10 @@ pub struct Args {
     /// The moving test's true rate, AMPLITUDE_DPS:FREQUENCY_HZ.
     #[arg(long, default_value = "20:0.1", value_name = "A:F")]
     sine: String,
+    /// The moving test from a recording instead: a CSV with the same gyro columns and a
+    /// column `truth` (deg/s), e.g. from `gyroarray simulate --profile ...` or a rate table.
+    #[arg(long, value_name = "FILE.csv")]
+    moving: Option<PathBuf>,
     /// Bandwidth the Kalman-type filters are tuned to (and the moving average's), Hz.
     #[arg(long, default_value_t = gyroarray::filter::DEFAULT_BANDWIDTH_HZ, value_name = "HZ")]
     bandwidth: f64,
@@ -65,6 +70,8 @@ struct Source {
     names: Vec<String>,
     rate_hz: f64,
     paper: bool,
+    /// The moving test is the paper's (its preset and its sine).
+    paper_moving: bool,
     simulated: bool,
 }
 
@@ -112,6 +119,7 @@ fn load(args: &Args) -> Result<(Source, Channels), Failure> {
             names: rec.names.clone(),
             rate_hz: rec.rate_hz,
             paper: false,
+            paper_moving: false,
             simulated: false,
         };
         return Ok((source, (rec.channels, dynamic, truth)));
@@ -131,6 +139,7 @@ fn load(args: &Args) -> Result<(Source, Channels), Failure> {
         names: (1..=n).map(|i| format!("gyro_{i}")).collect(),
         rate_hz: st.rate_hz,
         paper: name == "paper",
+        paper_moving: name == "paper" && (amp, freq) == (20.0, 0.1),
         simulated: true,
     };
     Ok((source, ((0..n).map(|i| st.column(i)).collect(), (0..n).map(|i| dy.column(i)).collect(), dy.truth)))
@@ -170,8 +179,39 @@ fn setup(args: &Args, names: &[String]) -> Result<Setup, Failure> {
     Ok(s)
 }
 
+/// The moving recording of --moving: its gyro columns (as the static ones) and its truth.
+fn moving(path: &std::path::Path, args: &Args, gyros: usize, rate: f64) -> Result<(Vec<Vec<f64>>, Vec<f64>), Failure> {
+    let open = || crate::input::open(path);
+    let (name, reader, _) = open()?;
+    let rec = crate::input::read_csv_recording(name.clone(), reader, &args.input)?;
+    let (_, reader, _) = open()?;
+    let mut opts = args.input.options();
+    opts.columns = gyroarray_io::Columns::Named(vec!["truth".into()]);
+    let truth = gyroarray_io::read_csv(std::io::BufReader::new(reader), &name, &opts)?;
+    if rec.channels.len() != gyros {
+        return Err(Failure::input(anyhow!(
+            "--moving {}: {} gyro columns, the static data has {gyros}",
+            name.display(),
+            rec.channels.len()
+        )));
+    }
+    if (rec.rate_hz - rate).abs() > 1e-6 * rate {
+        return Err(Failure::input(anyhow!(
+            "--moving {}: {} Hz, the static data is at {rate} Hz",
+            name.display(),
+            rec.rate_hz
+        )));
+    }
+    let truth = truth.channels.into_iter().next().unwrap_or_default();
+    Ok((rec.channels, truth))
+}
+
 pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
-    let (source, (st, dy, truth)) = load(&args)?;
+    let (mut source, (st, mut dy, mut truth)) = load(&args)?;
+    if let Some(path) = &args.moving {
+        (dy, truth) = moving(path, &args, st.len(), source.rate_hz)?;
+        source.paper_moving = false;
+    }
     let setup = setup(&args, &source.names)?;
     let s: Vec<&[f64]> = st.iter().map(Vec::as_slice).collect();
     let d: Vec<&[f64]> = dy.iter().map(Vec::as_slice).collect();
@@ -321,7 +361,7 @@ fn cells(source: &Source, rows: &[Row]) -> (Vec<Vec<String>>, Vec<Vec<String>>) 
         .iter()
         .map(|r| {
             let p = match paper::dynamic_error_std(r.method) {
-                Some(v) if source.paper => format!("{v:.4}"),
+                Some(v) if source.paper_moving => format!("{v:.4}"),
                 _ => String::new(),
             };
             vec![
@@ -399,10 +439,41 @@ fn notes(source: &Source) -> Vec<String> {
     v
 }
 
+/// The paper's Table 1 layout: rows single and array, a column per method, std in deg/s
+/// (the paper's beside ours on the paper preset).
+fn table1(source: &Source, rows: &[Row]) -> (Vec<String>, Vec<Vec<String>>) {
+    let methods = [Method::Raw, Method::Kalman, Method::MovingAverage, Method::Wavelet, Method::SageHusa];
+    let present: Vec<Method> = methods.into_iter().filter(|m| rows.iter().any(|r| r.method == *m)).collect();
+    let mut head = vec!["1-sigma std, deg/s".to_string()];
+    head.extend(
+        present.iter().map(|m| if *m == Method::Raw { "before (raw)".to_string() } else { m.name().to_string() }),
+    );
+    let body = [Signal::Single, Signal::Array]
+        .into_iter()
+        .map(|sig| {
+            let mut r = vec![if sig == Signal::Single { "single gyro".to_string() } else { "array".to_string() }];
+            for m in &present {
+                let ours = rows.iter().find(|x| x.signal == sig && x.method == *m).map(|x| x.std_dps);
+                let cell = match (ours, paper::std_dps(sig, *m)) {
+                    (Some(o), Some(p)) if source.paper => format!("{o:.4} ({p:.4})"),
+                    (Some(o), _) => format!("{o:.4}"),
+                    (None, _) => "-".into(),
+                };
+                r.push(cell);
+            }
+            r
+        })
+        .collect();
+    (head, body)
+}
+
 fn markdown(source: &Source, setup: &Setup, rows: &[Row], len: usize) -> String {
     let (st, dy) = cells(source, rows);
     let mut s = format!("# gyroarray compare: {}\n\n{}\n\n", source.title, header(source, setup, len));
-    s += "## Static\n\n";
+    let (h1, t1) = table1(source, rows);
+    s += if source.paper { "## Table 1 (ours, the paper's in brackets)\n\n" } else { "## Table 1\n\n" };
+    s += &md_table(&h1.iter().map(String::as_str).collect::<Vec<_>>(), &t1);
+    s += "\n## Static\n\n";
     s += &md_table(&STATIC_HEAD, &st);
     s += "\n## Moving\n\n";
     s += &md_table(&DYNAMIC_HEAD, &dy);
@@ -489,19 +560,22 @@ fn html(
     );
     // The trade-off: static std against bandwidth.
     let nyq = 0.45 * rate;
-    let trade: Vec<Line<'_>> = [Signal::Single, Signal::Array]
-        .into_iter()
-        .map(|s| Line {
-            name: s.name(),
-            points: rows.iter().filter(|r| r.signal == s).map(|r| (r.bandwidth_hz.unwrap_or(nyq), r.std_dps)).collect(),
-            joined: false,
+    let names: Vec<String> = setup.methods.iter().map(|m| format!("{} (single, array)", m.name())).collect();
+    let trade: Vec<Line<'_>> = setup
+        .methods
+        .iter()
+        .zip(&names)
+        .map(|(&m, name)| Line {
+            name,
+            points: rows.iter().filter(|r| r.method == m).map(|r| (r.bandwidth_hz.unwrap_or(nyq), r.std_dps)).collect(),
+            joined: true,
         })
         .collect();
     figures.push(
         xy_svg(
             &trade,
-            "Noise against bandwidth (every method)",
-            "measured -3 dB bandwidth, Hz",
+            "Noise against bandwidth: each method's single-gyro and array points, joined",
+            "measured -3 dB bandwidth, Hz (above the probe: plotted at 0.45 fs)",
             "static std, deg/s",
             true,
         )
@@ -526,6 +600,9 @@ fn html(
          </style></head><body>",
     );
     let _ = write!(s, "<h1>gyroarray compare: {}</h1><p>{}</p>", esc(&source.title), esc(&header(source, setup, len)));
+    let (h1, t1) = table1(source, rows);
+    s += if source.paper { "<h2>Table 1 (ours, the paper's in brackets)</h2>" } else { "<h2>Table 1</h2>" };
+    s += &html_table(&h1.iter().map(String::as_str).collect::<Vec<_>>(), &t1);
     s += "<h2>Static</h2>";
     s += &html_table(&STATIC_HEAD, &st);
     s += "<h2>Moving</h2>";

@@ -161,7 +161,17 @@ pub fn xy_svg(lines: &[Line<'_>], title: &str, xlabel: &str, ylabel: &str, log: 
                     let color = COLORS[c % COLORS.len()];
                     let pts: Vec<(f64, f64)> =
                         l.points.iter().copied().filter(|(x, y)| x.is_finite() && y.is_finite()).collect();
-                    if l.joined {
+                    if l.joined && log {
+                        // Markers joined by a line (few points per series).
+                        chart
+                            .draw_series(pts.iter().map(|&p| Circle::new(p, 5, color.filled())))
+                            .map_err(|e| e.to_string())?;
+                        chart
+                            .draw_series(LineSeries::new(pts, color.stroke_width(2)))
+                            .map_err(|e| e.to_string())?
+                            .label(l.name)
+                            .legend(move |(x, y)| Circle::new((x + 10, y), 5, color.filled()));
+                    } else if l.joined {
                         chart
                             .draw_series(LineSeries::new(pts, color.stroke_width(2)))
                             .map_err(|e| e.to_string())?

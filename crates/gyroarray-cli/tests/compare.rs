@@ -98,6 +98,27 @@ fn the_html_report_is_self_contained_and_renders_in_chromium() {
     assert!(dark * 100 > total, "the screenshot is blank: {dark} of {total} pixels drawn");
 }
 
+/// --moving takes the moving test from a recording with a truth column: the lag of a filter
+/// is measured on it (the moving average of 33 samples at 150 Hz lags 16 samples, 0.107 s).
+#[test]
+fn a_moving_recording_with_truth_gives_the_moving_rows() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mv = dir.path().join("moving.csv");
+    let m = mv.to_str().expect("utf-8");
+    let sim = gyroarray(
+        &["simulate", "--preset", "paper", "--duration", "60", "--profile", "sine:20:0.5", "-q", "-o", m],
+        None,
+    );
+    assert!(sim.status.success(), "{}", stderr(&sim));
+    let o = gyroarray(&["compare", "--moving", m, "--methods", "raw,moving-average", "--format", "json", "-q"], None);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: Value = serde_json::from_slice(&o.stdout).expect("JSON");
+    let lag = find(rows(&v, "dynamic"), "array", "moving-average")["lag_s"].as_f64().expect("lag");
+    assert!((lag - 16.0 / 150.0).abs() < 0.01, "{lag}");
+    let bad = gyroarray(&["compare", "--moving", m, "--columns", "gyro_1"], None);
+    assert_eq!(bad.status.code(), Some(2), "{}", stderr(&bad));
+}
+
 #[test]
 fn bad_input_exits_2_naming_the_problem() {
     let cases: [(&[&str], &str); 4] = [

@@ -35,29 +35,34 @@ pub fn error_std(y: &[f64], truth: &[f64]) -> f64 {
     std(&e)
 }
 
-/// The delay of `y` behind `truth`, seconds (positive: `y` late): the shift within
-/// `±max_lag` samples that best aligns them (least squares), refined between samples by a
-/// parabola through the best three shifts.
+/// The delay of `y` behind `truth`, seconds (positive: `y` late): the shift that best aligns
+/// them (least squares), the nearest such shift to zero (a periodic truth aligns every
+/// period), within `±max_lag` samples, refined between samples by a parabola.
 pub fn lag(y: &[f64], truth: &[f64], rate_hz: f64, max_lag: usize) -> f64 {
     let n = y.len().min(truth.len());
     if n <= 2 * max_lag + 2 {
         return f64::NAN;
     }
-    let cost = |d: isize| {
-        // mean of (y[t] - truth[t - d])^2 over the common part
-        let lo = max_lag as isize;
-        let hi = (n - max_lag) as isize;
-        (lo..hi).map(|t| (y[t as usize] - truth[(t - d) as usize]).powi(2)).sum::<f64>()
-    };
     let m = max_lag as isize;
-    let costs: Vec<f64> = (-m..=m).map(cost).collect();
-    let (best, _) = costs.iter().enumerate().fold((0, f64::INFINITY), |b, (i, &c)| if c < b.1 { (i, c) } else { b });
-    let mut shift = best as f64 - m as f64;
-    if best > 0 && best + 1 < costs.len() {
-        let (a, b, c) = (costs[best - 1], costs[best], costs[best + 1]);
-        let den = a - 2.0 * b + c;
+    // sum of (y[t] - truth[t - d])^2 over the part every shift shares
+    let cost = |d: isize| ((m..n as isize - m).map(|t| (y[t as usize] - truth[(t - d) as usize]).powi(2))).sum::<f64>();
+    let mut d = 0isize;
+    let mut c = cost(0);
+    let step = if cost(1) < cost(-1) { 1 } else { -1 };
+    while (d + step).abs() <= m {
+        let next = cost(d + step);
+        if next >= c {
+            break;
+        }
+        d += step;
+        c = next;
+    }
+    let mut shift = d as f64;
+    if d.abs() < m {
+        let (a, b, e) = (cost(d - 1), c, cost(d + 1));
+        let den = a - 2.0 * b + e;
         if den > 0.0 {
-            shift += 0.5 * (a - c) / den;
+            shift += 0.5 * (a - e) / den;
         }
     }
     shift / rate_hz
