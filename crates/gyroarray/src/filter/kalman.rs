@@ -604,17 +604,30 @@ impl<const N: usize, const S: usize> Core<N, S> {
             self.x[i] += acc;
         }
         // Joseph form P = (I - K H) P- (I - K H)' + K R K', with H = [I | 1] used for
-        // structure: (I - K H) P- = P- - K (H P-) and A (I - K H)' = A - (A H') K'.
+        // structure: A = (I - K H) P- = P- - K (H P-), and A (I - K H)' + K R K'
+        // = A - (A H' - K R) K', one product; P is symmetric, so only its upper triangle is
+        // formed and mirrored.
         let a = self.p - mul_abt(&k, &pht);
-        let mut aht = SMatrix::<f64, S, N>::zeros();
+        let kr = mul_ab(&k, &r_eff);
+        let mut m = SMatrix::<f64, S, N>::zeros();
         for j in 0..N {
             for i in 0..S {
-                aht[(i, j)] = a[(i, j)] + a[(i, N)];
+                m[(i, j)] = a[(i, j)] + a[(i, N)] - kr[(i, j)];
             }
         }
-        let kr = mul_ab(&k, &r_eff);
-        let p = a - mul_abt(&aht, &k) + mul_abt(&kr, &k);
-        self.p = (p + p.transpose()) * 0.5;
+        let mut p = SMatrix::<f64, S, S>::zeros();
+        for i in 0..S {
+            for j in i..S {
+                let mut acc = 0.0;
+                for l in 0..N {
+                    acc += m[(i, l)] * k[(j, l)];
+                }
+                let v = 0.5 * (a[(i, j)] + a[(j, i)]) - acc;
+                p[(i, j)] = v;
+                p[(j, i)] = v;
+            }
+        }
+        self.p = p;
         self.steps = self.steps.wrapping_add(1);
         if (self.adapt.is_some() || self.steps % PD_CHECK_EVERY == 0) && !well_conditioned(&self.p) {
             // Round-off (or an adaptive step) cost P its definiteness, or brought it to the
