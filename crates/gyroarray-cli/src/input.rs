@@ -2,7 +2,7 @@
 
 use crate::Failure;
 use anyhow::anyhow;
-use gyroarray_io::{Columns, CsvOptions, Recording, read_csv, read_raw_f64};
+use gyroarray_io::{Columns, CsvOptions, Delimiter, Recording, read_csv, read_raw_f64};
 use std::io::{BufReader, Read};
 use std::path::{Path, PathBuf};
 
@@ -19,15 +19,29 @@ pub struct CsvArgs {
     /// Name of the time column, seconds.
     #[arg(long, default_value = "time_s", value_name = "NAME")]
     pub time_column: String,
-    /// Units of the input rates: dps (deg/s) or rads (rad/s). Results are in deg/s.
-    #[arg(long, default_value = "dps", value_parser = ["dps", "rads"])]
+    /// Units of the input rates: auto (deg/s, unless a column's header names rad/s, as
+    /// EuRoC's `w_RS_S_x [rad s^-1]` does), dps (deg/s) or rads (rad/s). Results are in deg/s.
+    #[arg(long, default_value = "auto", value_parser = ["auto", "dps", "rads"])]
     pub units: String,
+    /// Multiply every rate by K after the units (raw LSB to deg/s: 1/131 for an MPU-6050 at
+    /// +-250 deg/s).
+    #[arg(long, default_value_t = 1.0, value_name = "K")]
+    pub scale: f64,
+    /// Field separator: auto (`,` `;` or tab, whichever the first line uses, else
+    /// whitespace), comma, semicolon, tab, space.
+    #[arg(long, default_value = "auto", value_parser = ["auto", "comma", "semicolon", "tab", "space"])]
+    pub delimiter: String,
+    /// Unit of the time column: auto (from its name: `[ns]`, `_ms`, `(us)`, ..; else s), s,
+    /// ms, us, ns.
+    #[arg(long, default_value = "auto", value_parser = ["auto", "s", "ms", "us", "ns"])]
+    pub time_unit: String,
 }
 
 impl CsvArgs {
-    /// The factor that takes input rates to deg/s.
+    /// The factor that takes input rates to deg/s (with --units auto, the columns whose
+    /// header names rad/s are converted besides).
     pub fn scale(&self) -> f64 {
-        if self.units == "rads" { gyroarray::units::DEG_PER_RAD } else { 1.0 }
+        self.scale * if self.units == "rads" { gyroarray::units::DEG_PER_RAD } else { 1.0 }
     }
 
     /// The reader's options for these flags.
@@ -37,7 +51,29 @@ impl CsvArgs {
         } else {
             Columns::Named(self.columns.split(',').map(|c| c.trim().to_string()).collect())
         };
-        CsvOptions { columns, time_column: Some(self.time_column.clone()), rate_hz: self.rate, scale: self.scale() }
+        let delimiter = match self.delimiter.as_str() {
+            "comma" => Some(Delimiter::Byte(b',')),
+            "semicolon" => Some(Delimiter::Byte(b';')),
+            "tab" => Some(Delimiter::Byte(b'\t')),
+            "space" => Some(Delimiter::Whitespace),
+            _ => None,
+        };
+        let time_unit_s = match self.time_unit.as_str() {
+            "s" => Some(1.0),
+            "ms" => Some(1e-3),
+            "us" => Some(1e-6),
+            "ns" => Some(1e-9),
+            _ => None,
+        };
+        CsvOptions {
+            columns,
+            time_column: Some(self.time_column.clone()),
+            rate_hz: self.rate,
+            scale: self.scale(),
+            auto_units: self.units == "auto",
+            delimiter,
+            time_unit_s,
+        }
     }
 }
 

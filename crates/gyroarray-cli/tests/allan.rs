@@ -182,3 +182,43 @@ fn bad_input_exits_2_with_file_and_line() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--taus"));
 }
+
+/// A EuRoC `imu0/data.csv` (ns timestamps, rad/s gyros, accelerometer columns) is recognised:
+/// `gyroarray allan` on it gives the numbers of the same rates as a deg/s CSV.
+#[test]
+fn euroc_csv_reads_as_the_equivalent_deg_per_s_csv() {
+    let sim = gyroarray(&["simulate", "--preset", "paper", "--duration", "60", "-q"], None);
+    assert!(sim.status.success());
+    let text = String::from_utf8_lossy(&sim.stdout);
+    let mut euroc = String::from(
+        "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n",
+    );
+    let mut plain = String::from("time_s,gx,gy,gz\n");
+    let t0: u64 = 1_403_636_579_758_555_392;
+    for (k, line) in text.lines().skip(1).enumerate() {
+        let f: Vec<f64> = line.split(',').map(|v| v.parse().expect("number")).collect();
+        // Integer nanoseconds, as EuRoC writes them: 150 Hz is 6666666.67 ns per sample.
+        let ns = t0 + (k as f64 * 1e9 / 150.0).round() as u64;
+        let rad: Vec<f64> = f[1..4].iter().map(|d| d.to_radians()).collect();
+        euroc += &format!("{ns},{},{},{},9.81,0.01,-0.02\n", rad[0], rad[1], rad[2]);
+        let back: Vec<f64> = rad.iter().map(|r| r * gyroarray::units::DEG_PER_RAD).collect();
+        plain += &format!("{},{},{},{}\n", (ns - t0) as f64 * 1e-9, back[0], back[1], back[2]);
+    }
+    let a = gyroarray(&["allan", "-", "--format", "csv"], Some(euroc.as_bytes()));
+    assert!(a.status.success(), "{}", stderr(&a));
+    let b = gyroarray(&["allan", "-", "--format", "csv"], Some(plain.as_bytes()));
+    assert!(b.status.success(), "{}", stderr(&b));
+    let rows = |o: &Output| -> Vec<Vec<String>> {
+        String::from_utf8_lossy(&o.stdout).lines().skip(1).map(|l| l.split(',').map(String::from).collect()).collect()
+    };
+    let (ra, rb) = (rows(&a), rows(&b));
+    assert_eq!(ra.len(), rb.len());
+    assert!(ra.len() > 30, "three channels of points");
+    for (x, y) in ra.iter().zip(&rb) {
+        assert!(x[0].starts_with("w_RS_S_"), "{x:?}");
+        for c in [1, 3] {
+            let (u, v): (f64, f64) = (x[c].parse().expect("number"), y[c].parse().expect("number"));
+            assert!((u - v).abs() <= 1e-12 * v.abs(), "{x:?} vs {y:?}");
+        }
+    }
+}

@@ -32,18 +32,102 @@ pub enum Columns {
 pub struct CsvOptions {
     /// Columns to read.
     pub columns: Columns,
-    /// Name of the time column (seconds); None with a `rate_hz` means no time column.
+    /// Name of the time column; None with a `rate_hz` means no time column. When the default
+    /// `time_s` is absent, a column named like a time (`time...`, `timestamp...`, `t`) is
+    /// taken.
     pub time_column: Option<String>,
     /// Sample rate, Hz, when there is no time column.
     pub rate_hz: Option<f64>,
-    /// Multiply every value by this (e.g. rad/s to deg/s).
+    /// Multiply every value by this (e.g. rad/s to deg/s, or LSB to deg/s).
     pub scale: f64,
+    /// Columns whose header names rad/s (`[rad s^-1]`, `rad/s`, `_rads`, ...) are converted
+    /// to deg/s (before `scale`).
+    pub auto_units: bool,
+    /// Field separator; None: detected from the first line (`,` `;` tab, else whitespace).
+    pub delimiter: Option<Delimiter>,
+    /// Seconds per unit of the time column; None: from its name (`[ns]`, `_ms`, `(us)`, ..),
+    /// else seconds.
+    pub time_unit_s: Option<f64>,
 }
 
 impl Default for CsvOptions {
     fn default() -> Self {
-        Self { columns: Columns::All, time_column: Some("time_s".into()), rate_hz: None, scale: 1.0 }
+        Self {
+            columns: Columns::All,
+            time_column: Some("time_s".into()),
+            rate_hz: None,
+            scale: 1.0,
+            auto_units: false,
+            delimiter: None,
+            time_unit_s: None,
+        }
     }
+}
+
+/// How the fields of a line are separated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Delimiter {
+    /// One byte (`,`, `;`, tab, ...).
+    Byte(u8),
+    /// Runs of spaces or tabs.
+    Whitespace,
+}
+
+impl Delimiter {
+    /// The delimiter a line uses: the most frequent of `,` `;` tab, else whitespace.
+    pub fn detect(line: &str) -> Self {
+        let count = |c: char| line.matches(c).count();
+        let best = [',', ';', '\t'].into_iter().map(|c| (count(c), c)).max_by_key(|&(n, _)| n);
+        match best {
+            Some((n, c)) if n > 0 => Delimiter::Byte(c as u8),
+            _ => Delimiter::Whitespace,
+        }
+    }
+
+    fn split<'a>(self, line: &'a str, out: &mut Vec<&'a str>) {
+        out.clear();
+        match self {
+            Delimiter::Byte(b) => out.extend(line.split(b as char)),
+            Delimiter::Whitespace => out.extend(line.split_whitespace()),
+        }
+    }
+}
+
+/// Seconds per unit of a time column, from its name: `[ns]`, `_ns`, `(ns)` and the like for
+/// ns, us (or µs) and ms; otherwise seconds.
+pub fn time_unit_from_name(name: &str) -> f64 {
+    let n = name.to_ascii_lowercase().replace('µ', "u");
+    let has = |u: &str| {
+        n.contains(&format!("[{u}]")) || n.contains(&format!("({u})")) || n.ends_with(&format!("_{u}")) || n == u
+    };
+    if has("ns") {
+        1e-9
+    } else if has("us") {
+        1e-6
+    } else if has("ms") {
+        1e-3
+    } else {
+        1.0
+    }
+}
+
+/// Whether a column's header names rad/s.
+pub fn names_rad_per_s(name: &str) -> bool {
+    let n = name.to_ascii_lowercase();
+    ["rad s^-1", "rad/s", "rad s-1", "_rads", "_rad_s", "(rads)", "[rads]"].iter().any(|u| n.contains(u))
+}
+
+/// Whether a column's header names an accelerometer (left out of `Columns::All`).
+fn names_acceleration(name: &str) -> bool {
+    let n = name.to_ascii_lowercase();
+    ["m s^-2", "m/s^2", "m/s2", "m s-2"].iter().any(|u| n.contains(u))
+        || n.starts_with("a_rs_s")
+        || n.starts_with("acc")
+}
+
+fn looks_like_time(name: &str) -> bool {
+    let n = name.to_ascii_lowercase();
+    n == "t" || n.starts_with("time") || n.starts_with("timestamp")
 }
 
 fn parse_err(path: &Path, line: u64, column: u64, why: String) -> IoError {
@@ -106,16 +190,29 @@ pub fn for_each_csv_row<R: BufRead>(
             break line.trim().to_string();
         }
     };
-    let names: Vec<String> = header.split(',').map(|s| s.trim().trim_start_matches('#').trim().to_string()).collect();
-    if names.iter().all(|n| n.parse::<f64>().is_ok()) {
-        return Err(parse_err(
-            path,
-            ln,
-            1,
-            format!("expected a header line naming the columns, found data `{header}`"),
-        ));
-    }
-    let time_idx = match (&opts.time_column, opts.rate_hz) {
+    let delim = opts.delimiter.unwrap_or_else(|| Delimiter::detect(&header));
+    let mut head: Vec<&str> = Vec::new();
+    delim.split(&header, &mut head);
+    let mut names: Vec<String> = head.iter().map(|s| s.trim().trim_start_matches('#').trim().to_string()).collect();
+    // No header: the first line is data; the columns are named by their 1-based index.
+    let headerless = names.iter().all(|n| n.parse::<f64>().is_ok());
+    let first_data = if headerless {
+        names = (1..=names.len()).map(|i| i.to_string()).collect();
+        Some(header.clone())
+    } else {
+        None
+    };
+    // The default time column may go by another name (`timestamp [ns]` in EuRoC).
+    let time_name = match &opts.time_column {
+        Some(t) if t == "time_s" && !names.iter().any(|n| n == t) => {
+            names.iter().find(|n| looks_like_time(n)).cloned().or(Some(t.clone()))
+        }
+        other => other.clone(),
+    };
+    let time_idx = match (&time_name, opts.rate_hz) {
+        (Some(_), None) if headerless => {
+            return Err(parse_err(path, ln, 1, "no header line: give --rate (and --columns by 1-based index)".into()));
+        }
         (Some(t), None) => Some(names.iter().position(|n| n == t).ok_or_else(|| {
             parse_err(
                 path,
@@ -131,7 +228,9 @@ pub fn for_each_csv_row<R: BufRead>(
         return Err(parse_err(path, ln, 1, "no time column: give --rate".into()));
     }
     let picked: Vec<usize> = match &opts.columns {
-        Columns::All => (0..names.len()).filter(|&i| Some(i) != time_idx && names[i] != "truth").collect(),
+        Columns::All => (0..names.len())
+            .filter(|&i| Some(i) != time_idx && names[i] != "truth" && !names_acceleration(&names[i]))
+            .collect(),
         Columns::Named(list) => {
             let mut v = Vec::new();
             for c in list {
@@ -158,12 +257,31 @@ pub fn for_each_csv_row<R: BufRead>(
         return Err(parse_err(path, ln, 1, "no data columns besides the time column".into()));
     }
     let picked_names: Vec<String> = picked.iter().map(|&i| names[i].clone()).collect();
+    let scales: Vec<f64> = picked
+        .iter()
+        .map(|&i| {
+            let unit = if opts.auto_units && names_rad_per_s(&names[i]) { gyroarray::units::DEG_PER_RAD } else { 1.0 };
+            unit * opts.scale
+        })
+        .collect();
+    let time_unit = match (opts.time_unit_s, time_idx) {
+        (Some(u), _) => u,
+        (None, Some(ti)) => time_unit_from_name(&names[ti]),
+        (None, None) => 1.0,
+    };
     on_header(&picked_names);
     let mut row: Vec<f64> = vec![0.0; picked.len()];
     let (mut rows, mut t_first, mut t_last) = (0usize, f64::NAN, f64::NAN);
+    let mut t_base: Option<i64> = None;
+    let mut pending = first_data;
+    if pending.is_some() {
+        ln -= 1;
+    }
     loop {
         line.clear();
-        if input.read_line(&mut line).map_err(io)? == 0 {
+        if let Some(first) = pending.take() {
+            line.push_str(&first);
+        } else if input.read_line(&mut line).map_err(io)? == 0 {
             break;
         }
         ln += 1;
@@ -171,7 +289,8 @@ pub fn for_each_csv_row<R: BufRead>(
         if text.trim().is_empty() {
             continue;
         }
-        let fields: Vec<&str> = text.split(',').collect();
+        let mut fields: Vec<&str> = Vec::with_capacity(names.len());
+        delim.split(text, &mut fields);
         if fields.len() != names.len() {
             return Err(parse_err(
                 path,
@@ -180,7 +299,10 @@ pub fn for_each_csv_row<R: BufRead>(
                 format!("expected {} fields as in the header, found {}", names.len(), fields.len()),
             ));
         }
-        let col_of = |i: usize| -> u64 { fields[..i].iter().map(|f| f.len() as u64 + 1).sum::<u64>() + 1 };
+        let col_of = |i: usize| -> u64 {
+            // The byte offset of field i in the line (1-based).
+            (fields[i].as_ptr() as usize - text.as_ptr() as usize) as u64 + 1
+        };
         let num = |i: usize| -> Result<f64, IoError> {
             let f = fields[i].trim();
             match f.parse::<f64>() {
@@ -197,9 +319,24 @@ pub fn for_each_csv_row<R: BufRead>(
             }
         };
         if let Some(ti) = time_idx {
-            let t = num(ti)?;
+            // Integer stamps (EuRoC's ns since 1970, about 1.4e18) are taken relative to the
+            // first one exactly, before they become doubles.
+            let t = match fields[ti].trim().parse::<i64>().ok().filter(|_| rows == 0 || t_base.is_some()).ok_or(()) {
+                Ok(v) => {
+                    let base = *t_base.get_or_insert(v);
+                    v.wrapping_sub(base) as f64 * time_unit
+                }
+                Err(_) => (num(ti)? - t_base.map_or(0.0, |b| b as f64)) * time_unit,
+            };
             if rows > 0 && t <= t_last {
-                return Err(parse_err(path, ln, col_of(ti), format!("time {t} s does not increase after {t_last} s")));
+                let prev = t_last / time_unit + t_base.map_or(0.0, |b| b as f64);
+                let (now, unit) = (fields[ti].trim(), if time_unit == 1.0 { " s" } else { "" });
+                return Err(parse_err(
+                    path,
+                    ln,
+                    col_of(ti),
+                    format!("time {now}{unit} does not increase after {prev}{unit}"),
+                ));
             }
             if rows == 0 {
                 t_first = t;
@@ -207,7 +344,7 @@ pub fn for_each_csv_row<R: BufRead>(
             t_last = t;
         }
         for (c, &i) in picked.iter().enumerate() {
-            row[c] = num(i)? * opts.scale;
+            row[c] = num(i)? * scales[c];
         }
         on_row(&row);
         rows += 1;
@@ -413,10 +550,46 @@ mod tests {
         );
         assert!(csv("time_s,a\n1,1\n0.5,2\n", &d).unwrap_err().starts_with("d.csv:3:1: time 0.5 s does not increase"));
         assert!(csv("time_s,a\n0,1\n", &d).unwrap_err().contains("one sample"));
-        assert!(csv("t,a\n0,1\n", &d).unwrap_err().contains("no time column `time_s`"));
-        assert!(csv("1,2\n3,4\n", &d).unwrap_err().contains("expected a header line"));
+        assert!(csv("x,a\n0,1\n", &d).unwrap_err().contains("no time column `time_s`"));
+        assert!(csv("1,2\n3,4\n", &d).unwrap_err().contains("no header line: give --rate"));
         let o = CsvOptions { columns: Columns::Named(vec!["z".into()]), ..Default::default() };
         assert!(csv("time_s,a\n0,1\n", &o).unwrap_err().contains("no column `z`"));
+    }
+
+    #[test]
+    fn dialects_euroc_and_headerless_files_are_read() {
+        let read = |text: &str, o: &CsvOptions| read_csv(text.as_bytes(), Path::new("d.csv"), o).expect("reads");
+        let auto = CsvOptions { auto_units: true, ..Default::default() };
+        // EuRoC's imu0/data.csv: ns timestamps, rad/s gyros, accelerometers left out.
+        let euroc = "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],\
+                     a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n\
+                     1403636579758555392,-0.099134701513277898,0.14032447186034408,0.02722713633111154,8.1476917083333333,-0.37592158333333331,-2.4026292499999999\n\
+                     1403636579763555584,-0.099134701513277898,0.13543755477235478,0.033335781729339832,8.033280791666666,-0.40861041666666664,-2.4026292499999999\n\
+                     1403636579768555520,-0.098436569043522262,0.12775810124598366,0.029147326451072312,7.8208484999999994,-0.37592158333333331,-2.4026292499999999\n";
+        let r = read(euroc, &auto);
+        assert_eq!(r.names, vec!["w_RS_S_x [rad s^-1]", "w_RS_S_y [rad s^-1]", "w_RS_S_z [rad s^-1]"]);
+        assert!((r.rate_hz - 200.0).abs() < 0.01, "{}", r.rate_hz);
+        assert!((r.channels[0][0] - (-0.0991347015132779f64).to_degrees()).abs() < 1e-12);
+        // Semicolons, a time in ms, spaces around fields.
+        let r = read("time_ms; gx ; gy\n0; 1.5; 2\n10; 1.5; 2\n20; 1.5; 2\n", &auto);
+        assert_eq!(r.names, vec!["gx", "gy"]);
+        assert!((r.rate_hz - 100.0).abs() < 1e-9);
+        // Tabs; whitespace-separated; a headerless file with a rate.
+        assert_eq!(read("time_s\tg\n0\t1\n0.5\t2\n", &auto).channels, vec![vec![1.0, 2.0]]);
+        assert_eq!(read("time_s  g\n0  1\n0.5   2\n", &auto).channels, vec![vec![1.0, 2.0]]);
+        let o = CsvOptions { time_column: None, rate_hz: Some(10.0), ..auto.clone() };
+        let r = read("1,2\n3,4\n", &o);
+        assert_eq!(
+            (r.names.clone(), r.channels.clone()),
+            (vec!["1".to_string(), "2".to_string()], vec![vec![1.0, 3.0], vec![2.0, 4.0]])
+        );
+        // Raw LSB with a scale (MPU-6050 at +-250 deg/s: 131 LSB per deg/s).
+        let o = CsvOptions { scale: 1.0 / 131.0, ..Default::default() };
+        assert_eq!(read("time_s,gz\n0,131\n1,262\n", &o).channels, vec![vec![1.0, 2.0]]);
+        assert_eq!(time_unit_from_name("timestamp [ns]"), 1e-9);
+        assert_eq!(time_unit_from_name("t_us"), 1e-6);
+        assert_eq!(time_unit_from_name("time (ms)"), 1e-3);
+        assert_eq!(time_unit_from_name("time_s"), 1.0);
     }
 
     #[test]
