@@ -7,6 +7,7 @@
 mod allan;
 mod compare;
 mod denoise;
+mod info;
 mod input;
 mod output;
 mod plot;
@@ -34,6 +35,8 @@ enum Command {
     Allan(allan::Args),
     /// Fuse and filter an array into one rate: average, Kalman, Sage-Husa, moving average, wavelet.
     Denoise(denoise::Args),
+    /// What a recording holds: columns, sample rate and jitter, gaps, ranges, saturation.
+    Info(info::Args),
     /// The paper's experiment: every method, single gyro and array, static and moving, with
     /// each filter's bandwidth and delay; markdown, JSON or an HTML report.
     Compare(compare::Args),
@@ -86,6 +89,7 @@ fn main() -> ExitCode {
         Command::Allan(args) => allan::run(args, &global),
         Command::Denoise(args) => denoise::run(args, &global),
         Command::Compare(args) => compare::run(args, &global),
+        Command::Info(args) => info::run(args, &global),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -143,6 +143,27 @@ pub struct CsvInfo {
     pub rate_hz: f64,
     /// Data rows.
     pub rows: usize,
+    /// The time stamps' steps, when there is a time column.
+    pub steps: Option<TimeSteps>,
+}
+
+/// Statistics of the steps between time stamps, s.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimeSteps {
+    /// Smallest step.
+    pub min_s: f64,
+    /// Largest step.
+    pub max_s: f64,
+    /// Mean step.
+    pub mean_s: f64,
+    /// Standard deviation of the steps (the jitter).
+    pub std_s: f64,
+    /// Steps longer than 1.5 times the mean: samples missing.
+    pub gaps: usize,
+    /// Line of the first such step (the sample after the gap).
+    pub first_gap_line: Option<u64>,
+    /// Time span covered by those gaps, s.
+    pub gap_time_s: f64,
 }
 
 /// Reads a CSV recording with a header line. With a time column the rate is the sample count
@@ -273,6 +294,7 @@ pub fn for_each_csv_row<R: BufRead>(
     let mut row: Vec<f64> = vec![0.0; picked.len()];
     let (mut rows, mut t_first, mut t_last) = (0usize, f64::NAN, f64::NAN);
     let mut t_base: Option<i64> = None;
+    let mut steps = StepStats::default();
     let mut pending = first_data;
     if pending.is_some() {
         ln -= 1;
@@ -340,6 +362,9 @@ pub fn for_each_csv_row<R: BufRead>(
             }
             if rows == 0 {
                 t_first = t;
+            } else {
+                let dt = t - t_last;
+                steps.push(dt, ln);
             }
             t_last = t;
         }
@@ -357,7 +382,55 @@ pub fn for_each_csv_row<R: BufRead>(
         None if time_idx.is_some() && rows >= 2 => (rows - 1) as f64 / (t_last - t_first),
         None => return Err(parse_err(path, ln, 1, "one sample: a rate needs at least two time stamps".into())),
     };
-    Ok(CsvInfo { names: picked_names, rate_hz, rows })
+    let steps = time_idx.and_then(|_| steps.finish());
+    Ok(CsvInfo { names: picked_names, rate_hz, rows, steps })
+}
+
+/// Running step statistics (Welford), and the steps over 1.5 mean, found in a second look
+/// at the long steps kept (at most a few thousand are kept; more are counted as gaps
+/// against the mean of the first 1,000 steps).
+#[derive(Debug, Default)]
+struct StepStats {
+    n: u64,
+    mean: f64,
+    m2: f64,
+    min: f64,
+    max: f64,
+    /// (step, line) of steps over 1.5 times the running mean.
+    long: Vec<(f64, u64)>,
+}
+
+impl StepStats {
+    fn push(&mut self, dt: f64, line: u64) {
+        self.n += 1;
+        if self.n == 1 {
+            (self.min, self.max) = (dt, dt);
+        }
+        self.min = self.min.min(dt);
+        self.max = self.max.max(dt);
+        let d = dt - self.mean;
+        self.mean += d / self.n as f64;
+        self.m2 += d * (dt - self.mean);
+        if self.n > 1 && dt > 1.5 * self.mean && self.long.len() < 100_000 {
+            self.long.push((dt, line));
+        }
+    }
+
+    fn finish(self) -> Option<TimeSteps> {
+        if self.n == 0 {
+            return None;
+        }
+        let gaps: Vec<&(f64, u64)> = self.long.iter().filter(|(dt, _)| *dt > 1.5 * self.mean).collect();
+        Some(TimeSteps {
+            min_s: self.min,
+            max_s: self.max,
+            mean_s: self.mean,
+            std_s: if self.n > 1 { (self.m2 / (self.n - 1) as f64).sqrt() } else { 0.0 },
+            gaps: gaps.len(),
+            first_gap_line: gaps.first().map(|g| g.1),
+            gap_time_s: gaps.iter().map(|(dt, _)| dt - self.mean).sum(),
+        })
+    }
 }
 
 /// A vector for a long record, with room for `capacity` values, whose pages the kernel may

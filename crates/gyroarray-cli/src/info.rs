@@ -1,0 +1,229 @@
+//! `gyroarray info`: what a recording holds, read in one streaming pass.
+
+use crate::output::Output;
+use crate::{Failure, Global};
+use anyhow::anyhow;
+use clap::Args as ClapArgs;
+use gyroarray_io::{TimeSteps, for_each_csv_row, for_each_raw_f64};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::io::{BufReader, Write};
+use std::path::PathBuf;
+
+#[derive(ClapArgs)]
+#[command(after_help = "\
+Reads the file once, streaming (memory does not grow with it), and reports its columns, the
+sample rate and the jitter of the time stamps, gaps, and per column the range, mean, std and
+signs of saturation (samples stuck at the extreme value in runs).
+
+Examples:
+  gyroarray info log.csv
+  gyroarray info imu0/data.csv --format json
+  gyroarray info gyro.bin --input-format f64 --channels 3 --rate 100")]
+pub struct Args {
+    /// Input file (`-` for stdin): CSV, or raw f64 with --input-format f64.
+    file: PathBuf,
+    #[command(flatten)]
+    input: crate::input::CsvArgs,
+    #[command(flatten)]
+    raw: crate::input::RawArgs,
+    /// Output format.
+    #[arg(long, default_value = "text", value_parser = ["text", "json"])]
+    format: String,
+    /// Output file (`-` or absent: stdout).
+    #[arg(long, short, value_name = "FILE")]
+    output: Option<PathBuf>,
+}
+
+/// Running statistics of one column.
+#[derive(Debug, Clone, Default)]
+struct Column {
+    n: u64,
+    mean: f64,
+    m2: f64,
+    min: f64,
+    max: f64,
+    /// Samples at the current max / min, the current run at it, the longest run.
+    at_max: (u64, u64, u64),
+    at_min: (u64, u64, u64),
+}
+
+impl Column {
+    fn push(&mut self, v: f64) {
+        self.n += 1;
+        if self.n == 1 {
+            (self.min, self.max) = (v, v);
+        }
+        let d = v - self.mean;
+        self.mean += d / self.n as f64;
+        self.m2 += d * (v - self.mean);
+        let (above, below) = (v > self.max, v < self.min);
+        Self::extreme(&mut self.max, &mut self.at_max, v, above);
+        Self::extreme(&mut self.min, &mut self.at_min, v, below);
+    }
+
+    fn extreme(x: &mut f64, at: &mut (u64, u64, u64), v: f64, beyond: bool) {
+        if beyond {
+            *x = v;
+            *at = (1, 1, 1);
+        } else if v == *x {
+            at.0 += 1;
+            at.1 += 1;
+            at.2 = at.2.max(at.1);
+        } else {
+            at.1 = 0;
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct JsonColumn {
+    name: String,
+    min: f64,
+    max: f64,
+    mean: f64,
+    std: f64,
+    /// Samples at the max (or min) when it is held for 3 samples or more in a row.
+    saturated_high: u64,
+    saturated_low: u64,
+}
+
+#[derive(Serialize)]
+struct JsonSteps {
+    mean_s: f64,
+    min_s: f64,
+    max_s: f64,
+    jitter_std_s: f64,
+    gaps: usize,
+    first_gap_line: Option<u64>,
+    gap_time_s: f64,
+}
+
+#[derive(Serialize)]
+struct JsonInfo {
+    schema: &'static str,
+    file: String,
+    units: &'static str,
+    samples: u64,
+    rate_hz: f64,
+    duration_s: f64,
+    time_steps: Option<JsonSteps>,
+    columns: Vec<JsonColumn>,
+}
+
+fn column_json(name: &str, c: &Column) -> JsonColumn {
+    let sat = |at: (u64, u64, u64)| if at.2 >= 3 { at.0 } else { 0 };
+    JsonColumn {
+        name: name.to_string(),
+        min: c.min,
+        max: c.max,
+        mean: c.mean,
+        std: if c.n > 1 { (c.m2 / (c.n - 1) as f64).sqrt() } else { 0.0 },
+        saturated_high: sat(c.at_max),
+        saturated_low: sat(c.at_min),
+    }
+}
+
+pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
+    let (name, reader, _) = crate::input::open(&args.file)?;
+    let (names, cols, rate, samples, steps): (Vec<String>, Vec<Column>, f64, u64, Option<TimeSteps>) =
+        if args.raw.is_raw() {
+            let rate = args.input.rate.ok_or_else(|| Failure::input(anyhow!("--input-format f64 needs --rate")))?;
+            let n = args.raw.channels;
+            let mut cols = vec![Column::default(); n];
+            let scale = args.input.scale();
+            let frames = for_each_raw_f64(reader, &name, n, |c, v| cols[c].push(v * scale))?;
+            ((1..=n).map(|i| format!("ch{i}")).collect(), cols, rate, frames, None)
+        } else {
+            let mut cols: Vec<Column> = Vec::new();
+            let info = for_each_csv_row(
+                BufReader::with_capacity(1 << 20, reader),
+                &name,
+                &args.input.options(),
+                |_| (),
+                |row| {
+                    if cols.is_empty() {
+                        cols = vec![Column::default(); row.len()];
+                    }
+                    for (c, &v) in cols.iter_mut().zip(row) {
+                        c.push(v);
+                    }
+                },
+            )?;
+            (info.names, cols, info.rate_hz, info.rows as u64, info.steps)
+        };
+    let info = JsonInfo {
+        schema: "gyroarray.info/1",
+        file: name.display().to_string(),
+        units: "deg/s",
+        samples,
+        rate_hz: rate,
+        duration_s: samples.saturating_sub(1) as f64 / rate,
+        time_steps: steps.map(|s| JsonSteps {
+            mean_s: s.mean_s,
+            min_s: s.min_s,
+            max_s: s.max_s,
+            jitter_std_s: s.std_s,
+            gaps: s.gaps,
+            first_gap_line: s.first_gap_line,
+            gap_time_s: s.gap_time_s,
+        }),
+        columns: names.iter().zip(&cols).map(|(n, c)| column_json(n, c)).collect(),
+    };
+    let text = if args.format == "json" {
+        serde_json::to_string_pretty(&info).map_err(Failure::internal)? + "\n"
+    } else {
+        text(&info)
+    };
+    let mut out = Output::open(args.output.as_deref())?;
+    out.write_all(text.as_bytes()).map_err(|e| Failure::write(&out.name(), e))?;
+    out.finish()
+}
+
+fn text(i: &JsonInfo) -> String {
+    let mut s = format!(
+        "{}\n  {} samples of {} columns at {:.6} Hz, {:.3} s ({:.3} h)\n",
+        i.file,
+        i.samples,
+        i.columns.len(),
+        i.rate_hz,
+        i.duration_s,
+        i.duration_s / 3600.0
+    );
+    match &i.time_steps {
+        Some(t) => {
+            let _ = writeln!(
+                s,
+                "  time steps: mean {:.6} s, min {:.6} s, max {:.6} s, jitter (std) {:.3e} s",
+                t.mean_s, t.min_s, t.max_s, t.jitter_std_s
+            );
+            match t.first_gap_line {
+                Some(l) => {
+                    let _ = writeln!(
+                        s,
+                        "  gaps: {} steps over 1.5x the mean ({:.3} s missing), the first before line {l}",
+                        t.gaps, t.gap_time_s
+                    );
+                }
+                None => s.push_str("  gaps: none\n"),
+            }
+        }
+        None => s.push_str("  no time column (rate given)\n"),
+    }
+    let _ =
+        writeln!(s, "  {:<24} {:>12} {:>12} {:>12} {:>12}  saturation (deg/s)", "column", "min", "max", "mean", "std");
+    for c in &i.columns {
+        let mut sat = String::new();
+        if c.saturated_high > 0 {
+            let _ = write!(sat, "{} samples held at max", c.saturated_high);
+        }
+        if c.saturated_low > 0 {
+            let _ = write!(sat, "{}{} samples held at min", if sat.is_empty() { "" } else { "; " }, c.saturated_low);
+        }
+        if sat.is_empty() {
+            sat.push_str("none seen");
+        }
+        let _ = writeln!(s, "  {:<24} {:>12.6} {:>12.6} {:>12.6} {:>12.6}  {sat}", c.name, c.min, c.max, c.mean, c.std);
+    }
+    s
+}
