@@ -93,11 +93,11 @@ fn stream_input(args: &Args) -> Result<(Recording, Vec<Curve>), Failure> {
     let new_acc = || StreamingOadev::new(m_max).and_then(|a| a.with_ci_level(args.ci.unwrap_or(ONE_SIGMA)));
     let mut acc: Vec<StreamingOadev> = Vec::new();
     let (names, rate) = if args.raw.is_raw() {
-        let rate = args.input.rate.ok_or_else(|| Failure::input(anyhow!("--input-format f64 needs --rate")))?;
+        let rate = args.raw.rate(&args.input)?;
         for _ in 0..args.raw.channels {
             acc.push(new_acc().map_err(Failure::input)?);
         }
-        gyroarray_io::for_each_raw_f64(reader, &name, args.raw.channels, |c, v| acc[c].push(v * scale))?;
+        gyroarray_io::for_each_raw(reader, &name, args.raw.channels, args.raw.format(), |c, v| acc[c].push(v * scale))?;
         ((1..=args.raw.channels).map(|i| format!("ch{i}")).collect(), rate)
     } else {
         let opts = args.input.options();

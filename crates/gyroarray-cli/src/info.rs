@@ -2,9 +2,8 @@
 
 use crate::output::Output;
 use crate::{Failure, Global};
-use anyhow::anyhow;
 use clap::Args as ClapArgs;
-use gyroarray_io::{TimeSteps, for_each_csv_row, for_each_raw_f64};
+use gyroarray_io::{TimeSteps, for_each_csv_row, for_each_raw};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::io::{BufReader, Write};
@@ -128,11 +127,11 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
     let (name, reader, _) = crate::input::open(&args.file)?;
     let (names, cols, rate, samples, steps): (Vec<String>, Vec<Column>, f64, u64, Option<TimeSteps>) =
         if args.raw.is_raw() {
-            let rate = args.input.rate.ok_or_else(|| Failure::input(anyhow!("--input-format f64 needs --rate")))?;
+            let rate = args.raw.rate(&args.input)?;
             let n = args.raw.channels;
             let mut cols = vec![Column::default(); n];
             let scale = args.input.scale();
-            let frames = for_each_raw_f64(reader, &name, n, |c, v| cols[c].push(v * scale))?;
+            let frames = for_each_raw(reader, &name, n, args.raw.format(), |c, v| cols[c].push(v * scale))?;
             ((1..=n).map(|i| format!("ch{i}")).collect(), cols, rate, frames, None)
         } else {
             let mut cols: Vec<Column> = Vec::new();

@@ -2,7 +2,7 @@
 
 use crate::Failure;
 use anyhow::anyhow;
-use gyroarray_io::{Columns, CsvOptions, Delimiter, Recording, read_csv, read_raw_f64};
+use gyroarray_io::{Columns, CsvOptions, Delimiter, RawFormat, Recording, read_csv, read_raw};
 use std::io::{BufReader, Read};
 use std::path::{Path, PathBuf};
 
@@ -80,8 +80,9 @@ impl CsvArgs {
 /// The raw-file flags of the reading subcommands.
 #[derive(clap::Args)]
 pub struct RawArgs {
-    /// Input format: csv, or f64 (raw little-endian, channels interleaved; needs --rate).
-    #[arg(long, default_value = "csv", value_parser = ["csv", "f64"])]
+    /// Input format: csv, or raw little-endian f64, f32 or i16 (channels interleaved; needs
+    /// --rate; i16 is raw LSB: give --scale).
+    #[arg(long, default_value = "csv", value_parser = ["csv", "f64", "f32", "i16"])]
     pub input_format: String,
     /// Channels in a raw f64 file.
     #[arg(long, default_value_t = 1, value_name = "N")]
@@ -89,9 +90,23 @@ pub struct RawArgs {
 }
 
 impl RawArgs {
-    /// Whether the input is raw f64.
+    /// Whether the input is raw binary.
     pub fn is_raw(&self) -> bool {
-        self.input_format == "f64"
+        self.input_format != "csv"
+    }
+
+    /// The raw sample type.
+    pub fn format(&self) -> RawFormat {
+        match self.input_format.as_str() {
+            "f32" => RawFormat::F32,
+            "i16" => RawFormat::I16,
+            _ => RawFormat::F64,
+        }
+    }
+
+    /// The rate a raw file needs.
+    pub fn rate(&self, csv: &CsvArgs) -> Result<f64, Failure> {
+        csv.rate.ok_or_else(|| Failure::input(anyhow!("--input-format {} needs --rate", self.input_format)))
     }
 }
 
@@ -101,8 +116,8 @@ pub fn read_recording(input: Input, csv: &CsvArgs, raw: &RawArgs) -> Result<Reco
     if !raw.is_raw() {
         return read_csv_recording(name, reader, csv);
     }
-    let rate = csv.rate.ok_or_else(|| Failure::input(anyhow!("--input-format f64 needs --rate")))?;
-    let mut rec = read_raw_f64(reader, &name, raw.channels, rate, size)?;
+    let rate = raw.rate(csv)?;
+    let mut rec = read_raw(reader, &name, raw.channels, raw.format(), rate, size)?;
     let scale = csv.scale();
     if scale != 1.0 {
         rec.channels.iter_mut().flatten().for_each(|v| *v *= scale);

@@ -46,4 +46,23 @@ fn rate_jitter_gaps_ranges_and_saturation_are_reported() {
     let v = info(&[r, "--input-format", "f64", "--channels", "2", "--rate", "10"], None);
     assert_eq!(v["samples"], 3);
     assert_eq!(v["columns"][1]["mean"], 20.0);
+    // Raw i16 LSB with a scale (131 LSB per deg/s), and f32.
+    let lsb = dir.path().join("g.i16");
+    let bytes: Vec<u8> = [131i16, -262, 393].iter().flat_map(|x| x.to_le_bytes()).collect();
+    std::fs::write(&lsb, bytes).expect("write");
+    let l = lsb.to_str().expect("utf-8");
+    let scale = (1.0f64 / 131.0).to_string();
+    let v = info(&[l, "--input-format", "i16", "--rate", "10", "--scale", &scale], None);
+    assert!((v["columns"][0]["max"].as_f64().expect("max") - 3.0).abs() < 1e-12, "{v}");
+    assert!((v["columns"][0]["min"].as_f64().expect("min") + 2.0).abs() < 1e-12, "{v}");
+    let f32s = dir.path().join("g.f32");
+    std::fs::write(&f32s, [0.5f32, 1.5].iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>()).expect("write");
+    let v = info(&[f32s.to_str().expect("utf-8"), "--input-format", "f32", "--rate", "10"], None);
+    assert_eq!(v["columns"][0]["mean"], 1.0);
+    // A torn frame is named by its byte offset.
+    let torn = dir.path().join("torn.i16");
+    std::fs::write(&torn, [1u8, 0, 2]).expect("write");
+    let o = gyroarray(&["info", torn.to_str().expect("utf-8"), "--input-format", "i16", "--rate", "10"], None);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("byte offset 2"), "{}", stderr(&o));
 }

@@ -34,6 +34,7 @@ pub use error::IoError;
 pub use model::{load_kalman_model, parse_kalman_model};
 pub use profile::{parse_profile_csv, read_profile_csv};
 pub use recording::{
-    Columns, CsvInfo, CsvOptions, Delimiter, Recording, TimeSteps, for_each_csv_row, for_each_raw_f64,
-    for_each_raw_f64_frames, long_vec, names_rad_per_s, read_csv, read_raw_f64, time_unit_from_name,
+    Columns, CsvInfo, CsvOptions, Delimiter, RawFormat, Recording, TimeSteps, for_each_csv_row, for_each_raw,
+    for_each_raw_f64, for_each_raw_f64_frames, for_each_raw_frames, long_vec, names_rad_per_s, read_csv, read_raw,
+    read_raw_f64, time_unit_from_name,
 };

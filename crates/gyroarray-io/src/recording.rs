@@ -466,7 +466,19 @@ pub fn read_raw_f64<R: Read>(
     rate_hz: f64,
     size_hint: Option<u64>,
 ) -> Result<Recording, IoError> {
-    let channels = read_raw_interleaved(input, path, channels, size_hint)?;
+    read_raw(input, path, channels, RawFormat::F64, rate_hz, size_hint)
+}
+
+/// [`read_raw_f64`] for any [`RawFormat`].
+pub fn read_raw<R: Read>(
+    input: R,
+    path: &Path,
+    channels: usize,
+    format: RawFormat,
+    rate_hz: f64,
+    size_hint: Option<u64>,
+) -> Result<Recording, IoError> {
+    let channels = read_raw_interleaved(input, path, channels, format, size_hint)?;
     Ok(Recording {
         source: path.to_path_buf(),
         names: (1..=channels.len()).map(|i| format!("ch{i}")).collect(),
@@ -480,11 +492,12 @@ fn read_raw_interleaved<R: Read>(
     input: R,
     path: &Path,
     channels: usize,
+    format: RawFormat,
     size_hint: Option<u64>,
 ) -> Result<Vec<Vec<f64>>, IoError> {
-    let per_channel = size_hint.map_or(0, |b| (b / 8 / channels.max(1) as u64) as usize + 1);
+    let per_channel = size_hint.map_or(0, |b| (b / format.bytes() as u64 / channels.max(1) as u64) as usize + 1);
     let mut out: Vec<Vec<f64>> = (0..channels).map(|_| long_vec(per_channel)).collect();
-    for_each_raw_f64_frames(input, path, channels, |frames| {
+    for_each_raw_frames(input, path, channels, format, |frames| {
         if let [one] = out.as_mut_slice() {
             one.extend_from_slice(frames);
         } else {
@@ -499,12 +512,12 @@ fn read_raw_interleaved<R: Read>(
 }
 
 /// The error for a non-finite value at `value_index` (interleaved order).
-fn not_finite(path: &Path, v: f64, value_index: usize, channels: usize) -> IoError {
+fn not_finite(path: &Path, v: f64, value_index: usize, channels: usize, size: usize) -> IoError {
     IoError::Data {
         path: path.to_path_buf(),
         why: format!(
             "value {v} at byte offset {} (sample {}, channel {}) is not finite",
-            value_index * 8,
+            value_index * size,
             value_index / channels,
             value_index % channels + 1
         ),
@@ -517,9 +530,20 @@ pub fn for_each_raw_f64<R: Read>(
     input: R,
     path: &Path,
     channels: usize,
+    on_value: impl FnMut(usize, f64),
+) -> Result<u64, IoError> {
+    for_each_raw(input, path, channels, RawFormat::F64, on_value)
+}
+
+/// [`for_each_raw_f64`] for any [`RawFormat`].
+pub fn for_each_raw<R: Read>(
+    input: R,
+    path: &Path,
+    channels: usize,
+    format: RawFormat,
     mut on_value: impl FnMut(usize, f64),
 ) -> Result<u64, IoError> {
-    for_each_raw_f64_frames(input, path, channels, |frames| {
+    for_each_raw_frames(input, path, channels, format, |frames| {
         for f in frames.chunks_exact(channels) {
             for (c, &v) in f.iter().enumerate() {
                 on_value(c, v);
@@ -528,23 +552,75 @@ pub fn for_each_raw_f64<R: Read>(
     })
 }
 
+/// The sample type of a raw file (little-endian).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RawFormat {
+    /// 8-byte floats.
+    F64,
+    /// 4-byte floats.
+    F32,
+    /// 2-byte signed integers (raw LSB; scale them with `--scale`).
+    I16,
+}
+
+impl RawFormat {
+    /// Bytes per value.
+    pub fn bytes(self) -> usize {
+        match self {
+            RawFormat::F64 => 8,
+            RawFormat::F32 => 4,
+            RawFormat::I16 => 2,
+        }
+    }
+
+    /// Its name (`f64`, `f32`, `i16`).
+    pub fn name(self) -> &'static str {
+        match self {
+            RawFormat::F64 => "f64",
+            RawFormat::F32 => "f32",
+            RawFormat::I16 => "i16",
+        }
+    }
+
+    #[inline]
+    fn decode(self, b: &[u8]) -> f64 {
+        match self {
+            RawFormat::F64 => f64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]]),
+            RawFormat::F32 => f64::from(f32::from_le_bytes([b[0], b[1], b[2], b[3]])),
+            RawFormat::I16 => f64::from(i16::from_le_bytes([b[0], b[1]])),
+        }
+    }
+}
+
 /// Streams raw little-endian f64 samples, `channels` interleaved, in 1 MiB chunks:
 /// `on_frames(values)` with a whole number of frames each time. Returns the number of frames.
 /// Non-finite values, an empty input and a length that is not a whole number of frames are
 /// errors naming the byte offset.
 pub fn for_each_raw_f64_frames<R: Read>(
+    input: R,
+    path: &Path,
+    channels: usize,
+    on_frames: impl FnMut(&[f64]),
+) -> Result<u64, IoError> {
+    for_each_raw_frames(input, path, channels, RawFormat::F64, on_frames)
+}
+
+/// [`for_each_raw_f64_frames`] for any [`RawFormat`] (values as f64).
+pub fn for_each_raw_frames<R: Read>(
     mut input: R,
     path: &Path,
     channels: usize,
+    format: RawFormat,
     mut on_frames: impl FnMut(&[f64]),
 ) -> Result<u64, IoError> {
     if channels == 0 {
         return Err(parse_err(path, 1, 1, "--channels must be >= 1".into()));
     }
-    let frame = 8 * channels;
+    let size = format.bytes();
+    let frame = size * channels;
     let chunk = (1 << 20) / frame * frame;
     let mut buf = vec![0u8; chunk];
-    let mut values = vec![0.0f64; chunk / 8];
+    let mut values = vec![0.0f64; chunk / size];
     let mut have = 0usize; // bytes in buf not yet converted
     let mut done = 0u64; // bytes converted
     loop {
@@ -552,15 +628,13 @@ pub fn for_each_raw_f64_frames<R: Read>(
         have += got;
         let whole = have / frame * frame;
         if whole > 0 && (have == buf.len() || got == 0) {
-            let vals = &mut values[..whole / 8];
-            for (v, b) in vals.iter_mut().zip(buf[..whole].chunks_exact(8)) {
-                let mut a = [0u8; 8];
-                a.copy_from_slice(b);
-                *v = f64::from_le_bytes(a);
+            let vals = &mut values[..whole / size];
+            for (v, b) in vals.iter_mut().zip(buf[..whole].chunks_exact(size)) {
+                *v = format.decode(b);
             }
             if !vals.iter().fold(true, |ok, v| ok & v.is_finite()) {
                 let i = vals.iter().position(|v| !v.is_finite()).unwrap_or(0);
-                return Err(not_finite(path, vals[i], done as usize / 8 + i, channels));
+                return Err(not_finite(path, vals[i], done as usize / size + i, channels, size));
             }
             on_frames(vals);
             buf.copy_within(whole..have, 0);
@@ -580,7 +654,8 @@ pub fn for_each_raw_f64_frames<R: Read>(
         return Err(IoError::Data {
             path: path.to_path_buf(),
             why: format!(
-                "{total} bytes is not a whole number of {channels}-channel f64 frames ({frame} bytes); the last frame starts at byte offset {}",
+                "{total} bytes is not a whole number of {channels}-channel {} frames ({frame} bytes); the last frame starts at byte offset {}",
+                format.name(),
                 total / frame * frame
             ),
         });
