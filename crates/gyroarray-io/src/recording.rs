@@ -592,6 +592,13 @@ impl RawFormat {
     }
 }
 
+#[inline(always)]
+fn decode_into(vals: &mut [f64], bytes: &[u8], format: RawFormat) {
+    for (v, b) in vals.iter_mut().zip(bytes.chunks_exact(format.bytes())) {
+        *v = format.decode(b);
+    }
+}
+
 /// Streams raw little-endian f64 samples, `channels` interleaved, in 1 MiB chunks:
 /// `on_frames(values)` with a whole number of frames each time. Returns the number of frames.
 /// Non-finite values, an empty input and a length that is not a whole number of frames are
@@ -629,8 +636,11 @@ pub fn for_each_raw_frames<R: Read>(
         let whole = have / frame * frame;
         if whole > 0 && (have == buf.len() || got == 0) {
             let vals = &mut values[..whole / size];
-            for (v, b) in vals.iter_mut().zip(buf[..whole].chunks_exact(size)) {
-                *v = format.decode(b);
+            // One loop per type (the match outside), so each decodes at memory speed.
+            match format {
+                RawFormat::F64 => decode_into(vals, &buf[..whole], RawFormat::F64),
+                RawFormat::F32 => decode_into(vals, &buf[..whole], RawFormat::F32),
+                RawFormat::I16 => decode_into(vals, &buf[..whole], RawFormat::I16),
             }
             if !vals.iter().fold(true, |ok, v| ok & v.is_finite()) {
                 let i = vals.iter().position(|v| !v.is_finite()).unwrap_or(0);
