@@ -6,7 +6,7 @@ use crate::plot::{Line, Series, allan_svg, xy_svg};
 use crate::{Failure, Global};
 use anyhow::anyhow;
 use clap::Args as ClapArgs;
-use gyroarray::allan::{AllanPlan, Deviation, NoiseFit, TauMax, Taus, Term};
+use gyroarray::allan::Term;
 use gyroarray::experiment::{Data, Method, Row, Setup, Signal, Traces, compare, ma_window, paper};
 use gyroarray::sim::{ArraySim, ProfileSpec, SimConfig, presets};
 use serde::Serialize;
@@ -101,8 +101,8 @@ fn load(args: &Args) -> Result<(Source, Channels), Failure> {
         if args.simulate.is_some() {
             return Err(Failure::input(anyhow!("give a FILE or --simulate, not both")));
         }
-        let rec =
-            crate::input::read_csv_recording(crate::input::open(file)?.0, crate::input::open(file)?.1, &args.input)?;
+        let (name, reader, _) = crate::input::open(file)?;
+        let rec = crate::input::read_csv_recording(name, reader, &args.input)?;
         let len = rec.channels[0].len();
         let truth: Vec<f64> =
             (0..len).map(|k| amp * (2.0 * std::f64::consts::PI * freq * k as f64 / rec.rate_hz).sin()).collect();
@@ -467,11 +467,15 @@ fn table1(source: &Source, rows: &[Row]) -> (Vec<String>, Vec<Vec<String>>) {
     (head, body)
 }
 
+fn table1_title(source: &Source) -> &'static str {
+    if source.paper { "Table 1 (ours, the paper's in brackets)" } else { "Table 1" }
+}
+
 fn markdown(source: &Source, setup: &Setup, rows: &[Row], len: usize) -> String {
     let (st, dy) = cells(source, rows);
     let mut s = format!("# gyroarray compare: {}\n\n{}\n\n", source.title, header(source, setup, len));
     let (h1, t1) = table1(source, rows);
-    s += if source.paper { "## Table 1 (ours, the paper's in brackets)\n\n" } else { "## Table 1\n\n" };
+    let _ = write!(s, "## {}\n\n", table1_title(source));
     s += &md_table(&h1.iter().map(String::as_str).collect::<Vec<_>>(), &t1);
     s += "\n## Static\n\n";
     s += &md_table(&STATIC_HEAD, &st);
@@ -515,22 +519,14 @@ fn html(
     let (st, dy) = cells(source, rows);
     let rate = source.rate_hz;
     let burn = (setup.burn_in_s * rate) as usize;
-    let plan = AllanPlan::new(len - burn, rate, &Taus::Octave, Deviation::Oadev, TauMax::Usable)
-        .map_err(|e| Failure::internal(anyhow!("Allan plan: {e}")))?;
     let mut figures = Vec::new();
     for signal in [Signal::Single, Signal::Array] {
-        let curves: Vec<(String, gyroarray::allan::Curve, Option<NoiseFit>)> = traces
-            .static_out
+        let series: Vec<Series<'_>> = traces
+            .allan
             .iter()
-            .filter(|(s, _, _)| *s == signal)
-            .filter_map(|(_, m, y)| {
-                let c = plan.compute(&y[burn..]).ok()?;
-                let f = NoiseFit::auto(&c).ok();
-                Some((m.name().to_string(), c, f))
-            })
+            .filter(|(s, _, _, _)| *s == signal)
+            .map(|(_, m, c, f)| Series { name: m.name(), curve: c, fit: f.as_ref() })
             .collect();
-        let series: Vec<Series<'_>> =
-            curves.iter().map(|(n, c, f)| Series { name: n, curve: c, fit: f.as_ref() }).collect();
         let svg = allan_svg(&series, &format!("Allan deviation, {} signal, static", signal.name()), "OADEV, deg/s")
             .map_err(|e| Failure::internal(anyhow!("plot: {e}")))?;
         figures.push(svg);
@@ -601,7 +597,7 @@ fn html(
     );
     let _ = write!(s, "<h1>gyroarray compare: {}</h1><p>{}</p>", esc(&source.title), esc(&header(source, setup, len)));
     let (h1, t1) = table1(source, rows);
-    s += if source.paper { "<h2>Table 1 (ours, the paper's in brackets)</h2>" } else { "<h2>Table 1</h2>" };
+    let _ = write!(s, "<h2>{}</h2>", table1_title(source));
     s += &html_table(&h1.iter().map(String::as_str).collect::<Vec<_>>(), &t1);
     s += "<h2>Static</h2>";
     s += &html_table(&STATIC_HEAD, &st);

@@ -6,6 +6,7 @@ use anyhow::anyhow;
 use clap::Args as ClapArgs;
 use gyroarray::filter::{
     Adapt, ArrayKalman, Average, CausalWavelet, Denoiser, KalmanModel, MovingAverage, RUpdate, RunningMean, SageHusa,
+    hold_first, run_columns,
 };
 use gyroarray::fusion::Weights;
 use gyroarray::wavelet::{DenoiseConfig, Mode, NoiseLevel, Rule, Thresholding, Transform, Wavelet, WaveletDenoiser};
@@ -200,40 +201,23 @@ fn wavelet_flag(e: gyroarray::ConfigError, causal: bool) -> Failure {
     flag(name, e.why())
 }
 
-/// Runs a streaming filter over the array samples `zs` (interleaved, `width` per sample).
+/// Runs a streaming filter over the array samples, one slice per gyro.
 fn stream(
     f: &mut dyn Denoiser,
     cols: &[&[f64]],
     source: &str,
     bar: &indicatif::ProgressBar,
 ) -> Result<Vec<f64>, Failure> {
-    let len = cols[0].len();
-    let mut out = Vec::with_capacity(len);
-    let mut z = vec![0.0; cols.len()];
-    for k in 0..len {
-        for (zi, c) in z.iter_mut().zip(cols) {
-            *zi = c[k];
-        }
-        out.push(f.step(&z).map_err(|e| Failure::input(anyhow!("{source}: sample {}: {e}", k + 1)))?);
-        if k % (1 << 16) == 0 {
-            bar.inc(1 << 16);
-        }
-    }
+    let out = run_columns(f, cols, |_| bar.inc(1 << 16))
+        .map_err(|(k, e)| Failure::input(anyhow!("{source}: sample {}: {e}", k + 1)))?;
     Ok(out)
 }
 
 /// The array's weighted average, a gyro missing (NaN) left out; a sample with every gyro
 /// missing takes the last average (the first, at the start).
 fn fused(w: &Weights, cols: &[&[f64]], source: &str) -> Result<Vec<f64>, Failure> {
-    let mut avg = Average::new(w.clone());
-    let mut y = stream(&mut avg, cols, source, &indicatif::ProgressBar::hidden())?;
-    match y.iter().position(|v| !v.is_nan()) {
-        None => return Err(Failure::input(anyhow!("{source}: every sample is missing (NaN)"))),
-        Some(first) => {
-            let v = y[first];
-            y[..first].fill(v);
-        }
-    }
+    let mut y = stream(&mut Average::new(w.clone()), cols, source, &indicatif::ProgressBar::hidden())?;
+    hold_first(&mut y).ok_or_else(|| Failure::input(anyhow!("{source}: every sample is missing (NaN)")))?;
     Ok(y)
 }
 

@@ -9,8 +9,10 @@
 //! filters are measured at the noise they see.
 
 use crate::ConfigError;
-use crate::allan::{AllanPlan, Deviation, NoiseFit, TauMax, Taus, Term};
-use crate::filter::{ArrayKalman, Average, DEFAULT_BANDWIDTH_HZ, Denoiser, KalmanModel, MovingAverage, SageHusa};
+use crate::allan::{AllanPlan, Curve, Deviation, NoiseFit, TauMax, Taus, Term};
+use crate::filter::{
+    ArrayKalman, Average, DEFAULT_BANDWIDTH_HZ, Denoiser, KalmanModel, MovingAverage, SageHusa, hold_first, run_columns,
+};
 use crate::fusion::Weights;
 use crate::metrics::{self, Probe};
 use crate::wavelet::{DenoiseConfig, Transform, Wavelet, WaveletDenoiser};
@@ -160,6 +162,8 @@ pub struct Traces {
     pub static_out: Vec<(Signal, Method, Vec<f64>)>,
     /// (signal, method, dynamic output).
     pub dynamic_out: Vec<(Signal, Method, Vec<f64>)>,
+    /// (signal, method, the static output's Allan deviation after the burn-in, its fit).
+    pub allan: Vec<(Signal, Method, Curve, Option<NoiseFit>)>,
 }
 
 /// A failure to run the comparison on these data.
@@ -251,21 +255,11 @@ pub fn ma_window(setup: &Setup, rate_hz: f64) -> usize {
     ((0.443 * rate_hz / setup.bandwidth_hz).round() as usize).max(1)
 }
 
+/// The filter's outputs over `cols`, leading NaN (every gyro missing at the start) held at
+/// the first output.
 fn stream(f: &mut dyn Denoiser, cols: &[&[f64]]) -> Result<Vec<f64>, String> {
-    let len = cols[0].len();
-    let mut z = vec![0.0; cols.len()];
-    let mut out = Vec::with_capacity(len);
-    for k in 0..len {
-        for (zi, c) in z.iter_mut().zip(cols) {
-            *zi = c[k];
-        }
-        out.push(f.step(&z).map_err(|e| format!("sample {}: {e}", k + 1))?);
-    }
-    // Leading NaN (every gyro missing at the start): the first output.
-    if let Some(first) = out.iter().position(|v| !v.is_nan()) {
-        let v = out[first];
-        out[..first].fill(v);
-    }
+    let mut out = run_columns(f, cols, |_| {}).map_err(|(k, e)| format!("sample {}: {e}", k + 1))?;
+    hold_first(&mut out);
     Ok(out)
 }
 
@@ -325,7 +319,8 @@ pub fn compare(
         let yp = run(method, &noisy_refs, model, setup, rate).map_err(err)?;
         let response = probe.response(&yp);
         let ys = &y[burn..];
-        let fit = plan.compute(ys).ok().and_then(|c| NoiseFit::auto(&c).ok());
+        let curve = plan.compute(ys).ok();
+        let fit = curve.as_ref().and_then(|c| NoiseFit::auto(c).ok());
         let scale = |t: Term, k: f64| Term { value: t.value * k, ci_low: t.ci_low * k, ci_high: t.ci_high * k, ..t };
         let allan_below_filter = match (&fit, response.bandwidth_hz) {
             (Some(f), Some(bw)) => (f.from_m as f64 / rate) < 1.0 / (2.0 * std::f64::consts::PI * bw),
@@ -348,6 +343,9 @@ pub fn compare(
             delay_s: response.delay_s,
             causal: method.causal(),
         });
+        if let Some(c) = curve {
+            traces.allan.push((signal, method, c, fit));
+        }
         traces.static_out.push((signal, method, y));
         traces.dynamic_out.push((signal, method, yd));
         progress(done + 1, jobs.len());

@@ -109,6 +109,38 @@ pub trait Denoiser {
     }
 }
 
+/// Runs `f` over array samples given as one slice per gyro (all of one length): one output
+/// per sample. `progress(k)` is called every 65,536 samples with the samples done. A sample
+/// the filter refuses stops the run: `Err((index, error))`, 0-based.
+pub fn run_columns(
+    f: &mut dyn Denoiser,
+    cols: &[&[f64]],
+    mut progress: impl FnMut(usize),
+) -> Result<Vec<f64>, (usize, FilterError)> {
+    let len = cols.first().map_or(0, |c| c.len());
+    let mut out = Vec::with_capacity(len);
+    let mut z = vec![0.0; cols.len()];
+    for k in 0..len {
+        for (zi, c) in z.iter_mut().zip(cols) {
+            *zi = c[k];
+        }
+        out.push(f.step(&z).map_err(|e| (k, e))?);
+        if (k + 1) % (1 << 16) == 0 {
+            progress(k + 1);
+        }
+    }
+    Ok(out)
+}
+
+/// Fills the NaN outputs before the first number (a filter's output before any gyro was
+/// present) with that first number; None when there is no number at all.
+pub fn hold_first(y: &mut [f64]) -> Option<()> {
+    let first = y.iter().position(|v| !v.is_nan())?;
+    let v = y[first];
+    y[..first].fill(v);
+    Some(())
+}
+
 /// Checks one array sample's width and values.
 pub(crate) fn check_sample(z: &[f64], width: usize) -> Result<(), FilterError> {
     if z.len() != width {

@@ -217,14 +217,7 @@ impl WaveletDenoiser {
         plan.wavedec_into(x, c, &mut self.scratch)?;
         let finest = noise_sigma(c.detail(1), &mut self.sort);
         for l in 1..=self.level {
-            let band = c.detail_mut(l);
-            let sigma = match self.config.noise {
-                NoiseLevel::Finest => finest,
-                NoiseLevel::PerLevel => noise_sigma(band, &mut self.sort),
-            };
-            let t = self.config.rule.threshold(band, sigma, self.n, &mut self.sort);
-            self.config.thresholding.apply(band, t);
-            self.thresholds[l - 1] = t;
+            self.thresholds[l - 1] = shrink_band(&self.config, c.detail_mut(l), finest, self.n, &mut self.sort);
         }
         plan.waverec_into(c, out, &mut self.scratch)
     }
@@ -242,19 +235,24 @@ impl WaveletDenoiser {
         };
         let finest = noise_sigma(&c[self.level - 1].1, &mut self.sort);
         for (k, (_, d)) in c.iter_mut().enumerate() {
-            let l = self.level - k;
-            let sigma = match self.config.noise {
-                NoiseLevel::Finest => finest,
-                NoiseLevel::PerLevel => noise_sigma(d, &mut self.sort),
-            };
-            let t = self.config.rule.threshold(d, sigma, self.n, &mut self.sort);
-            self.config.thresholding.apply(d, t);
-            self.thresholds[l - 1] = t;
+            self.thresholds[self.level - k - 1] = shrink_band(&self.config, d, finest, self.n, &mut self.sort);
         }
         let y = iswt(&c, &self.config.wavelet)?;
         out.copy_from_slice(&y[..self.n]);
         Ok(())
     }
+}
+
+/// Thresholds one band of details in place, its noise from the finest band's `finest` or
+/// its own; returns the threshold.
+fn shrink_band(config: &DenoiseConfig, band: &mut [f64], finest: f64, n: usize, sort: &mut Vec<f64>) -> f64 {
+    let sigma = match config.noise {
+        NoiseLevel::Finest => finest,
+        NoiseLevel::PerLevel => noise_sigma(band, sort),
+    };
+    let t = config.rule.threshold(band, sigma, n, sort);
+    config.thresholding.apply(band, t);
+    t
 }
 
 #[cfg(test)]
