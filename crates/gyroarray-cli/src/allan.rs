@@ -8,7 +8,7 @@ use gyroarray::allan::{AllanPlan, Curve, Deviation, NoiseFit, ONE_SIGMA, ReadOff
 use gyroarray::units::{AngleRandomWalk, RateRandomWalk};
 use gyroarray_io::Recording;
 use serde::Serialize;
-use std::io::{BufReader, Write};
+use std::io::Write;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -103,10 +103,10 @@ fn stream_input(args: &Args) -> Result<(Recording, Vec<Curve>), Failure> {
         let opts = args.input.options();
         let mut err = None;
         let info = gyroarray_io::for_each_csv_row(
-            BufReader::with_capacity(1 << 20, reader),
+            reader,
             &name,
             &opts,
-            |_| (),
+            |_, _| (),
             |row| {
                 if acc.is_empty() {
                     for _ in row {

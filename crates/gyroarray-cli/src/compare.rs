@@ -101,8 +101,7 @@ fn load(args: &Args) -> Result<(Source, Channels), Failure> {
         if args.simulate.is_some() {
             return Err(Failure::input(anyhow!("give a FILE or --simulate, not both")));
         }
-        let (name, reader, _) = crate::input::open(file)?;
-        let rec = crate::input::read_csv_recording(name, reader, &args.input)?;
+        let rec = crate::input::read_csv_recording(crate::input::open(file)?, &args.input)?;
         let len = rec.channels[0].len();
         let truth: Vec<f64> =
             (0..len).map(|k| amp * (2.0 * std::f64::consts::PI * freq * k as f64 / rec.rate_hz).sin()).collect();
@@ -182,12 +181,11 @@ fn setup(args: &Args, names: &[String]) -> Result<Setup, Failure> {
 /// The moving recording of --moving: its gyro columns (as the static ones) and its truth.
 fn moving(path: &std::path::Path, args: &Args, gyros: usize, rate: f64) -> Result<(Vec<Vec<f64>>, Vec<f64>), Failure> {
     let open = || crate::input::open(path);
+    let rec = crate::input::read_csv_recording(open()?, &args.input)?;
     let (name, reader, _) = open()?;
-    let rec = crate::input::read_csv_recording(name.clone(), reader, &args.input)?;
-    let (_, reader, _) = open()?;
     let mut opts = args.input.options();
     opts.columns = gyroarray_io::Columns::Named(vec!["truth".into()]);
-    let truth = gyroarray_io::read_csv(std::io::BufReader::new(reader), &name, &opts)?;
+    let truth = gyroarray_io::read_csv(reader, &name, &opts)?;
     if rec.channels.len() != gyros {
         return Err(Failure::input(anyhow!(
             "--moving {}: {} gyro columns, the static data has {gyros}",

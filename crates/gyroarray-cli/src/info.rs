@@ -6,7 +6,7 @@ use clap::Args as ClapArgs;
 use gyroarray_io::{TimeSteps, for_each_csv_row, for_each_raw};
 use serde::Serialize;
 use std::fmt::Write as _;
-use std::io::{BufReader, Write};
+use std::io::Write;
 use std::path::PathBuf;
 
 #[derive(ClapArgs)]
@@ -136,10 +136,10 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
         } else {
             let mut cols: Vec<Column> = Vec::new();
             let info = for_each_csv_row(
-                BufReader::with_capacity(1 << 20, reader),
+                reader,
                 &name,
                 &args.input.options(),
-                |_| (),
+                |_, _| (),
                 |row| {
                     if cols.is_empty() {
                         cols = vec![Column::default(); row.len()];

@@ -2,8 +2,8 @@
 
 use crate::Failure;
 use anyhow::anyhow;
-use gyroarray_io::{Columns, CsvOptions, Delimiter, RawFormat, Recording, read_csv, read_raw};
-use std::io::{BufReader, Read};
+use gyroarray_io::{Columns, CsvOptions, Delimiter, Missing, RawFormat, Recording, read_csv_sized, read_raw};
+use std::io::Read;
 use std::path::{Path, PathBuf};
 
 /// How to read a CSV recording (flattened into each subcommand's flags).
@@ -35,6 +35,10 @@ pub struct CsvArgs {
     /// ms, us, ns.
     #[arg(long, default_value = "auto", value_parser = ["auto", "s", "ms", "us", "ns"])]
     pub time_unit: String,
+    /// A missing value (an empty cell, NaN, NA, null): error (naming the line), or skip (a
+    /// missing sample: filters skip their update, Allan analysis treats it as a gap).
+    #[arg(long, default_value = "error", value_parser = ["error", "skip"])]
+    pub missing: String,
 }
 
 impl CsvArgs {
@@ -73,6 +77,7 @@ impl CsvArgs {
             auto_units: self.units == "auto",
             delimiter,
             time_unit_s,
+            missing: if self.missing == "skip" { Missing::Skip } else { Missing::Error },
         }
     }
 }
@@ -114,7 +119,7 @@ impl RawArgs {
 pub fn read_recording(input: Input, csv: &CsvArgs, raw: &RawArgs) -> Result<Recording, Failure> {
     let (name, reader, size) = input;
     if !raw.is_raw() {
-        return read_csv_recording(name, reader, csv);
+        return read_csv_recording((name, reader, size), csv);
     }
     let rate = raw.rate(csv)?;
     let mut rec = read_raw(reader, &name, raw.channels, raw.format(), rate, size)?;
@@ -126,8 +131,9 @@ pub fn read_recording(input: Input, csv: &CsvArgs, raw: &RawArgs) -> Result<Reco
 }
 
 /// Reads a whole CSV recording from `reader` and checks its sample rate.
-pub fn read_csv_recording(name: PathBuf, reader: Box<dyn Read>, args: &CsvArgs) -> Result<Recording, Failure> {
-    let rec = read_csv(BufReader::with_capacity(1 << 20, reader), &name, &args.options())?;
+pub fn read_csv_recording(input: Input, args: &CsvArgs) -> Result<Recording, Failure> {
+    let (name, reader, size) = input;
+    let rec = read_csv_sized(reader, &name, &args.options(), size)?;
     usable(rec, name)
 }
 
@@ -144,12 +150,13 @@ pub fn usable(mut rec: Recording, name: PathBuf) -> Result<Recording, Failure> {
 /// regular file.
 pub type Input = (PathBuf, Box<dyn Read>, Option<u64>);
 
-/// Opens `path`, or stdin for `-`.
+/// Opens `path`, or stdin for `-`, with a progress bar of the bytes read (on a terminal).
 pub fn open(path: &Path) -> Result<Input, Failure> {
+    use crate::output::ProgressReader;
     if path == Path::new("-") {
-        return Ok((PathBuf::from("<stdin>"), Box::new(std::io::stdin().lock()), None));
+        return Ok((PathBuf::from("<stdin>"), Box::new(ProgressReader::new(std::io::stdin().lock(), None)), None));
     }
     let f = std::fs::File::open(path).map_err(|e| Failure::input(anyhow!("{}: {e}", path.display())))?;
     let size = f.metadata().ok().filter(|m| m.is_file()).map(|m| m.len());
-    Ok((path.to_path_buf(), Box::new(f), size))
+    Ok((path.to_path_buf(), Box::new(ProgressReader::new(f, size)), size))
 }

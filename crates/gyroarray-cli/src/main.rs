@@ -84,6 +84,7 @@ pub struct Global {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let global = Global { quiet: cli.quiet };
+    output::QUIET.store(cli.quiet, std::sync::atomic::Ordering::Relaxed);
     let result = match cli.command {
         Command::Simulate(args) => simulate::run(args, &global),
         Command::Allan(args) => allan::run(args, &global),

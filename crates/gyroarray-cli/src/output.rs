@@ -77,3 +77,46 @@ pub fn progress(total: u64, unit: &str, quiet: bool) -> ProgressBar {
     bar.set_style(style);
     bar
 }
+
+/// Whether `--quiet` was given (set once by `main`).
+pub static QUIET: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// A reader that shows on a progress bar the bytes read and their rate (the bar appears on a
+/// terminal only, and is cleared when the reader is dropped).
+pub struct ProgressReader<R> {
+    inner: R,
+    bar: ProgressBar,
+}
+
+impl<R> ProgressReader<R> {
+    /// `inner`, of `size` bytes when known.
+    pub fn new(inner: R, size: Option<u64>) -> Self {
+        let quiet = QUIET.load(std::sync::atomic::Ordering::Relaxed);
+        if quiet || !std::io::stderr().is_terminal() {
+            return Self { inner, bar: ProgressBar::hidden() };
+        }
+        let bar = ProgressBar::with_draw_target(size, ProgressDrawTarget::stderr());
+        let template = match size {
+            Some(_) => {
+                "{spinner} [{elapsed_precise}] {wide_bar} {binary_bytes}/{binary_total_bytes} read ({binary_bytes_per_sec}, eta {eta})"
+            }
+            None => "{spinner} [{elapsed_precise}] {binary_bytes} read ({binary_bytes_per_sec})",
+        };
+        bar.set_style(ProgressStyle::with_template(template).unwrap_or_else(|_| ProgressStyle::default_bar()));
+        Self { inner, bar }
+    }
+}
+
+impl<R: std::io::Read> std::io::Read for ProgressReader<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        self.bar.inc(n as u64);
+        Ok(n)
+    }
+}
+
+impl<R> Drop for ProgressReader<R> {
+    fn drop(&mut self) {
+        self.bar.finish_and_clear();
+    }
+}

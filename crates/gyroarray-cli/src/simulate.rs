@@ -47,6 +47,10 @@ pub struct Args {
     /// Output CSV file (`-` or absent: stdout).
     #[arg(long, short, value_name = "FILE.csv")]
     output: Option<PathBuf>,
+    /// Write rates with D digits after the point (e.g. 6, as loggers do) instead of the
+    /// shortest form that reads back to the same double.
+    #[arg(long, value_name = "D", value_parser = clap::value_parser!(u8).range(0..=17))]
+    decimals: Option<u8>,
     /// Print the resolved configuration as TOML and exit.
     #[arg(long)]
     print_config: bool,
@@ -137,6 +141,7 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
     let start = Instant::now();
     let mut run: SimRun<'_> = sim.run();
     let bytes = SimCsvWriter::default()
+        .decimals(args.decimals.map(usize::from))
         .write(&mut run, &mut out, |done| bar.set_position(done))
         .map_err(|e| Failure::write(&out.name(), e))?;
     bar.finish_and_clear();

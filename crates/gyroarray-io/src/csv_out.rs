@@ -13,18 +13,33 @@ pub fn write_f64(buf: &mut Vec<u8>, v: f64) {
 /// value in shortest round-trip form.
 pub struct SimCsvWriter {
     block: usize,
+    decimals: Option<usize>,
 }
 
 impl Default for SimCsvWriter {
     fn default() -> Self {
-        Self { block: 8192 }
+        Self { block: 8192, decimals: None }
     }
+}
+
+/// Appends `v` with `decimals` digits after the point, correctly rounded (as `printf("%.*f")`).
+#[inline]
+fn write_fixed(buf: &mut Vec<u8>, v: f64, decimals: usize) {
+    // Writing to a Vec cannot fail.
+    let _ = write!(buf, "{v:.decimals$}");
 }
 
 impl SimCsvWriter {
     /// Samples generated and formatted per chunk (and per progress report).
     pub fn block(mut self, samples: usize) -> Self {
         self.block = samples.max(1);
+        self
+    }
+
+    /// Rates with this many digits after the point (time with enough for the sample
+    /// period), instead of the shortest round-trip form: smaller files, as loggers write.
+    pub fn decimals(mut self, decimals: Option<usize>) -> Self {
+        self.decimals = decimals;
         self
     }
 
@@ -47,20 +62,26 @@ impl SimCsvWriter {
         let mut rates = vec![0.0; self.block * n];
         let mut truth = vec![0.0; self.block];
         let mut bytes = 0u64;
+        // Enough decimals that every time stamp differs, and one more (4 at 1 kHz).
+        let time_decimals = self.decimals.map(|_| (rate.log10().ceil().max(0.0) as usize + 1).max(3));
         loop {
             let k0 = run.position();
             let count = run.fill(&mut rates, &mut truth);
             if count == 0 {
                 break;
             }
+            let put = |line: &mut Vec<u8>, v: f64, d: Option<usize>| match d {
+                Some(d) => write_fixed(line, v, d),
+                None => write_f64(line, v),
+            };
             for (j, (row, w)) in rates.chunks_exact(n).zip(&truth).take(count).enumerate() {
-                write_f64(&mut line, (k0 + j as u64) as f64 / rate);
+                put(&mut line, (k0 + j as u64) as f64 / rate, time_decimals);
                 for v in row {
                     line.push(b',');
-                    write_f64(&mut line, *v);
+                    put(&mut line, *v, self.decimals);
                 }
                 line.push(b',');
-                write_f64(&mut line, *w);
+                put(&mut line, *w, self.decimals);
                 line.push(b'\n');
             }
             out.write_all(&line)?;

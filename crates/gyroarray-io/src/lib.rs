@@ -21,20 +21,25 @@
 
 mod atomic;
 mod config;
+mod csv_in;
 mod csv_out;
 mod error;
 mod model;
 mod profile;
+mod raw;
 mod recording;
 
 pub use atomic::AtomicFile;
 pub use config::{config_to_toml, load_sim_config, parse_sim_config};
+pub use csv_in::{
+    Columns, CsvInfo, CsvOptions, Delimiter, Gap, MAX_LINE, Missing, TimeSteps, for_each_csv_row, names_rad_per_s,
+    read_csv, read_csv_sized, time_unit_from_name,
+};
 pub use csv_out::{SimCsvWriter, write_f64};
 pub use error::IoError;
 pub use model::{load_kalman_model, parse_kalman_model};
 pub use profile::{parse_profile_csv, read_profile_csv};
-pub use recording::{
-    Columns, CsvInfo, CsvOptions, Delimiter, RawFormat, Recording, TimeSteps, for_each_csv_row, for_each_raw,
-    for_each_raw_f64, for_each_raw_f64_frames, for_each_raw_frames, long_vec, names_rad_per_s, read_csv, read_raw,
-    read_raw_f64, time_unit_from_name,
+pub use raw::{
+    RawFormat, for_each_raw, for_each_raw_f64, for_each_raw_f64_frames, for_each_raw_frames, read_raw, read_raw_f64,
 };
+pub use recording::{Recording, long_vec};

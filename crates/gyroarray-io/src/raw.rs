@@ -1,0 +1,245 @@
+//! Raw little-endian binary recordings in: f64, f32, i16, channels interleaved.
+
+use crate::csv_in::parse_err;
+use crate::{IoError, Recording, long_vec};
+use std::io::Read;
+use std::path::Path;
+
+/// more value each (the Allan engine integrates in place and needs it).
+/// Reads raw little-endian f64 samples, `channels` interleaved. `size_hint` (the file's
+/// length in bytes, when known) sizes the channels once ([`long_vec`]), with room for one
+/// more value each (the Allan engine integrates in place and needs it).
+pub fn read_raw_f64<R: Read>(
+    input: R,
+    path: &Path,
+    channels: usize,
+    rate_hz: f64,
+    size_hint: Option<u64>,
+) -> Result<Recording, IoError> {
+    read_raw(input, path, channels, RawFormat::F64, rate_hz, size_hint)
+}
+
+/// [`read_raw_f64`] for any [`RawFormat`].
+pub fn read_raw<R: Read>(
+    input: R,
+    path: &Path,
+    channels: usize,
+    format: RawFormat,
+    rate_hz: f64,
+    size_hint: Option<u64>,
+) -> Result<Recording, IoError> {
+    let channels = read_raw_interleaved(input, path, channels, format, size_hint)?;
+    Ok(Recording {
+        source: path.to_path_buf(),
+        names: (1..=channels.len()).map(|i| format!("ch{i}")).collect(),
+        channels,
+        rate_hz,
+    })
+}
+
+/// Frames decoded in chunks and dealt to the channels.
+fn read_raw_interleaved<R: Read>(
+    input: R,
+    path: &Path,
+    channels: usize,
+    format: RawFormat,
+    size_hint: Option<u64>,
+) -> Result<Vec<Vec<f64>>, IoError> {
+    let per_channel = size_hint.map_or(0, |b| (b / format.bytes() as u64 / channels.max(1) as u64) as usize + 1);
+    let mut out: Vec<Vec<f64>> = (0..channels).map(|_| long_vec(per_channel)).collect();
+    for_each_raw_frames(input, path, channels, format, |frames| {
+        if let [one] = out.as_mut_slice() {
+            one.extend_from_slice(frames);
+        } else {
+            for f in frames.chunks_exact(channels) {
+                for (o, &v) in out.iter_mut().zip(f) {
+                    o.push(v);
+                }
+            }
+        }
+    })?;
+    Ok(out)
+}
+
+/// The error for a non-finite value at `value_index` (interleaved order).
+fn not_finite(path: &Path, v: f64, value_index: usize, channels: usize, size: usize) -> IoError {
+    IoError::Data {
+        path: path.to_path_buf(),
+        why: format!(
+            "value {v} at byte offset {} (sample {}, channel {}) is not finite",
+            value_index * size,
+            value_index / channels,
+            value_index % channels + 1
+        ),
+    }
+}
+
+/// Streams raw little-endian f64 samples, `channels` interleaved: `on_value(channel, value)`
+/// for each. See [`for_each_raw_f64_frames`].
+pub fn for_each_raw_f64<R: Read>(
+    input: R,
+    path: &Path,
+    channels: usize,
+    on_value: impl FnMut(usize, f64),
+) -> Result<u64, IoError> {
+    for_each_raw(input, path, channels, RawFormat::F64, on_value)
+}
+
+/// [`for_each_raw_f64`] for any [`RawFormat`].
+pub fn for_each_raw<R: Read>(
+    input: R,
+    path: &Path,
+    channels: usize,
+    format: RawFormat,
+    mut on_value: impl FnMut(usize, f64),
+) -> Result<u64, IoError> {
+    for_each_raw_frames(input, path, channels, format, |frames| {
+        for f in frames.chunks_exact(channels) {
+            for (c, &v) in f.iter().enumerate() {
+                on_value(c, v);
+            }
+        }
+    })
+}
+
+/// The sample type of a raw file (little-endian).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RawFormat {
+    /// 8-byte floats.
+    F64,
+    /// 4-byte floats.
+    F32,
+    /// 2-byte signed integers (raw LSB; scale them with `--scale`).
+    I16,
+}
+
+impl RawFormat {
+    /// Bytes per value.
+    pub fn bytes(self) -> usize {
+        match self {
+            RawFormat::F64 => 8,
+            RawFormat::F32 => 4,
+            RawFormat::I16 => 2,
+        }
+    }
+
+    /// Its name (`f64`, `f32`, `i16`).
+    pub fn name(self) -> &'static str {
+        match self {
+            RawFormat::F64 => "f64",
+            RawFormat::F32 => "f32",
+            RawFormat::I16 => "i16",
+        }
+    }
+
+    #[inline]
+    fn decode(self, b: &[u8]) -> f64 {
+        match self {
+            RawFormat::F64 => f64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]]),
+            RawFormat::F32 => f64::from(f32::from_le_bytes([b[0], b[1], b[2], b[3]])),
+            RawFormat::I16 => f64::from(i16::from_le_bytes([b[0], b[1]])),
+        }
+    }
+}
+
+#[inline(always)]
+fn decode_into(vals: &mut [f64], bytes: &[u8], format: RawFormat) {
+    for (v, b) in vals.iter_mut().zip(bytes.chunks_exact(format.bytes())) {
+        *v = format.decode(b);
+    }
+}
+
+/// Streams raw little-endian f64 samples, `channels` interleaved, in 1 MiB chunks:
+/// `on_frames(values)` with a whole number of frames each time. Returns the number of frames.
+/// Non-finite values, an empty input and a length that is not a whole number of frames are
+/// errors naming the byte offset.
+pub fn for_each_raw_f64_frames<R: Read>(
+    input: R,
+    path: &Path,
+    channels: usize,
+    on_frames: impl FnMut(&[f64]),
+) -> Result<u64, IoError> {
+    for_each_raw_frames(input, path, channels, RawFormat::F64, on_frames)
+}
+
+/// [`for_each_raw_f64_frames`] for any [`RawFormat`] (values as f64).
+pub fn for_each_raw_frames<R: Read>(
+    mut input: R,
+    path: &Path,
+    channels: usize,
+    format: RawFormat,
+    mut on_frames: impl FnMut(&[f64]),
+) -> Result<u64, IoError> {
+    if channels == 0 {
+        return Err(parse_err(path, 1, 1, "--channels must be >= 1".into()));
+    }
+    let size = format.bytes();
+    let frame = size * channels;
+    let chunk = (1 << 20) / frame * frame;
+    let mut buf = vec![0u8; chunk];
+    let mut values = vec![0.0f64; chunk / size];
+    let mut have = 0usize; // bytes in buf not yet converted
+    let mut done = 0u64; // bytes converted
+    loop {
+        let got = input.read(&mut buf[have..]).map_err(|e| IoError::io(path, e))?;
+        have += got;
+        let whole = have / frame * frame;
+        if whole > 0 && (have == buf.len() || got == 0) {
+            let vals = &mut values[..whole / size];
+            // One loop per type (the match outside), so each decodes at memory speed.
+            match format {
+                RawFormat::F64 => decode_into(vals, &buf[..whole], RawFormat::F64),
+                RawFormat::F32 => decode_into(vals, &buf[..whole], RawFormat::F32),
+                RawFormat::I16 => decode_into(vals, &buf[..whole], RawFormat::I16),
+            }
+            if !vals.iter().fold(true, |ok, v| ok & v.is_finite()) {
+                let i = vals.iter().position(|v| !v.is_finite()).unwrap_or(0);
+                return Err(not_finite(path, vals[i], done as usize / size + i, channels, size));
+            }
+            on_frames(vals);
+            buf.copy_within(whole..have, 0);
+            done += whole as u64;
+            have -= whole;
+        }
+        if got == 0 {
+            break;
+        }
+    }
+    let frame = frame as u64;
+    let total = done + have as u64;
+    if total == 0 {
+        return Err(IoError::Data { path: path.to_path_buf(), why: "empty file".into() });
+    }
+    if total % frame != 0 {
+        return Err(IoError::Data {
+            path: path.to_path_buf(),
+            why: format!(
+                "{total} bytes is not a whole number of {channels}-channel {} frames ({frame} bytes); the last frame starts at byte offset {}",
+                format.name(),
+                total / frame * frame
+            ),
+        });
+    }
+    Ok(total / frame)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn raw_f64() {
+        let bytes: Vec<u8> = [1.0f64, 2.0, 3.0, 4.0].iter().flat_map(|v| v.to_le_bytes()).collect();
+        let r = read_raw_f64(&bytes[..], Path::new("r.bin"), 2, 10.0, None).unwrap();
+        assert_eq!(r.channels, vec![vec![1.0, 3.0], vec![2.0, 4.0]]);
+        let e = read_raw_f64(&bytes[..20], Path::new("r.bin"), 1, 10.0, Some(20)).unwrap_err().to_string();
+        assert!(e.contains("20 bytes is not a whole number"), "{e}");
+        let nan: Vec<u8> = [1.0f64, f64::NAN].iter().flat_map(|v| v.to_le_bytes()).collect();
+        assert!(
+            read_raw_f64(&nan[..], Path::new("r.bin"), 1, 10.0, None)
+                .unwrap_err()
+                .to_string()
+                .contains("byte offset 8")
+        );
+    }
+}
