@@ -24,7 +24,8 @@ Examples:
   gyroarray simulate --preset mpu6050 | gyroarray allan - --format csv
   gyroarray allan gyro.bin --input-format f64 --channels 3 --rate 100")]
 pub struct Args {
-    /// Input file (`-` for stdin): CSV with a header, or raw f64 with --input-format f64.
+    /// Input file (`-` for stdin): CSV, ROS 2 MCAP, ROS 1 bag, PX4 ULog, or raw with
+    /// --input-format f64|f32|i16.
     file: PathBuf,
     #[command(flatten)]
     input: CsvArgs,
@@ -88,7 +89,13 @@ fn stream_input(args: &Args) -> Result<(Recording, Vec<Curve>), Failure> {
         }
         _ => STREAM_M_MAX,
     };
-    let (name, reader, _) = open_input(args)?;
+    let (kind, (name, reader, _)) = args.raw.kind(open_input(args)?)?;
+    if matches!(kind, crate::input::Kind::Mcap | crate::input::Kind::Bag | crate::input::Kind::Ulog) {
+        return Err(Failure::input(anyhow!(
+            "{}: --stream reads CSV or raw input; MCAP, bag and ULog recordings are read whole (drop --stream)",
+            name.display()
+        )));
+    }
     let scale = args.input.scale();
     let new_acc = || StreamingOadev::new(m_max).and_then(|a| a.with_ci_level(args.ci.unwrap_or(ONE_SIGMA)));
     let mut acc: Vec<StreamingOadev> = Vec::new();
@@ -131,7 +138,7 @@ fn stream_input(args: &Args) -> Result<(Recording, Vec<Curve>), Failure> {
         .map(|a| a.curve(rate))
         .collect::<Result<_, _>>()
         .map_err(|e| Failure::input(anyhow!("{}: {e}", name.display())))?;
-    let rec = Recording { source: name, channels: vec![Vec::new(); names.len()], names, rate_hz: rate };
+    let rec = Recording { source: name, channels: vec![Vec::new(); names.len()], names, rate_hz: rate, steps: None };
     Ok((rec, curves))
 }
 

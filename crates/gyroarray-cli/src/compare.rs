@@ -39,6 +39,8 @@ pub struct Args {
     seed: u64,
     #[command(flatten)]
     input: crate::input::CsvArgs,
+    #[command(flatten)]
+    raw: crate::input::RawArgs,
     /// The single gyro: a column name or 1-based index (default: the first column).
     #[arg(long, value_name = "COL")]
     single: Option<String>,
@@ -101,7 +103,7 @@ fn load(args: &Args) -> Result<(Source, Channels), Failure> {
         if args.simulate.is_some() {
             return Err(Failure::input(anyhow!("give a FILE or --simulate, not both")));
         }
-        let rec = crate::input::read_csv_recording(crate::input::open(file)?, &args.input)?;
+        let rec = crate::input::read_recording(crate::input::open(file)?, &args.input, &args.raw)?;
         let len = rec.channels[0].len();
         let truth: Vec<f64> =
             (0..len).map(|k| amp * (2.0 * std::f64::consts::PI * freq * k as f64 / rec.rate_hz).sin()).collect();

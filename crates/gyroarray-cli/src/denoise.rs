@@ -32,7 +32,8 @@ Examples:
   gyroarray denoise paper.csv --method wavelet --wavelet sym8 --threshold sure --transform swt
   gyroarray denoise paper.csv --method wavelet --causal-window 256 --causal-delay 32 --each")]
 pub struct Args {
-    /// Input file (`-` for stdin): CSV with a header, or raw f64 with --input-format f64.
+    /// Input file (`-` for stdin): CSV, ROS 2 MCAP, ROS 1 bag, PX4 ULog, or raw with
+    /// --input-format f64|f32|i16.
     file: PathBuf,
     /// Filter: average, kalman (the array Kalman filter), sage-husa, moving-average, wavelet.
     #[arg(long, default_value = "sage-husa",

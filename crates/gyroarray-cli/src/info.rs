@@ -124,19 +124,36 @@ fn column_json(name: &str, c: &Column) -> JsonColumn {
 }
 
 pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
-    let (name, reader, _) = crate::input::open(&args.file)?;
+    use crate::input::Kind;
+    let (kind, input) = args.raw.kind(crate::input::open(&args.file)?)?;
+    let name = input.0.clone();
     let (names, cols, rate, samples, steps): (Vec<String>, Vec<Column>, f64, u64, Option<TimeSteps>) =
-        if args.raw.is_raw() {
+        if matches!(kind, Kind::Mcap | Kind::Bag | Kind::Ulog) {
+            // Message logs are assembled whole (aligned across topics), then summarised.
+            let rec = crate::input::read_recording(input, &args.input, &args.raw)?;
+            let cols: Vec<Column> = rec
+                .channels
+                .iter()
+                .map(|c| {
+                    let mut col = Column::default();
+                    c.iter().for_each(|&v| col.push(v));
+                    col
+                })
+                .collect();
+            let n = rec.channels.first().map_or(0, Vec::len) as u64;
+            (rec.names, cols, rec.rate_hz, n, rec.steps)
+        } else if let Kind::Raw(format) = kind {
+            let reader = input.1;
             let rate = args.raw.rate(&args.input)?;
             let n = args.raw.channels;
             let mut cols = vec![Column::default(); n];
             let scale = args.input.scale();
-            let frames = for_each_raw(reader, &name, n, args.raw.format(), |c, v| cols[c].push(v * scale))?;
+            let frames = for_each_raw(reader, &name, n, format, |c, v| cols[c].push(v * scale))?;
             ((1..=n).map(|i| format!("ch{i}")).collect(), cols, rate, frames, None)
         } else {
             let mut cols: Vec<Column> = Vec::new();
             let info = for_each_csv_row(
-                reader,
+                input.1,
                 &name,
                 &args.input.options(),
                 |_, _| (),

@@ -2,7 +2,9 @@
 
 use crate::Failure;
 use anyhow::anyhow;
-use gyroarray_io::{Columns, CsvOptions, Delimiter, Missing, RawFormat, Recording, read_csv_sized, read_raw};
+use gyroarray_io::{
+    Columns, CsvOptions, Delimiter, ImuOptions, Missing, RawFormat, Recording, read_csv_sized, read_raw,
+};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
@@ -82,22 +84,39 @@ impl CsvArgs {
     }
 }
 
-/// The raw-file flags of the reading subcommands.
+/// The input-format flags of the reading subcommands.
 #[derive(clap::Args)]
 pub struct RawArgs {
-    /// Input format: csv, or raw little-endian f64, f32 or i16 (channels interleaved; needs
-    /// --rate; i16 is raw LSB: give --scale).
-    #[arg(long, default_value = "csv", value_parser = ["csv", "f64", "f32", "i16"])]
+    /// Input format: auto (from the extension .mcap .bag .ulg, else the first bytes, else
+    /// CSV), csv, mcap (ROS 2, sensor_msgs/msg/Imu), bag (ROS 1, sensor_msgs/Imu), ulog (PX4
+    /// sensor_gyro or sensor_combined), or raw little-endian f64, f32 or i16 (channels
+    /// interleaved; needs --rate; i16 is raw LSB: give --scale).
+    #[arg(long, default_value = "auto", value_parser = ["auto", "csv", "mcap", "bag", "ulog", "f64", "f32", "i16"])]
     pub input_format: String,
-    /// Channels in a raw f64 file.
+    /// Channels in a raw file.
     #[arg(long, default_value_t = 1, value_name = "N")]
     pub channels: usize,
+    /// IMU topics of an MCAP, bag or ULog to read, in this order (comma-separated or
+    /// repeated; ULog instances as sensor_gyro.0, sensor_gyro.1). Default: every IMU topic.
+    /// Each topic is one IMU; its channels are TOPIC:x, TOPIC:y, TOPIC:z (--columns picks).
+    #[arg(long, value_name = "TOPIC", value_delimiter = ',')]
+    pub topic: Vec<String>,
+}
+
+/// What an input holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    Csv,
+    Mcap,
+    Bag,
+    Ulog,
+    Raw(RawFormat),
 }
 
 impl RawArgs {
-    /// Whether the input is raw binary.
+    /// Whether the input is raw binary (by flag: raw files are never detected).
     pub fn is_raw(&self) -> bool {
-        self.input_format != "csv"
+        matches!(self.input_format.as_str(), "f64" | "f32" | "i16")
     }
 
     /// The raw sample type.
@@ -113,20 +132,84 @@ impl RawArgs {
     pub fn rate(&self, csv: &CsvArgs) -> Result<f64, Failure> {
         csv.rate.ok_or_else(|| Failure::input(anyhow!("--input-format {} needs --rate", self.input_format)))
     }
+
+    /// What `input` holds, by flag, extension or first bytes; the input comes back whole.
+    pub fn kind(&self, input: Input) -> Result<(Kind, Input), Failure> {
+        let kind = match self.input_format.as_str() {
+            "csv" => Some(Kind::Csv),
+            "mcap" => Some(Kind::Mcap),
+            "bag" => Some(Kind::Bag),
+            "ulog" => Some(Kind::Ulog),
+            "auto" => None,
+            _ => Some(Kind::Raw(self.format())),
+        };
+        if let Some(k) = kind {
+            return Ok((k, input));
+        }
+        let ext = input.0.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+        match ext.as_deref() {
+            Some("mcap") => return Ok((Kind::Mcap, input)),
+            Some("bag") => return Ok((Kind::Bag, input)),
+            Some("ulg" | "ulog") => return Ok((Kind::Ulog, input)),
+            _ => {}
+        }
+        let (name, mut reader, size) = input;
+        let mut head = Vec::with_capacity(16);
+        (&mut reader)
+            .take(16)
+            .read_to_end(&mut head)
+            .map_err(|e| Failure::input(anyhow!("{}: {e}", name.display())))?;
+        let kind = if head.starts_with(b"\x89MCAP") {
+            Kind::Mcap
+        } else if head.starts_with(b"#ROSBAG") {
+            Kind::Bag
+        } else if head.starts_with(b"ULog\x01\x12\x35") {
+            Kind::Ulog
+        } else {
+            Kind::Csv
+        };
+        Ok((kind, (name, Box::new(std::io::Cursor::new(head).chain(reader)), size)))
+    }
+
+    /// The IMU-log options of these flags.
+    pub fn imu_options(&self, csv: &CsvArgs) -> ImuOptions {
+        ImuOptions {
+            topics: self.topic.clone(),
+            columns: csv.options().columns,
+            scale: csv.scale,
+            missing: csv.options().missing,
+        }
+    }
 }
 
-/// Reads a whole recording, CSV or raw f64, in deg/s, and checks its sample rate.
+/// Reads a whole recording, of any format, in deg/s, and checks its sample rate.
 pub fn read_recording(input: Input, csv: &CsvArgs, raw: &RawArgs) -> Result<Recording, Failure> {
+    let (kind, input) = raw.kind(input)?;
     let (name, reader, size) = input;
-    if !raw.is_raw() {
-        return read_csv_recording((name, reader, size), csv);
-    }
-    let rate = raw.rate(csv)?;
-    let mut rec = read_raw(reader, &name, raw.channels, raw.format(), rate, size)?;
-    let scale = csv.scale();
-    if scale != 1.0 {
-        rec.channels.iter_mut().flatten().for_each(|v| *v *= scale);
-    }
+    let rec = match kind {
+        Kind::Csv => return read_csv_recording((name, reader, size), csv),
+        Kind::Raw(format) => {
+            let rate = raw.rate(csv)?;
+            let mut rec = read_raw(reader, &name, raw.channels, format, rate, size)?;
+            let scale = csv.scale();
+            if scale != 1.0 {
+                rec.channels.iter_mut().flatten().for_each(|v| *v *= scale);
+            }
+            rec
+        }
+        Kind::Mcap => gyroarray_io::read_mcap(reader, &name, &raw.imu_options(csv))?,
+        Kind::Ulog => gyroarray_io::read_ulog(reader, &name, &raw.imu_options(csv))?,
+        Kind::Bag => {
+            if size.is_none() {
+                return Err(Failure::input(anyhow!(
+                    "{}: a ROS 1 bag is read from a file (the reader maps it), not from a pipe",
+                    name.display()
+                )));
+            }
+            drop(reader);
+            gyroarray_io::read_bag(&name, &raw.imu_options(csv))?
+        }
+    };
     usable(rec, name)
 }
 

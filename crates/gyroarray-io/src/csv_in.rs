@@ -75,6 +75,28 @@ impl Delimiter {
     }
 }
 
+/// The columns `columns` picks from `names`: for [`Columns::All`] those `all` keeps; names
+/// or 1-based indices otherwise. The error says what is there.
+pub(crate) fn pick_columns(
+    names: &[String],
+    columns: &Columns,
+    all: impl Fn(usize) -> bool,
+) -> Result<Vec<usize>, String> {
+    match columns {
+        Columns::All => Ok((0..names.len()).filter(|&i| all(i)).collect()),
+        Columns::Named(list) => list
+            .iter()
+            .map(|c| match names.iter().position(|n| n == c) {
+                Some(i) => Ok(i),
+                None => match c.parse::<usize>() {
+                    Ok(k) if k >= 1 && k <= names.len() => Ok(k - 1),
+                    _ => Err(format!("no column `{c}`: the header has {names:?} (or give a 1-based index)")),
+                },
+            })
+            .collect(),
+    }
+}
+
 /// Seconds per unit of a time column, from its name: `[ns]`, `_ns`, `(ns)` and the like for
 /// ns, us (or µs) and ms; otherwise seconds.
 pub fn time_unit_from_name(name: &str) -> f64 {
@@ -206,6 +228,7 @@ pub fn read_csv_sized<R: Read>(
         names: info.names,
         channels: channels.into_inner(),
         rate_hz: info.rate_hz,
+        steps: info.steps,
     })
 }
 
@@ -579,32 +602,10 @@ pub fn for_each_csv_row<R: Read>(
     if time_idx.is_none() && opts.rate_hz.is_none() {
         return Err(parse_err(path, ln, 1, "no time column: give --rate".into()));
     }
-    let picked: Vec<usize> = match &opts.columns {
-        Columns::All => (0..names.len())
-            .filter(|&i| Some(i) != time_idx && names[i] != "truth" && !names_acceleration(&names[i]))
-            .collect(),
-        Columns::Named(list) => {
-            let mut v = Vec::new();
-            for c in list {
-                let idx = match names.iter().position(|n| n == c) {
-                    Some(i) => i,
-                    None => match c.parse::<usize>() {
-                        Ok(k) if k >= 1 && k <= names.len() => k - 1,
-                        _ => {
-                            return Err(parse_err(
-                                path,
-                                ln,
-                                1,
-                                format!("no column `{c}`: the header has {names:?} (or give a 1-based index)"),
-                            ));
-                        }
-                    },
-                };
-                v.push(idx);
-            }
-            v
-        }
-    };
+    let picked = pick_columns(&names, &opts.columns, |i| {
+        Some(i) != time_idx && names[i] != "truth" && !names_acceleration(&names[i])
+    })
+    .map_err(|why| parse_err(path, ln, 1, why))?;
     if picked.is_empty() {
         return Err(parse_err(path, ln, 1, "no data columns besides the time column".into()));
     }

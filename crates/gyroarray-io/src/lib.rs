@@ -20,16 +20,25 @@
 //! ```
 
 mod atomic;
+#[cfg(feature = "rosbag")]
+mod bag_in;
 mod config;
 mod csv_in;
 mod csv_out;
 mod error;
+mod imu;
+#[cfg(feature = "mcap")]
+mod mcap_in;
 mod model;
 mod profile;
 mod raw;
 mod recording;
+#[cfg(feature = "ulog")]
+mod ulog_in;
 
 pub use atomic::AtomicFile;
+#[cfg(feature = "rosbag")]
+pub use bag_in::read_bag;
 pub use config::{config_to_toml, load_sim_config, parse_sim_config};
 pub use csv_in::{
     Columns, CsvInfo, CsvOptions, Delimiter, Gap, MAX_LINE, Missing, TimeSteps, for_each_csv_row, names_rad_per_s,
@@ -37,9 +46,14 @@ pub use csv_in::{
 };
 pub use csv_out::{SimCsvWriter, write_f64};
 pub use error::IoError;
+pub use imu::{ImuOptions, ImuStream, assemble, decode_imu_cdr, decode_imu_ros1};
+#[cfg(feature = "mcap")]
+pub use mcap_in::read_mcap;
 pub use model::{load_kalman_model, parse_kalman_model};
 pub use profile::{parse_profile_csv, read_profile_csv};
 pub use raw::{
     RawFormat, for_each_raw, for_each_raw_f64, for_each_raw_f64_frames, for_each_raw_frames, read_raw, read_raw_f64,
 };
 pub use recording::{Recording, long_vec};
+#[cfg(feature = "ulog")]
+pub use ulog_in::read_ulog;

@@ -1,0 +1,92 @@
+//! Recordings in the formats robots write (ROS 2 MCAP, ROS 1 bag, PX4 ULog), built by each
+//! format's own tooling (`tools/oracles/format_fixtures.py`): `gyroarray allan` on each gives
+//! the very numbers it gives on the equivalent CSV, and broken files are refused cleanly.
+
+mod common;
+use common::{gyroarray, stderr};
+use std::path::PathBuf;
+
+fn fixture(name: &str) -> String {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/formats").join(name).display().to_string()
+}
+
+fn allan(args: &[&str]) -> String {
+    let mut all = vec!["allan"];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["--format", "csv"]);
+    let o = gyroarray(&all, None);
+    assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+    String::from_utf8(o.stdout).expect("utf-8")
+}
+
+#[test]
+fn each_format_gives_the_numbers_of_its_csv() {
+    let csv = allan(&[&fixture("imu3.csv"), "--units", "rads"]);
+    assert!(csv.lines().count() > 9 * 5, "9 channels of points:\n{csv}");
+    assert!(csv.contains("\n/imu2:z,"), "{csv}");
+    // Three topics aligned on /imu0's stamps (the others are 37 us late and 21 us early).
+    assert_eq!(allan(&[&fixture("imu3.mcap")]), csv, "MCAP");
+    assert_eq!(allan(&[&fixture("imu3.bag")]), csv, "bag");
+    let ulg_csv = allan(&[&fixture("imu3_ulg.csv"), "--units", "rads"]);
+    assert_eq!(allan(&[&fixture("imu3.ulg")]), ulg_csv, "ULog sensor_gyro");
+    let comb_csv = allan(&[&fixture("combined_ulg.csv"), "--units", "rads"]);
+    assert_eq!(allan(&[&fixture("combined.ulg")]), comb_csv, "ULog sensor_combined");
+}
+
+#[test]
+fn topics_and_columns_pick_the_array_and_stdin_is_detected() {
+    let one = allan(&[&fixture("imu3.mcap"), "--topic", "/imu1", "--columns", "/imu1:z"]);
+    let rows: Vec<&str> = one.lines().skip(1).collect();
+    assert!(!rows.is_empty() && rows.iter().all(|r| r.starts_with("/imu1:z,")), "{one}");
+    // The same channel out of the full array.
+    let all = allan(&[&fixture("imu3.mcap")]);
+    let from_all: Vec<&str> = all.lines().filter(|l| l.starts_with("/imu1:z,")).collect();
+    assert_eq!(rows, from_all);
+    // An MCAP on stdin is known by its magic bytes.
+    let bytes = std::fs::read(fixture("imu3.mcap")).expect("fixture");
+    let o = gyroarray(&["allan", "-", "--format", "csv"], Some(&bytes));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(String::from_utf8_lossy(&o.stdout), all);
+    // Unknown topic: exit 2, naming what the file has.
+    let o = gyroarray(&["allan", &fixture("imu3.bag"), "--topic", "/imu9"], None);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("no IMU topic `/imu9`; the file has [\"/imu0\", \"/imu1\", \"/imu2\"]"),
+        "{}",
+        stderr(&o)
+    );
+    // info lists the channels of the array.
+    let o = gyroarray(&["info", &fixture("imu3.ulg")], None);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("600 samples of 9 columns at 200.000000 Hz"), "{text}");
+    assert!(text.contains("sensor_gyro.2:z"), "{text}");
+}
+
+#[test]
+fn broken_files_exit_2_with_the_offset_and_write_nothing() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut rng = gyroarray::rng::Stream::new(5, 0, 0);
+    for (name, ext) in [("imu3.mcap", "mcap"), ("imu3.bag", "bag"), ("imu3.ulg", "ulg")] {
+        let bytes = std::fs::read(fixture(name)).expect("fixture");
+        let random: Vec<u8> = (0..4096).map(|_| rng.next_u64() as u8).collect();
+        let cases: [(&str, &[u8], &str); 4] = [
+            ("truncated", &bytes[..bytes.len() / 2], "byte offset"),
+            ("empty", &[], ""),
+            ("header-only", &bytes[..24.min(bytes.len())], ""),
+            ("random", &random, ""),
+        ];
+        for (what, data, must) in cases {
+            let input = dir.path().join(format!("{what}.{ext}"));
+            std::fs::write(&input, data).expect("write");
+            let out = dir.path().join(format!("{what}-{ext}.txt"));
+            let o = gyroarray(&["allan", input.to_str().expect("utf-8"), "-o", out.to_str().expect("utf-8")], None);
+            let err = stderr(&o);
+            assert_eq!(o.status.code(), Some(2), "{what} {ext}: {err}");
+            assert!(err.starts_with(&format!("gyroarray: error: {}: ", input.display())), "{what} {ext}: {err}");
+            assert!(err.contains(must), "{what} {ext}: {err}");
+            assert!(!err.contains("panicked"), "{what} {ext}: {err}");
+            assert!(!out.exists(), "{what} {ext}: no output file");
+        }
+    }
+}
