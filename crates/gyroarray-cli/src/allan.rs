@@ -445,18 +445,37 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
         let level = curves.first().map_or(ONE_SIGMA, |c| c.ci_level);
         (rec, curves, level)
     } else {
-        let rec = read_input(&args)?;
+        let mut rec = read_input(&args)?;
+        let breaks: Vec<usize> = crate::input::apply_gaps(&mut rec, &args.input)?.into_iter().map(|b| b.0).collect();
         let len = rec.channels[0].len();
         let src = rec.source.display().to_string();
-        let plan = AllanPlan::new(len, rec.rate_hz, &taus, dev, tau_max)
-            .and_then(|p| p.with_ci_level(args.ci.unwrap_or(ONE_SIGMA)))
-            .map_err(|e| Failure::input(anyhow!("{src}: {e}")))?;
-        let mut rec = rec;
-        let channels = std::mem::take(&mut rec.channels);
-        let curves = plan
-            .compute_many_owned(channels)
-            .map_err(|(c, e)| Failure::input(anyhow!("{src}: column `{}`: {e}", rec.names[c])))?;
-        (rec, curves, plan.ci_level())
+        let level = args.ci.unwrap_or(ONE_SIGMA);
+        let planned = |len: usize| {
+            AllanPlan::new(len, rec.rate_hz, &taus, dev, tau_max)
+                .and_then(|p| p.with_ci_level(level))
+                .map_err(|e| Failure::input(anyhow!("{src}: {e}")))
+        };
+        let gapped = !breaks.is_empty() || rec.channels.iter().flatten().any(|v| v.is_nan());
+        let curves = if gapped {
+            // Stretches between gaps and missing samples, pooled (Stable32's treatment).
+            let mut curves = Vec::new();
+            for (c, y) in rec.channels.iter().enumerate() {
+                let pieces = crate::input::stretches(y, &breaks);
+                let total: usize = pieces.iter().map(|p| p.len()).sum();
+                let curve = planned(total)?
+                    .compute_pieces(&pieces)
+                    .map_err(|e| Failure::input(anyhow!("{src}: column `{}`: {e}", rec.names[c])))?;
+                curves.push(curve);
+            }
+            rec.channels.clear();
+            curves
+        } else {
+            let plan = planned(len)?;
+            let channels = std::mem::take(&mut rec.channels);
+            plan.compute_many_owned(channels)
+                .map_err(|(c, e)| Failure::input(anyhow!("{src}: column `{}`: {e}", rec.names[c])))?
+        };
+        (rec, curves, level)
     };
     let an: Vec<Analysis> = rec
         .names

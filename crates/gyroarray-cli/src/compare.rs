@@ -103,7 +103,13 @@ fn load(args: &Args) -> Result<(Source, Channels), Failure> {
         if args.simulate.is_some() {
             return Err(Failure::input(anyhow!("give a FILE or --simulate, not both")));
         }
-        let rec = crate::input::read_recording(crate::input::open(file)?, &args.input, &args.raw)?;
+        let mut rec = crate::input::read_recording(crate::input::open(file)?, &args.input, &args.raw)?;
+        if !crate::input::apply_gaps(&mut rec, &args.input)?.is_empty() {
+            return Err(Failure::input(anyhow!(
+                "{}: compare needs one stretch without gaps: give --gaps interpolate",
+                file.display()
+            )));
+        }
         let len = rec.channels[0].len();
         let truth: Vec<f64> =
             (0..len).map(|k| amp * (2.0 * std::f64::consts::PI * freq * k as f64 / rec.rate_hz).sin()).collect();

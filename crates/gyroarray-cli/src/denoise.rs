@@ -117,12 +117,14 @@ fn flag(name: &str, e: impl std::fmt::Display) -> Failure {
     Failure::input(anyhow!("--{name}: {e}"))
 }
 
-fn model(args: &Args, rec: &Recording) -> Result<KalmanModel, Failure> {
+fn model(args: &Args, rec: &Recording, breaks: &[usize]) -> Result<KalmanModel, Failure> {
     let src = rec.source.display().to_string();
     let m = match &args.model {
         Some(p) => load_kalman_model(p)?,
         None => {
-            let refs: Vec<&[f64]> = rec.channels.iter().map(Vec::as_slice).collect();
+            // Tuned on the longest stretch with every gyro present (all of it, without gaps).
+            let (from, to) = crate::input::longest_complete(&rec.channels, breaks);
+            let refs: Vec<&[f64]> = rec.channels.iter().map(|c| &c[from..to]).collect();
             KalmanModel::from_data(&refs, rec.rate_hz, args.q_omega).map_err(|e| {
                 Failure::input(anyhow!("{src}: cannot tune the filter from the data ({e}); give --model"))
             })?
@@ -140,12 +142,12 @@ fn model(args: &Args, rec: &Recording) -> Result<KalmanModel, Failure> {
 }
 
 /// The array average's weights.
-fn weights(args: &Args, rec: &Recording) -> Result<Weights, Failure> {
+fn weights(args: &Args, rec: &Recording, breaks: &[usize]) -> Result<Weights, Failure> {
     let n = rec.channels.len();
     if n == 1 || args.weights == "equal" {
         return Weights::equal(n).map_err(|e| flag("columns", e));
     }
-    let m = model(args, rec)?;
+    let m = model(args, rec, breaks)?;
     Weights::optimal(m.r(), n).map_err(|e| Failure::input(anyhow!("R: {e}")))
 }
 
@@ -202,22 +204,40 @@ fn wavelet_flag(e: gyroarray::ConfigError, causal: bool) -> Failure {
     flag(name, e.why())
 }
 
-/// Runs a streaming filter over the array samples, one slice per gyro.
+/// Runs a streaming filter over the array samples, one slice per gyro, starting it again
+/// (`reset`) at each of `breaks` (the samples after gaps, with --gaps split).
 fn stream(
     f: &mut dyn Denoiser,
     cols: &[&[f64]],
+    breaks: &[usize],
     source: &str,
     bar: &indicatif::ProgressBar,
 ) -> Result<Vec<f64>, Failure> {
-    let out = run_columns(f, cols, |_| bar.inc(1 << 16))
-        .map_err(|(k, e)| Failure::input(anyhow!("{source}: sample {}: {e}", k + 1)))?;
+    let len = cols.first().map_or(0, |c| c.len());
+    let mut out = Vec::with_capacity(len);
+    for (from, to) in spans(len, breaks) {
+        f.reset();
+        let part: Vec<&[f64]> = cols.iter().map(|c| &c[from..to]).collect();
+        out.extend(
+            run_columns(f, &part, |_| bar.inc(1 << 16))
+                .map_err(|(k, e)| Failure::input(anyhow!("{source}: sample {}: {e}", from + k + 1)))?,
+        );
+    }
     Ok(out)
+}
+
+/// The sample ranges between `breaks`.
+fn spans(len: usize, breaks: &[usize]) -> Vec<(usize, usize)> {
+    let mut cuts: Vec<usize> = breaks.iter().copied().filter(|&b| b > 0 && b < len).collect();
+    cuts.push(len);
+    let mut from = 0;
+    cuts.into_iter().map(|to| (std::mem::replace(&mut from, to), to)).collect()
 }
 
 /// The array's weighted average, a gyro missing (NaN) left out; a sample with every gyro
 /// missing takes the last average (the first, at the start).
 fn fused(w: &Weights, cols: &[&[f64]], source: &str) -> Result<Vec<f64>, Failure> {
-    let mut y = stream(&mut Average::new(w.clone()), cols, source, &indicatif::ProgressBar::hidden())?;
+    let mut y = stream(&mut Average::new(w.clone()), cols, &[], source, &indicatif::ProgressBar::hidden())?;
     hold_first(&mut y).ok_or_else(|| Failure::input(anyhow!("{source}: every sample is missing (NaN)")))?;
     Ok(y)
 }
@@ -310,7 +330,9 @@ fn causal(args: &Args, w: Weights, len: usize, rate: f64, verbose: bool) -> Resu
 }
 
 pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
-    let rec = crate::input::read_recording(crate::input::open(&args.file)?, &args.input, &args.raw)?;
+    let mut rec = crate::input::read_recording(crate::input::open(&args.file)?, &args.input, &args.raw)?;
+    let gaps = crate::input::apply_gaps(&mut rec, &args.input)?;
+    let breaks: Vec<usize> = gaps.iter().map(|g| g.0).collect();
     let src = rec.source.display().to_string();
     let cols: Vec<&[f64]> = rec.channels.iter().map(Vec::as_slice).collect();
     let len = cols[0].len();
@@ -330,38 +352,57 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
         args.method == "wavelet" && args.causal_window.is_some() || args.method == "moving-average" && !args.centered;
     let (names, outs): (Vec<String>, Vec<Vec<f64>>) = if !smoothing {
         let mut f: Box<dyn Denoiser> = if args.method == "average" {
-            Box::new(Average::new(weights(&args, &rec)?))
+            Box::new(Average::new(weights(&args, &rec, &breaks)?))
         } else {
-            kalman_filter(&args, model(&args, &rec)?)?
+            kalman_filter(&args, model(&args, &rec, &breaks)?)?
         };
-        (vec!["rate".into()], vec![stream(f.as_mut(), &cols, &src, &bar)?])
+        (vec!["rate".into()], vec![stream(f.as_mut(), &cols, &breaks, &src, &bar)?])
     } else if args.each {
         let mut outs = Vec::with_capacity(cols.len());
         for c in &cols {
             if live {
                 let mut f = causal(&args, Weights::equal(1).map_err(|e| flag("each", e))?, len, rec.rate_hz, verbose)?;
-                outs.push(stream(f.as_mut(), &[c], &src, &bar)?);
+                outs.push(stream(f.as_mut(), &[c], &breaks, &src, &bar)?);
             } else {
                 let x = fused(&Weights::equal(1).map_err(|e| flag("each", e))?, &[c], &src)?;
-                outs.extend(offline(&args, &[x], rec.rate_hz, verbose && outs.is_empty())?);
+                let mut y = Vec::with_capacity(len);
+                for (from, to) in spans(len, &breaks) {
+                    let first = verbose && outs.is_empty() && from == 0;
+                    y.extend(offline(&args, &[x[from..to].to_vec()], rec.rate_hz, first)?.remove(0));
+                }
+                outs.push(y);
             }
         }
         (rec.names.clone(), outs)
     } else {
-        let w = weights(&args, &rec)?;
+        let w = weights(&args, &rec, &breaks)?;
         let outs = if live {
             let mut f = causal(&args, w, len, rec.rate_hz, verbose)?;
-            vec![stream(f.as_mut(), &cols, &src, &bar)?]
+            vec![stream(f.as_mut(), &cols, &breaks, &src, &bar)?]
         } else {
-            offline(&args, &[fused(&w, &cols, &src)?], rec.rate_hz, verbose)?
+            let x = fused(&w, &cols, &src)?;
+            let mut y = Vec::with_capacity(len);
+            for (from, to) in spans(len, &breaks) {
+                y.extend(offline(&args, &[x[from..to].to_vec()], rec.rate_hz, verbose && from == 0)?.remove(0));
+            }
+            vec![y]
         };
         (vec!["rate".into()], outs)
     };
     bar.finish_and_clear();
-    write(&args, &outs, &names, rec.rate_hz, global)
+    write(&args, &outs, &names, rec.rate_hz, &gaps, global)
 }
 
-fn write(args: &Args, outs: &[Vec<f64>], names: &[String], rate: f64, global: &Global) -> Result<(), Failure> {
+/// Writes the outputs; the time of sample k counts the samples missing in the `gaps`
+/// before it (--gaps split).
+fn write(
+    args: &Args,
+    outs: &[Vec<f64>],
+    names: &[String],
+    rate: f64,
+    gaps: &[(usize, usize)],
+    global: &Global,
+) -> Result<(), Failure> {
     let len = outs[0].len();
     let mut out = Output::open(args.output.as_deref())?;
     let bar = progress(len as u64, "rows", global.quiet);
@@ -376,13 +417,18 @@ fn write(args: &Args, outs: &[Vec<f64>], names: &[String], rate: f64, global: &G
         buf.push(b'\n');
     }
     let dt = 1.0 / rate;
+    let (mut skipped, mut next_gap) = (0usize, 0usize);
     for k in 0..len {
+        while next_gap < gaps.len() && gaps[next_gap].0 == k {
+            skipped += gaps[next_gap].1;
+            next_gap += 1;
+        }
         if raw {
             for o in outs {
                 buf.extend_from_slice(&o[k].to_le_bytes());
             }
         } else {
-            write_f64(&mut buf, k as f64 * dt);
+            write_f64(&mut buf, (k + skipped) as f64 * dt);
             for o in outs {
                 buf.push(b',');
                 write_f64(&mut buf, o[k]);

@@ -41,6 +41,11 @@ pub struct CsvArgs {
     /// missing sample: filters skip their update, Allan analysis treats it as a gap).
     #[arg(long, default_value = "error", value_parser = ["error", "skip"])]
     pub missing: String,
+    /// Gaps in the time stamps (a step over 1.5 times the mean): error (naming where), split
+    /// (the stretches between gaps are analysed apart: Allan analysis pools them, filters
+    /// start again after each), or interpolate (the missing samples filled linearly).
+    #[arg(long, default_value = "error", value_parser = ["error", "split", "interpolate"])]
+    pub gaps: String,
 }
 
 impl CsvArgs {
@@ -242,4 +247,100 @@ pub fn open(path: &Path) -> Result<Input, Failure> {
     let f = std::fs::File::open(path).map_err(|e| Failure::input(anyhow!("{}: {e}", path.display())))?;
     let size = f.metadata().ok().filter(|m| m.is_file()).map(|m| m.len());
     Ok((path.to_path_buf(), Box::new(ProgressReader::new(f, size)), size))
+}
+
+/// Applies `--gaps` to a recording: an error at the first gap; for split the stretches after
+/// the gaps, as (index of the first sample after the gap, samples missing in it); or the
+/// missing samples filled in by linear interpolation between their neighbours (interpolate;
+/// no stretches then). Either way the rate becomes that of the steps that are not gaps.
+pub fn apply_gaps(rec: &mut Recording, args: &CsvArgs) -> Result<Vec<(usize, usize)>, Failure> {
+    let Some(steps) = rec.steps.as_ref().filter(|s| s.gaps > 0) else { return Ok(Vec::new()) };
+    let first = steps.gap_list[0];
+    // The sample period, from the steps that are not gaps.
+    let n_steps = rec.channels.first().map_or(0, Vec::len).saturating_sub(1);
+    let gap_sum: f64 = steps.gap_list.iter().map(|g| g.step_s).sum();
+    let period = if n_steps > steps.gaps {
+        (steps.mean_s * n_steps as f64 - gap_sum) / (n_steps - steps.gaps) as f64
+    } else {
+        steps.mean_s
+    };
+    if args.gaps == "error" {
+        return Err(Failure::input(anyhow!(
+            "{}: {} gap(s) in the time stamps, the first of {:.6} s (about {} samples missing at the {:.6} s sample period) before {} {}; \
+             --gaps split analyses the stretches apart, --gaps interpolate fills them",
+            rec.source.display(),
+            steps.gaps,
+            first.step_s,
+            first.missing(period),
+            period,
+            steps.position,
+            first.line
+        )));
+    }
+    if steps.gaps > steps.gap_list.len() {
+        return Err(Failure::input(anyhow!(
+            "{}: {} gaps, more than the {} this handles",
+            rec.source.display(),
+            steps.gaps,
+            steps.gap_list.len()
+        )));
+    }
+    let at: Vec<usize> = steps.gap_list.iter().map(|g| g.sample).collect();
+    let fill: Vec<usize> = steps.gap_list.iter().map(|g| g.missing(period)).collect();
+    rec.rate_hz = 1.0 / period;
+    if args.gaps == "split" {
+        return Ok(at.into_iter().zip(fill).collect());
+    }
+    for c in &mut rec.channels {
+        let mut out = gyroarray_io::long_vec(c.len() + fill.iter().sum::<usize>() + 1);
+        let mut from = 0;
+        for (&s, &q) in at.iter().zip(&fill) {
+            out.extend_from_slice(&c[from..s]);
+            let (a, b) = (c[s - 1], c[s]);
+            out.extend((1..=q).map(|j| a + (b - a) * j as f64 / (q + 1) as f64));
+            from = s;
+        }
+        out.extend_from_slice(&c[from..]);
+        *c = out;
+    }
+    Ok(Vec::new())
+}
+
+/// The stretches of `y` between the `breaks` (indices where a stretch starts) and its missing
+/// (NaN) samples, which belong to none.
+pub fn stretches<'a>(y: &'a [f64], breaks: &[usize]) -> Vec<&'a [f64]> {
+    let mut out = Vec::new();
+    let mut cuts: Vec<usize> = breaks.iter().copied().filter(|&b| b > 0 && b < y.len()).collect();
+    cuts.push(y.len());
+    let mut from = 0;
+    for to in cuts {
+        for run in y[from..to].split(|v| v.is_nan()) {
+            if !run.is_empty() {
+                out.push(run);
+            }
+        }
+        from = to;
+    }
+    out
+}
+
+/// The longest sample range with no gap (`breaks`) and no missing value in any channel.
+pub fn longest_complete(channels: &[Vec<f64>], breaks: &[usize]) -> (usize, usize) {
+    let len = channels.first().map_or(0, Vec::len);
+    let (mut best, mut start) = ((0, 0), 0);
+    let mut b = breaks.iter().peekable();
+    for k in 0..=len {
+        let cut = k == len || b.peek() == Some(&&k) || channels.iter().any(|c| c[k].is_nan());
+        if b.peek() == Some(&&k) {
+            b.next();
+        }
+        if cut {
+            if k - start > best.1 - best.0 {
+                best = (start, k);
+            }
+            // A break starts a stretch at k; a missing value starts one after it.
+            start = if k < len && channels.iter().any(|c| c[k].is_nan()) { k + 1 } else { k };
+        }
+    }
+    best
 }

@@ -170,6 +170,8 @@ pub struct TimeSteps {
     pub gap_time_s: f64,
     /// The gaps, in order (the first 100,000).
     pub gap_list: Vec<Gap>,
+    /// What [`Gap::line`] counts: `line` (CSV) or `sample` (message logs).
+    pub position: &'static str,
 }
 
 /// A step between time stamps over 1.5 times the mean step: samples are missing.
@@ -815,6 +817,7 @@ impl StepStats {
             first_gap_line: gaps.first().map(|g| g.line),
             gap_time_s: gaps.iter().map(|g| g.step_s - self.mean).sum(),
             gap_list: gaps,
+            position: "line",
         })
     }
 }

@@ -2,7 +2,7 @@
 //! triads per topic or instance, assembled into one array recording aligned by time stamp.
 
 use crate::csv_in::{StepStats, pick_columns};
-use crate::{Columns, IoError, Missing, Recording};
+use crate::{Columns, IoError, Missing, Recording, TimeSteps};
 use std::cell::Cell;
 use std::io::Read;
 use std::path::Path;
@@ -126,7 +126,7 @@ pub fn assemble(path: &Path, streams: Vec<ImuStream>, opts: &ImuOptions) -> Resu
                     ),
                 ));
             };
-            if !v.is_finite() && !(v.is_nan() && opts.missing == Missing::Skip) {
+            if !(v.is_finite() || v.is_nan() && opts.missing == Missing::Skip) {
                 let hint = if v.is_nan() { " (--missing skip makes it a missing sample)" } else { "" };
                 return Err(data_err(
                     path,
@@ -141,7 +141,7 @@ pub fn assemble(path: &Path, streams: Vec<ImuStream>, opts: &ImuOptions) -> Resu
         names: picked.iter().map(|&i| names[i].clone()).collect(),
         channels,
         rate_hz,
-        steps: steps.finish(),
+        steps: steps.finish().map(|s| TimeSteps { position: "sample", ..s }),
     })
 }
 

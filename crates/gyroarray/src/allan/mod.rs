@@ -84,6 +84,9 @@ pub enum AllanError {
     /// The samples are finite but their sum overflows (values near 1e308).
     #[error("the samples' sum overflows (values near the largest f64)")]
     Overflow,
+    /// No piece of a gapped record is long enough for any tau of the plan.
+    #[error("no stretch between gaps is long enough for the shortest averaging time")]
+    Gapped,
     /// A sample is NaN or infinite.
     #[error("sample {index} is not a finite number ({value})")]
     NotFinite {
@@ -207,6 +210,86 @@ impl AllanPlan {
         let sums = self.blocked_sums(&u);
         let points = self.ms.par_iter().enumerate().map(|(i, &m)| self.point(&u, m, sums[i])).collect();
         Ok(self.curve(points))
+    }
+
+    /// The deviation of a record with gaps: `pieces` are its stretches of contiguous samples
+    /// (split at missing samples and at gaps in time), all at the plan's rate. Each piece is
+    /// analysed on its own and the sums of squares are pooled, so a term that would straddle
+    /// a gap is left out, which is how Stable32 treats gaps: var = sum over pieces of
+    /// (var_i n_i) / sum of n_i, n_i the terms in piece i. A tau is kept while the pieces
+    /// give it at least one term; its noise type comes from the longest piece that
+    /// identifies one, and its degrees of freedom from the pooled terms (as if one record of
+    /// n + (terms' span) samples). The plan's length is the total of the pieces.
+    pub fn compute_pieces(&self, pieces: &[&[f64]]) -> Result<Curve, AllanError> {
+        let total: usize = pieces.iter().map(|p| p.len()).sum();
+        if total != self.len {
+            return Err(AllanError::Length { expected: self.len, got: total });
+        }
+        if let [one] = pieces {
+            return self.compute(one);
+        }
+        // (sum of squares, terms, alpha of the longest identifying piece, its length) per tau.
+        type Pooled = (f64, usize, Option<(i32, usize)>);
+        let mut pooled: Vec<Pooled> = vec![(0.0, 0, None); self.ms.len()];
+        let mut offset = 0;
+        for piece in pieces {
+            let ms: Vec<(usize, usize)> = self
+                .ms
+                .iter()
+                .enumerate()
+                .filter(|&(_, &m)| self.deviation.terms(piece.len(), m) >= 1)
+                .map(|(i, &m)| (i, m))
+                .collect();
+            if !ms.is_empty() {
+                let sub = AllanPlan { len: piece.len(), ms: ms.iter().map(|p| p.1).collect(), ..self.clone() };
+                let u = sub.integrate(piece).map_err(|e| match e {
+                    AllanError::NotFinite { index, value } => AllanError::NotFinite { index: index + offset, value },
+                    other => other,
+                })?;
+                let sums = sub.blocked_sums(&u);
+                let points: Vec<Point> =
+                    sub.ms.par_iter().enumerate().map(|(k, &m)| sub.point(&u, m, sums[k])).collect();
+                for ((i, _), p) in ms.iter().zip(points) {
+                    let e = &mut pooled[*i];
+                    e.0 += p.dev * p.dev * p.n as f64;
+                    e.1 += p.n;
+                    if p.alpha_identified && e.2.is_none_or(|(_, len)| piece.len() > len) {
+                        e.2 = Some((p.alpha, piece.len()));
+                    }
+                }
+            }
+            offset += piece.len();
+        }
+        let points: Vec<Point> = self
+            .ms
+            .iter()
+            .zip(&pooled)
+            .filter(|(_, e)| e.1 > 0)
+            .map(|(&m, &(sq, n, id))| Point {
+                m,
+                tau_s: m as f64 / self.rate_hz,
+                dev: (sq / n as f64).sqrt(),
+                n,
+                alpha: id.map_or(0, |a| a.0),
+                alpha_identified: id.is_some(),
+                edf: f64::NAN,
+                ci_low: f64::NAN,
+                ci_high: f64::NAN,
+            })
+            .collect();
+        if points.is_empty() {
+            return Err(AllanError::Gapped);
+        }
+        let mut curve = self.curve(points.clone());
+        // Degrees of freedom from the pooled terms: the length of one record with as many.
+        for (p, raw) in curve.points.iter_mut().zip(&points) {
+            let equivalent = self.deviation.equivalent_len(raw.n, p.m);
+            p.edf = self.deviation.edf(p.alpha, p.m, equivalent);
+            let (lo, hi) = chi2_interval(p.dev, p.edf, self.ci_level);
+            p.ci_low = lo;
+            p.ci_high = hi;
+        }
+        Ok(curve)
     }
 
     /// Finishes raw points: noise types carried into taus too long to identify, degrees of
@@ -410,6 +493,54 @@ fn pairwise_sum(x: &[f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Pieces pool to the record's own sums with the terms that straddle a boundary left
+    /// out (checked against a direct sum), one piece is the plain curve, and the inverse of
+    /// `terms` is exact.
+    #[test]
+    fn pieces_pool_the_terms_that_do_not_straddle_a_gap() {
+        let mut s = crate::rng::Stream::new(21, 0, 0);
+        let sizes = [500usize, 1, 300, 2, 700];
+        let total: usize = sizes.iter().sum();
+        let y: Vec<f64> = (0..total).map(|k| 0.3 + s.normal() + 1e-4 * k as f64).collect();
+        let mut pieces = Vec::new();
+        let mut at = 0;
+        for n in sizes {
+            pieces.push(&y[at..at + n]);
+            at += n;
+        }
+        let plan = AllanPlan::new(total, 10.0, &Taus::Octave, Deviation::Oadev, TauMax::Usable).unwrap();
+        let curve = plan.compute_pieces(&pieces).unwrap();
+        for p in &curve.points {
+            let m = p.m;
+            let (mut sq, mut n, mut start) = (0.0, 0usize, 0);
+            for piece in &pieces {
+                for k in 0..(piece.len() + 1).saturating_sub(2 * m) {
+                    let a: f64 = piece[k..k + m].iter().sum();
+                    let b: f64 = piece[k + m..k + 2 * m].iter().sum();
+                    sq += (b - a) * (b - a);
+                    n += 1;
+                }
+                start += piece.len();
+            }
+            assert_eq!(start, total);
+            let want = (sq / (2.0 * (m * m) as f64 * n as f64)).sqrt();
+            assert_eq!(p.n, n, "m = {m}");
+            assert!((p.dev - want).abs() <= 1e-12 * want, "m = {m}: {} vs {want}", p.dev);
+            assert!(p.ci_low < p.dev && p.dev < p.ci_high);
+        }
+        assert_eq!(plan.compute_pieces(&[&y]).unwrap(), plan.compute(&y).unwrap());
+        for d in [Deviation::Oadev, Deviation::Adev, Deviation::Mdev, Deviation::Ohdev] {
+            for m in [1, 2, 7, 64] {
+                for n in [1, 5, 100] {
+                    assert_eq!(d.terms(d.equivalent_len(n, m), m), n, "{d:?} m {m} n {n}");
+                }
+            }
+        }
+        assert!(plan.compute_pieces(&[&y[..2], &y[2..]]).is_ok());
+        let tiny: Vec<&[f64]> = y.chunks(1).collect();
+        assert!(matches!(plan.compute_pieces(&tiny), Err(AllanError::Gapped)));
+    }
 
     /// The chunked, parallel, in-place running sum equals a plain sequential one (to
     /// rounding), across chunk boundaries, and the owned path gives the borrowed path's curve.

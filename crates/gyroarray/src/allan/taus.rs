@@ -50,6 +50,17 @@ impl Deviation {
         lo
     }
 
+    /// The record length whose estimator has `n` terms at factor `m` (the inverse of
+    /// [`Deviation::terms`]), for the degrees of freedom of pooled pieces.
+    pub fn equivalent_len(self, n: usize, m: usize) -> usize {
+        match self {
+            Self::Oadev => n + 2 * m - 1,
+            Self::Adev => n * m + 2 * m - 1,
+            Self::Mdev => n + 3 * m - 2,
+            Self::Ohdev => n + 3 * m - 1,
+        }
+    }
+
     /// Number of terms of the estimator at averaging factor m (0 when undefined).
     pub fn terms(self, len: usize, m: usize) -> usize {
         let np = len + 1;
