@@ -114,7 +114,7 @@ fn stream_input(args: &Args) -> Result<(Recording, Vec<Curve>), Failure> {
             &name,
             &opts,
             |_, _| (),
-            |row| {
+            |_, row| {
                 if acc.is_empty() {
                     for _ in row {
                         match new_acc() {
@@ -138,7 +138,14 @@ fn stream_input(args: &Args) -> Result<(Recording, Vec<Curve>), Failure> {
         .map(|a| a.curve(rate))
         .collect::<Result<_, _>>()
         .map_err(|e| Failure::input(anyhow!("{}: {e}", name.display())))?;
-    let rec = Recording { source: name, channels: vec![Vec::new(); names.len()], names, rate_hz: rate, steps: None };
+    let rec = Recording {
+        source: name,
+        channels: vec![Vec::new(); names.len()],
+        names,
+        rate_hz: rate,
+        times: None,
+        steps: None,
+    };
     Ok((rec, curves))
 }
 

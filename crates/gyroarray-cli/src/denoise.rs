@@ -330,7 +330,7 @@ fn causal(args: &Args, w: Weights, len: usize, rate: f64, verbose: bool) -> Resu
 }
 
 pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
-    let mut rec = crate::input::read_recording(crate::input::open(&args.file)?, &args.input, &args.raw)?;
+    let mut rec = crate::input::read_recording_with(crate::input::open(&args.file)?, &args.input, &args.raw, true)?;
     let gaps = crate::input::apply_gaps(&mut rec, &args.input)?;
     let breaks: Vec<usize> = gaps.iter().map(|g| g.0).collect();
     let src = rec.source.display().to_string();
@@ -390,19 +390,22 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
         (vec!["rate".into()], outs)
     };
     bar.finish_and_clear();
-    write(&args, &outs, &names, rec.rate_hz, &gaps, global)
+    write(&args, &outs, &names, rec.rate_hz, rec.times.as_deref(), &gaps, global)
 }
 
-/// Writes the outputs; the time of sample k counts the samples missing in the `gaps`
-/// before it (--gaps split).
+/// Writes the outputs at the input's time stamps (s since the first) when it has them, else
+/// at k / rate, counting the samples missing in the `gaps` before sample k (--gaps split).
+#[allow(clippy::too_many_arguments)]
 fn write(
     args: &Args,
     outs: &[Vec<f64>],
     names: &[String],
     rate: f64,
+    times: Option<&[f64]>,
     gaps: &[(usize, usize)],
     global: &Global,
 ) -> Result<(), Failure> {
+    let times = times.filter(|t| t.len() == outs[0].len());
     let len = outs[0].len();
     let mut out = Output::open(args.output.as_deref())?;
     let bar = progress(len as u64, "rows", global.quiet);
@@ -428,7 +431,7 @@ fn write(
                 buf.extend_from_slice(&o[k].to_le_bytes());
             }
         } else {
-            write_f64(&mut buf, (k + skipped) as f64 * dt);
+            write_f64(&mut buf, times.map_or((k + skipped) as f64 * dt, |t| t[k]));
             for o in outs {
                 buf.push(b',');
                 write_f64(&mut buf, o[k]);

@@ -157,7 +157,7 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
                 &name,
                 &args.input.options(),
                 |_, _| (),
-                |row| {
+                |_, row| {
                     if cols.is_empty() {
                         cols = vec![Column::default(); row.len()];
                     }

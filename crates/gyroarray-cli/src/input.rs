@@ -85,6 +85,7 @@ impl CsvArgs {
             delimiter,
             time_unit_s,
             missing: if self.missing == "skip" { Missing::Skip } else { Missing::Error },
+            keep_time: false,
         }
     }
 }
@@ -189,10 +190,19 @@ impl RawArgs {
 
 /// Reads a whole recording, of any format, in deg/s, and checks its sample rate.
 pub fn read_recording(input: Input, csv: &CsvArgs, raw: &RawArgs) -> Result<Recording, Failure> {
+    read_recording_with(input, csv, raw, false)
+}
+
+/// [`read_recording`], keeping a CSV's time stamps when `keep_time`.
+pub fn read_recording_with(input: Input, csv: &CsvArgs, raw: &RawArgs, keep_time: bool) -> Result<Recording, Failure> {
     let (kind, input) = raw.kind(input)?;
     let (name, reader, size) = input;
     let rec = match kind {
-        Kind::Csv => return read_csv_recording((name, reader, size), csv),
+        Kind::Csv => {
+            let opts = CsvOptions { keep_time, ..csv.options() };
+            let rec = read_csv_sized(reader, &name, &opts, size)?;
+            return usable(rec, name);
+        }
         Kind::Raw(format) => {
             let rate = raw.rate(csv)?;
             let mut rec = read_raw(reader, &name, raw.channels, format, rate, size)?;
@@ -291,6 +301,7 @@ pub fn apply_gaps(rec: &mut Recording, args: &CsvArgs) -> Result<Vec<(usize, usi
     if args.gaps == "split" {
         return Ok(at.into_iter().zip(fill).collect());
     }
+    rec.times = None; // the filled samples have none
     for c in &mut rec.channels {
         let mut out = gyroarray_io::long_vec(c.len() + fill.iter().sum::<usize>() + 1);
         let mut from = 0;

@@ -29,8 +29,13 @@ fn bench(c: &mut Criterion) {
         g.bench_function(format!("500k rows x 4 gyros, {label}"), |b| {
             b.iter(|| {
                 let mut sum = 0.0;
-                let info =
-                    for_each_csv_row(&text[..], Path::new("x.csv"), &CsvOptions::default(), |_, _| (), |r| sum += r[0]);
+                let info = for_each_csv_row(
+                    &text[..],
+                    Path::new("x.csv"),
+                    &CsvOptions::default(),
+                    |_, _| (),
+                    |_, r| sum += r[0],
+                );
                 black_box((info.expect("valid").rows, sum))
             })
         });

@@ -37,6 +37,8 @@ pub struct CsvOptions {
     pub time_unit_s: Option<f64>,
     /// What a missing value is.
     pub missing: Missing,
+    /// Keep the time stamps ([`Recording::times`]).
+    pub keep_time: bool,
 }
 
 impl Default for CsvOptions {
@@ -50,6 +52,7 @@ impl Default for CsvOptions {
             delimiter: None,
             time_unit_s: None,
             missing: Missing::Error,
+            keep_time: false,
         }
     }
 }
@@ -208,6 +211,7 @@ pub fn read_csv_sized<R: Read>(
     size_hint: Option<u64>,
 ) -> Result<Recording, IoError> {
     let channels: std::cell::RefCell<Vec<Vec<f64>>> = Default::default();
+    let mut times: Vec<f64> = Vec::new();
     let info = for_each_csv_row(
         input,
         path,
@@ -219,9 +223,12 @@ pub fn read_csv_sized<R: Read>(
             };
             *channels.borrow_mut() = names.iter().map(|_| crate::long_vec(rows)).collect();
         },
-        |row| {
+        |t, row| {
             for (c, v) in channels.borrow_mut().iter_mut().zip(row) {
                 c.push(*v);
+            }
+            if opts.keep_time {
+                times.push(t);
             }
         },
     )?;
@@ -230,6 +237,7 @@ pub fn read_csv_sized<R: Read>(
         names: info.names,
         channels: channels.into_inner(),
         rate_hz: info.rate_hz,
+        times: (opts.keep_time && info.steps.is_some()).then_some(times),
         steps: info.steps,
     })
 }
@@ -376,7 +384,7 @@ enum Stamp {
 }
 
 /// What a column is to the reader.
-#[derive(Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 enum Role {
     Skip,
     Time,
@@ -486,14 +494,15 @@ fn parse_i64_prefix(f: &[u8]) -> Option<(i64, usize)> {
 /// Reports the header with the first rows' mean length, then those rows.
 fn flush_first(
     on_header: &mut impl FnMut(&[String], Option<f64>),
-    on_row: &mut impl FnMut(&[f64]),
+    on_row: &mut impl FnMut(f64, &[f64]),
     names: &[String],
     first: &[f64],
     bytes: usize,
 ) {
-    let rows = first.len() / names.len();
+    // Each row is kept as its time, then its values.
+    let rows = first.len() / (names.len() + 1);
     on_header(names, Some(bytes as f64 / rows.max(1) as f64));
-    first.chunks_exact(names.len()).for_each(on_row);
+    first.chunks_exact(names.len() + 1).for_each(|r| on_row(r[0], &r[1..]));
 }
 
 /// The next line's range, with the errors named.
@@ -541,17 +550,242 @@ fn hint(missing: Missing, f: &[u8]) -> &'static str {
     if missing == Missing::Error && is_missing(f) { " (--missing skip reads it as a missing sample)" } else { "" }
 }
 
+/// A CSV's columns, read from its header line, and the reading of its rows one at a time:
+/// the parser behind [`for_each_csv_row`], for input that arrives a line at a time
+/// (`gyroarray stream`).
+#[derive(Debug, Clone)]
+pub struct CsvRows {
+    names: Vec<String>,
+    picked: Vec<usize>,
+    picked_names: Vec<String>,
+    scales: Vec<f64>,
+    roles: Vec<Role>,
+    delim: Delimiter,
+    time_idx: Option<usize>,
+    time_unit: f64,
+    missing: Missing,
+    fast_ok: bool,
+    width: usize,
+    headerless: bool,
+    ranges: Vec<(usize, usize)>,
+    row: Vec<f64>,
+    t_base: Option<i64>,
+    rows: usize,
+    t_first: f64,
+    t_last: f64,
+}
+
+impl CsvRows {
+    /// The columns of `header` (line `ln` of `path`) as `opts` picks them. A header of
+    /// numbers is a first data row (see [`CsvRows::headerless`]).
+    pub fn new(header: &str, path: &Path, ln: u64, opts: &CsvOptions) -> Result<Self, IoError> {
+        let delim = opts.delimiter.unwrap_or_else(|| Delimiter::detect(&header));
+        let mut ranges: Vec<(usize, usize)> = Vec::new();
+        split_fields(header.as_bytes(), delim, &mut ranges);
+        let mut names: Vec<String> =
+            ranges.iter().map(|&(s, e)| header[s..e].trim().trim_start_matches('#').trim().to_string()).collect();
+        // No header: the first line is data; the columns are named by their 1-based index.
+        let headerless = names.iter().all(|n| n.parse::<f64>().is_ok());
+        if headerless {
+            names = (1..=names.len()).map(|i| i.to_string()).collect();
+        }
+        // The default time column may go by another name (`timestamp [ns]` in EuRoC).
+        let time_name = match &opts.time_column {
+            Some(t) if t == "time_s" && !names.iter().any(|n| n == t) => {
+                names.iter().find(|n| looks_like_time(n)).cloned().or(Some(t.clone()))
+            }
+            other => other.clone(),
+        };
+        let time_idx = match (&time_name, opts.rate_hz) {
+            (Some(_), None) if headerless => {
+                return Err(parse_err(
+                    path,
+                    ln,
+                    1,
+                    "no header line: give --rate (and --columns by 1-based index)".into(),
+                ));
+            }
+            (Some(t), None) => Some(names.iter().position(|n| n == t).ok_or_else(|| {
+                parse_err(
+                    path,
+                    ln,
+                    1,
+                    format!("no time column `{t}` in the header {names:?}; name it with --time-column or give --rate"),
+                )
+            })?),
+            (Some(t), Some(_)) => names.iter().position(|n| n == t),
+            (None, _) => None,
+        };
+        if time_idx.is_none() && opts.rate_hz.is_none() {
+            return Err(parse_err(path, ln, 1, "no time column: give --rate".into()));
+        }
+        let picked = pick_columns(&names, &opts.columns, |i| {
+            Some(i) != time_idx && names[i] != "truth" && !names_acceleration(&names[i])
+        })
+        .map_err(|why| parse_err(path, ln, 1, why))?;
+        if picked.is_empty() {
+            return Err(parse_err(path, ln, 1, "no data columns besides the time column".into()));
+        }
+        let picked_names: Vec<String> = picked.iter().map(|&i| names[i].clone()).collect();
+        let scales: Vec<f64> = picked
+            .iter()
+            .map(|&i| {
+                let unit =
+                    if opts.auto_units && names_rad_per_s(&names[i]) { gyroarray::units::DEG_PER_RAD } else { 1.0 };
+                unit * opts.scale
+            })
+            .collect();
+        let time_unit = match (opts.time_unit_s, time_idx) {
+            (Some(u), _) => u,
+            (None, Some(ti)) => time_unit_from_name(&names[ti]),
+            (None, None) => 1.0,
+        };
+        let width = names.len();
+        let roles: Vec<Role> = (0..width)
+            .map(|i| match picked.iter().position(|&p| p == i) {
+                Some(c) => Role::Value(c),
+                None if Some(i) == time_idx => Role::Time,
+                None => Role::Skip,
+            })
+            .collect();
+        // A time column also read as a value goes the careful way (the fast path reads it once).
+        let fast_ok = time_idx.is_none_or(|ti| !picked.contains(&ti));
+        Ok(Self {
+            names,
+            row: vec![0.0; picked.len()],
+            picked_names,
+            picked,
+            scales,
+            roles,
+            delim,
+            time_idx,
+            time_unit,
+            missing: opts.missing,
+            fast_ok,
+            width,
+            headerless,
+            ranges,
+            t_base: None,
+            rows: 0,
+            t_first: f64::NAN,
+            t_last: f64::NAN,
+        })
+    }
+
+    /// The names of the columns read.
+    pub fn names(&self) -> &[String] {
+        &self.picked_names
+    }
+
+    /// Whether the "header" was a row of numbers (then it is the first row, and the columns
+    /// are named by 1-based index).
+    pub fn headerless(&self) -> bool {
+        self.headerless
+    }
+
+    /// Whether there is a time column.
+    pub fn has_time(&self) -> bool {
+        self.time_idx.is_some()
+    }
+
+    /// Rows accepted so far.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Reads one data line (line `ln`, for errors): its time in seconds since the first
+    /// row's stamp (None without a time column) and its values, scaled. Time must increase;
+    /// a line in error is not counted and leaves the state as it was.
+    pub fn parse(&mut self, text: &[u8], path: &Path, ln: u64) -> Result<(Option<f64>, &[f64]), IoError> {
+        // The fast path reads a well-formed row in one pass; anything else (the first row,
+        // a missing value, a malformed cell, whitespace-separated fields) goes the careful
+        // way, which also words the errors.
+        let fast = match self.delim {
+            Delimiter::Byte(d) if self.rows > 0 && self.fast_ok => {
+                fast_row(text, d, &self.roles, self.t_base.is_some(), &mut self.row, &self.scales)
+            }
+            _ => None,
+        };
+        let stamp = match fast {
+            Some(stamp) => stamp,
+            None => {
+                split_fields(text, self.delim, &mut self.ranges);
+                if self.ranges.len() != self.width {
+                    return Err(parse_err(
+                        path,
+                        ln,
+                        1,
+                        format!("expected {} fields as in the header, found {}", self.width, self.ranges.len()),
+                    ));
+                }
+                for (c, &i) in self.picked.iter().enumerate() {
+                    let (s, e) = self.ranges[i];
+                    self.row[c] =
+                        number(trim(&text[s..e]), path, ln, s, &self.names[i], self.missing)? * self.scales[c];
+                }
+                match self.time_idx {
+                    None => Stamp::None,
+                    Some(ti) => {
+                        let (s, e) = self.ranges[ti];
+                        let f = trim(&text[s..e]);
+                        // Integer stamps (EuRoC's ns since 1970, about 1.4e18) are taken
+                        // relative to the first one exactly, before they become doubles.
+                        match parse_i64(f).filter(|_| self.rows == 0 || self.t_base.is_some()) {
+                            Some(v) => Stamp::Int(v),
+                            None => match number(f, path, ln, s, &self.names[ti], Missing::Skip)? {
+                                v if v.is_nan() => {
+                                    let why = format!("column `{}`: no time stamp", self.names[ti]);
+                                    return Err(parse_err(path, ln, s as u64 + 1, why));
+                                }
+                                v => Stamp::Float(v),
+                            },
+                        }
+                    }
+                }
+            }
+        };
+        let t = match stamp {
+            Stamp::None => None,
+            Stamp::Int(v) => Some(v.wrapping_sub(*self.t_base.get_or_insert(v)) as f64 * self.time_unit),
+            Stamp::Float(v) => Some((v - self.t_base.map_or(0.0, |b| b as f64)) * self.time_unit),
+        };
+        if let Some(t) = t {
+            if self.rows > 0 && t <= self.t_last {
+                split_fields(text, self.delim, &mut self.ranges);
+                let r = &self.ranges;
+                let s = self.time_idx.map_or(0, |ti| r[ti].0);
+                let f = self.time_idx.map_or(&text[..0], |ti| trim(&text[r[ti].0..r[ti].1]));
+                let prev = self.t_last / self.time_unit + self.t_base.map_or(0.0, |b| b as f64);
+                let (now, unit) = (String::from_utf8_lossy(f), if self.time_unit == 1.0 { " s" } else { "" });
+                let what = if t == self.t_last {
+                    format!("time {now}{unit} repeats")
+                } else {
+                    format!("time {now}{unit} does not increase after {prev}{unit}")
+                };
+                return Err(parse_err(path, ln, s as u64 + 1, what));
+            }
+            if self.rows == 0 {
+                self.t_first = t;
+            }
+            self.t_last = t;
+        }
+        self.rows += 1;
+        Ok((t, &self.row))
+    }
+}
+
 /// Streams a CSV recording row by row without keeping it: `on_header(names, bytes_per_row)`
 /// gets the names of the columns read and the mean length of the first rows (to size
-/// storage), `on_row` each row's values of those columns (scaled; NaN for a missing value
-/// with [`Missing::Skip`]). Same checks and errors as [`read_csv`]; memory does not grow with
+/// storage), `on_row(t, values)` each row's time (s since the first stamp; NaN without a time
+/// column) and its values of those columns (scaled; NaN for a missing value with
+/// [`Missing::Skip`]). Same checks and errors as [`read_csv`]; memory does not grow with
 /// the file.
 pub fn for_each_csv_row<R: Read>(
     input: R,
     path: &Path,
     opts: &CsvOptions,
     mut on_header: impl FnMut(&[String], Option<f64>),
-    mut on_row: impl FnMut(&[f64]),
+    mut on_row: impl FnMut(f64, &[f64]),
 ) -> Result<CsvInfo, IoError> {
     let mut lines = Lines::new(input);
     let mut ln: u64 = 0;
@@ -569,84 +803,18 @@ pub fn for_each_csv_row<R: Read>(
             }
         }
     };
-    let delim = opts.delimiter.unwrap_or_else(|| Delimiter::detect(&header));
-    let mut ranges: Vec<(usize, usize)> = Vec::new();
-    split_fields(header.as_bytes(), delim, &mut ranges);
-    let mut names: Vec<String> =
-        ranges.iter().map(|&(s, e)| header[s..e].trim().trim_start_matches('#').trim().to_string()).collect();
-    // No header: the first line is data; the columns are named by their 1-based index.
-    let headerless = names.iter().all(|n| n.parse::<f64>().is_ok());
-    if headerless {
-        names = (1..=names.len()).map(|i| i.to_string()).collect();
-    }
-    // The default time column may go by another name (`timestamp [ns]` in EuRoC).
-    let time_name = match &opts.time_column {
-        Some(t) if t == "time_s" && !names.iter().any(|n| n == t) => {
-            names.iter().find(|n| looks_like_time(n)).cloned().or(Some(t.clone()))
-        }
-        other => other.clone(),
-    };
-    let time_idx = match (&time_name, opts.rate_hz) {
-        (Some(_), None) if headerless => {
-            return Err(parse_err(path, ln, 1, "no header line: give --rate (and --columns by 1-based index)".into()));
-        }
-        (Some(t), None) => Some(names.iter().position(|n| n == t).ok_or_else(|| {
-            parse_err(
-                path,
-                ln,
-                1,
-                format!("no time column `{t}` in the header {names:?}; name it with --time-column or give --rate"),
-            )
-        })?),
-        (Some(t), Some(_)) => names.iter().position(|n| n == t),
-        (None, _) => None,
-    };
-    if time_idx.is_none() && opts.rate_hz.is_none() {
-        return Err(parse_err(path, ln, 1, "no time column: give --rate".into()));
-    }
-    let picked = pick_columns(&names, &opts.columns, |i| {
-        Some(i) != time_idx && names[i] != "truth" && !names_acceleration(&names[i])
-    })
-    .map_err(|why| parse_err(path, ln, 1, why))?;
-    if picked.is_empty() {
-        return Err(parse_err(path, ln, 1, "no data columns besides the time column".into()));
-    }
-    let picked_names: Vec<String> = picked.iter().map(|&i| names[i].clone()).collect();
-    let scales: Vec<f64> = picked
-        .iter()
-        .map(|&i| {
-            let unit = if opts.auto_units && names_rad_per_s(&names[i]) { gyroarray::units::DEG_PER_RAD } else { 1.0 };
-            unit * opts.scale
-        })
-        .collect();
-    let time_unit = match (opts.time_unit_s, time_idx) {
-        (Some(u), _) => u,
-        (None, Some(ti)) => time_unit_from_name(&names[ti]),
-        (None, None) => 1.0,
-    };
-    let mut row: Vec<f64> = vec![0.0; picked.len()];
-    let (mut rows, mut t_first, mut t_last) = (0usize, f64::NAN, f64::NAN);
-    let mut t_base: Option<i64> = None;
+    let mut parser = CsvRows::new(&header, path, ln, opts)?;
+    let picked_names = parser.names().to_vec();
     let mut steps = StepStats::default();
     // The first rows are kept until their mean length sizes the caller's storage.
     const FIRST: usize = 64;
-    let mut first: Vec<f64> = Vec::with_capacity(FIRST * picked.len());
+    let mut first: Vec<f64> = Vec::with_capacity(FIRST * (picked_names.len() + 1));
     let mut first_bytes = 0usize;
     // A headerless file's first line is its first row.
-    let mut replay = if headerless { Some(header.into_bytes()) } else { None };
+    let mut replay = if parser.headerless { Some(header.into_bytes()) } else { None };
     if replay.is_some() {
         ln -= 1;
     }
-    let width = names.len();
-    let roles: Vec<Role> = (0..width)
-        .map(|i| match picked.iter().position(|&p| p == i) {
-            Some(c) => Role::Value(c),
-            None if Some(i) == time_idx => Role::Time,
-            None => Role::Skip,
-        })
-        .collect();
-    // A time column also read as a value goes the careful way (the fast path reads it once).
-    let fast_ok = time_idx.is_none_or(|ti| !picked.contains(&ti));
     loop {
         let replayed = replay.take();
         let text: &[u8] = if let Some(first) = &replayed {
@@ -661,89 +829,26 @@ pub fn for_each_csv_row<R: Read>(
         if text.iter().all(|b| b.is_ascii_whitespace()) {
             continue;
         }
-        if rows < FIRST {
+        if parser.rows < FIRST {
             first_bytes += text.len() + 1;
         }
-        // The fast path reads a well-formed row in one pass; anything else (the first row,
-        // a missing value, a malformed cell, whitespace-separated fields) goes the careful
-        // way, which also words the errors.
-        let fast = match delim {
-            Delimiter::Byte(d) if rows > 0 && fast_ok => fast_row(text, d, &roles, t_base.is_some(), &mut row, &scales),
-            _ => None,
-        };
-        let stamp = match fast {
-            Some(stamp) => stamp,
-            None => {
-                split_fields(text, delim, &mut ranges);
-                if ranges.len() != width {
-                    return Err(parse_err(
-                        path,
-                        ln,
-                        1,
-                        format!("expected {width} fields as in the header, found {}", ranges.len()),
-                    ));
-                }
-                for (c, &i) in picked.iter().enumerate() {
-                    let (s, e) = ranges[i];
-                    row[c] = number(trim(&text[s..e]), path, ln, s, &names[i], opts.missing)? * scales[c];
-                }
-                match time_idx {
-                    None => Stamp::None,
-                    Some(ti) => {
-                        let (s, e) = ranges[ti];
-                        let f = trim(&text[s..e]);
-                        // Integer stamps (EuRoC's ns since 1970, about 1.4e18) are taken
-                        // relative to the first one exactly, before they become doubles.
-                        match parse_i64(f).filter(|_| rows == 0 || t_base.is_some()) {
-                            Some(v) => Stamp::Int(v),
-                            None => match number(f, path, ln, s, &names[ti], Missing::Skip)? {
-                                v if v.is_nan() => {
-                                    let why = format!("column `{}`: no time stamp", names[ti]);
-                                    return Err(parse_err(path, ln, s as u64 + 1, why));
-                                }
-                                v => Stamp::Float(v),
-                            },
-                        }
-                    }
-                }
-            }
-        };
-        let t = match stamp {
-            Stamp::None => None,
-            Stamp::Int(v) => Some(v.wrapping_sub(*t_base.get_or_insert(v)) as f64 * time_unit),
-            Stamp::Float(v) => Some((v - t_base.map_or(0.0, |b| b as f64)) * time_unit),
-        };
-        if let Some(t) = t {
-            if rows > 0 && t <= t_last {
-                split_fields(text, delim, &mut ranges);
-                let s = time_idx.map_or(0, |ti| ranges[ti].0);
-                let f = time_idx.map_or(&text[..0], |ti| trim(&text[ranges[ti].0..ranges[ti].1]));
-                let prev = t_last / time_unit + t_base.map_or(0.0, |b| b as f64);
-                let (now, unit) = (String::from_utf8_lossy(f), if time_unit == 1.0 { " s" } else { "" });
-                let what = if t == t_last {
-                    format!("time {now}{unit} repeats")
-                } else {
-                    format!("time {now}{unit} does not increase after {prev}{unit}")
-                };
-                return Err(parse_err(path, ln, s as u64 + 1, what));
-            }
-            if rows == 0 {
-                t_first = t;
-            } else {
-                steps.push(t - t_last, ln, rows);
-            }
-            t_last = t;
+        let (prev, done) = (parser.t_last, parser.rows + 1);
+        let (t, row) = parser.parse(text, path, ln)?;
+        if let Some(t) = t.filter(|_| done > 1) {
+            steps.push(t - prev, ln, done - 1);
         }
-        rows += 1;
-        if rows > FIRST {
-            on_row(&row);
+        let t = t.unwrap_or(f64::NAN);
+        if done > FIRST {
+            on_row(t, row);
         } else {
-            first.extend_from_slice(&row);
-            if rows == FIRST {
+            first.push(t);
+            first.extend_from_slice(row);
+            if done == FIRST {
                 flush_first(&mut on_header, &mut on_row, &picked_names, &first, first_bytes);
             }
         }
     }
+    let (rows, time_idx, t_first, t_last) = (parser.rows, parser.time_idx, parser.t_first, parser.t_last);
     if rows == 0 {
         return Err(parse_err(path, ln, 1, "no data rows after the header".into()));
     }
@@ -892,7 +997,7 @@ mod tests {
         assert_eq!(bits(&r.channels[1]), vec![None, Some(2.0), None, Some(5.0)]);
         // A gap of 3 missing samples at line 5, found by the step statistics.
         let text = "time_s,a\n0,0\n0.1,0\n0.2,0\n0.6,0\n0.7,0\n";
-        let info = for_each_csv_row(text.as_bytes(), Path::new("d.csv"), &CsvOptions::default(), |_, _| (), |_| ());
+        let info = for_each_csv_row(text.as_bytes(), Path::new("d.csv"), &CsvOptions::default(), |_, _| (), |_, _| ());
         let steps = info.unwrap().steps.unwrap();
         assert_eq!(steps.gaps, 1);
         assert_eq!(steps.first_gap_line, Some(5));

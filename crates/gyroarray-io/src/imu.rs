@@ -141,6 +141,7 @@ pub fn assemble(path: &Path, streams: Vec<ImuStream>, opts: &ImuOptions) -> Resu
         names: picked.iter().map(|&i| names[i].clone()).collect(),
         channels,
         rate_hz,
+        times: None,
         steps: steps.finish().map(|s| TimeSteps { position: "sample", ..s }),
     })
 }

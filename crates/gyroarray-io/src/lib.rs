@@ -41,8 +41,8 @@ pub use atomic::AtomicFile;
 pub use bag_in::read_bag;
 pub use config::{config_to_toml, load_sim_config, parse_sim_config};
 pub use csv_in::{
-    Columns, CsvInfo, CsvOptions, Delimiter, Gap, MAX_LINE, Missing, TimeSteps, for_each_csv_row, names_rad_per_s,
-    read_csv, read_csv_sized, time_unit_from_name,
+    Columns, CsvInfo, CsvOptions, CsvRows, Delimiter, Gap, MAX_LINE, Missing, TimeSteps, for_each_csv_row,
+    names_rad_per_s, read_csv, read_csv_sized, time_unit_from_name,
 };
 pub use csv_out::{SimCsvWriter, write_f64};
 pub use error::IoError;

@@ -34,6 +34,7 @@ pub fn read_raw<R: Read>(
         names: (1..=channels.len()).map(|i| format!("ch{i}")).collect(),
         channels,
         rate_hz,
+        times: None,
         steps: None,
     })
 }

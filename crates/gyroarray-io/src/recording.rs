@@ -13,6 +13,8 @@ pub struct Recording {
     pub channels: Vec<Vec<f64>>,
     /// Sample rate, Hz.
     pub rate_hz: f64,
+    /// The time stamps, s since the first, when the reader was asked to keep them.
+    pub times: Option<Vec<f64>>,
     /// The time stamps' steps and gaps, when the recording has time stamps.
     pub steps: Option<crate::TimeSteps>,
 }

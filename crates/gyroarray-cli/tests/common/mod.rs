@@ -14,7 +14,10 @@ pub fn gyroarray(args: &[&str], stdin: Option<&[u8]>) -> Output {
         .expect("the binary runs");
     let mut input = child.stdin.take().expect("stdin");
     if let Some(data) = stdin {
-        input.write_all(data).expect("write stdin");
+        // A run that stops at an error in the input may not read all of it.
+        if let Err(e) = input.write_all(data) {
+            assert_eq!(e.kind(), std::io::ErrorKind::BrokenPipe, "write stdin: {e}");
+        }
     }
     drop(input);
     child.wait_with_output().expect("finishes")
