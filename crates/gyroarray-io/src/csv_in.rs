@@ -579,7 +579,7 @@ impl CsvRows {
     /// The columns of `header` (line `ln` of `path`) as `opts` picks them. A header of
     /// numbers is a first data row (see [`CsvRows::headerless`]).
     pub fn new(header: &str, path: &Path, ln: u64, opts: &CsvOptions) -> Result<Self, IoError> {
-        let delim = opts.delimiter.unwrap_or_else(|| Delimiter::detect(&header));
+        let delim = opts.delimiter.unwrap_or_else(|| Delimiter::detect(header));
         let mut ranges: Vec<(usize, usize)> = Vec::new();
         split_fields(header.as_bytes(), delim, &mut ranges);
         let mut names: Vec<String> =
@@ -673,7 +673,7 @@ impl CsvRows {
     }
 
     /// The names of the columns read.
-    pub fn names(&self) -> &[String] {
+    pub fn columns(&self) -> &[String] {
         &self.picked_names
     }
 
@@ -804,7 +804,7 @@ pub fn for_each_csv_row<R: Read>(
         }
     };
     let mut parser = CsvRows::new(&header, path, ln, opts)?;
-    let picked_names = parser.names().to_vec();
+    let picked_names = parser.columns().to_vec();
     let mut steps = StepStats::default();
     // The first rows are kept until their mean length sizes the caller's storage.
     const FIRST: usize = 64;
