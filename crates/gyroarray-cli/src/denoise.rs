@@ -32,22 +32,23 @@ Examples:
   gyroarray denoise paper.csv --method wavelet --wavelet sym8 --threshold sure --transform swt
   gyroarray denoise paper.csv --method wavelet --causal-window 256 --causal-delay 32 --each")]
 pub struct Args {
-    /// Input file (`-` for stdin): CSV, ROS 2 MCAP, ROS 1 bag, PX4 ULog, or raw with
+    /// Input file (`-` or absent: stdin): CSV, ROS 2 MCAP, ROS 1 bag, PX4 ULog, or raw with
     /// --input-format f64|f32|i16.
-    file: PathBuf,
+    #[arg(default_value = "-")]
+    pub(crate) file: PathBuf,
     /// Filter: average, kalman (the array Kalman filter), sage-husa, moving-average, wavelet.
     #[arg(long, default_value = "sage-husa",
           value_parser = ["average", "kalman", "sage-husa", "moving-average", "wavelet"])]
-    method: String,
+    pub(crate) method: String,
     #[command(flatten)]
-    input: crate::input::CsvArgs,
+    pub(crate) input: crate::input::CsvArgs,
     #[command(flatten)]
-    raw: crate::input::RawArgs,
+    pub(crate) raw: crate::input::RawArgs,
     /// Explicit discrete matrices: {"dt":DT,"q":[[..]],"r":[[..]],"x0":[..],"p0":[[..]]},
     /// state order [b_1..b_N, w], deg/s. For sage-husa, the starting matrices; for average,
     /// moving-average and wavelet, R gives the weights.
     #[arg(long, value_name = "FILE.json")]
-    model: Option<PathBuf>,
+    pub(crate) model: Option<PathBuf>,
     /// Sage-Husa forgetting factor b, in (0, 1).
     #[arg(long, default_value_t = gyroarray::filter::DEFAULT_FORGETTING, value_name = "B")]
     forgetting: f64,
@@ -63,16 +64,16 @@ pub struct Args {
     q_omega: Option<f64>,
     /// Weights of the array average: optimal (from R, correlations included) or equal.
     #[arg(long, default_value = "optimal", value_parser = ["optimal", "equal"])]
-    weights: String,
+    pub(crate) weights: String,
     /// Moving average and wavelet: filter each column on its own instead of the average.
     #[arg(long)]
-    each: bool,
+    pub(crate) each: bool,
     /// Moving average: window, samples.
     #[arg(long, value_name = "M")]
-    window: Option<usize>,
+    pub(crate) window: Option<usize>,
     /// Moving average: centred (offline, no delay) instead of causal (delay (M-1)/2).
     #[arg(long)]
-    centered: bool,
+    pub(crate) centered: bool,
     /// Wavelet: haar, db1..db20, sym2..sym20, coif1..coif17.
     #[arg(long, default_value = "db4", value_name = "NAME")]
     wavelet: String,
@@ -100,7 +101,7 @@ pub struct Args {
     shifts: usize,
     /// Wavelet: denoise in real time over a sliding window of W samples.
     #[arg(long, value_name = "W")]
-    causal_window: Option<usize>,
+    pub(crate) causal_window: Option<usize>,
     /// Wavelet with --causal-window: output delay D, samples (0 <= D < W).
     #[arg(long, default_value_t = 0, value_name = "D")]
     causal_delay: usize,
@@ -109,11 +110,11 @@ pub struct Args {
     output_format: String,
     /// Output file (`-` or absent: stdout).
     #[arg(long, short, value_name = "FILE")]
-    output: Option<PathBuf>,
+    pub(crate) output: Option<PathBuf>,
 }
 
 /// A bad flag value (exit 2), named as the user typed it.
-fn flag(name: &str, e: impl std::fmt::Display) -> Failure {
+pub(crate) fn flag(name: &str, e: impl std::fmt::Display) -> Failure {
     Failure::input(anyhow!("--{name}: {e}"))
 }
 
@@ -151,7 +152,7 @@ fn weights(args: &Args, rec: &Recording, breaks: &[usize]) -> Result<Weights, Fa
     Weights::optimal(m.r(), n).map_err(|e| Failure::input(anyhow!("R: {e}")))
 }
 
-fn kalman_filter(args: &Args, m: KalmanModel) -> Result<Box<dyn Denoiser>, Failure> {
+pub(crate) fn kalman_filter(args: &Args, m: KalmanModel) -> Result<Box<dyn Denoiser>, Failure> {
     if args.method == "kalman" {
         return Ok(Box::new(ArrayKalman::new(&m)));
     }
@@ -294,7 +295,13 @@ fn window(args: &Args, len: usize) -> Result<usize, Failure> {
 }
 
 /// A causal single-series or array filter for the moving average or the causal wavelet.
-fn causal(args: &Args, w: Weights, len: usize, rate: f64, verbose: bool) -> Result<Box<dyn Denoiser>, Failure> {
+pub(crate) fn causal(
+    args: &Args,
+    w: Weights,
+    len: usize,
+    rate: f64,
+    verbose: bool,
+) -> Result<Box<dyn Denoiser>, Failure> {
     if args.method == "moving-average" {
         let m = window(args, len)?;
         let f = MovingAverage::new(w, m).map_err(|e| flag("window", e.why()))?;

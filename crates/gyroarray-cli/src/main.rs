@@ -12,6 +12,7 @@ mod input;
 mod output;
 mod plot;
 mod simulate;
+mod stream;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -35,6 +36,8 @@ enum Command {
     Allan(allan::Args),
     /// Fuse and filter an array into one rate: average, Kalman, Sage-Husa, moving average, wavelet.
     Denoise(denoise::Args),
+    /// Filter CSV lines as they arrive (stdin, a file, a serial port), one line out per line in.
+    Stream(stream::StreamArgs),
     /// What a recording holds: columns, sample rate and jitter, gaps, ranges, saturation.
     Info(info::Args),
     /// The paper's experiment: every method, single gyro and array, static and moving, with
@@ -91,6 +94,7 @@ fn main() -> ExitCode {
         Command::Denoise(args) => denoise::run(args, &global),
         Command::Compare(args) => compare::run(args, &global),
         Command::Info(args) => info::run(args, &global),
+        Command::Stream(args) => stream::run(args, &global),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -100,5 +104,15 @@ fn main() -> ExitCode {
             }
             ExitCode::from(f.code)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// clap's own checks of the whole command line (names, groups, defaults).
+    #[test]
+    fn the_command_line_is_well_formed() {
+        use clap::CommandFactory;
+        super::Cli::command().debug_assert();
     }
 }

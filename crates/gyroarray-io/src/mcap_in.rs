@@ -7,12 +7,18 @@ use std::io::Read;
 use std::path::Path;
 use std::rc::Rc;
 
+/// The longest record (or chunk) read, bytes.
+pub const MAX_RECORD: usize = 256 << 20;
+
 /// Reads the IMU topics of an MCAP stream (every `sensor_msgs/msg/Imu` topic in CDR, or
 /// `opts.topics`), streaming, chunks decompressed (zstd, lz4) one at a time. The header stamp
 /// is the sample time (the log time when the stamp is zero).
 pub fn read_mcap<R: Read>(input: R, path: &Path, opts: &ImuOptions) -> Result<Recording, IoError> {
     let count = Rc::new(Cell::new(0u64));
-    let reader = mcap::io::MessageReader::new(Counted { inner: input, count: count.clone() });
+    // A bound on records (and chunks, compressed or not): a corrupt length is an error, not an
+    // attempt to allocate it. Recorders write chunks of a few MiB.
+    let options = mcap::sans_io::LinearReaderOptions::default().with_record_length_limit(MAX_RECORD);
+    let reader = mcap::io::MessageReader::new_with_options(Counted { inner: input, count: count.clone() }, options);
     let mut streams = Streams::default();
     for (i, msg) in reader.enumerate() {
         let msg = msg.map_err(|e| {

@@ -1,0 +1,242 @@
+//! `gyroarray stream`: filter CSV lines as they arrive (stdin, a file, a serial port), one
+//! output line per input line, flushed.
+
+use crate::denoise::{self, causal, flag, kalman_filter};
+use crate::output::Output;
+use crate::{Failure, Global};
+use anyhow::anyhow;
+use gyroarray::filter::{Average, Denoiser};
+use gyroarray::fusion::Weights;
+use gyroarray_io::{CsvRows, load_kalman_model, write_f64};
+use std::io::{BufRead, BufReader, Read, Write};
+use std::path::Path;
+
+#[derive(clap::Args)]
+#[command(after_help = "\
+Reads CSV lines (a header, then rows) and writes `time_s,rate` (or, with --each, time_s and
+the input's columns) for every row as soon as it is read, flushed, in deg/s; time_s is the
+row's own stamp, s since the first. Every filter is causal: average, kalman and sage-husa
+(which need --model: they cannot tune themselves on data not yet read; optimal average
+weights come from its R), moving-average (delay (M-1)/2) and wavelet with --causal-window W
+(delay --causal-delay). On the same data and model the output is the output of `gyroarray
+denoise`, byte for byte. A malformed line is reported on stderr with its line number and
+skipped (no output line); the run then ends with exit code 2 and the count.
+
+Examples:
+  tail -f log.csv | gyroarray stream --method moving-average --window 15
+  gyroarray stream --method kalman --model model.json --serial /dev/ttyUSB0 --baud 115200")]
+pub struct StreamArgs {
+    #[command(flatten)]
+    filter: denoise::Args,
+    /// Read from this serial port instead of FILE (needs the `serial` feature).
+    #[arg(long, value_name = "PORT")]
+    serial: Option<String>,
+    /// Serial port speed, baud.
+    #[arg(long, default_value_t = 115_200, value_name = "B")]
+    baud: u32,
+}
+
+/// The input: a serial port, stdin or a file.
+fn source(args: &StreamArgs) -> Result<(String, Box<dyn Read>), Failure> {
+    if let Some(port) = &args.serial {
+        return serial(port, args.baud).map(|r| (port.clone(), r));
+    }
+    let path = &args.filter.file;
+    if path == Path::new("-") {
+        return Ok(("<stdin>".into(), Box::new(std::io::stdin().lock())));
+    }
+    let f = std::fs::File::open(path).map_err(|e| Failure::input(anyhow!("{}: {e}", path.display())))?;
+    Ok((path.display().to_string(), Box::new(f)))
+}
+
+#[cfg(feature = "serial")]
+fn serial(port: &str, baud: u32) -> Result<Box<dyn Read>, Failure> {
+    /// A serial port read as a stream: timeouts are waits, not ends.
+    struct Port(Box<dyn serialport::SerialPort>);
+    impl Read for Port {
+        fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+            loop {
+                match self.0.read(buf) {
+                    Err(e) if e.kind() == std::io::ErrorKind::TimedOut => continue,
+                    other => return other,
+                }
+            }
+        }
+    }
+    let p = serialport::new(port, baud)
+        .timeout(std::time::Duration::from_secs(1))
+        .open()
+        .map_err(|e| Failure::input(anyhow!("--serial {port}: {e}")))?;
+    Ok(Box::new(Port(p)))
+}
+
+#[cfg(not(feature = "serial"))]
+fn serial(port: &str, _baud: u32) -> Result<Box<dyn Read>, Failure> {
+    Err(Failure::input(anyhow!(
+        "--serial {port}: this gyroarray was built without serial ports (cargo build --features serial)"
+    )))
+}
+
+/// The streaming filters for `n` columns: one over the array, or one per column (--each).
+fn filters(a: &denoise::Args, n: usize) -> Result<Vec<Box<dyn Denoiser>>, Failure> {
+    let model = a.model.as_deref().map(load_kalman_model).transpose()?;
+    if let Some(m) = &model
+        && m.gyros() != n
+    {
+        return Err(Failure::input(anyhow!("--model is for {} gyros, the input has {n} columns", m.gyros())));
+    }
+    let weights = |n: usize| -> Result<Weights, Failure> {
+        match (&model, a.weights.as_str(), n) {
+            (Some(m), "optimal", k) if k > 1 => {
+                Weights::optimal(m.r(), k).map_err(|e| Failure::input(anyhow!("R: {e}")))
+            }
+            (None, "optimal", k) if k > 1 => {
+                Err(flag("weights", "optimal weights come from a noise model: give --model, or --weights equal"))
+            }
+            _ => Weights::equal(n).map_err(|e| flag("columns", e)),
+        }
+    };
+    match a.method.as_str() {
+        "average" => Ok(vec![Box::new(Average::new(weights(n)?))]),
+        "kalman" | "sage-husa" => {
+            let m = model.ok_or_else(|| {
+                flag("model", "stream's Kalman filters need a model (they cannot tune on data not yet read)")
+            })?;
+            Ok(vec![kalman_filter(a, m)?])
+        }
+        _ => {
+            if a.centered {
+                return Err(flag("centered", "a centred moving average looks ahead: stream is causal"));
+            }
+            if a.method == "wavelet" && a.causal_window.is_none() {
+                return Err(flag("causal-window", "stream needs the sliding-window wavelet: give --causal-window W"));
+            }
+            if a.each {
+                (0..n)
+                    .map(|_| causal(a, Weights::equal(1).map_err(|e| flag("each", e))?, usize::MAX, 1.0, false))
+                    .collect()
+            } else {
+                Ok(vec![causal(a, weights(n)?, usize::MAX, 1.0, false)?])
+            }
+        }
+    }
+}
+
+pub fn run(args: StreamArgs, global: &Global) -> Result<(), Failure> {
+    let a = &args.filter;
+    if a.each && !matches!(a.method.as_str(), "moving-average" | "wavelet") {
+        return Err(flag("each", "filters each column with --method moving-average or wavelet only"));
+    }
+    if a.raw.input_format != "auto" && a.raw.input_format != "csv" {
+        return Err(flag("input-format", "stream reads CSV lines"));
+    }
+    let (name, reader) = source(&args)?;
+    let path = Path::new(&name).to_path_buf();
+    let mut input = BufReader::with_capacity(1 << 16, reader);
+    let opts = a.input.options();
+    let mut line = Vec::new();
+    let mut ln = 0u64;
+    let read = |input: &mut BufReader<Box<dyn Read>>, line: &mut Vec<u8>| -> Result<bool, Failure> {
+        line.clear();
+        let n = input.read_until(b'\n', line).map_err(|e| Failure::input(anyhow!("{name}: {e}")))?;
+        while matches!(line.last(), Some(b'\n' | b'\r')) {
+            line.pop();
+        }
+        Ok(n > 0)
+    };
+    // The header: the first line that is not blank.
+    let header = loop {
+        if !read(&mut input, &mut line)? {
+            return Err(Failure::input(anyhow!("{name}: empty input: expected a header line")));
+        }
+        ln += 1;
+        let text = String::from_utf8_lossy(&line);
+        let text = text.trim_start_matches('\u{feff}').trim();
+        if !text.is_empty() {
+            break text.to_string();
+        }
+    };
+    let mut rows = CsvRows::new(&header, &path, ln, &opts)?;
+    let names = rows.columns().to_vec();
+    let mut fs = filters(a, names.len())?;
+    let mut out = Output::open(a.output.as_deref())?;
+    let mut buf = Vec::with_capacity(256);
+    buf.extend_from_slice(b"time_s");
+    if a.each {
+        for n in &names {
+            buf.push(b',');
+            buf.extend_from_slice(n.as_bytes());
+        }
+    } else {
+        buf.extend_from_slice(b",rate");
+    }
+    buf.push(b'\n');
+    out.write_all(&buf).and_then(|_| out.flush()).map_err(|e| Failure::write(&out.name(), e))?;
+    if !global.quiet {
+        let d = fs[0].group_delay();
+        eprintln!("gyroarray stream: {} over {} column(s), delay {d} samples", a.method, names.len());
+    }
+    let rate = a.input.rate;
+    let mut replay = rows.headerless().then(|| header.into_bytes());
+    if replay.is_some() {
+        ln -= 1;
+    }
+    let (mut done, mut malformed) = (0u64, 0u64);
+    let mut ys = vec![0.0; fs.len()];
+    loop {
+        let text: Vec<u8> = match replay.take() {
+            Some(first) => first,
+            None => {
+                if !read(&mut input, &mut line)? {
+                    break;
+                }
+                std::mem::take(&mut line)
+            }
+        };
+        ln += 1;
+        if text.iter().all(|b| b.is_ascii_whitespace()) {
+            line = text;
+            continue;
+        }
+        let parsed = rows.parse(&text, &path, ln);
+        let (t, row) = match parsed {
+            Ok(v) => v,
+            Err(e) => {
+                malformed += 1;
+                eprintln!("gyroarray: skipped {e}");
+                line = text;
+                continue;
+            }
+        };
+        let t = t.unwrap_or_else(|| rate.map_or(f64::NAN, |r| done as f64 / r));
+        let stepped: Result<(), String> = if a.each {
+            fs.iter_mut().zip(row).zip(&mut ys).try_for_each(|((f, v), y)| {
+                *y = f.step(std::slice::from_ref(v)).map_err(|e| e.to_string())?;
+                Ok(())
+            })
+        } else {
+            fs[0].step(row).map(|y| ys[0] = y).map_err(|e| e.to_string())
+        };
+        if let Err(e) = stepped {
+            malformed += 1;
+            eprintln!("gyroarray: skipped {name}:{ln}: {e}");
+            line = text;
+            continue;
+        }
+        buf.clear();
+        write_f64(&mut buf, t);
+        for y in &ys {
+            buf.push(b',');
+            write_f64(&mut buf, *y);
+        }
+        buf.push(b'\n');
+        out.write_all(&buf).and_then(|_| out.flush()).map_err(|e| Failure::write(&out.name(), e))?;
+        done += 1;
+        line = text;
+    }
+    out.finish()?;
+    if malformed > 0 {
+        return Err(Failure::input(anyhow!("{name}: {malformed} malformed line(s) skipped, {done} filtered")));
+    }
+    Ok(())
+}
