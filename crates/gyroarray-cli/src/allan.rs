@@ -24,9 +24,11 @@ Examples:
   gyroarray simulate --preset mpu6050 | gyroarray allan - --format csv
   gyroarray allan gyro.bin --input-format f64 --channels 3 --rate 100")]
 pub struct Args {
-    /// Input file (`-` for stdin): CSV, ROS 2 MCAP, ROS 1 bag, PX4 ULog, or raw with
-    /// --input-format f64|f32|i16.
-    file: PathBuf,
+    /// Input files (`-` for stdin): CSV, ROS 2 MCAP, ROS 1 bag, PX4 ULog, or raw with
+    /// --input-format f64|f32|i16. Several files (one per IMU, say) are aligned by time
+    /// stamp on the first.
+    #[arg(required = true, num_args = 1..)]
+    files: Vec<PathBuf>,
     #[command(flatten)]
     input: CsvArgs,
     /// Averaging times: octave, decade, all, per-decade:N, or seconds T1,T2,...
@@ -70,7 +72,10 @@ pub struct Args {
 }
 
 fn open_input(args: &Args) -> Result<Input, Failure> {
-    crate::input::open(&args.file)
+    match args.files.as_slice() {
+        [one] => crate::input::open(one),
+        _ => Err(Failure::input(anyhow!("--stream reads one input"))),
+    }
 }
 
 /// The default largest averaging factor of --stream.
@@ -144,6 +149,7 @@ fn stream_input(args: &Args) -> Result<(Recording, Vec<Curve>), Failure> {
         names,
         rate_hz: rate,
         times: None,
+        origin_s: None,
         steps: None,
     };
     Ok((rec, curves))
@@ -180,7 +186,7 @@ fn parse_tau_max(s: &str) -> Result<TauMax, Failure> {
 }
 
 fn read_input(args: &Args) -> Result<Recording, Failure> {
-    crate::input::read_recording(open_input(args)?, &args.input, &args.raw)
+    crate::input::read_inputs(&args.files, &args.input, &args.raw, false)
 }
 
 /// A term in the JSON schema's units.

@@ -32,10 +32,11 @@ Examples:
   gyroarray denoise paper.csv --method wavelet --wavelet sym8 --threshold sure --transform swt
   gyroarray denoise paper.csv --method wavelet --causal-window 256 --causal-delay 32 --each")]
 pub struct Args {
-    /// Input file (`-` or absent: stdin): CSV, ROS 2 MCAP, ROS 1 bag, PX4 ULog, or raw with
-    /// --input-format f64|f32|i16.
-    #[arg(default_value = "-")]
-    pub(crate) file: PathBuf,
+    /// Input files (`-` or absent: stdin): CSV, ROS 2 MCAP, ROS 1 bag, PX4 ULog, or raw with
+    /// --input-format f64|f32|i16. Several files (one per IMU, say) are aligned by time
+    /// stamp on the first.
+    #[arg(default_value = "-", num_args = 1..)]
+    pub(crate) files: Vec<PathBuf>,
     /// Filter: average, kalman (the array Kalman filter), sage-husa, moving-average, wavelet.
     #[arg(long, default_value = "sage-husa",
           value_parser = ["average", "kalman", "sage-husa", "moving-average", "wavelet"])]
@@ -337,7 +338,7 @@ pub(crate) fn causal(
 }
 
 pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
-    let mut rec = crate::input::read_recording_with(crate::input::open(&args.file)?, &args.input, &args.raw, true)?;
+    let mut rec = crate::input::read_inputs(&args.files, &args.input, &args.raw, true)?;
     let gaps = crate::input::apply_gaps(&mut rec, &args.input)?;
     let breaks: Vec<usize> = gaps.iter().map(|g| g.0).collect();
     let src = rec.source.display().to_string();

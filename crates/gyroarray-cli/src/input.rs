@@ -355,3 +355,75 @@ pub fn longest_complete(channels: &[Vec<f64>], breaks: &[usize]) -> (usize, usiz
     }
     best
 }
+
+/// Reads one recording from `files`: one file as [`read_recording_with`]; several, each
+/// read with its time stamps and aligned on the first file's: every other file gives, at
+/// each of its stamps, its sample nearest in time within half a sample period (else the
+/// sample is missing: an error, or NaN with --missing skip). Column names that repeat across
+/// files are prefixed with the file's stem.
+pub fn read_inputs(files: &[PathBuf], csv: &CsvArgs, raw: &RawArgs, keep_time: bool) -> Result<Recording, Failure> {
+    let [first, rest @ ..] = files else {
+        return Err(Failure::input(anyhow!("no input file")));
+    };
+    if rest.is_empty() {
+        return read_recording_with(open(first)?, csv, raw, keep_time);
+    }
+    let mut recs = Vec::with_capacity(files.len());
+    for f in files {
+        let rec = read_recording_with(open(f)?, csv, raw, true)?;
+        if rec.times.is_none() || rec.origin_s.is_none() {
+            return Err(Failure::input(anyhow!(
+                "{}: aligning several files needs time stamps, and this one has none",
+                rec.source.display()
+            )));
+        }
+        recs.push(rec);
+    }
+    let mut seen = std::collections::HashMap::<String, usize>::new();
+    for r in &recs {
+        for n in &r.names {
+            *seen.entry(n.clone()).or_default() += 1;
+        }
+    }
+    let mut out = recs.remove(0);
+    let origin = out.origin_s.unwrap_or(0.0);
+    let times: Vec<f64> = out.times.clone().unwrap_or_default();
+    let half = 0.5 / out.rate_hz;
+    let stem = |r: &Recording| r.source.file_stem().map_or(String::new(), |s| s.to_string_lossy().into_owned());
+    let prefix = |r: &Recording, n: &str| if seen[n] > 1 { format!("{}:{n}", stem(r)) } else { n.to_string() };
+    out.names = out.names.iter().map(|n| prefix(&out, n)).collect();
+    for r in recs {
+        let their: Vec<f64> =
+            r.times.as_deref().unwrap_or_default().iter().map(|t| t + r.origin_s.unwrap_or(0.0)).collect();
+        let mut j = 0usize;
+        let mut picks: Vec<Option<usize>> = Vec::with_capacity(times.len());
+        for (k, t) in times.iter().enumerate() {
+            let at = origin + t;
+            while j + 1 < their.len() && (their[j + 1] - at).abs() <= (their[j] - at).abs() {
+                j += 1;
+            }
+            if (their[j] - at).abs() <= half {
+                picks.push(Some(j));
+            } else if csv.missing == "skip" {
+                picks.push(None);
+            } else {
+                return Err(Failure::input(anyhow!(
+                    "{}: no sample within half a period ({:.6} s) of {}'s sample {} at {:.6} s (--missing skip makes it a missing sample)",
+                    r.source.display(),
+                    half,
+                    out.source.display(),
+                    k + 1,
+                    at
+                )));
+            }
+        }
+        for (n, c) in r.names.iter().zip(&r.channels) {
+            out.names.push(prefix(&r, n));
+            out.channels.push(picks.iter().map(|p| p.map_or(f64::NAN, |i| c[i])).collect());
+        }
+    }
+    if !keep_time {
+        out.times = None;
+    }
+    Ok(out)
+}

@@ -41,7 +41,10 @@ fn source(args: &StreamArgs) -> Result<(String, Box<dyn Read>), Failure> {
     if let Some(port) = &args.serial {
         return serial(port, args.baud).map(|r| (port.clone(), r));
     }
-    let path = &args.filter.file;
+    let path = match args.filter.files.as_slice() {
+        [one] => one,
+        _ => return Err(Failure::input(anyhow!("stream reads one input"))),
+    };
     if path == Path::new("-") {
         return Ok(("<stdin>".into(), Box::new(std::io::stdin().lock())));
     }

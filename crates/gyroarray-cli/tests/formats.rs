@@ -101,3 +101,49 @@ fn fuzz_finds_stay_fixed() {
         assert!(stderr(&o).contains(want), "{name}: {}", stderr(&o));
     }
 }
+
+/// One file per IMU, each with its own stamps: aligned on the first, they give the numbers
+/// of the one-file array; a sample missing from one is named.
+#[test]
+fn several_files_align_by_time_stamp() {
+    let text = std::fs::read_to_string(fixture("imu3.csv")).expect("fixture");
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut lines: Vec<Vec<String>> = text.lines().map(|l| l.split(',').map(String::from).collect()).collect();
+    let header = lines.remove(0);
+    let mut files = Vec::new();
+    for (i, offset_ns) in [(0usize, 0i64), (1, 37_000), (2, -21_000)] {
+        let mut f = format!("time_ns,{}\n", header[1 + 3 * i..4 + 3 * i].join(","));
+        for (k, row) in lines.iter().enumerate() {
+            // The third IMU drops its sample 100.
+            if i == 2 && k == 100 {
+                continue;
+            }
+            let t: i64 = row[0].parse::<i64>().expect("ns") + offset_ns;
+            f += &format!("{t},{}\n", row[1 + 3 * i..4 + 3 * i].join(","));
+        }
+        let p = dir.path().join(format!("imu{i}.csv"));
+        std::fs::write(&p, f).expect("write");
+        files.push(p.display().to_string());
+    }
+    let run = |extra: &[&str]| {
+        let mut args: Vec<&str> = vec!["allan"];
+        args.extend(files.iter().map(String::as_str));
+        args.extend_from_slice(&["--units", "rads", "--format", "csv"]);
+        args.extend_from_slice(extra);
+        gyroarray(&args, None)
+    };
+    let o = run(&[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("imu2.csv: no sample within half a period (0.002500 s) of"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("sample 101 at"), "{}", stderr(&o));
+    let o = run(&["--missing", "skip"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    // The first two IMUs are the one-file array's; the third lost one sample.
+    let whole = allan(&[&fixture("imu3.csv"), "--units", "rads"]);
+    let pick = |s: &str, p: &str| s.lines().filter(|l| l.starts_with(p)).map(String::from).collect::<Vec<_>>();
+    for p in ["/imu0:", "/imu1:"] {
+        assert_eq!(pick(&out, p), pick(&whole, p), "{p}");
+    }
+    assert_eq!(pick(&out, "/imu2:").len(), pick(&whole, "/imu2:").len());
+}

@@ -152,6 +152,8 @@ pub struct CsvInfo {
     pub rows: usize,
     /// The time stamps' steps, when there is a time column.
     pub steps: Option<TimeSteps>,
+    /// The first time stamp, s (the times are relative to it).
+    pub origin_s: Option<f64>,
 }
 
 /// Statistics of the steps between time stamps, s.
@@ -238,6 +240,7 @@ pub fn read_csv_sized<R: Read>(
         channels: channels.into_inner(),
         rate_hz: info.rate_hz,
         times: (opts.keep_time && info.steps.is_some()).then_some(times),
+        origin_s: info.origin_s,
         steps: info.steps,
     })
 }
@@ -570,6 +573,7 @@ pub struct CsvRows {
     ranges: Vec<(usize, usize)>,
     row: Vec<f64>,
     t_base: Option<i64>,
+    f_base: Option<f64>,
     rows: usize,
     t_first: f64,
     t_last: f64,
@@ -666,6 +670,7 @@ impl CsvRows {
             headerless,
             ranges,
             t_base: None,
+            f_base: None,
             rows: 0,
             t_first: f64::NAN,
             t_last: f64::NAN,
@@ -691,6 +696,12 @@ impl CsvRows {
     /// Rows accepted so far.
     pub fn rows(&self) -> usize {
         self.rows
+    }
+
+    /// The first row's time stamp, s (None before it, or without a time column): the times
+    /// [`CsvRows::parse`] gives are relative to it.
+    pub fn origin_s(&self) -> Option<f64> {
+        self.t_base.map(|b| b as f64 * self.time_unit).or(self.f_base.map(|b| b * self.time_unit))
     }
 
     /// Reads one data line (line `ln`, for errors): its time in seconds since the first
@@ -747,7 +758,10 @@ impl CsvRows {
         let t = match stamp {
             Stamp::None => None,
             Stamp::Int(v) => Some(v.wrapping_sub(*self.t_base.get_or_insert(v)) as f64 * self.time_unit),
-            Stamp::Float(v) => Some((v - self.t_base.map_or(0.0, |b| b as f64)) * self.time_unit),
+            Stamp::Float(v) if self.t_base.is_some() => {
+                Some((v - self.t_base.map_or(0.0, |b| b as f64)) * self.time_unit)
+            }
+            Stamp::Float(v) => Some((v - *self.f_base.get_or_insert(v)) * self.time_unit),
         };
         if let Some(t) = t {
             if self.rows > 0 && t <= self.t_last {
@@ -755,7 +769,8 @@ impl CsvRows {
                 let r = &self.ranges;
                 let s = self.time_idx.map_or(0, |ti| r[ti].0);
                 let f = self.time_idx.map_or(&text[..0], |ti| trim(&text[r[ti].0..r[ti].1]));
-                let prev = self.t_last / self.time_unit + self.t_base.map_or(0.0, |b| b as f64);
+                let base = self.t_base.map_or(self.f_base.unwrap_or(0.0), |b| b as f64);
+                let prev = self.t_last / self.time_unit + base;
                 let (now, unit) = (String::from_utf8_lossy(f), if self.time_unit == 1.0 { " s" } else { "" });
                 let what = if t == self.t_last {
                     format!("time {now}{unit} repeats")
@@ -849,6 +864,7 @@ pub fn for_each_csv_row<R: Read>(
         }
     }
     let (rows, time_idx, t_first, t_last) = (parser.rows, parser.time_idx, parser.t_first, parser.t_last);
+    let origin_s = parser.origin_s();
     if rows == 0 {
         return Err(parse_err(path, ln, 1, "no data rows after the header".into()));
     }
@@ -861,7 +877,7 @@ pub fn for_each_csv_row<R: Read>(
         None => return Err(parse_err(path, ln, 1, "one sample: a rate needs at least two time stamps".into())),
     };
     let steps = time_idx.and_then(|_| steps.finish());
-    Ok(CsvInfo { names: picked_names, rate_hz, rows, steps })
+    Ok(CsvInfo { names: picked_names, rate_hz, rows, steps, origin_s })
 }
 
 /// Running step statistics: sums of the steps less the first one (shifted, so the sum of

@@ -141,7 +141,8 @@ pub fn assemble(path: &Path, streams: Vec<ImuStream>, opts: &ImuOptions) -> Resu
         names: picked.iter().map(|&i| names[i].clone()).collect(),
         channels,
         rate_hz,
-        times: None,
+        times: Some(reference.t_ns.iter().map(|&t| (t - t0) as f64 * 1e-9).collect()),
+        origin_s: Some(t0 as f64 * 1e-9),
         steps: steps.finish().map(|s| TimeSteps { position: "sample", ..s }),
     })
 }

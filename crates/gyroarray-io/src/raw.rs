@@ -35,6 +35,7 @@ pub fn read_raw<R: Read>(
         channels,
         rate_hz,
         times: None,
+        origin_s: None,
         steps: None,
     })
 }

@@ -15,6 +15,8 @@ pub struct Recording {
     pub rate_hz: f64,
     /// The time stamps, s since the first, when the reader was asked to keep them.
     pub times: Option<Vec<f64>>,
+    /// The first time stamp, s, when there are stamps (`times` and the steps are relative to it).
+    pub origin_s: Option<f64>,
     /// The time stamps' steps and gaps, when the recording has time stamps.
     pub steps: Option<crate::TimeSteps>,
 }
