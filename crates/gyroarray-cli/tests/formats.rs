@@ -94,7 +94,10 @@ fn broken_files_exit_2_with_the_offset_and_write_nothing() {
 /// Inputs the fuzzers found (fuzz/): each is refused with exit 2, no panic.
 #[test]
 fn fuzz_finds_stay_fixed() {
-    let finds: &[(&str, &str)] = &[("fuzz/mcap-record-length.mcap", "length exceeds limit")];
+    let finds: &[(&str, &str)] = &[
+        ("fuzz/mcap-record-length.mcap", "length exceeds limit"),
+        ("fuzz/ulog-short-message.ulg", "truncated: the message at byte offset 30699"),
+    ];
     for (name, want) in finds {
         let o = gyroarray(&["allan", &fixture(name)], None);
         assert_eq!(o.status.code(), Some(2), "{name}: {}", stderr(&o));
