@@ -95,7 +95,8 @@ fn broken_files_exit_2_with_the_offset_and_write_nothing() {
 #[test]
 fn fuzz_finds_stay_fixed() {
     let finds: &[(&str, &str)] = &[
-        ("fuzz/mcap-record-length.mcap", "length exceeds limit"),
+        ("fuzz/mcap-record-length.mcap", "record at byte offset 70: a chunk whose CRC does not match"),
+        ("fuzz/mcap-attachment.mcap", "record at byte offset 51: a length of 11595946726129664 bytes"),
         ("fuzz/ulog-short-message.ulg", "truncated: the message at byte offset 30699"),
     ];
     for (name, want) in finds {
