@@ -3,10 +3,8 @@
 
 use crate::csv_in::{StepStats, pick_columns};
 use crate::{Columns, IoError, Missing, Recording, TimeSteps};
-use std::cell::Cell;
 use std::io::Read;
 use std::path::Path;
-use std::rc::Rc;
 
 /// The rate triads of one IMU (a topic, or an instance of a ULog topic), rad/s.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -257,19 +255,19 @@ impl Streams {
     }
 }
 
-/// A reader that counts the bytes it has given out (for the offsets in messages).
+/// Reads until `buf` is full or the input ends; the bytes read.
 #[cfg_attr(not(any(feature = "mcap", feature = "ulog")), allow(dead_code))]
-pub(crate) struct Counted<R> {
-    pub inner: R,
-    pub count: Rc<Cell<u64>>,
-}
-
-impl<R: Read> Read for Counted<R> {
-    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
-        let n = self.inner.read(buf)?;
-        self.count.set(self.count.get() + n as u64);
-        Ok(n)
+pub(crate) fn read_full<R: Read>(input: &mut R, buf: &mut [u8]) -> std::io::Result<usize> {
+    let mut got = 0;
+    while got < buf.len() {
+        match input.read(&mut buf[got..]) {
+            Ok(0) => break,
+            Ok(n) => got += n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
     }
+    Ok(got)
 }
 
 #[cfg(test)]

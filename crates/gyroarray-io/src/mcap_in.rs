@@ -6,13 +6,11 @@
 //! allocator). Every length is checked against what is there and bounded; errors name the
 //! byte offset of the record.
 
-use crate::imu::{Counted, ImuOptions, Streams, assemble, data_err, decode_imu_cdr};
+use crate::imu::{ImuOptions, Streams, assemble, data_err, decode_imu_cdr, read_full};
 use crate::{IoError, Recording};
-use std::cell::Cell;
 use std::collections::HashMap;
 use std::io::Read;
 use std::path::Path;
-use std::rc::Rc;
 
 /// The longest record (or decompressed chunk) read, bytes. Recorders write chunks of a few
 /// MiB.
@@ -176,26 +174,12 @@ fn crc32(data: &[u8]) -> u32 {
     !data.iter().fold(!0u32, |c, &b| t[((c ^ u32::from(b)) & 0xFF) as usize] ^ (c >> 8))
 }
 
-fn read_full<R: Read>(input: &mut R, buf: &mut [u8]) -> std::io::Result<usize> {
-    let mut got = 0;
-    while got < buf.len() {
-        match input.read(&mut buf[got..]) {
-            Ok(0) => break,
-            Ok(n) => got += n,
-            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
-            Err(e) => return Err(e),
-        }
-    }
-    Ok(got)
-}
-
 /// Reads the IMU topics of an MCAP stream (every `sensor_msgs/msg/Imu` topic in CDR, or
 /// `opts.topics`), streaming, chunks decompressed (zstd, lz4) one at a time; the data
 /// section is read up to its end record. The header stamp is the sample time (the log time
 /// when the stamp is zero).
 pub fn read_mcap<R: Read>(input: R, path: &Path, opts: &ImuOptions) -> Result<Recording, IoError> {
-    let count = Rc::new(Cell::new(0u64));
-    let mut input = std::io::BufReader::with_capacity(1 << 20, Counted { inner: input, count });
+    let mut input = std::io::BufReader::with_capacity(1 << 20, input);
     let io = |e| IoError::io(path, e);
     let mut magic = [0u8; 8];
     if read_full(&mut input, &mut magic).map_err(io)? < 8 || &magic != MAGIC {

@@ -5,13 +5,11 @@
 //! (unchecked indexing into payloads): every length here is checked, and an error names the
 //! byte offset of the message.
 
-use crate::imu::{Counted, ImuOptions, Streams, assemble, data_err};
+use crate::imu::{ImuOptions, Streams, assemble, data_err, read_full};
 use crate::{IoError, Recording};
-use std::cell::Cell;
 use std::collections::HashMap;
 use std::io::Read;
 use std::path::Path;
-use std::rc::Rc;
 
 const MAGIC: [u8; 7] = *b"ULog\x01\x12\x35";
 
@@ -113,25 +111,11 @@ fn layout(formats: &HashMap<String, Vec<Field>>, topic: &str, multi: u8) -> Opti
     Some(Layout { name, size: size_of(formats, topic, 0)?, time, axes })
 }
 
-fn read_full<R: Read>(input: &mut R, buf: &mut [u8]) -> std::io::Result<usize> {
-    let mut got = 0;
-    while got < buf.len() {
-        match input.read(&mut buf[got..]) {
-            Ok(0) => break,
-            Ok(n) => got += n,
-            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
-            Err(e) => return Err(e),
-        }
-    }
-    Ok(got)
-}
-
 /// Reads the gyro topics of a ULog stream: every instance of `sensor_gyro` (sample time
 /// `timestamp_sample`), or `sensor_combined` when there is none (or `opts.topics`, named
 /// `sensor_gyro.N` and `sensor_combined`). float32 rad/s, microsecond stamps.
 pub fn read_ulog<R: Read>(input: R, path: &Path, opts: &ImuOptions) -> Result<Recording, IoError> {
-    let count = Rc::new(Cell::new(0u64));
-    let mut input = std::io::BufReader::with_capacity(1 << 20, Counted { inner: input, count });
+    let mut input = std::io::BufReader::with_capacity(1 << 20, input);
     let io = |e| IoError::io(path, e);
     let mut header = [0u8; 16];
     let got = read_full(&mut input, &mut header).map_err(io)?;
