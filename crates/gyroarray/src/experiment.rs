@@ -207,12 +207,13 @@ fn tune(setup: &Setup, data: &Data<'_>) -> Result<Tuning, CompareError> {
     let single_ch = [data.static_channels[setup.single]];
     let single0 = KalmanModel::from_data(&single_ch, rate, None)?;
     let array0 = KalmanModel::from_data(data.static_channels, rate, None)?;
+    // Another bandwidth changes only the rate's random walk: no second Allan fit.
     let single = match q_omega(setup.bandwidth_hz, single0.r(), 1, rate) {
-        Some(q) => KalmanModel::from_data(&single_ch, rate, Some(q))?,
+        Some(q) => single0.with_q_omega(q)?,
         None => single0,
     };
     let array = match q_omega(setup.bandwidth_hz, array0.r(), n, rate) {
-        Some(q) => KalmanModel::from_data(data.static_channels, rate, Some(q))?,
+        Some(q) => array0.with_q_omega(q)?,
         None => array0,
     };
     Ok(Tuning { single, array })

@@ -178,6 +178,19 @@ impl KalmanModel {
     pub fn gyros(&self) -> usize {
         self.n
     }
+    /// The same model with the true rate's random walk set to `q_omega`, (deg/s)^2/s (Q's
+    /// last diagonal element q_omega dt): what [`KalmanModel::from_data`] gives with
+    /// `Some(q_omega)` on the same data, without fitting the Allan covariance again.
+    pub fn with_q_omega(&self, q_omega: f64) -> Result<Self, ConfigError> {
+        if !(q_omega.is_finite() && q_omega >= 0.0) {
+            return Err(ConfigError::invalid("q_omega", format!("must be finite and >= 0, got {q_omega}")));
+        }
+        let mut m = self.clone();
+        let s = self.n + 1;
+        m.q[self.n * s + self.n] = q_omega * self.dt;
+        Ok(m)
+    }
+
     /// Sample interval, s.
     pub fn dt(&self) -> f64 {
         self.dt
@@ -787,6 +800,19 @@ impl Denoiser for ArrayKalman {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Re-tuning q_omega is the model from_data builds with it, to the bit.
+    #[test]
+    fn with_q_omega_is_from_data_with_it() {
+        let mut s = crate::rng::Stream::new(8, 0, 0);
+        let cols: Vec<Vec<f64>> = (0..3).map(|_| (0..4000).map(|_| 0.2 * s.normal()).collect()).collect();
+        let refs: Vec<&[f64]> = cols.iter().map(Vec::as_slice).collect();
+        let base = KalmanModel::from_data(&refs, 100.0, None).unwrap();
+        for q in [0.0, 1e-4, 3.5] {
+            assert_eq!(base.with_q_omega(q).unwrap(), KalmanModel::from_data(&refs, 100.0, Some(q)).unwrap());
+        }
+        assert!(base.with_q_omega(f64::NAN).is_err() && base.with_q_omega(-1.0).is_err());
+    }
 
     fn model(n: usize) -> KalmanModel {
         let t = NoiseTuning {
