@@ -173,7 +173,7 @@ pub struct TimeSteps {
     pub first_gap_line: Option<u64>,
     /// Time span covered by those gaps, s.
     pub gap_time_s: f64,
-    /// The gaps, in order (the first 100,000).
+    /// The gaps, in order (the first [`MAX_GAPS`]; `gaps` counts them all).
     pub gap_list: Vec<Gap>,
     /// What [`Gap::line`] counts: `line` (CSV) or `sample` (message logs).
     pub position: &'static str,
@@ -255,6 +255,9 @@ pub enum Missing {
     /// treats it as a gap).
     Skip,
 }
+
+/// The most gaps kept in [`TimeSteps::gap_list`].
+pub const MAX_GAPS: usize = 100_000;
 
 /// The longest line read, bytes: a longer one is an error (a binary file, no newlines).
 pub const MAX_LINE: usize = 1 << 20;
@@ -894,6 +897,8 @@ pub(crate) struct StepStats {
     max: f64,
     /// Steps over 1.5 times the running mean.
     long: Vec<Gap>,
+    /// Such steps past the first 100,000 (counted, not kept).
+    dropped: usize,
 }
 
 impl StepStats {
@@ -916,8 +921,10 @@ impl StepStats {
 
     #[cold]
     fn note_long(&mut self, gap: Gap) {
-        if self.long.len() < 100_000 {
+        if self.long.len() < MAX_GAPS {
             self.long.push(gap);
+        } else {
+            self.dropped += 1;
         }
     }
 
@@ -934,7 +941,7 @@ impl StepStats {
             max_s: self.max,
             mean_s: self.mean,
             std_s: var.max(0.0).sqrt(),
-            gaps: gaps.len(),
+            gaps: gaps.len() + self.dropped,
             first_gap_line: gaps.first().map(|g| g.line),
             gap_time_s: gaps.iter().map(|g| g.step_s - self.mean).sum(),
             gap_list: gaps,
