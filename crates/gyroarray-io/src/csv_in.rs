@@ -272,8 +272,10 @@ struct Lines<R> {
 }
 
 impl<R: Read> Lines<R> {
+    /// Starts with 64 KiB (a short input costs little) and doubles each time a read fills
+    /// the buffer, up to 2 MiB (long inputs are read in MiB blocks).
     fn new(input: R) -> Self {
-        Self { input, buf: vec![0; 2 * MAX_LINE], pos: 0, end: 0, eof: false }
+        Self { input, buf: vec![0; 1 << 16], pos: 0, end: 0, eof: false }
     }
 
     /// The next line, without its `\n` or `\r\n`, as a range of `self.buf`; `Err(None)` for a
@@ -304,9 +306,17 @@ impl<R: Read> Lines<R> {
                 self.end -= self.pos;
                 self.pos = 0;
             }
+            if self.end == self.buf.len() && self.buf.len() < 2 * MAX_LINE + 2 {
+                self.buf.resize((self.buf.len() * 2).min(2 * MAX_LINE + 2), 0);
+            }
             match self.input.read(&mut self.buf[self.end..]) {
                 Ok(0) => self.eof = true,
-                Ok(n) => self.end += n,
+                Ok(n) => {
+                    self.end += n;
+                    if self.end == self.buf.len() && self.buf.len() < 2 * MAX_LINE {
+                        self.buf.resize(self.buf.len() * 2, 0);
+                    }
+                }
                 Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
                 Err(e) => return Err(Some(e)),
             }
