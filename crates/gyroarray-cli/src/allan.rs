@@ -468,7 +468,9 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
                 .and_then(|p| p.with_ci_level(level))
                 .map_err(|e| Failure::input(anyhow!("{src}: {e}")))
         };
-        let gapped = !breaks.is_empty() || rec.channels.iter().flatten().any(|v| v.is_nan());
+        // Missing samples (NaN) exist only when --missing skip let them in: no scan otherwise.
+        let skip = args.input.missing == "skip";
+        let gapped = !breaks.is_empty() || skip && rec.channels.iter().flatten().any(|v| v.is_nan());
         let curves = if gapped {
             // Stretches between gaps and missing samples, pooled (Stable32's treatment).
             let mut curves = Vec::new();

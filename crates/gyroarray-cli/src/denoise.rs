@@ -1,5 +1,6 @@
 //! `gyroarray denoise`: fuse and filter an array recording into one rate.
 
+use crate::input::spans;
 use crate::output::{Output, progress};
 use crate::{Failure, Global};
 use anyhow::anyhow;
@@ -228,14 +229,6 @@ fn stream(
     Ok(out)
 }
 
-/// The sample ranges between `breaks`.
-fn spans(len: usize, breaks: &[usize]) -> Vec<(usize, usize)> {
-    let mut cuts: Vec<usize> = breaks.iter().copied().filter(|&b| b > 0 && b < len).collect();
-    cuts.push(len);
-    let mut from = 0;
-    cuts.into_iter().map(|to| (std::mem::replace(&mut from, to), to)).collect()
-}
-
 /// The array's weighted average, a gyro missing (NaN) left out; a sample with every gyro
 /// missing takes the last average (the first, at the start).
 fn fused(w: &Weights, cols: &[&[f64]], source: &str) -> Result<Vec<f64>, Failure> {
@@ -282,6 +275,19 @@ fn offline(args: &Args, series: &[Vec<f64>], rate: f64, verbose: bool) -> Result
         );
     }
     Ok(outs)
+}
+
+/// [`offline`] on one series, each stretch between `breaks` on its own (--gaps split); the
+/// parameters are reported for the first.
+fn offline_spans(args: &Args, x: Vec<f64>, breaks: &[usize], rate: f64, verbose: bool) -> Result<Vec<f64>, Failure> {
+    if breaks.is_empty() {
+        return Ok(offline(args, &[x], rate, verbose)?.remove(0));
+    }
+    let mut y = Vec::with_capacity(x.len());
+    for (from, to) in spans(x.len(), breaks) {
+        y.extend(offline(args, &[x[from..to].to_vec()], rate, verbose && from == 0)?.remove(0));
+    }
+    Ok(y)
 }
 
 fn window(args: &Args, len: usize) -> Result<usize, Failure> {
@@ -373,12 +379,7 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
                 outs.push(stream(f.as_mut(), &[c], &breaks, &src, &bar)?);
             } else {
                 let x = fused(&Weights::equal(1).map_err(|e| flag("each", e))?, &[c], &src)?;
-                let mut y = Vec::with_capacity(len);
-                for (from, to) in spans(len, &breaks) {
-                    let first = verbose && outs.is_empty() && from == 0;
-                    y.extend(offline(&args, &[x[from..to].to_vec()], rec.rate_hz, first)?.remove(0));
-                }
-                outs.push(y);
+                outs.push(offline_spans(&args, x, &breaks, rec.rate_hz, verbose && outs.is_empty())?);
             }
         }
         (rec.names.clone(), outs)
@@ -388,12 +389,7 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
             let mut f = causal(&args, w, len, rec.rate_hz, verbose)?;
             vec![stream(f.as_mut(), &cols, &breaks, &src, &bar)?]
         } else {
-            let x = fused(&w, &cols, &src)?;
-            let mut y = Vec::with_capacity(len);
-            for (from, to) in spans(len, &breaks) {
-                y.extend(offline(&args, &[x[from..to].to_vec()], rec.rate_hz, verbose && from == 0)?.remove(0));
-            }
-            vec![y]
+            vec![offline_spans(&args, fused(&w, &cols, &src)?, &breaks, rec.rate_hz, verbose)?]
         };
         (vec!["rate".into()], outs)
     };

@@ -179,12 +179,8 @@ impl RawArgs {
 
     /// The IMU-log options of these flags.
     pub fn imu_options(&self, csv: &CsvArgs) -> ImuOptions {
-        ImuOptions {
-            topics: self.topic.clone(),
-            columns: csv.options().columns,
-            scale: csv.scale,
-            missing: csv.options().missing,
-        }
+        let o = csv.options();
+        ImuOptions { topics: self.topic.clone(), columns: o.columns, scale: csv.scale, missing: o.missing }
     }
 }
 
@@ -198,11 +194,7 @@ pub fn read_recording_with(input: Input, csv: &CsvArgs, raw: &RawArgs, keep_time
     let (kind, input) = raw.kind(input)?;
     let (name, reader, size) = input;
     let rec = match kind {
-        Kind::Csv => {
-            let opts = CsvOptions { keep_time, ..csv.options() };
-            let rec = read_csv_sized(reader, &name, &opts, size)?;
-            return usable(rec, name);
-        }
+        Kind::Csv => return read_csv_with((name, reader, size), &CsvOptions { keep_time, ..csv.options() }),
         Kind::Raw(format) => {
             let rate = raw.rate(csv)?;
             let mut rec = read_raw(reader, &name, raw.channels, format, rate, size)?;
@@ -230,8 +222,12 @@ pub fn read_recording_with(input: Input, csv: &CsvArgs, raw: &RawArgs, keep_time
 
 /// Reads a whole CSV recording from `reader` and checks its sample rate.
 pub fn read_csv_recording(input: Input, args: &CsvArgs) -> Result<Recording, Failure> {
+    read_csv_with(input, &args.options())
+}
+
+fn read_csv_with(input: Input, opts: &CsvOptions) -> Result<Recording, Failure> {
     let (name, reader, size) = input;
-    let rec = read_csv_sized(reader, &name, &args.options(), size)?;
+    let rec = read_csv_sized(reader, &name, opts, size)?;
     usable(rec, name)
 }
 
@@ -320,19 +316,19 @@ pub fn apply_gaps(rec: &mut Recording, args: &CsvArgs) -> Result<Vec<(usize, usi
 /// The stretches of `y` between the `breaks` (indices where a stretch starts) and its missing
 /// (NaN) samples, which belong to none.
 pub fn stretches<'a>(y: &'a [f64], breaks: &[usize]) -> Vec<&'a [f64]> {
-    let mut out = Vec::new();
-    let mut cuts: Vec<usize> = breaks.iter().copied().filter(|&b| b > 0 && b < y.len()).collect();
-    cuts.push(y.len());
+    spans(y.len(), breaks)
+        .into_iter()
+        .flat_map(|(from, to)| y[from..to].split(|v| v.is_nan()))
+        .filter(|run| !run.is_empty())
+        .collect()
+}
+
+/// The sample ranges of a record of `len` samples between `breaks` (where stretches start).
+pub fn spans(len: usize, breaks: &[usize]) -> Vec<(usize, usize)> {
+    let mut cuts: Vec<usize> = breaks.iter().copied().filter(|&b| b > 0 && b < len).collect();
+    cuts.push(len);
     let mut from = 0;
-    for to in cuts {
-        for run in y[from..to].split(|v| v.is_nan()) {
-            if !run.is_empty() {
-                out.push(run);
-            }
-        }
-        from = to;
-    }
-    out
+    cuts.into_iter().map(|to| (std::mem::replace(&mut from, to), to)).collect()
 }
 
 /// The longest sample range with no gap (`breaks`) and no missing value in any channel.
@@ -399,9 +395,7 @@ pub fn read_inputs(files: &[PathBuf], csv: &CsvArgs, raw: &RawArgs, keep_time: b
         let mut picks: Vec<Option<usize>> = Vec::with_capacity(times.len());
         for (k, t) in times.iter().enumerate() {
             let at = origin + t;
-            while j + 1 < their.len() && (their[j + 1] - at).abs() <= (their[j] - at).abs() {
-                j += 1;
-            }
+            gyroarray_io::step_to_nearest(&mut j, their.len(), |i| (their[i] - at).abs());
             if (their[j] - at).abs() <= half {
                 picks.push(Some(j));
             } else if csv.missing == "skip" {

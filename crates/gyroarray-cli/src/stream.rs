@@ -187,27 +187,20 @@ pub fn run(args: StreamArgs, global: &Global) -> Result<(), Failure> {
     let (mut done, mut malformed) = (0u64, 0u64);
     let mut ys = vec![0.0; fs.len()];
     loop {
-        let text: Vec<u8> = match replay.take() {
-            Some(first) => first,
-            None => {
-                if !read(&mut input, &mut line)? {
-                    break;
-                }
-                std::mem::take(&mut line)
-            }
-        };
+        match replay.take() {
+            Some(first) => line = first,
+            None if !read(&mut input, &mut line)? => break,
+            None => {}
+        }
         ln += 1;
-        if text.iter().all(|b| b.is_ascii_whitespace()) {
-            line = text;
+        if line.iter().all(|b| b.is_ascii_whitespace()) {
             continue;
         }
-        let parsed = rows.parse(&text, &path, ln);
-        let (t, row) = match parsed {
+        let (t, row) = match rows.parse(&line, &path, ln) {
             Ok(v) => v,
             Err(e) => {
                 malformed += 1;
                 eprintln!("gyroarray: skipped {e}");
-                line = text;
                 continue;
             }
         };
@@ -223,7 +216,6 @@ pub fn run(args: StreamArgs, global: &Global) -> Result<(), Failure> {
         if let Err(e) = stepped {
             malformed += 1;
             eprintln!("gyroarray: skipped {name}:{ln}: {e}");
-            line = text;
             continue;
         }
         buf.clear();
@@ -235,7 +227,6 @@ pub fn run(args: StreamArgs, global: &Global) -> Result<(), Failure> {
         buf.push(b'\n');
         out.write_all(&buf).and_then(|_| out.flush()).map_err(|e| Failure::write(&out.name(), e))?;
         done += 1;
-        line = text;
     }
     out.finish()?;
     if malformed > 0 {

@@ -40,9 +40,6 @@ pub fn read_bag(path: &Path, opts: &ImuOptions) -> Result<Recording, IoError> {
                         ));
                     };
                     if !imu {
-                        if !streams.others.contains(topic) {
-                            streams.others.push(topic.clone());
-                        }
                         continue;
                     }
                     let (stamp, w) = decode_imu_ros1(d.data).map_err(|e| {

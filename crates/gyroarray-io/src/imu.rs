@@ -101,11 +101,8 @@ pub fn assemble(path: &Path, streams: Vec<ImuStream>, opts: &ImuOptions) -> Resu
         for (c, &col) in picked.iter().enumerate() {
             let (si, axis) = (col / 3, col % 3);
             let s = &streams[si];
-            // The nearest sample: advance while the next one is at least as near.
             let j = &mut cursor[si];
-            while *j + 1 < s.t_ns.len() && (s.t_ns[*j + 1] - t).abs() <= (s.t_ns[*j] - t).abs() {
-                *j += 1;
-            }
+            step_to_nearest(j, s.t_ns.len(), |i| (s.t_ns[i] - t).unsigned_abs());
             let v = if (s.t_ns[*j] - t).abs() <= half {
                 s.w[*j][axis] * factor
             } else if opts.missing == Missing::Skip {
@@ -145,7 +142,17 @@ pub fn assemble(path: &Path, streams: Vec<ImuStream>, opts: &ImuOptions) -> Resu
     })
 }
 
+/// Moves `j` (a cursor into `len` time-ordered samples, kept across calls for times that
+/// increase) to the sample nearest in time: forward while the next one is at least as near,
+/// `distance(i)` being sample i's distance from the time sought.
+pub fn step_to_nearest<D: PartialOrd>(j: &mut usize, len: usize, distance: impl Fn(usize) -> D) {
+    while *j + 1 < len && distance(*j + 1) <= distance(*j) {
+        *j += 1;
+    }
+}
+
 /// A little-endian or big-endian reader over a message's bytes, with the offset in errors.
+#[cfg_attr(not(feature = "mcap"), allow(dead_code))]
 pub(crate) struct Bytes<'a> {
     pub data: &'a [u8],
     pub pos: usize,
@@ -154,8 +161,20 @@ pub(crate) struct Bytes<'a> {
     pub origin: usize,
 }
 
+#[cfg_attr(not(feature = "mcap"), allow(dead_code))]
 impl<'a> Bytes<'a> {
-    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
+    /// Little-endian, unaligned, from the start of `data`.
+    pub fn le(data: &'a [u8]) -> Self {
+        Self { data, pos: 0, little: true, origin: 0 }
+    }
+
+    /// The bytes not read yet.
+    pub fn rest(&self) -> &'a [u8] {
+        &self.data[self.pos..]
+    }
+
+    /// The next `n` bytes.
+    pub fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
         let end = self.pos.checked_add(n).filter(|&e| e <= self.data.len());
         match end {
             Some(e) => {
@@ -191,6 +210,24 @@ impl<'a> Bytes<'a> {
     pub fn skip(&mut self, n: usize) -> Result<(), String> {
         self.take(n).map(|_| ())
     }
+
+    /// A u16, unaligned.
+    pub fn u16(&mut self) -> Result<u16, String> {
+        let b = self.take(2)?;
+        Ok(if self.little { u16::from_le_bytes([b[0], b[1]]) } else { u16::from_be_bytes([b[0], b[1]]) })
+    }
+
+    /// A u64, unaligned.
+    pub fn u64(&mut self) -> Result<u64, String> {
+        let b: [u8; 8] = self.take(8)?.try_into().map_err(|_| "short".to_string())?;
+        Ok(if self.little { u64::from_le_bytes(b) } else { u64::from_be_bytes(b) })
+    }
+
+    /// A u32-length-prefixed UTF-8 string (MCAP's).
+    pub fn string(&mut self) -> Result<&'a str, String> {
+        let n = self.u32(false)? as usize;
+        std::str::from_utf8(self.take(n)?).map_err(|_| "a string that is not UTF-8".to_string())
+    }
 }
 
 /// `sensor_msgs/msg/Imu` in CDR (ROS 2): the header stamp in ns, and the angular velocity.
@@ -215,7 +252,7 @@ pub fn decode_imu_cdr(data: &[u8]) -> Result<(i64, [f64; 3]), String> {
 
 /// `sensor_msgs/Imu` in ROS 1 serialization: the header stamp in ns, and the angular velocity.
 pub fn decode_imu_ros1(data: &[u8]) -> Result<(i64, [f64; 3]), String> {
-    let mut b = Bytes { data, pos: 0, little: true, origin: 0 };
+    let mut b = Bytes::le(data);
     let _seq = b.u32(false)?;
     let secs = b.u32(false)?;
     let nsecs = b.u32(false)?;
@@ -226,13 +263,11 @@ pub fn decode_imu_ros1(data: &[u8]) -> Result<(i64, [f64; 3]), String> {
     Ok((i64::from(secs) * 1_000_000_000 + i64::from(nsecs), w))
 }
 
-/// Collects messages into streams by topic name.
+/// Collects messages into streams by topic name (the topics of other types are passed over).
 #[derive(Default)]
 #[cfg_attr(not(any(feature = "mcap", feature = "rosbag", feature = "ulog")), allow(dead_code))]
 pub(crate) struct Streams {
     pub list: Vec<ImuStream>,
-    /// Topics of other types seen, for messages.
-    pub others: Vec<String>,
 }
 
 #[cfg_attr(not(any(feature = "mcap", feature = "rosbag", feature = "ulog")), allow(dead_code))]

@@ -46,7 +46,7 @@ pub use csv_in::{
 };
 pub use csv_out::{SimCsvWriter, write_f64};
 pub use error::IoError;
-pub use imu::{ImuOptions, ImuStream, assemble, decode_imu_cdr, decode_imu_ros1};
+pub use imu::{ImuOptions, ImuStream, assemble, decode_imu_cdr, decode_imu_ros1, step_to_nearest};
 #[cfg(feature = "mcap")]
 pub use mcap_in::read_mcap;
 pub use model::{load_kalman_model, parse_kalman_model};

@@ -6,7 +6,7 @@
 //! allocator). Every length is checked against what is there and bounded; errors name the
 //! byte offset of the record.
 
-use crate::imu::{ImuOptions, Streams, assemble, data_err, decode_imu_cdr, read_full};
+use crate::imu::{Bytes, ImuOptions, Streams, assemble, data_err, decode_imu_cdr, read_full};
 use crate::{IoError, Recording};
 use std::collections::HashMap;
 use std::io::Read;
@@ -26,33 +26,6 @@ mod op {
     pub const DATA_END: u8 = 0x0F;
 }
 
-/// A little-endian cursor over a record body; `None` when it runs out.
-struct Body<'a>(&'a [u8]);
-
-impl<'a> Body<'a> {
-    fn bytes(&mut self, n: usize) -> Option<&'a [u8]> {
-        if n > self.0.len() {
-            return None;
-        }
-        let (a, b) = self.0.split_at(n);
-        self.0 = b;
-        Some(a)
-    }
-    fn u16(&mut self) -> Option<u16> {
-        self.bytes(2).map(|b| u16::from_le_bytes([b[0], b[1]]))
-    }
-    fn u32(&mut self) -> Option<u32> {
-        self.bytes(4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-    }
-    fn u64(&mut self) -> Option<u64> {
-        self.bytes(8).map(|b| u64::from_le_bytes(b.try_into().unwrap_or([0; 8])))
-    }
-    fn string(&mut self) -> Option<&'a str> {
-        let n = self.u32()? as usize;
-        std::str::from_utf8(self.bytes(n)?).ok()
-    }
-}
-
 /// What the records so far have defined.
 #[derive(Default)]
 struct State {
@@ -68,49 +41,46 @@ impl State {
     /// One record (top level, or inside a chunk when `in_chunk`).
     fn record(&mut self, opcode: u8, body: &[u8], in_chunk: bool) -> Result<(), String> {
         let short = || format!("record 0x{opcode:02x} of {} bytes is shorter than its fields", body.len());
-        let mut b = Body(body);
+        let mut b = Bytes::le(body);
         match opcode {
             op::SCHEMA => {
-                let id = b.u16().ok_or_else(short)?;
-                let name = b.string().ok_or_else(short)?;
+                let id = b.u16().map_err(|_| short())?;
+                let name = b.string().map_err(|_| short())?;
                 self.schemas.insert(id, name == "sensor_msgs/msg/Imu");
             }
             op::CHANNEL => {
-                let id = b.u16().ok_or_else(short)?;
-                let schema = b.u16().ok_or_else(short)?;
-                let topic = b.string().ok_or_else(short)?;
-                let encoding = b.string().ok_or_else(short)?;
+                let id = b.u16().map_err(|_| short())?;
+                let schema = b.u16().map_err(|_| short())?;
+                let topic = b.string().map_err(|_| short())?;
+                let encoding = b.string().map_err(|_| short())?;
                 let imu = self.schemas.get(&schema).copied().unwrap_or(false) && encoding == "cdr";
                 self.channels.insert(id, (topic.to_string(), imu));
             }
             op::MESSAGE => {
-                let channel = b.u16().ok_or_else(short)?;
-                let _sequence = b.u32().ok_or_else(short)?;
-                let log_time = b.u64().ok_or_else(short)?;
-                let _publish_time = b.u64().ok_or_else(short)?;
+                let channel = b.u16().map_err(|_| short())?;
+                let _sequence = b.u32(false).map_err(|_| short())?;
+                let log_time = b.u64().map_err(|_| short())?;
+                let _publish_time = b.u64().map_err(|_| short())?;
                 self.messages += 1;
                 let Some((topic, imu)) = self.channels.get(&channel) else {
                     return Err(format!("a message on channel {channel}, which no channel record defines"));
                 };
                 if !imu {
-                    if !self.streams.others.contains(topic) {
-                        self.streams.others.push(topic.clone());
-                    }
                     return Ok(());
                 }
-                let (stamp, w) = decode_imu_cdr(b.0).map_err(|e| format!("topic `{topic}`: {e}"))?;
+                let (stamp, w) = decode_imu_cdr(b.rest()).map_err(|e| format!("topic `{topic}`: {e}"))?;
                 let t = if stamp == 0 { i64::try_from(log_time).map_err(|_| "log time out of range")? } else { stamp };
                 let topic = topic.clone();
                 self.streams.push(&topic, t, w);
             }
             op::CHUNK if !in_chunk => {
-                let _start = b.u64().ok_or_else(short)?;
-                let _end = b.u64().ok_or_else(short)?;
-                let size = b.u64().ok_or_else(short)?;
-                let crc = b.u32().ok_or_else(short)?;
-                let compression = b.string().ok_or_else(short)?;
-                let len = b.u64().ok_or_else(short)?;
-                let data = usize::try_from(len).ok().and_then(|n| b.bytes(n)).ok_or_else(short)?;
+                let _start = b.u64().map_err(|_| short())?;
+                let _end = b.u64().map_err(|_| short())?;
+                let size = b.u64().map_err(|_| short())?;
+                let crc = b.u32(false).map_err(|_| short())?;
+                let compression = b.string().map_err(|_| short())?;
+                let len = b.u64().map_err(|_| short())?;
+                let data = usize::try_from(len).ok().and_then(|n| b.take(n).ok()).ok_or_else(short)?;
                 if size > MAX_RECORD as u64 {
                     return Err(format!("a chunk of {size} bytes uncompressed, over the {MAX_RECORD}-byte limit"));
                 }
@@ -118,13 +88,13 @@ impl State {
                 if crc != 0 && crc32(&raw) != crc {
                     return Err("a chunk whose CRC does not match its contents".into());
                 }
-                let mut inner = Body(&raw);
-                while !inner.0.is_empty() {
-                    let op = inner.bytes(1).ok_or("a cut record in a chunk")?[0];
-                    let n = inner.u64().ok_or("a cut record length in a chunk")?;
+                let mut inner = Bytes::le(&raw);
+                while !inner.rest().is_empty() {
+                    let op = inner.take(1).map_err(|_| "a cut record in a chunk")?[0];
+                    let n = inner.u64().map_err(|_| "a cut record length in a chunk")?;
                     let body = usize::try_from(n)
                         .ok()
-                        .and_then(|n| inner.bytes(n))
+                        .and_then(|n| inner.take(n).ok())
                         .ok_or("a chunk record longer than its chunk")?;
                     self.record(op, body, true)?;
                 }

@@ -180,17 +180,9 @@ pub fn read_ulog<R: Read>(input: R, path: &Path, opts: &ImuOptions) -> Result<Re
                 if data.len() < l.size {
                     return Err(bad(format!("{} bytes of `{}` data, its format has {}", data.len(), l.name, l.size)));
                 }
+                // In bounds: every field lies inside the format's size, checked above.
                 let word = |o: usize| [data[o], data[o + 1], data[o + 2], data[o + 3]];
-                let t = u64::from_le_bytes([
-                    data[l.time],
-                    data[l.time + 1],
-                    data[l.time + 2],
-                    data[l.time + 3],
-                    data[l.time + 4],
-                    data[l.time + 5],
-                    data[l.time + 6],
-                    data[l.time + 7],
-                ]);
+                let t = u64::from_le_bytes(std::array::from_fn(|i| data[l.time + i]));
                 let t = i64::try_from(t)
                     .ok()
                     .and_then(|t| t.checked_mul(1000))
