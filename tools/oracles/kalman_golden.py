@@ -2,7 +2,8 @@
 
 State [b_1 .. b_N, w], F = I, H = [I_N | 1_N]; each step kf.predict() then kf.update(z)
 (filterpy's update is the Joseph form P = (I-KH)P(I-KH)' + KRK'). Random correlated Q, R,
-x0, P0 and random-walk data, N = 1, 4, 8, two seeds each.
+x0, P0 and random-walk data, N = 1, 4, 8, two seeds each. Also the Rauch-Tung-Striebel
+smoother over the posteriors (kf.rts_smoother(Xs, Ps), F = I, the same Q).
 
     pip install -r tools/oracles/requirements.txt
     python3 tools/oracles/kalman_golden.py > tests/golden/kalman_filterpy.json
@@ -45,10 +46,14 @@ def case(n, seed, steps):
     kf.x = x0.reshape(s, 1).copy()
     kf.P = p0.copy()
     out = []
+    xs, ps = [], []
     for k in range(steps):
         kf.predict()
         kf.update(z[k].reshape(n, 1))
         out.append(float(kf.x[n, 0]))
+        xs.append(kf.x.copy())
+        ps.append(kf.P.copy())
+    sx, _, _, _ = kf.rts_smoother(np.array(xs), np.array(ps))
     return {
         "n": n,
         "seed": seed,
@@ -57,6 +62,7 @@ def case(n, seed, steps):
         "w": out,
         "x_final": kf.x[:, 0].tolist(),
         "p_final": kf.P.tolist(),
+        "w_smooth": [float(v) for v in sx[:, n, 0]],
     }
 
 

@@ -7,7 +7,7 @@ use anyhow::anyhow;
 use clap::Args as ClapArgs;
 use gyroarray::filter::{
     Adapt, ArrayKalman, Average, CausalWavelet, Denoiser, KalmanModel, MovingAverage, RUpdate, RunningMean, SageHusa,
-    hold_first, run_columns,
+    hold_first, rts_smooth, run_columns,
 };
 use gyroarray::fusion::Weights;
 use gyroarray::wavelet::{DenoiseConfig, Mode, NoiseLevel, Rule, Thresholding, Transform, Wavelet, WaveletDenoiser};
@@ -67,6 +67,11 @@ pub struct Args {
     /// Weights of the array average: optimal (from R, correlations included) or equal.
     #[arg(long, default_value = "optimal", value_parser = ["optimal", "equal"])]
     pub(crate) weights: String,
+    /// Kalman: the Rauch-Tung-Striebel smoother instead of the filter (offline and
+    /// non-causal: each output uses the samples after it too; no lag, lower noise). Keeps
+    /// (N+1)(N+4)/2 values per sample in memory (160 bytes for 4 gyros).
+    #[arg(long)]
+    pub(crate) smooth: bool,
     /// Moving average and wavelet: filter each column on its own instead of the average.
     #[arg(long)]
     pub(crate) each: bool,
@@ -355,6 +360,9 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
     if args.each && !smoothing {
         return Err(flag("each", "filters each column with --method moving-average or wavelet only"));
     }
+    if args.smooth && args.method != "kalman" {
+        return Err(flag("smooth", "the RTS smoother is for --method kalman"));
+    }
     if args.method != "moving-average" && (args.window.is_some() || args.centered) {
         return Err(flag("window", "--window and --centered are for --method moving-average"));
     }
@@ -364,7 +372,23 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
     let bar = progress(len as u64 * if args.each { cols.len() as u64 } else { 1 }, "samples", global.quiet);
     let live =
         args.method == "wavelet" && args.causal_window.is_some() || args.method == "moving-average" && !args.centered;
-    let (names, outs): (Vec<String>, Vec<Vec<f64>>) = if !smoothing {
+    let (names, outs): (Vec<String>, Vec<Vec<f64>>) = if args.smooth {
+        let m = model(&args, &rec, &breaks)?;
+        if verbose {
+            eprintln!("Kalman RTS smoother (offline, non-causal: each output also uses the samples after it)");
+        }
+        let mut y = Vec::with_capacity(len);
+        for (from, to) in spans(len, &breaks) {
+            let part: Vec<&[f64]> = cols.iter().map(|c| &c[from..to]).collect();
+            let done = bar.position();
+            y.extend(
+                rts_smooth(&m, &part, |k| bar.set_position(done + k as u64))
+                    .map_err(|(k, e)| Failure::input(anyhow!("{src}: sample {}: {e}", from + k + 1)))?,
+            );
+            bar.set_position(done + (to - from) as u64);
+        }
+        (vec!["rate".into()], vec![y])
+    } else if !smoothing {
         let mut f: Box<dyn Denoiser> = if args.method == "average" {
             Box::new(Average::new(weights(&args, &rec, &breaks)?))
         } else {

@@ -99,6 +99,9 @@ fn filters(a: &denoise::Args, n: usize) -> Result<Vec<Box<dyn Denoiser>>, Failur
             _ => Weights::equal(n).map_err(|e| flag("columns", e)),
         }
     };
+    if a.smooth {
+        return Err(flag("smooth", "the RTS smoother looks ahead: stream is causal"));
+    }
     match a.method.as_str() {
         "average" => Ok(vec![Box::new(Average::new(weights(n)?))]),
         "kalman" | "sage-husa" => {

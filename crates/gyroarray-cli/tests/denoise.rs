@@ -45,6 +45,37 @@ fn kalman_with_a_model_file_equals_filterpy() {
         assert_eq!(got.len(), want.len());
         let worst = got.iter().zip(&want).map(|(a, b)| (a - b).abs()).fold(0.0f64, f64::max);
         assert!(worst < 1e-9, "N = {n}: {worst:e}");
+        // --smooth: filterpy's rts_smoother over the same posteriors.
+        let o =
+            gyroarray(&["denoise", "-", "-q", "--method", "kalman", "--smooth", "--model", m], Some(csv.as_bytes()));
+        assert!(o.status.success(), "{}", stderr(&o));
+        let got = column(&o.stdout, "rate");
+        let want: Vec<f64> = c["w_smooth"].as_array().expect("w").iter().map(|v| v.as_f64().expect("number")).collect();
+        let worst = got.iter().zip(&want).map(|(a, b)| (a - b).abs()).fold(0.0f64, f64::max);
+        assert!(worst < 1e-9, "N = {n}, smoothed: {worst:e}");
+    }
+}
+
+/// The RTS smoother on the sine: no lag, so far below the causal filter's error; it is
+/// refused where it cannot work (other methods, stream).
+#[test]
+fn the_smoother_follows_the_sine_and_is_refused_where_it_cannot_look_ahead() {
+    let sim = gyroarray(&["simulate", "--preset", "paper", "--duration", "60", "--profile", "sine:20:0.1", "-q"], None);
+    assert!(sim.status.success());
+    let truth = column(&sim.stdout, "truth");
+    let rmse = |y: &[f64]| (y.iter().zip(&truth).map(|(a, b)| (a - b) * (a - b)).sum::<f64>() / y.len() as f64).sqrt();
+    let filtered = gyroarray(&["denoise", "-", "-q", "--method", "kalman"], Some(&sim.stdout));
+    let smoothed = gyroarray(&["denoise", "-", "-q", "--method", "kalman", "--smooth"], Some(&sim.stdout));
+    assert!(filtered.status.success() && smoothed.status.success(), "{}", stderr(&smoothed));
+    let (ef, es) = (rmse(&column(&filtered.stdout, "rate")), rmse(&column(&smoothed.stdout, "rate")));
+    assert_eq!(column(&smoothed.stdout, "time_s"), column(&sim.stdout, "time_s"));
+    assert!(es < 0.25 * ef, "smoother {es} deg/s against filter {ef} deg/s");
+    for args in
+        [&["denoise", "-", "--method", "sage-husa", "--smooth"][..], &["stream", "--method", "kalman", "--smooth"]]
+    {
+        let o = gyroarray(args, Some(&sim.stdout));
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(stderr(&o).contains("--smooth"), "{}", stderr(&o));
     }
 }
 

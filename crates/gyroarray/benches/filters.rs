@@ -3,7 +3,7 @@
 //! `cargo bench -p gyroarray --bench filters`
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use gyroarray::filter::{ArrayKalman, Denoiser, KalmanModel, NoiseTuning, SageHusa};
+use gyroarray::filter::{ArrayKalman, Denoiser, KalmanModel, NoiseTuning, SageHusa, rts_smooth};
 use gyroarray::rng::Stream;
 use std::hint::black_box;
 
@@ -25,6 +25,11 @@ fn bench(c: &mut Criterion) {
     g.bench_function("kalman", |b| b.iter(|| kf.process_into(black_box(&zs), &mut out).expect("runs")));
     let mut sh = SageHusa::builder(m.clone()).check().expect("valid");
     g.bench_function("sage-husa (adapt R)", |b| b.iter(|| sh.process_into(black_box(&zs), &mut out).expect("runs")));
+    let cols: Vec<Vec<f64>> = (0..GYROS).map(|i| zs.iter().skip(i).step_by(GYROS).copied().collect()).collect();
+    let refs: Vec<&[f64]> = cols.iter().map(Vec::as_slice).collect();
+    g.bench_function("kalman RTS smoother (forward and back)", |b| {
+        b.iter(|| rts_smooth(&m, black_box(&refs), |_| {}).expect("runs"))
+    });
     g.finish();
 }
 

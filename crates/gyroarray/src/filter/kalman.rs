@@ -943,18 +943,29 @@ impl<const N: usize, const S: usize> Engine for Core<N, S> {
     }
 }
 
+/// `$f::<N, N + 1>(args)` for N = `$n` in 1..=[`MAX_GYROS`] (the sizes every fixed-size
+/// filter is compiled for).
+macro_rules! by_size {
+    ($n:expr, $f:ident($($a:expr),*)) => {
+        match $n {
+            1 => $f::<1, 2>($($a),*), 2 => $f::<2, 3>($($a),*), 3 => $f::<3, 4>($($a),*),
+            4 => $f::<4, 5>($($a),*), 5 => $f::<5, 6>($($a),*), 6 => $f::<6, 7>($($a),*),
+            7 => $f::<7, 8>($($a),*), 8 => $f::<8, 9>($($a),*), 9 => $f::<9, 10>($($a),*),
+            10 => $f::<10, 11>($($a),*), 11 => $f::<11, 12>($($a),*), 12 => $f::<12, 13>($($a),*),
+            13 => $f::<13, 14>($($a),*), 14 => $f::<14, 15>($($a),*), 15 => $f::<15, 16>($($a),*),
+            16 => $f::<16, 17>($($a),*),
+            _ => unreachable!("KalmanModel::new allows 1..=MAX_GYROS gyros"),
+        }
+    };
+}
+pub(crate) use by_size;
+
 /// Builds the fixed-size engine for the model's N.
 pub(crate) fn engine(m: &KalmanModel, adapt: Option<SageHusaParams>) -> Box<dyn Engine> {
-    macro_rules! sizes {
-        ($($n:literal => $s:literal),*) => {
-            match m.n {
-                $($n => Box::new(Core::<$n, $s>::new(m, adapt)),)*
-                _ => unreachable!("KalmanModel::new allows 1..=MAX_GYROS gyros"),
-            }
-        };
+    fn boxed<const N: usize, const S: usize>(m: &KalmanModel, adapt: Option<SageHusaParams>) -> Box<dyn Engine> {
+        Box::new(Core::<N, S>::new(m, adapt))
     }
-    sizes!(1 => 2, 2 => 3, 3 => 4, 4 => 5, 5 => 6, 6 => 7, 7 => 8, 8 => 9, 9 => 10, 10 => 11, 11 => 12,
-           12 => 13, 13 => 14, 14 => 15, 15 => 16, 16 => 17)
+    by_size!(m.n, boxed(m, adapt))
 }
 
 /// A fixed-size engine behind the [`Denoiser`] interface: checks each sample, and outputs

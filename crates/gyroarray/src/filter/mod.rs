@@ -6,6 +6,8 @@
 //! - [`ArrayKalman`]: the array Kalman filter of MODEL.md section 2 (N = 1 is the single-gyro
 //!   filter);
 //! - [`SageHusa`]: the improved Sage-Husa adaptive filter of MODEL.md section 3;
+//! - [`rts_smooth`]: the Rauch-Tung-Striebel smoother of the array Kalman filter (offline and
+//!   non-causal, so a function over the whole record, not a [`Denoiser`]);
 //! - [`MovingAverage`]: a running mean of the average, delay (M-1)/2 ([`RunningMean`] for
 //!   one signal, and the centred offline form);
 //! - [`CausalWavelet`]: wavelet threshold denoising of a sliding window of the average, in
@@ -16,11 +18,13 @@
 
 mod kalman;
 mod moving_average;
+mod rts;
 mod sage_husa;
 mod wavelet;
 
 pub use kalman::{ArrayKalman, DEFAULT_BANDWIDTH_HZ, KalmanModel, MAX_GYROS, NoiseTuning, StepInfo, q_w_for_bandwidth};
 pub use moving_average::{MovingAverage, RunningMean};
+pub use rts::rts_smooth;
 pub use sage_husa::{Adapt, DEFAULT_FORGETTING, RUpdate, SageHusa, SageHusaBuilder};
 pub use wavelet::CausalWavelet;
 
@@ -44,6 +48,12 @@ pub enum FilterError {
         gyro: usize,
         /// The value.
         value: f64,
+    },
+    /// The smoother could not allocate the filter states it keeps for the whole record.
+    #[error("the smoother keeps {bytes} bytes of filter states for this record and could not allocate them")]
+    Memory {
+        /// Bytes asked for.
+        bytes: usize,
     },
     /// A batch's output buffer does not fit its input.
     #[error("the output holds {got} samples, the input has {expected}")]
