@@ -187,13 +187,18 @@ fn setup(args: &Args, names: &[String]) -> Result<Setup, Failure> {
 }
 
 /// The moving recording of --moving: its gyro columns (as the static ones) and its truth.
+/// The input is read once (it may be stdin) and its columns picked twice from memory.
 fn moving(path: &std::path::Path, args: &Args, gyros: usize, rate: f64) -> Result<(Vec<Vec<f64>>, Vec<f64>), Failure> {
-    let open = || crate::input::open(path);
-    let rec = crate::input::read_csv_recording(open()?, &args.input)?;
-    let (name, reader, _) = open()?;
+    use std::io::{Cursor, Read};
+    let (name, mut reader, _) = crate::input::open(path)?;
+    let mut bytes = Vec::new();
+    reader.read_to_end(&mut bytes).map_err(|e| Failure::input(anyhow!("{}: {e}", name.display())))?;
+    let size = Some(bytes.len() as u64);
+    let rec =
+        crate::input::read_csv_recording((name.clone(), Box::new(Cursor::new(bytes.clone())), size), &args.input)?;
     let mut opts = args.input.options();
     opts.columns = gyroarray_io::Columns::Named(vec!["truth".into()]);
-    let truth = gyroarray_io::read_csv(reader, &name, &opts)?;
+    let truth = gyroarray_io::read_csv(Cursor::new(bytes), &name, &opts)?;
     if rec.channels.len() != gyros {
         return Err(Failure::input(anyhow!(
             "--moving {}: {} gyro columns, the static data has {gyros}",

@@ -115,6 +115,14 @@ fn a_moving_recording_with_truth_gives_the_moving_rows() {
     let v: Value = serde_json::from_slice(&o.stdout).expect("JSON");
     let lag = find(rows(&v, "dynamic"), "array", "moving-average")["lag_s"].as_f64().expect("lag");
     assert!((lag - 16.0 / 150.0).abs() < 0.01, "{lag}");
+    // The same from stdin (read once).
+    let bytes = std::fs::read(&mv).expect("read back");
+    let o2 = gyroarray(
+        &["compare", "--moving", "-", "--methods", "raw,moving-average", "--format", "json", "-q"],
+        Some(&bytes),
+    );
+    assert!(o2.status.success(), "{}", stderr(&o2));
+    assert_eq!(o2.stdout, o.stdout);
     let bad = gyroarray(&["compare", "--moving", m, "--columns", "gyro_1"], None);
     assert_eq!(bad.status.code(), Some(2), "{}", stderr(&bad));
 }
