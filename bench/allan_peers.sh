@@ -3,20 +3,14 @@
 # numpy.fromfile + allantools.oadev, alternating, octave taus and 100 taus per decade.
 #   bash bench/allan_peers.sh [REPEATS]
 # Needs: cargo; python3 with numpy and allantools (pip install -r tools/oracles/requirements.txt).
-set -euo pipefail
-cd "$(dirname "$0")/.."
+source "$(dirname "$0")/common.sh"
 reps=${1:-3}
-cargo build --release -q -p gyroarray-cli
-bin=$PWD/target/release/gyroarray
-dir=$(mktemp -d)
-trap 'rm -rf "$dir"' EXIT
 python3 -c "
 import numpy as np
 rng = np.random.default_rng(1)
 y = 0.01 * rng.standard_normal(10_000_000) + np.cumsum(1e-5 * rng.standard_normal(10_000_000))
 y.astype('<f8').tofile('$dir/y.f64')
 "
-now() { date +%s.%N; }
 for grid in octave per-decade:100; do
   case $grid in octave) pytaus='"octave"';; *) pytaus='np.unique(np.round(np.logspace(0, np.log10(len(y)/4), int(100*np.log10(len(y)/4))))).astype(float)/100.0';; esac
   for r in $(seq "$reps"); do

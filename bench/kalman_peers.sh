@@ -6,16 +6,11 @@
 # on its loop alone (examples/kalman_loop.rs, data read first) and whole process
 # (`gyroarray denoise --method kalman --model`, CSV in and out).
 # Needs: cargo; python3 with numpy and filterpy (pip install -r tools/oracles/requirements.txt).
-set -euo pipefail
-cd "$(dirname "$0")/.."
+source "$(dirname "$0")/common.sh"
 reps=${1:-3}
 n=${2:-200000}
-cargo build --release -q -p gyroarray-cli
 cargo build --release -q -p gyroarray-io --example kalman_loop
-bin=$PWD/target/release/gyroarray
 loop_bin=$PWD/target/release/examples/kalman_loop
-dir=$(mktemp -d)
-trap 'rm -rf "$dir"' EXIT
 python3 - "$dir" "$n" <<'PY'
 import json, sys
 import numpy as np

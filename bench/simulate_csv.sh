@@ -4,17 +4,12 @@
 # numpy.savetxt at full precision.
 #   bash bench/simulate_csv.sh [REPEATS]
 # Needs: cargo; python3 with numpy (pip install numpy==2.1.3) for the peer (skipped without).
-set -euo pipefail
-cd "$(dirname "$0")/.."
+source "$(dirname "$0")/common.sh"
 reps=${1:-3}
-cargo build --release -q -p gyroarray-cli
-bin=target/release/gyroarray
-out=$(mktemp -d)
-trap 'rm -rf "$out"' EXIT
+out=$dir
 args=(simulate --preset paper --rate 1000 --duration 600 -q -o "$out/g.csv")   # 4 gyros, 600,000 samples
 have_numpy=0
 python3 -c "import numpy" 2>/dev/null && have_numpy=1
-now() { date +%s.%N; }
 for r in $(seq "$reps"); do
   t0=$(now); "$bin" "${args[@]}"; t1=$(now)
   bytes=$(stat -c %s "$out/g.csv")

@@ -5,13 +5,8 @@
 # checks that the two outputs are the same bytes.
 #   bash bench/wavelet_peers.sh [REPEATS]
 # Needs: cargo; python3 with numpy and PyWavelets (pip install -r tools/oracles/requirements.txt).
-set -euo pipefail
-cd "$(dirname "$0")/.."
+source "$(dirname "$0")/common.sh"
 reps=${1:-3}
-cargo build --release -q -p gyroarray-cli
-bin=$PWD/target/release/gyroarray
-dir=$(mktemp -d)
-trap 'rm -rf "$dir"' EXIT
 python3 -c "
 import numpy as np
 rng = np.random.default_rng(1)
@@ -19,7 +14,6 @@ n = 10_000_000
 y = np.sin(np.arange(n) * 2e-4) + 0.3 * rng.standard_normal(n)
 y.astype('<f8').tofile('$dir/y.f64')
 "
-now() { date +%s.%N; }
 for r in $(seq "$reps"); do
   t0=$(now)
   "$bin" denoise "$dir/y.f64" -q --input-format f64 --rate 1000 --method wavelet --wavelet db4 --level 6 \
