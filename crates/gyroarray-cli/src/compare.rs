@@ -189,16 +189,15 @@ fn setup(args: &Args, names: &[String]) -> Result<Setup, Failure> {
 /// The moving recording of --moving: its gyro columns (as the static ones) and its truth.
 /// The input is read once (it may be stdin) and its columns picked twice from memory.
 fn moving(path: &std::path::Path, args: &Args, gyros: usize, rate: f64) -> Result<(Vec<Vec<f64>>, Vec<f64>), Failure> {
-    use std::io::{Cursor, Read};
+    use std::io::Read;
     let (name, mut reader, _) = crate::input::open(path)?;
     let mut bytes = Vec::new();
     reader.read_to_end(&mut bytes).map_err(|e| Failure::input(anyhow!("{}: {e}", name.display())))?;
-    let size = Some(bytes.len() as u64);
-    let rec =
-        crate::input::read_csv_recording((name.clone(), Box::new(Cursor::new(bytes.clone())), size), &args.input)?;
     let mut opts = args.input.options();
+    let size = Some(bytes.len() as u64);
+    let rec = crate::input::usable(gyroarray_io::read_csv_sized(&bytes[..], &name, &opts, size)?, name.clone())?;
     opts.columns = gyroarray_io::Columns::Named(vec!["truth".into()]);
-    let truth = gyroarray_io::read_csv(Cursor::new(bytes), &name, &opts)?;
+    let truth = gyroarray_io::read_csv(&bytes[..], &name, &opts)?;
     if rec.channels.len() != gyros {
         return Err(Failure::input(anyhow!(
             "--moving {}: {} gyro columns, the static data has {gyros}",

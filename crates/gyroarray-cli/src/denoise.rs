@@ -212,8 +212,26 @@ fn wavelet_flag(e: gyroarray::ConfigError, causal: bool) -> Failure {
     flag(name, e.why())
 }
 
+/// `run(stretch)` on each stretch of the array samples between `breaks` (the samples after
+/// gaps, with --gaps split), one slice per gyro, the outputs joined; a refused sample is named
+/// by its 1-based number in the whole input.
+fn over_spans(
+    cols: &[&[f64]],
+    breaks: &[usize],
+    source: &str,
+    mut run: impl FnMut(&[&[f64]]) -> Result<Vec<f64>, (usize, gyroarray::filter::FilterError)>,
+) -> Result<Vec<f64>, Failure> {
+    let len = cols.first().map_or(0, |c| c.len());
+    let mut out = Vec::with_capacity(len);
+    for (from, to) in spans(len, breaks) {
+        let part: Vec<&[f64]> = cols.iter().map(|c| &c[from..to]).collect();
+        out.extend(run(&part).map_err(|(k, e)| Failure::input(anyhow!("{source}: sample {}: {e}", from + k + 1)))?);
+    }
+    Ok(out)
+}
+
 /// Runs a streaming filter over the array samples, one slice per gyro, starting it again
-/// (`reset`) at each of `breaks` (the samples after gaps, with --gaps split).
+/// (`reset`) at each of `breaks`.
 fn stream(
     f: &mut dyn Denoiser,
     cols: &[&[f64]],
@@ -221,17 +239,18 @@ fn stream(
     source: &str,
     bar: &indicatif::ProgressBar,
 ) -> Result<Vec<f64>, Failure> {
-    let len = cols.first().map_or(0, |c| c.len());
-    let mut out = Vec::with_capacity(len);
-    for (from, to) in spans(len, breaks) {
+    over_spans(cols, breaks, source, |part| {
         f.reset();
-        let part: Vec<&[f64]> = cols.iter().map(|c| &c[from..to]).collect();
-        out.extend(
-            run_columns(f, &part, |_| bar.inc(1 << 16))
-                .map_err(|(k, e)| Failure::input(anyhow!("{source}: sample {}: {e}", from + k + 1)))?,
-        );
+        run_columns(f, part, |_| bar.inc(1 << 16))
+    })
+}
+
+/// The flags of the array filters that only some methods take (shared with `stream`).
+pub(crate) fn check_each(args: &Args) -> Result<(), Failure> {
+    if args.each && !matches!(args.method.as_str(), "moving-average" | "wavelet") {
+        return Err(flag("each", "filters each column with --method moving-average or wavelet only"));
     }
-    Ok(out)
+    Ok(())
 }
 
 /// The array's weighted average, a gyro missing (NaN) left out; a sample with every gyro
@@ -357,9 +376,7 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
     let len = cols[0].len();
     let verbose = !global.quiet;
     let smoothing = matches!(args.method.as_str(), "moving-average" | "wavelet");
-    if args.each && !smoothing {
-        return Err(flag("each", "filters each column with --method moving-average or wavelet only"));
-    }
+    check_each(&args)?;
     if args.smooth && args.method != "kalman" {
         return Err(flag("smooth", "the RTS smoother is for --method kalman"));
     }
@@ -377,16 +394,7 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
         if verbose {
             eprintln!("Kalman RTS smoother (offline, non-causal: each output also uses the samples after it)");
         }
-        let mut y = Vec::with_capacity(len);
-        for (from, to) in spans(len, &breaks) {
-            let part: Vec<&[f64]> = cols.iter().map(|c| &c[from..to]).collect();
-            let done = bar.position();
-            y.extend(
-                rts_smooth(&m, &part, |k| bar.set_position(done + k as u64))
-                    .map_err(|(k, e)| Failure::input(anyhow!("{src}: sample {}: {e}", from + k + 1)))?,
-            );
-            bar.set_position(done + (to - from) as u64);
-        }
+        let y = over_spans(&cols, &breaks, &src, |part| rts_smooth(&m, part, |_| bar.inc(1 << 16)))?;
         (vec!["rate".into()], vec![y])
     } else if !smoothing {
         let mut f: Box<dyn Denoiser> = if args.method == "average" {

@@ -221,10 +221,6 @@ pub fn read_recording_with(input: Input, csv: &CsvArgs, raw: &RawArgs, keep_time
 }
 
 /// Reads a whole CSV recording from `reader` and checks its sample rate.
-pub fn read_csv_recording(input: Input, args: &CsvArgs) -> Result<Recording, Failure> {
-    read_csv_with(input, &args.options())
-}
-
 fn read_csv_with(input: Input, opts: &CsvOptions) -> Result<Recording, Failure> {
     let (name, reader, size) = input;
     let rec = read_csv_sized(reader, &name, opts, size)?;

@@ -130,9 +130,7 @@ fn filters(a: &denoise::Args, n: usize) -> Result<Vec<Box<dyn Denoiser>>, Failur
 
 pub fn run(args: StreamArgs, global: &Global) -> Result<(), Failure> {
     let a = &args.filter;
-    if a.each && !matches!(a.method.as_str(), "moving-average" | "wavelet") {
-        return Err(flag("each", "filters each column with --method moving-average or wavelet only"));
-    }
+    denoise::check_each(a)?;
     if a.raw.input_format != "auto" && a.raw.input_format != "csv" {
         return Err(flag("input-format", "stream reads CSV lines"));
     }
