@@ -36,10 +36,10 @@ pub fn parse_profile_csv(text: &str, path: &Path) -> Result<Vec<[f64; 2]>, IoErr
             }
             column += f.len() as u64 + 1;
         }
-        if let Some(last) = points.last() {
-            if p[0] <= last[0] {
-                return Err(err(ln, 1, format!("time {} s does not increase after {} s", p[0], last[0])));
-            }
+        if let Some(last) = points.last()
+            && p[0] <= last[0]
+        {
+            return Err(err(ln, 1, format!("time {} s does not increase after {} s", p[0], last[0])));
         }
         points.push(p);
     }

@@ -213,7 +213,7 @@ pub fn for_each_raw_frames<R: Read>(
     if total == 0 {
         return Err(IoError::Data { path: path.to_path_buf(), why: "empty file".into() });
     }
-    if total % frame != 0 {
+    if !total.is_multiple_of(frame) {
         return Err(IoError::Data {
             path: path.to_path_buf(),
             why: format!(

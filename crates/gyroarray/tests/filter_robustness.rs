@@ -81,7 +81,7 @@ fn drive<F: Denoiser>(
                 let y = f.step(&z).expect("valid widths and values");
                 assert!(y.is_finite(), "{name}, step {steps}: output {y} on {seg:?}");
                 steps += 1;
-                if steps % 5000 == 0 || k + 1 == *len {
+                if steps.is_multiple_of(5000) || k + 1 == *len {
                     let p = covariance(f);
                     if !spd(&p) {
                         let m = nalgebra::DMatrix::from_row_slice(GYROS + 1, GYROS + 1, &p);

@@ -165,12 +165,12 @@ fn nnls(rows: &[[f64; TERMS]], y: &[f64], w: &[f64]) -> (Vec<usize>, [f64; TERMS
         if set.len() > rows.len() {
             continue;
         }
-        if let Some((c, _)) = wls(rows, y, w, &set) {
-            if set.iter().all(|&j| c[j] >= 0.0) {
-                let e = cost(rows, y, w, &c);
-                if e < best.0 {
-                    best = (e, set, c);
-                }
+        if let Some((c, _)) = wls(rows, y, w, &set)
+            && set.iter().all(|&j| c[j] >= 0.0)
+        {
+            let e = cost(rows, y, w, &c);
+            if e < best.0 {
+                best = (e, set, c);
             }
         }
     }

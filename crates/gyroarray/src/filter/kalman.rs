@@ -527,7 +527,7 @@ impl<const N: usize, const S: usize> Core<N, S> {
     #[inline(always)]
     fn repair_p(&mut self) -> bool {
         self.steps = self.steps.wrapping_add(1);
-        if (self.adapt.is_some() || self.steps % PD_CHECK_EVERY == 0) && !well_conditioned(&self.p) {
+        if (self.adapt.is_some() || self.steps.is_multiple_of(PD_CHECK_EVERY)) && !well_conditioned(&self.p) {
             let (l, v) = jacobi_eigen(&self.p);
             let top = l.iter().fold(0.0f64, |a, x| a.max(*x));
             self.p = rebuild(&l.map(|x| x.max(1e-10 * top)), &v);
@@ -766,14 +766,14 @@ impl<const N: usize, const S: usize> Core<N, S> {
         let (x_prev, p_prev) = (self.x, self.p);
         // Predict (A = I).
         let adaptive = self.adapt.is_some() && missing == 0;
-        if let Some(a) = self.adapt.as_mut() {
-            if adaptive {
-                a.advance();
-                info.d = a.d;
-                self.q = a.q_hat.unwrap_or(self.q);
-                if let Some(qm) = a.q_mean {
-                    self.x += qm;
-                }
+        if let Some(a) = self.adapt.as_mut()
+            && adaptive
+        {
+            a.advance();
+            info.d = a.d;
+            self.q = a.q_hat.unwrap_or(self.q);
+            if let Some(qm) = a.q_mean {
+                self.x += qm;
             }
         }
         self.p += self.q;
@@ -791,31 +791,28 @@ impl<const N: usize, const S: usize> Core<N, S> {
             }
         }
         let e_raw = e;
-        if let Some(a) = self.adapt.as_ref() {
-            if adaptive {
-                if let Some(rm) = a.r_mean {
-                    e -= rm;
-                }
-            }
+        if let Some(a) = self.adapt.as_ref()
+            && adaptive
+            && let Some(rm) = a.r_mean
+        {
+            e -= rm;
         }
         let mut pht = Self::pht(&self.p, present);
         let mut hph = Self::hph(&pht);
         // Sage-Husa: the R estimate before the gain, and the innovation test.
-        if adaptive {
-            if let Some(a) = self.adapt.as_mut() {
-                if let Some((clipped, r)) = a.update_r_before(&e, &hph) {
-                    self.r = r;
-                    info.r_clipped = clipped;
-                }
-                let f = a.inflation(&e, &hph, &self.r);
-                if f > 1.0 {
-                    // P- += (f - 1) Q: the process noise faded up (growth stays linear even
-                    // along the unobservable common-bias direction, which P * f would blow up).
-                    self.p += self.q * (f - 1.0);
-                    info.p_inflation = f;
-                    pht = Self::pht(&self.p, present);
-                    hph = Self::hph(&pht);
-                }
+        if adaptive && let Some(a) = self.adapt.as_mut() {
+            if let Some((clipped, r)) = a.update_r_before(&e, &hph) {
+                self.r = r;
+                info.r_clipped = clipped;
+            }
+            let f = a.inflation(&e, &hph, &self.r);
+            if f > 1.0 {
+                // P- += (f - 1) Q: the process noise faded up (growth stays linear even
+                // along the unobservable common-bias direction, which P * f would blow up).
+                self.p += self.q * (f - 1.0);
+                info.p_inflation = f;
+                pht = Self::pht(&self.p, present);
+                hph = Self::hph(&pht);
             }
         }
         let mut r_eff = self.r;
@@ -879,12 +876,10 @@ impl<const N: usize, const S: usize> Core<N, S> {
         for (d, v) in info.innovation.iter_mut().zip(e.iter()) {
             *d = *v;
         }
-        if adaptive {
-            if let Some(a) = self.adapt.as_mut() {
-                let (rc, qc) = a.update_after(zv, &e_raw, &self.x, &x_prev, &self.p, &p_prev, &k, &e, &mut self.r);
-                info.r_clipped |= rc;
-                info.q_clipped = qc;
-            }
+        if adaptive && let Some(a) = self.adapt.as_mut() {
+            let (rc, qc) = a.update_after(zv, &e_raw, &self.x, &x_prev, &self.p, &p_prev, &k, &e, &mut self.r);
+            info.r_clipped |= rc;
+            info.q_clipped = qc;
         }
         // A NaN or an infinity anywhere makes the sum non-finite (one vectorised pass).
         if !(self.x.sum() + self.p.sum()).is_finite() {

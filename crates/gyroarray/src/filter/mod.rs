@@ -99,7 +99,7 @@ pub trait Denoiser {
     /// without allocating.
     fn process_into(&mut self, zs: &[f64], out: &mut [f64]) -> Result<(), FilterError> {
         let w = self.width();
-        if w == 0 || zs.len() % w != 0 {
+        if w == 0 || !zs.len().is_multiple_of(w) {
             return Err(FilterError::Width { expected: w, got: zs.len() % w.max(1) });
         }
         if out.len() != zs.len() / w {

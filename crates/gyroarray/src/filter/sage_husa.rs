@@ -148,10 +148,10 @@ impl SageHusaBuilder {
         if !(0.0..=1.0).contains(&p.d_floor) {
             return Err(ConfigError::invalid("d_floor", format!("must be in [0, 1], got {}", p.d_floor)));
         }
-        if let Some(g) = p.gamma {
-            if !(g.is_finite() && g > 0.0) {
-                return Err(ConfigError::invalid("innovation_test", format!("gamma must be finite and > 0, got {g}")));
-            }
+        if let Some(g) = p.gamma
+            && !(g.is_finite() && g > 0.0)
+        {
+            return Err(ConfigError::invalid("innovation_test", format!("gamma must be finite and > 0, got {g}")));
         }
         Ok(SageHusa(Running::new(engine(&self.model, Some(self.p.clone())))))
     }

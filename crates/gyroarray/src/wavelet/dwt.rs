@@ -207,7 +207,7 @@ crate::simd::multiversion! {
             }
             for (j, (&c, &h)) in lo.iter().zip(hi).enumerate() {
                 let r = f - 1 - j;
-                let from = if r % 2 == 0 { &ev[r / 2..r / 2 + len] } else { &od[r / 2..r / 2 + len] };
+                let from = if r.is_multiple_of(2) { &ev[r / 2..r / 2 + len] } else { &od[r / 2..r / 2 + len] };
                 if j == 0 {
                     // 0 + the first term, as PyWavelets' sum starts.
                     for ((a, d), &v) in ca.iter_mut().zip(cd.iter_mut()).zip(from) {
