@@ -1,8 +1,10 @@
 //! The instruction set the hot loops run with, chosen once at run time.
 //!
 //! Each hot loop is one Rust body compiled three times (portable, AVX2, AVX-512F) and picked
-//! here. Neither build contracts multiplies and adds into FMAs, and every body fixes its
-//! order of additions, so all three give the same bits.
+//! here. No build contracts multiplies and adds into FMAs, and every body fixes its order of
+//! additions, so all three give the same bits. (The Allan kernel writes one fused
+//! multiply-add by hand, x - 2 y, which rounds as the separate operations do because 2 y is
+//! exact; both x86 levels therefore also require FMA, which every AVX2 and AVX-512 CPU has.)
 
 /// What the CPU can run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -20,10 +22,11 @@ pub(crate) fn isa() -> Isa {
     *ISA.get_or_init(|| {
         #[cfg(target_arch = "x86_64")]
         {
-            if std::arch::is_x86_feature_detected!("avx512f") {
+            let fma = std::arch::is_x86_feature_detected!("fma");
+            if fma && std::arch::is_x86_feature_detected!("avx512f") {
                 return Isa::Avx512;
             }
-            if std::arch::is_x86_feature_detected!("avx2") {
+            if fma && std::arch::is_x86_feature_detected!("avx2") {
                 return Isa::Avx2;
             }
         }
@@ -52,10 +55,11 @@ pub(crate) fn available() -> Vec<Isa> {
     let mut v = vec![Isa::Portable];
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx2") {
+        let fma = std::arch::is_x86_feature_detected!("fma");
+        if fma && std::arch::is_x86_feature_detected!("avx2") {
             v.push(Isa::Avx2);
         }
-        if std::arch::is_x86_feature_detected!("avx512f") {
+        if fma && std::arch::is_x86_feature_detected!("avx512f") {
             v.push(Isa::Avx512);
         }
     }

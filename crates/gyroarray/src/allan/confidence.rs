@@ -19,7 +19,7 @@
 //! which implement the same papers (the golden tests compare them).
 
 use super::Deviation;
-use super::kernel::lanes_sum;
+use super::kernel::{lanes_sum2, reduce8 as tree8};
 use statrs::distribution::{ChiSquared, ContinuousCDF};
 
 /// The one-sigma confidence level, erf(1/sqrt(2)) = 0.6827.
@@ -52,55 +52,77 @@ fn round_half_even(x: f64) -> f64 {
     if (x - x.trunc()).abs() == 0.5 { 2.0 * (x / 2.0).round() } else { r }
 }
 
-/// r1 of a series: sum (x_n - mu)(x_(n+1) - mu) / sum (x_n - mu)^2.
-fn lag1_acf(x: &[f64]) -> f64 {
+/// r1 of a series of mean `mu`: sum (x_n - mu)(x_(n+1) - mu) / sum (x_n - mu)^2, both sums
+/// in one pass.
+fn lag1_acf(x: &[f64], mu: f64) -> f64 {
     let n = x.len();
-    let mu = lanes_sum(n, |k| x[k]) / n as f64;
-    let a = lanes_sum(n - 1, |k| (x[k] - mu) * (x[k + 1] - mu));
-    let b = lanes_sum(n, |k| (x[k] - mu) * (x[k] - mu));
+    let (a, b) = lanes_sum2(n - 1, |k| {
+        let c = x[k] - mu;
+        (c * (x[k + 1] - mu), c * c)
+    });
+    let last = x[n - 1] - mu;
+    let b = b + last * last;
     if b > 0.0 { a / b } else { 0.0 }
 }
 
-/// Removes the least-squares line over index 0..n.
-fn detrend_linear(x: &mut [f64]) {
+/// Removes the least-squares line over index 0..n; returns the mean of what is left (zero
+/// up to rounding), which the autocorrelation then removes.
+fn detrend_linear(x: &mut [f64]) -> f64 {
     let n = x.len();
     let tm = (n as f64 - 1.0) / 2.0;
-    let xm = lanes_sum(n, |k| x[k]) / n as f64;
-    let sxy = lanes_sum(n, |k| (k as f64 - tm) * (x[k] - xm));
-    // sum (t - tm)^2 over t = 0..n-1, exactly: n (n^2 - 1) / 12.
+    // sum x and sum (t - tm) x in one pass; sum (t - tm) = 0 exactly (half-integers), so the
+    // second is sum (t - tm)(x - mean).
+    let (sx, sxy) = lanes_sum2(n, |k| (x[k], (k as f64 - tm) * x[k]));
     let nf = n as f64;
+    let xm = sx / nf;
+    // sum (t - tm)^2 over t = 0..n-1, exactly: n (n^2 - 1) / 12.
     let sxx = nf * (nf * nf - 1.0) / 12.0;
     let slope = if sxx > 0.0 { sxy / sxx } else { 0.0 };
+    let mut acc = [0.0f64; 8];
     for (t, v) in x.iter_mut().enumerate() {
         *v -= xm + slope * (t as f64 - tm);
+        acc[t % 8] += *v;
     }
+    tree8(&acc) / nf
 }
 
 /// Identifies the noise type at averaging factor `m` from the integrated rate `u` (u_0 = 0,
-/// u_(k+1) = u_k + y_k - mean; block averages are differences of u), differencing at most
-/// `dmax` times. None when fewer than [`MIN_ID_POINTS`] block averages exist.
+/// u_(k+1) = u_k + y_k - mean: block sums are differences of u, and r1 does not depend on
+/// their scale, so they are not divided by m), differencing at most `dmax` times. None
+/// when fewer than [`MIN_ID_POINTS`] block averages exist.
 pub fn noise_id(u: &[f64], m: usize, dmax: u32) -> Option<NoiseId> {
     let blocks = (u.len() - 1) / m;
     if blocks < MIN_ID_POINTS {
         return None;
     }
     let blocks = blocks.min(MAX_ID_POINTS);
-    let mut x: Vec<f64> = (0..blocks).map(|j| (u[(j + 1) * m] - u[j * m]) / m as f64).collect();
-    detrend_linear(&mut x);
-    let mut d = 0u32;
-    loop {
-        let r1 = lag1_acf(&x);
-        let delta = r1 / (1.0 + r1);
-        if delta < 0.25 || d >= dmax {
-            let alpha = -(round_half_even(2.0 * delta) as i32) - 2 * d as i32;
-            return Some(NoiseId { alpha, alpha_estimate: -2.0 * (delta + d as f64), d, delta });
-        }
-        for k in 0..x.len() - 1 {
-            x[k] = x[k + 1] - x[k];
-        }
-        x.pop();
-        d += 1;
+    thread_local! {
+        /// Each thread's block sums, kept from one factor to the next.
+        static BUF: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
     }
+    BUF.with_borrow_mut(|x| {
+        x.clear();
+        x.extend((0..blocks).map(|j| u[(j + 1) * m] - u[j * m]));
+        let mut mu = detrend_linear(x);
+        let mut d = 0u32;
+        loop {
+            let r1 = lag1_acf(x, mu);
+            let delta = r1 / (1.0 + r1);
+            if delta < 0.25 || d >= dmax {
+                let alpha = -(round_half_even(2.0 * delta) as i32) - 2 * d as i32;
+                return Some(NoiseId { alpha, alpha_estimate: -2.0 * (delta + d as f64), d, delta });
+            }
+            let n = x.len() - 1;
+            let mut acc = [0.0f64; 8];
+            for k in 0..n {
+                x[k] = x[k + 1] - x[k];
+                acc[k % 8] += x[k];
+            }
+            x.pop();
+            mu = tree8(&acc) / n as f64;
+            d += 1;
+        }
+    })
 }
 
 impl Deviation {

@@ -1,26 +1,33 @@
 //! The inner loops of the overlapping deviations: sums of squared second and third
-//! differences, and the cache-blocked pass that computes them for many averaging factors at
+//! differences, and the cache-aware passes that compute them for many averaging factors at
 //! once.
 //!
-//! Two things make these loops fast:
+//! What makes these loops fast:
 //!
 //! 1. Thirty-two independent accumulators. With four, the loop waits on the latency of the
 //!    floating-point add (1.1 G terms/s on this project's machine, one core); with many it is
 //!    bound by loads (4+ G terms/s from L1). The code is written once on plain slices; on
 //!    x86-64 the same body is also compiled for AVX2 and AVX-512 and picked once at run time.
-//!    No fused multiply-add is used and the association is fixed (lane l sums the terms l,
-//!    l + 32, ...; the lanes are added in a fixed tree), so every path gives the same bits.
+//!    The association is fixed (lane l sums the terms l, l + 32, ...; the lanes are added in
+//!    a fixed tree), so every path gives the same bits. The one fused multiply-add, x - 2 y
+//!    as fnmadd(2, y, x), rounds exactly as the separate operations do (2 y is exact), so it
+//!    does not change them either.
 //! 2. Averaging factors share memory traffic. For each block of B output terms every factor m
 //!    reads u at offsets k0, k0 + m, k0 + 2m (and k0 + 3m for Hadamard). Factors whose regions
 //!    overlap (all the short ones; long ones on a dense grid; the octave grid, where 2m is the
 //!    next factor's m) are put in one group whose regions fit in the core's L2 cache, and the
 //!    group walks u once, block by block: memory is read once per connected segment of the
 //!    group (offsets closer than [`JOIN`] form one segment: a later reader finds in cache what
-//!    an earlier one loaded) instead of three times per factor. Once u no longer fits in cache, a single
-//!    factor's pass is bound by memory bandwidth (0.9 G terms/s here).
+//!    an earlier one loaded) instead of three times per factor. On AVX-512 four factors of a
+//!    group run in one loop that loads the shared stream u[k] once for all four.
+//! 3. The longest factors (m >= [`COLUMN_MIN`]), whose regions no group can share, walk u as
+//!    a matrix of rows of m values: for a tile of residues r the terms k = j m + r, row after
+//!    row. Term row j reads rows j, j + 1, j + 2 of u: two of them the previous rows read, still
+//!    in L1, so each value comes from memory once per factor instead of three times, and the
+//!    next row is prefetched while this one is summed.
 //!
-//! Sums are formed per block, added in block order inside fixed chunks, and the chunk sums
-//! in chunk order: the result does not depend on the number of threads.
+//! Sums are formed per block (or row tile), added in a fixed order inside fixed jobs, and the
+//! job sums in job order: the result does not depend on the number of threads.
 
 use rayon::prelude::*;
 
@@ -38,8 +45,33 @@ const GROUP_BUDGET: usize = 1 << 17;
 /// Offsets closer than this share one cached segment.
 const JOIN: usize = 1 << 16;
 
-/// Output terms per parallel job (long against a segment, so that reuse pays).
+/// Output terms per parallel job of a group: long against a segment, so that reuse pays,
+/// and short enough that a job of a large group stays near [`JOB_TERMS`] terms in all
+/// (a group of all the short factors of a dense grid has hundreds of members; jobs of 10^8
+/// terms or more left one core idle at the end).
 const CHUNK: usize = 1 << 20;
+
+/// Shortest chunk of a large group's job.
+const CHUNK_MIN: usize = 1 << 16;
+
+/// Terms per job of a group, all members together, where its chunk allows.
+const JOB_TERMS: usize = 1 << 24;
+
+/// The chunk length of a group of `members` factors: a multiple of [`BLOCK`].
+fn chunk_len(members: usize) -> usize {
+    (JOB_TERMS / members.max(1)).clamp(CHUNK_MIN, CHUNK) / BLOCK * BLOCK
+}
+
+/// Factors from this one on take the row walk (measured against the groups on 1e7 samples:
+/// from about 1e5 on the rows win).
+const COLUMN_MIN: usize = 1 << 17;
+
+/// Residues per row tile: the rows a tile keeps in L1 (two for the Allan, three for the
+/// Hadamard difference) take 16-24 KiB.
+const TILE: usize = 1 << 10;
+
+/// Row tiles per parallel job of a long factor.
+const TILES_PER_JOB: usize = 64;
 
 /// The fixed reduction of the lanes.
 #[inline(always)]
@@ -51,34 +83,64 @@ fn reduce(acc: &[f64; LANES]) -> f64 {
     ((s[0] + s[4]) + (s[2] + s[6])) + ((s[1] + s[5]) + (s[3] + s[7]))
 }
 
+/// Asks for the cache lines of `pf[off..off + LANES]` (no effect off x86-64). A prefetch
+/// never faults, and the address is only formed, never dereferenced.
 #[inline(always)]
-fn d2_body(a: &[f64], b: &[f64], c: &[f64]) -> f64 {
+fn prefetch(pf: &[f64], off: usize) {
+    #[cfg(target_arch = "x86_64")]
+    if off < pf.len() {
+        for q in 0..LANES / 8 {
+            // SAFETY: a prefetch has no architectural effect and cannot fault.
+            unsafe {
+                core::arch::x86_64::_mm_prefetch(
+                    pf.as_ptr().wrapping_add(off + 8 * q).cast::<i8>(),
+                    core::arch::x86_64::_MM_HINT_T0,
+                )
+            };
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (pf, off);
+}
+
+/// a - 2 b + c, as fnmadd(2, b, a) + c where FUSED (the same rounding: 2 b is exact).
+#[inline(always)]
+fn second<const FUSED: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if FUSED { (-2.0f64).mul_add(b, a) + c } else { a - 2.0 * b + c }
+}
+
+/// sum (a - 2 b + c)^2 over the common length, prefetching `pf` alongside.
+#[inline(always)]
+fn d2_body<const FUSED: bool>(a: &[f64], b: &[f64], c: &[f64], pf: &[f64]) -> f64 {
     let n = a.len().min(b.len()).min(c.len());
     let (a, b, c) = (&a[..n], &b[..n], &c[..n]);
     let mut acc = [0.0f64; LANES];
     let (ac, bc, cc) = (a.chunks_exact(LANES), b.chunks_exact(LANES), c.chunks_exact(LANES));
     let (ar, br, cr) = (ac.remainder(), bc.remainder(), cc.remainder());
-    for ((x, y), z) in ac.zip(bc).zip(cc) {
+    for (i, ((x, y), z)) in ac.zip(bc).zip(cc).enumerate() {
+        prefetch(pf, i * LANES);
         for l in 0..LANES {
-            let d = x[l] - 2.0 * y[l] + z[l];
+            let d = second::<FUSED>(x[l], y[l], z[l]);
             acc[l] += d * d;
         }
     }
     for (l, ((x, y), z)) in ar.iter().zip(br).zip(cr).enumerate() {
-        let d = x - 2.0 * y + z;
+        let d = second::<FUSED>(*x, *y, *z);
         acc[l] += d * d;
     }
     reduce(&acc)
 }
 
+/// sum (a - 3 b + 3 c - e)^2 over the common length, prefetching `pf` alongside.
 #[inline(always)]
-fn d3_body(a: &[f64], b: &[f64], c: &[f64], e: &[f64]) -> f64 {
+fn d3_body(a: &[f64], b: &[f64], c: &[f64], e: &[f64], pf: &[f64]) -> f64 {
     let n = a.len().min(b.len()).min(c.len()).min(e.len());
     let (a, b, c, e) = (&a[..n], &b[..n], &c[..n], &e[..n]);
     let mut acc = [0.0f64; LANES];
     let (ac, bc, cc, ec) = (a.chunks_exact(LANES), b.chunks_exact(LANES), c.chunks_exact(LANES), e.chunks_exact(LANES));
     let (ar, br, cr, er) = (ac.remainder(), bc.remainder(), cc.remainder(), ec.remainder());
-    for (((x, y), z), w) in ac.zip(bc).zip(cc).zip(ec) {
+    for (i, (((x, y), z), w)) in ac.zip(bc).zip(cc).zip(ec).enumerate() {
+        prefetch(pf, i * LANES);
         for l in 0..LANES {
             let d = x[l] - 3.0 * y[l] + 3.0 * z[l] - w[l];
             acc[l] += d * d;
@@ -91,29 +153,78 @@ fn d3_body(a: &[f64], b: &[f64], c: &[f64], e: &[f64]) -> f64 {
     reduce(&acc)
 }
 
+/// Factors per call of the AVX-512 group kernel.
+const MULTI: usize = 4;
+
 #[cfg(target_arch = "x86_64")]
 mod x86 {
+    use super::{LANES, MULTI};
+    use core::arch::x86_64::*;
+
+    #[target_feature(enable = "avx2,fma")]
+    pub fn d2_avx2(a: &[f64], b: &[f64], c: &[f64], pf: &[f64]) -> f64 {
+        super::d2_body::<true>(a, b, c, pf)
+    }
+    #[target_feature(enable = "avx512f,fma")]
+    pub fn d2_avx512(a: &[f64], b: &[f64], c: &[f64], pf: &[f64]) -> f64 {
+        super::d2_body::<true>(a, b, c, pf)
+    }
     #[target_feature(enable = "avx2")]
-    pub fn d2_avx2(a: &[f64], b: &[f64], c: &[f64]) -> f64 {
-        super::d2_body(a, b, c)
+    pub fn d3_avx2(a: &[f64], b: &[f64], c: &[f64], e: &[f64], pf: &[f64]) -> f64 {
+        super::d3_body(a, b, c, e, pf)
     }
     #[target_feature(enable = "avx512f")]
-    pub fn d2_avx512(a: &[f64], b: &[f64], c: &[f64]) -> f64 {
-        super::d2_body(a, b, c)
+    pub fn d3_avx512(a: &[f64], b: &[f64], c: &[f64], e: &[f64], pf: &[f64]) -> f64 {
+        super::d3_body(a, b, c, e, pf)
     }
-    #[target_feature(enable = "avx2")]
-    pub fn d3_avx2(a: &[f64], b: &[f64], c: &[f64], e: &[f64]) -> f64 {
-        super::d3_body(a, b, c, e)
-    }
-    #[target_feature(enable = "avx512f")]
-    pub fn d3_avx512(a: &[f64], b: &[f64], c: &[f64], e: &[f64]) -> f64 {
-        super::d3_body(a, b, c, e)
+
+    /// [`super::d2_body`] of MULTI factors over the same terms, each with its own 32 lanes
+    /// in registers (the same association, so the same bits as one call per factor), the
+    /// stream `z` loaded once for all of them.
+    #[target_feature(enable = "avx512f,fma")]
+    pub fn d2_multi_avx512(z: &[f64], ys: [&[f64]; MULTI], xs: [&[f64]; MULTI]) -> [f64; MULTI] {
+        let n = z.len();
+        let ys: [&[f64]; MULTI] = std::array::from_fn(|t| &ys[t][..n]);
+        let xs: [&[f64]; MULTI] = std::array::from_fn(|t| &xs[t][..n]);
+        let full = n / LANES * LANES;
+        let two = _mm512_set1_pd(2.0);
+        let mut acc = [[_mm512_setzero_pd(); LANES / 8]; MULTI];
+        let mut k = 0;
+        while k < full {
+            // SAFETY: k + LANES <= full <= n, the length of z and of every ys[t], xs[t].
+            unsafe {
+                let zp = z.as_ptr().add(k);
+                let zv: [__m512d; LANES / 8] = std::array::from_fn(|q| _mm512_loadu_pd(zp.add(8 * q)));
+                for t in 0..MULTI {
+                    let (yp, xp) = (ys[t].as_ptr().add(k), xs[t].as_ptr().add(k));
+                    for q in 0..LANES / 8 {
+                        let y = _mm512_loadu_pd(yp.add(8 * q));
+                        let x = _mm512_loadu_pd(xp.add(8 * q));
+                        let d = _mm512_add_pd(_mm512_fnmadd_pd(two, y, x), zv[q]);
+                        acc[t][q] = _mm512_add_pd(acc[t][q], _mm512_mul_pd(d, d));
+                    }
+                }
+            }
+            k += LANES;
+        }
+        std::array::from_fn(|t| {
+            let mut a = [0.0f64; LANES];
+            for (q, v) in acc[t].iter().enumerate() {
+                // SAFETY: a holds LANES = 4 x 8 values.
+                unsafe { _mm512_storeu_pd(a.as_mut_ptr().add(8 * q), *v) };
+            }
+            for (l, j) in (full..n).enumerate() {
+                let d = super::second::<true>(xs[t][j], ys[t][j], z[j]);
+                a[l] += d * d;
+            }
+            super::reduce(&a)
+        })
     }
 }
 
 /// Eight lanes added in a fixed tree.
 #[inline]
-fn reduce8(a: &[f64; 8]) -> f64 {
+pub(super) fn reduce8(a: &[f64; 8]) -> f64 {
     ((a[0] + a[4]) + (a[2] + a[6])) + ((a[1] + a[5]) + (a[3] + a[7]))
 }
 
@@ -136,28 +247,73 @@ pub(super) fn lanes_sum(n: usize, f: impl Fn(usize) -> f64) -> f64 {
     reduce8(&acc)
 }
 
+/// Two sums of f(k) = (p, q) for k < n in one pass, eight accumulators each.
+#[inline]
+pub(super) fn lanes_sum2(n: usize, f: impl Fn(usize) -> (f64, f64)) -> (f64, f64) {
+    let (mut sp, mut sq) = ([0.0f64; 8], [0.0f64; 8]);
+    let full = n / 8 * 8;
+    let mut k = 0;
+    while k < full {
+        for (l, (a, b)) in sp.iter_mut().zip(sq.iter_mut()).enumerate() {
+            let (p, q) = f(k + l);
+            *a += p;
+            *b += q;
+        }
+        k += 8;
+    }
+    for (l, j) in (full..n).enumerate() {
+        let (p, q) = f(j);
+        sp[l] += p;
+        sq[l] += q;
+    }
+    (reduce8(&sp), reduce8(&sq))
+}
+
 /// sum_k (a_k - 2 b_k + c_k)^2 over the common length.
 pub(super) fn d2_sq(a: &[f64], b: &[f64], c: &[f64]) -> f64 {
-    match crate::simd::isa() {
-        // SAFETY: `isa` picked these only on CPUs that have the features.
+    d2_sq_prefetch(a, b, c, &[])
+}
+
+/// [`d2_sq`], asking for `pf` to be brought into cache meanwhile.
+fn d2_sq_prefetch(a: &[f64], b: &[f64], c: &[f64], pf: &[f64]) -> f64 {
+    match crate::simd::chosen() {
+        // SAFETY: `chosen` picks these only on CPUs that have the features.
         #[cfg(target_arch = "x86_64")]
-        crate::simd::Isa::Avx512 => unsafe { x86::d2_avx512(a, b, c) },
+        crate::simd::Isa::Avx512 => unsafe { x86::d2_avx512(a, b, c, pf) },
         #[cfg(target_arch = "x86_64")]
-        crate::simd::Isa::Avx2 => unsafe { x86::d2_avx2(a, b, c) },
-        crate::simd::Isa::Portable => d2_body(a, b, c),
+        crate::simd::Isa::Avx2 => unsafe { x86::d2_avx2(a, b, c, pf) },
+        crate::simd::Isa::Portable => d2_body::<false>(a, b, c, pf),
     }
 }
 
 /// sum_k (a_k - 3 b_k + 3 c_k - e_k)^2 over the common length.
 pub(super) fn d3_sq(a: &[f64], b: &[f64], c: &[f64], e: &[f64]) -> f64 {
-    match crate::simd::isa() {
-        // SAFETY: `isa` picked these only on CPUs that have the features.
+    d3_sq_prefetch(a, b, c, e, &[])
+}
+
+/// [`d3_sq`], asking for `pf` to be brought into cache meanwhile.
+fn d3_sq_prefetch(a: &[f64], b: &[f64], c: &[f64], e: &[f64], pf: &[f64]) -> f64 {
+    match crate::simd::chosen() {
+        // SAFETY: `chosen` picks these only on CPUs that have the features.
         #[cfg(target_arch = "x86_64")]
-        crate::simd::Isa::Avx512 => unsafe { x86::d3_avx512(a, b, c, e) },
+        crate::simd::Isa::Avx512 => unsafe { x86::d3_avx512(a, b, c, e, pf) },
         #[cfg(target_arch = "x86_64")]
-        crate::simd::Isa::Avx2 => unsafe { x86::d3_avx2(a, b, c, e) },
-        crate::simd::Isa::Portable => d3_body(a, b, c, e),
+        crate::simd::Isa::Avx2 => unsafe { x86::d3_avx2(a, b, c, e, pf) },
+        crate::simd::Isa::Portable => d3_body(a, b, c, e, pf),
     }
+}
+
+/// The second-difference sums of MULTI factors over the same terms k0..k1 (each with at
+/// least k1 terms): one loop on AVX-512, one call per factor elsewhere (the same bits).
+fn d2_multi(u: &[f64], ms: [usize; MULTI], k0: usize, k1: usize) -> [f64; MULTI] {
+    #[cfg(target_arch = "x86_64")]
+    if crate::simd::chosen() == crate::simd::Isa::Avx512 {
+        let ys = ms.map(|m| &u[k0 + m..k1 + m]);
+        let xs = ms.map(|m| &u[k0 + 2 * m..k1 + 2 * m]);
+        // SAFETY: `chosen` picks AVX-512 only on CPUs that have AVX-512F (and so FMA).
+        return unsafe { x86::d2_multi_avx512(&u[k0..k1], ys, xs) };
+    }
+    ms.map(|m| Order::Second.block_sum(u, m, k0, k1, &[]))
 }
 
 /// Which difference: the overlapping Allan (second) or Hadamard (third) difference.
@@ -175,15 +331,34 @@ impl Order {
         }
     }
 
-    /// The sum over output terms k0..k1 of averaging factor m.
+    /// The sum over output terms k0..k1 of averaging factor m, prefetching `pf`.
     #[inline]
-    fn block_sum(self, u: &[f64], m: usize, k0: usize, k1: usize) -> f64 {
+    fn block_sum(self, u: &[f64], m: usize, k0: usize, k1: usize, pf: &[f64]) -> f64 {
         match self {
-            Self::Second => d2_sq(&u[k0 + 2 * m..k1 + 2 * m], &u[k0 + m..k1 + m], &u[k0..k1]),
-            Self::Third => {
-                d3_sq(&u[k0 + 3 * m..k1 + 3 * m], &u[k0 + 2 * m..k1 + 2 * m], &u[k0 + m..k1 + m], &u[k0..k1])
-            }
+            Self::Second => d2_sq_prefetch(&u[k0 + 2 * m..k1 + 2 * m], &u[k0 + m..k1 + m], &u[k0..k1], pf),
+            Self::Third => d3_sq_prefetch(
+                &u[k0 + 3 * m..k1 + 3 * m],
+                &u[k0 + 2 * m..k1 + 2 * m],
+                &u[k0 + m..k1 + m],
+                &u[k0..k1],
+                pf,
+            ),
         }
+    }
+
+    /// The row walk of factor m over the residues r0..r1 (r1 - r0 <= m) of its n terms: the
+    /// terms k = j m + r row by row, each row's sum with the row after next prefetched.
+    fn rows_sum(self, u: &[f64], m: usize, n: usize, r0: usize, r1: usize) -> f64 {
+        let ahead = (self.span() + 1) * m;
+        let mut acc = 0.0;
+        let mut k0 = r0;
+        while k0 < n {
+            let k1 = (k0 + (r1 - r0)).min(n);
+            let pf = u.get(k0 + ahead..(k1 + ahead).min(u.len())).unwrap_or(&[]);
+            acc += self.block_sum(u, m, k0, k1, pf);
+            k0 += m;
+        }
+        acc
     }
 }
 
@@ -232,46 +407,98 @@ fn groups(ms: &[usize], order: Order) -> Vec<Vec<usize>> {
     out
 }
 
+/// One parallel job: a chunk of a group's terms, or a range of row tiles of a long factor.
+enum Job {
+    Group { group: usize, start: usize },
+    Rows { factor: usize, r0: usize, r1: usize },
+}
+
 /// The sums of squared differences of every averaging factor in `ms` over its `terms(m)`
 /// output terms, in the order of `ms`.
 pub(super) fn sums(u: &[f64], ms: &[usize], order: Order, terms: impl Fn(usize) -> usize + Sync) -> Vec<f64> {
-    let groups = groups(ms, order);
-    // (group, chunk start) jobs, every group's chunks in order.
-    let jobs: Vec<(usize, usize)> = groups
-        .iter()
-        .enumerate()
-        .flat_map(|(g, members)| {
-            let n_max = members.iter().map(|&i| terms(ms[i])).max().unwrap_or(0);
-            (0..n_max.div_ceil(CHUNK)).map(move |c| (g, c * CHUNK))
-        })
+    let (long, short): (Vec<usize>, Vec<usize>) = (0..ms.len()).partition(|&i| ms[i] >= COLUMN_MIN);
+    let groups: Vec<Vec<usize>> = groups(&short.iter().map(|&i| ms[i]).collect::<Vec<_>>(), order)
+        .into_iter()
+        .map(|g| g.into_iter().map(|j| short[j]).collect())
         .collect();
+    // Every group's chunks in order, then every long factor's row tiles in order.
+    let mut jobs: Vec<Job> = Vec::new();
+    for (g, members) in groups.iter().enumerate() {
+        let n_max = members.iter().map(|&i| terms(ms[i])).max().unwrap_or(0);
+        let chunk = chunk_len(members.len());
+        jobs.extend((0..n_max.div_ceil(chunk)).map(|c| Job::Group { group: g, start: c * chunk }));
+    }
+    for &i in &long {
+        let m = ms[i];
+        let step = TILE * TILES_PER_JOB;
+        jobs.extend((0..m.div_ceil(step)).map(|j| Job::Rows { factor: i, r0: j * step, r1: ((j + 1) * step).min(m) }));
+    }
     let partial: Vec<Vec<f64>> = jobs
         .par_iter()
-        .map(|&(g, c0)| {
-            let members = &groups[g];
-            let mut acc = vec![0.0; members.len()];
-            let ns: Vec<usize> = members.iter().map(|&i| terms(ms[i])).collect();
-            let c1 = (c0 + CHUNK).min(ns.iter().copied().max().unwrap_or(0));
-            let mut k0 = c0;
-            while k0 < c1 {
-                for (j, &i) in members.iter().enumerate() {
-                    let k1 = (k0 + BLOCK).min(ns[j]);
-                    if k1 > k0 {
-                        acc[j] += order.block_sum(u, ms[i], k0, k1);
-                    }
+        .map(|job| match *job {
+            Job::Group { group, start } => group_chunk(u, ms, &groups[group], order, &terms, start),
+            Job::Rows { factor, r0, r1 } => {
+                let (m, n) = (ms[factor], terms(ms[factor]));
+                let mut acc = 0.0;
+                let mut t0 = r0;
+                while t0 < r1 {
+                    let t1 = (t0 + TILE).min(r1);
+                    acc += order.rows_sum(u, m, n, t0, t1);
+                    t0 = t1;
                 }
-                k0 += BLOCK;
+                vec![acc]
             }
-            acc
         })
         .collect();
     let mut out = vec![0.0; ms.len()];
-    for (&(g, _), p) in jobs.iter().zip(&partial) {
-        for (&i, v) in groups[g].iter().zip(p) {
-            out[i] += v;
+    for (job, p) in jobs.iter().zip(&partial) {
+        match *job {
+            Job::Group { group, .. } => {
+                for (&i, v) in groups[group].iter().zip(p) {
+                    out[i] += v;
+                }
+            }
+            Job::Rows { factor, .. } => out[factor] += p[0],
         }
     }
     out
+}
+
+/// The sums of one group's members over the chunk of terms from `start`, block by block.
+fn group_chunk(
+    u: &[f64],
+    ms: &[usize],
+    members: &[usize],
+    order: Order,
+    terms: impl Fn(usize) -> usize,
+    start: usize,
+) -> Vec<f64> {
+    let mut acc = vec![0.0; members.len()];
+    let ns: Vec<usize> = members.iter().map(|&i| terms(ms[i])).collect();
+    let end = (start + chunk_len(members.len())).min(ns.iter().copied().max().unwrap_or(0));
+    let mut k0 = start;
+    while k0 < end {
+        let k1 = k0 + BLOCK;
+        let mut j = 0;
+        // Four members at a time where all have the whole block.
+        if order == Order::Second {
+            while j + MULTI <= members.len() && ns[j..j + MULTI].iter().all(|&n| n >= k1) {
+                let r = d2_multi(u, std::array::from_fn(|t| ms[members[j + t]]), k0, k1);
+                for (a, v) in acc[j..j + MULTI].iter_mut().zip(r) {
+                    *a += v;
+                }
+                j += MULTI;
+            }
+        }
+        for (a, (&i, &n)) in acc.iter_mut().zip(members.iter().zip(&ns)).skip(j) {
+            let k1 = k1.min(n);
+            if k1 > k0 {
+                *a += order.block_sum(u, ms[i], k0, k1, &[]);
+            }
+        }
+        k0 += BLOCK;
+    }
+    acc
 }
 
 #[cfg(test)]
@@ -289,26 +516,41 @@ mod tests {
             .collect()
     }
 
+    /// `sums` on a pool whose threads run the instruction set `isa`.
+    fn sums_with(isa: crate::simd::Isa, u: &[f64], ms: &[usize], order: Order) -> Vec<f64> {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .start_handler(move |_| crate::simd::FORCE.with(|f| f.set(Some(isa))))
+            .build()
+            .expect("pool");
+        let span = order.span();
+        pool.install(|| sums(u, ms, order, |m| u.len() - span * m))
+    }
+
     #[test]
     fn every_instruction_set_gives_the_same_bits() {
-        for seed in 0..4 {
-            let u = data(10_001 + seed as usize * 37, seed);
-            for m in [1, 3, 17, 1000] {
-                let n = u.len() - 3 * m;
-                let a = d2_body(&u[2 * m..2 * m + n], &u[m..m + n], &u[..n]);
-                let b = d2_sq(&u[2 * m..2 * m + n], &u[m..m + n], &u[..n]);
-                assert_eq!(a.to_bits(), b.to_bits());
-                let a = d3_body(&u[3 * m..3 * m + n], &u[2 * m..2 * m + n], &u[m..m + n], &u[..n]);
-                let b = d3_sq(&u[3 * m..3 * m + n], &u[2 * m..2 * m + n], &u[m..m + n], &u[..n]);
-                assert_eq!(a.to_bits(), b.to_bits());
+        // Short factors (groups, four at a time on AVX-512, with members that run out of
+        // terms inside a block), long ones (row walk), odd lengths.
+        for seed in 0..3 {
+            let u = data(400_001 + seed as usize * 37, seed);
+            let ms: Vec<usize> = vec![1, 2, 3, 4, 5, 7, 17, 1000, 1001, 1002, 1003, 1004, 40_000, 131_072, 133_333];
+            for order in [Order::Second, Order::Third] {
+                let want = sums_with(crate::simd::Isa::Portable, &u, &ms, order);
+                for isa in crate::simd::available() {
+                    let got = sums_with(isa, &u, &ms, order);
+                    for ((g, w), m) in got.iter().zip(&want).zip(&ms) {
+                        assert_eq!(g.to_bits(), w.to_bits(), "{isa:?} {order:?} m {m}: {g} vs {w}");
+                    }
+                }
             }
         }
     }
 
     #[test]
     fn blocked_sums_match_a_plain_loop() {
-        let u = data(300_001, 7);
-        let ms: Vec<usize> = vec![1, 2, 3, 5, 8, 100, 4096, 4097, 9000, 20_000, 50_000, 99_000];
+        let u = data(600_001, 7);
+        let ms: Vec<usize> =
+            vec![1, 2, 3, 5, 8, 100, 4096, 4097, 9000, 20_000, 50_000, 99_000, 131_072, 150_001, 199_999];
         for order in [Order::Second, Order::Third] {
             let span = order.span();
             let terms = |m: usize| u.len() - span * m;

@@ -305,11 +305,14 @@ impl AllanPlan {
             } else {
                 p.alpha = carry;
             }
+        }
+        // The chi-squared quantiles are iterative: in parallel.
+        points.par_iter_mut().for_each(|p| {
             p.edf = self.deviation.edf(p.alpha, p.m, self.len);
             let (lo, hi) = chi2_interval(p.dev, p.edf, self.ci_level);
             p.ci_low = lo;
             p.ci_high = hi;
-        }
+        });
         Curve { deviation: self.deviation, ci_level: self.ci_level, rate_hz: self.rate_hz, samples: self.len, points }
     }
 
