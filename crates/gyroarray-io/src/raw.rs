@@ -49,6 +49,9 @@ fn read_raw_interleaved<R: Read>(
     size_hint: Option<u64>,
 ) -> Result<Vec<Vec<f64>>, IoError> {
     let per_channel = size_hint.map_or(0, |b| (b / format.bytes() as u64 / channels.max(1) as u64) as usize + 1);
+    if channels == 1 && format == RawFormat::F64 && cfg!(target_endian = "little") {
+        return Ok(vec![read_f64_direct(input, path, long_vec(per_channel))?]);
+    }
     let mut out: Vec<Vec<f64>> = (0..channels).map(|_| long_vec(per_channel)).collect();
     for_each_raw_frames(input, path, channels, format, |frames| {
         if let [one] = out.as_mut_slice() {
@@ -61,6 +64,50 @@ fn read_raw_interleaved<R: Read>(
             }
         }
     })?;
+    Ok(out)
+}
+
+/// One little-endian f64 channel read straight into `out` (on a little-endian target its
+/// bytes are the values): one copy of the file instead of three (read into a buffer, decode,
+/// append), which was half of the whole run on octave taus. The same checks and errors as
+/// [`for_each_raw_frames`].
+fn read_f64_direct<R: Read>(mut input: R, path: &Path, mut out: Vec<f64>) -> Result<Vec<f64>, IoError> {
+    const STEP: usize = 1 << 17;
+    let mut filled = 0usize; // bytes read into out
+    loop {
+        let vals = filled.div_ceil(8);
+        if out.len() < vals + 1 {
+            // Use the capacity there is (a size hint sized it), grow only past it.
+            let room = out.capacity().max(vals + 1);
+            let target = if room > vals + 1 { room.min(vals + STEP) } else { vals + STEP };
+            out.resize(target, 0.0);
+        }
+        // SAFETY: the bytes of initialised f64 values; every byte pattern is a valid f64 and
+        // u8 needs no alignment.
+        let bytes = unsafe { std::slice::from_raw_parts_mut(out.as_mut_ptr().cast::<u8>(), out.len() * 8) };
+        let got = input.read(&mut bytes[filled..]).map_err(|e| IoError::io(path, e))?;
+        if got == 0 {
+            break;
+        }
+        filled += got;
+    }
+    if filled == 0 {
+        return Err(IoError::Data { path: path.to_path_buf(), why: "empty file".into() });
+    }
+    if !filled.is_multiple_of(8) {
+        return Err(IoError::Data {
+            path: path.to_path_buf(),
+            why: format!(
+                "{filled} bytes is not a whole number of 1-channel f64 frames (8 bytes); the last frame starts at byte offset {}",
+                filled / 8 * 8
+            ),
+        });
+    }
+    out.truncate(filled / 8);
+    if !out.iter().fold(true, |ok, v| ok & v.is_finite()) {
+        let i = out.iter().position(|v| !v.is_finite()).unwrap_or(0);
+        return Err(not_finite(path, out[i], i, 1, 8));
+    }
     Ok(out)
 }
 
@@ -244,5 +291,37 @@ mod tests {
                 .to_string()
                 .contains("byte offset 8")
         );
+    }
+
+    /// A reader that hands out at most a few bytes per call, the count varying.
+    struct Trickle<'a>(&'a [u8], usize);
+    impl Read for Trickle<'_> {
+        fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+            self.1 = self.1 * 7 % 13;
+            let n = (self.1 + 1).min(buf.len()).min(self.0.len());
+            buf[..n].copy_from_slice(&self.0[..n]);
+            self.0 = &self.0[n..];
+            Ok(n)
+        }
+    }
+
+    #[test]
+    fn one_f64_channel_read_directly_equals_the_frame_decoder() {
+        // Past one growth step, with and without a size hint, in whole reads and in torn ones.
+        let vals: Vec<f64> = (0..300_007).map(|i| (i as f64 * 0.37).sin() * 1e3).collect();
+        let bytes: Vec<u8> = vals.iter().flat_map(|v| v.to_le_bytes()).collect();
+        let mut want = Vec::new();
+        for_each_raw_frames(&bytes[..], Path::new("r.bin"), 1, RawFormat::F64, |f| want.extend_from_slice(f)).unwrap();
+        assert_eq!(want, vals);
+        for hint in [None, Some(bytes.len() as u64)] {
+            let r = read_raw_f64(&bytes[..], Path::new("r.bin"), 1, 10.0, hint).unwrap();
+            assert_eq!(r.channels, vec![vals.clone()]);
+            let r = read_raw_f64(Trickle(&bytes[..80_001], 1), Path::new("r.bin"), 1, 10.0, hint).unwrap_err();
+            assert!(r.to_string().contains("80001 bytes is not a whole number"), "{r}");
+            let r = read_raw_f64(Trickle(&bytes[..80_000], 1), Path::new("r.bin"), 1, 10.0, hint).unwrap();
+            assert_eq!(r.channels[0], vals[..10_000]);
+        }
+        let e = read_raw_f64(&[][..], Path::new("r.bin"), 1, 10.0, None).unwrap_err().to_string();
+        assert!(e.contains("empty"), "{e}");
     }
 }
