@@ -19,7 +19,7 @@
 //! which implement the same papers (the golden tests compare them).
 
 use super::Deviation;
-use super::kernel::{lanes_sum2, reduce8 as tree8};
+use super::kernel::{lanes_sums, reduce8};
 use statrs::distribution::{ChiSquared, ContinuousCDF};
 
 /// The one-sigma confidence level, erf(1/sqrt(2)) = 0.6827.
@@ -56,9 +56,9 @@ fn round_half_even(x: f64) -> f64 {
 /// in one pass.
 fn lag1_acf(x: &[f64], mu: f64) -> f64 {
     let n = x.len();
-    let (a, b) = lanes_sum2(n - 1, |k| {
+    let [a, b] = lanes_sums(n - 1, |k| {
         let c = x[k] - mu;
-        (c * (x[k + 1] - mu), c * c)
+        [c * (x[k + 1] - mu), c * c]
     });
     let last = x[n - 1] - mu;
     let b = b + last * last;
@@ -72,7 +72,7 @@ fn detrend_linear(x: &mut [f64]) -> f64 {
     let tm = (n as f64 - 1.0) / 2.0;
     // sum x and sum (t - tm) x in one pass; sum (t - tm) = 0 exactly (half-integers), so the
     // second is sum (t - tm)(x - mean).
-    let (sx, sxy) = lanes_sum2(n, |k| (x[k], (k as f64 - tm) * x[k]));
+    let [sx, sxy] = lanes_sums(n, |k| [x[k], (k as f64 - tm) * x[k]]);
     let nf = n as f64;
     let xm = sx / nf;
     // sum (t - tm)^2 over t = 0..n-1, exactly: n (n^2 - 1) / 12.
@@ -83,7 +83,7 @@ fn detrend_linear(x: &mut [f64]) -> f64 {
         *v -= xm + slope * (t as f64 - tm);
         acc[t % 8] += *v;
     }
-    tree8(&acc) / nf
+    reduce8(&acc) / nf
 }
 
 /// Identifies the noise type at averaging factor `m` from the integrated rate `u` (u_0 = 0,
@@ -119,7 +119,7 @@ pub fn noise_id(u: &[f64], m: usize, dmax: u32) -> Option<NoiseId> {
                 acc[k % 8] += x[k];
             }
             x.pop();
-            mu = tree8(&acc) / n as f64;
+            mu = reduce8(&acc) / n as f64;
             d += 1;
         }
     })

@@ -232,41 +232,30 @@ pub(super) fn reduce8(a: &[f64; 8]) -> f64 {
 /// each add).
 #[inline]
 pub(super) fn lanes_sum(n: usize, f: impl Fn(usize) -> f64) -> f64 {
-    let mut acc = [0.0f64; 8];
-    let full = n / 8 * 8;
-    let mut k = 0;
-    while k < full {
-        for (l, a) in acc.iter_mut().enumerate() {
-            *a += f(k + l);
-        }
-        k += 8;
-    }
-    for (l, j) in (full..n).enumerate() {
-        acc[l] += f(j);
-    }
-    reduce8(&acc)
+    lanes_sums(n, |k| [f(k)])[0]
 }
 
-/// Two sums of f(k) = (p, q) for k < n in one pass, eight accumulators each.
+/// The K sums of f(k) = [p_0, .., p_(K-1)] for k < n in one pass, eight accumulators each:
+/// lane l takes the terms l, l + 8, ..., the lanes added by [`reduce8`].
 #[inline]
-pub(super) fn lanes_sum2(n: usize, f: impl Fn(usize) -> (f64, f64)) -> (f64, f64) {
-    let (mut sp, mut sq) = ([0.0f64; 8], [0.0f64; 8]);
+pub(super) fn lanes_sums<const K: usize>(n: usize, f: impl Fn(usize) -> [f64; K]) -> [f64; K] {
+    let mut acc = [[0.0f64; 8]; K];
     let full = n / 8 * 8;
     let mut k = 0;
     while k < full {
-        for (l, (a, b)) in sp.iter_mut().zip(sq.iter_mut()).enumerate() {
-            let (p, q) = f(k + l);
-            *a += p;
-            *b += q;
+        for l in 0..8 {
+            for (a, v) in acc.iter_mut().zip(f(k + l)) {
+                a[l] += v;
+            }
         }
         k += 8;
     }
     for (l, j) in (full..n).enumerate() {
-        let (p, q) = f(j);
-        sp[l] += p;
-        sq[l] += q;
+        for (a, v) in acc.iter_mut().zip(f(j)) {
+            a[l] += v;
+        }
     }
-    (reduce8(&sp), reduce8(&sq))
+    acc.map(|a| reduce8(&a))
 }
 
 /// sum_k (a_k - 2 b_k + c_k)^2 over the common length.
@@ -346,17 +335,21 @@ impl Order {
         }
     }
 
-    /// The row walk of factor m over the residues r0..r1 (r1 - r0 <= m) of its n terms: the
-    /// terms k = j m + r row by row, each row's sum with the row after next prefetched.
+    /// The row walk of factor m over the residues r0..r1 (r1 <= m) of its n terms, tile by
+    /// tile of [`TILE`] residues: the terms k = j m + r row by row, each row's sum with the
+    /// row after next prefetched.
     fn rows_sum(self, u: &[f64], m: usize, n: usize, r0: usize, r1: usize) -> f64 {
         let ahead = (self.span() + 1) * m;
         let mut acc = 0.0;
-        let mut k0 = r0;
-        while k0 < n {
-            let k1 = (k0 + (r1 - r0)).min(n);
-            let pf = u.get(k0 + ahead..(k1 + ahead).min(u.len())).unwrap_or(&[]);
-            acc += self.block_sum(u, m, k0, k1, pf);
-            k0 += m;
+        for t0 in (r0..r1).step_by(TILE) {
+            let width = TILE.min(r1 - t0);
+            let mut tile = 0.0;
+            for k0 in (t0..n).step_by(m) {
+                let k1 = (k0 + width).min(n);
+                let pf = u.get(k0 + ahead..(k1 + ahead).min(u.len())).unwrap_or(&[]);
+                tile += self.block_sum(u, m, k0, k1, pf);
+            }
+            acc += tile;
         }
         acc
     }
@@ -407,9 +400,10 @@ fn groups(ms: &[usize], order: Order) -> Vec<Vec<usize>> {
     out
 }
 
-/// One parallel job: a chunk of a group's terms, or a range of row tiles of a long factor.
+/// One parallel job: a chunk start..end of a group's terms, or the residues r0..r1 (row
+/// tiles) of a long factor.
 enum Job {
-    Group { group: usize, start: usize },
+    Group { group: usize, start: usize, end: usize },
     Rows { factor: usize, r0: usize, r1: usize },
 }
 
@@ -426,28 +420,22 @@ pub(super) fn sums(u: &[f64], ms: &[usize], order: Order, terms: impl Fn(usize) 
     for (g, members) in groups.iter().enumerate() {
         let n_max = members.iter().map(|&i| terms(ms[i])).max().unwrap_or(0);
         let chunk = chunk_len(members.len());
-        jobs.extend((0..n_max.div_ceil(chunk)).map(|c| Job::Group { group: g, start: c * chunk }));
+        jobs.extend((0..n_max).step_by(chunk).map(|start| Job::Group {
+            group: g,
+            start,
+            end: (start + chunk).min(n_max),
+        }));
     }
+    let step = TILE * TILES_PER_JOB;
     for &i in &long {
         let m = ms[i];
-        let step = TILE * TILES_PER_JOB;
-        jobs.extend((0..m.div_ceil(step)).map(|j| Job::Rows { factor: i, r0: j * step, r1: ((j + 1) * step).min(m) }));
+        jobs.extend((0..m).step_by(step).map(|r0| Job::Rows { factor: i, r0, r1: (r0 + step).min(m) }));
     }
     let partial: Vec<Vec<f64>> = jobs
         .par_iter()
         .map(|job| match *job {
-            Job::Group { group, start } => group_chunk(u, ms, &groups[group], order, &terms, start),
-            Job::Rows { factor, r0, r1 } => {
-                let (m, n) = (ms[factor], terms(ms[factor]));
-                let mut acc = 0.0;
-                let mut t0 = r0;
-                while t0 < r1 {
-                    let t1 = (t0 + TILE).min(r1);
-                    acc += order.rows_sum(u, m, n, t0, t1);
-                    t0 = t1;
-                }
-                vec![acc]
-            }
+            Job::Group { group, start, end } => group_chunk(u, ms, &groups[group], order, &terms, start, end),
+            Job::Rows { factor, r0, r1 } => vec![order.rows_sum(u, ms[factor], terms(ms[factor]), r0, r1)],
         })
         .collect();
     let mut out = vec![0.0; ms.len()];
@@ -464,7 +452,7 @@ pub(super) fn sums(u: &[f64], ms: &[usize], order: Order, terms: impl Fn(usize) 
     out
 }
 
-/// The sums of one group's members over the chunk of terms from `start`, block by block.
+/// The sums of one group's members over the chunk of terms start..end, block by block.
 fn group_chunk(
     u: &[f64],
     ms: &[usize],
@@ -472,10 +460,10 @@ fn group_chunk(
     order: Order,
     terms: impl Fn(usize) -> usize,
     start: usize,
+    end: usize,
 ) -> Vec<f64> {
     let mut acc = vec![0.0; members.len()];
     let ns: Vec<usize> = members.iter().map(|&i| terms(ms[i])).collect();
-    let end = (start + chunk_len(members.len())).min(ns.iter().copied().max().unwrap_or(0));
     let mut k0 = start;
     while k0 < end {
         let k1 = k0 + BLOCK;
