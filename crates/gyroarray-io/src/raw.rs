@@ -76,10 +76,9 @@ fn read_f64_direct<R: Read>(mut input: R, path: &Path, mut out: Vec<f64>) -> Res
     let mut filled = 0usize; // bytes read into out
     loop {
         let vals = filled.div_ceil(8);
-        if out.len() < vals + 1 {
+        if out.len() <= vals {
             // Use the capacity there is (a size hint sized it), grow only past it.
-            let room = out.capacity().max(vals + 1);
-            let target = if room > vals + 1 { room.min(vals + STEP) } else { vals + STEP };
+            let target = if out.capacity() > vals + 1 { out.capacity().min(vals + STEP) } else { vals + STEP };
             out.resize(target, 0.0);
         }
         // SAFETY: the bytes of initialised f64 values; every byte pattern is a valid f64 and
@@ -91,24 +90,39 @@ fn read_f64_direct<R: Read>(mut input: R, path: &Path, mut out: Vec<f64>) -> Res
         }
         filled += got;
     }
-    if filled == 0 {
+    whole_frames(path, filled as u64, 1, RawFormat::F64)?;
+    out.truncate(filled / 8);
+    all_finite(path, &out, 0, 1, 8)?;
+    Ok(out)
+}
+
+/// The input's length checked: not empty, a whole number of frames.
+fn whole_frames(path: &Path, total: u64, channels: usize, format: RawFormat) -> Result<(), IoError> {
+    let frame = (format.bytes() * channels) as u64;
+    if total == 0 {
         return Err(IoError::Data { path: path.to_path_buf(), why: "empty file".into() });
     }
-    if !filled.is_multiple_of(8) {
+    if !total.is_multiple_of(frame) {
         return Err(IoError::Data {
             path: path.to_path_buf(),
             why: format!(
-                "{filled} bytes is not a whole number of 1-channel f64 frames (8 bytes); the last frame starts at byte offset {}",
-                filled / 8 * 8
+                "{total} bytes is not a whole number of {channels}-channel {} frames ({frame} bytes); the last frame starts at byte offset {}",
+                format.name(),
+                total / frame * frame
             ),
         });
     }
-    out.truncate(filled / 8);
-    if !out.iter().fold(true, |ok, v| ok & v.is_finite()) {
-        let i = out.iter().position(|v| !v.is_finite()).unwrap_or(0);
-        return Err(not_finite(path, out[i], i, 1, 8));
+    Ok(())
+}
+
+/// Decoded values checked finite, `first` the interleaved index of `vals[0]`; the error
+/// names the first that is not.
+fn all_finite(path: &Path, vals: &[f64], first: usize, channels: usize, size: usize) -> Result<(), IoError> {
+    if vals.iter().fold(true, |ok, v| ok & v.is_finite()) {
+        return Ok(());
     }
-    Ok(out)
+    let i = vals.iter().position(|v| !v.is_finite()).unwrap_or(0);
+    Err(not_finite(path, vals[i], first + i, channels, size))
 }
 
 /// The error for a non-finite value at `value_index` (interleaved order).
@@ -242,10 +256,7 @@ pub fn for_each_raw_frames<R: Read>(
                 RawFormat::F32 => decode_into(vals, &buf[..whole], RawFormat::F32),
                 RawFormat::I16 => decode_into(vals, &buf[..whole], RawFormat::I16),
             }
-            if !vals.iter().fold(true, |ok, v| ok & v.is_finite()) {
-                let i = vals.iter().position(|v| !v.is_finite()).unwrap_or(0);
-                return Err(not_finite(path, vals[i], done as usize / size + i, channels, size));
-            }
+            all_finite(path, vals, done as usize / size, channels, size)?;
             on_frames(vals);
             buf.copy_within(whole..have, 0);
             done += whole as u64;
@@ -255,22 +266,9 @@ pub fn for_each_raw_frames<R: Read>(
             break;
         }
     }
-    let frame = frame as u64;
     let total = done + have as u64;
-    if total == 0 {
-        return Err(IoError::Data { path: path.to_path_buf(), why: "empty file".into() });
-    }
-    if !total.is_multiple_of(frame) {
-        return Err(IoError::Data {
-            path: path.to_path_buf(),
-            why: format!(
-                "{total} bytes is not a whole number of {channels}-channel {} frames ({frame} bytes); the last frame starts at byte offset {}",
-                format.name(),
-                total / frame * frame
-            ),
-        });
-    }
-    Ok(total / frame)
+    whole_frames(path, total, channels, format)?;
+    Ok(total / frame as u64)
 }
 
 #[cfg(test)]
