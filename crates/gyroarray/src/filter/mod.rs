@@ -125,21 +125,37 @@ pub trait Denoiser {
 pub fn run_columns(
     f: &mut dyn Denoiser,
     cols: &[&[f64]],
-    mut progress: impl FnMut(usize),
+    progress: impl FnMut(usize),
 ) -> Result<Vec<f64>, (usize, FilterError)> {
-    let len = cols.first().map_or(0, |c| c.len());
-    let mut out = Vec::with_capacity(len);
+    let mut out = Vec::with_capacity(cols.first().map_or(0, |c| c.len()));
     let mut z = vec![0.0; cols.len()];
+    for_each_sample(cols, &mut z, progress, |z| {
+        out.push(f.step(z)?);
+        Ok(())
+    })?;
+    Ok(out)
+}
+
+/// `each(z)` on every array sample of `cols` (one slice per gyro, all of the first one's
+/// length), gathered into `z` (one value per column); `progress(k)` every 65,536 samples
+/// with the samples done. The first error stops the walk: `Err((index, error))`, 0-based.
+pub(crate) fn for_each_sample(
+    cols: &[&[f64]],
+    z: &mut [f64],
+    mut progress: impl FnMut(usize),
+    mut each: impl FnMut(&[f64]) -> Result<(), FilterError>,
+) -> Result<(), (usize, FilterError)> {
+    let len = cols.first().map_or(0, |c| c.len());
     for k in 0..len {
         for (zi, c) in z.iter_mut().zip(cols) {
             *zi = c[k];
         }
-        out.push(f.step(&z).map_err(|e| (k, e))?);
+        each(z).map_err(|e| (k, e))?;
         if (k + 1) % (1 << 16) == 0 {
             progress(k + 1);
         }
     }
-    Ok(out)
+    Ok(())
 }
 
 /// Fills the NaN outputs before the first number (a filter's output before any gyro was

@@ -12,7 +12,7 @@
 //! gyros: 1.6 GB for 1e7 samples); an allocation that fails is an error, not an abort.
 
 use super::kalman::{Core, Engine, KalmanModel, by_size, cholesky, cholesky_solve};
-use super::{FilterError, check_sample};
+use super::{FilterError, check_sample, for_each_sample};
 use nalgebra::{SMatrix, SVector};
 
 /// The smoothed rate (deg/s) of every sample of the array given as one slice per gyro (all of
@@ -52,25 +52,19 @@ fn smooth<const N: usize, const S: usize>(
     out.try_reserve_exact(len).map_err(|_| (0, FilterError::Memory { bytes: len.saturating_mul(8) }))?;
     // Forward: the filter, keeping each posterior (P by its upper triangle).
     let mut core = Core::<N, S>::new(model, None);
-    let mut z = [0.0; N];
     let mut started = false;
-    for k in 0..len {
-        for (zi, c) in z.iter_mut().zip(cols) {
-            *zi = c[k];
-        }
-        check_sample(&z, N).map_err(|e| (k, e))?;
+    for_each_sample(cols, &mut [0.0; N], progress, |z| {
+        check_sample(z, N)?;
         started |= z.iter().any(|v| !v.is_nan());
-        core.step(&z);
+        core.step(z);
         xs.extend(core.x.iter());
         for i in 0..S {
             for j in i..S {
                 ps.push(core.p[(i, j)]);
             }
         }
-        if (k + 1) % (1 << 16) == 0 {
-            progress(k + 1);
-        }
-    }
+        Ok(())
+    })?;
     if !started || len == 0 {
         out.resize(len, f64::NAN);
         return Ok(out);
