@@ -132,7 +132,8 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
     let (cfg, sim) = resolve(&args)?;
     if args.print_config {
         let mut out = Output::open(args.output.as_deref())?;
-        let text = config_to_toml(&cfg.expanded().map_err(Failure::input)?).map_err(Failure::internal)?;
+        let text = config_to_toml(&gyroarray::sim::presets::expanded(&cfg).map_err(Failure::input)?)
+            .map_err(Failure::internal)?;
         std::io::Write::write_all(&mut out, text.as_bytes()).map_err(|e| Failure::write(&out.name(), e))?;
         return out.finish();
     }

@@ -16,7 +16,9 @@
 //! A NaN in a slot of an array sample means that gyro is missing at that step: the average
 //! leaves it out, the Kalman filters skip its update.
 
+mod adaptive;
 mod kalman;
+mod linalg;
 mod moving_average;
 mod rts;
 mod sage_husa;

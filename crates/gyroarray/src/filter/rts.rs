@@ -11,7 +11,8 @@
 //! Memory: (N + 1)(N + 4) / 2 values per sample for the stored states (160 bytes for 4
 //! gyros: 1.6 GB for 1e7 samples); an allocation that fails is an error, not an abort.
 
-use super::kalman::{Core, Engine, KalmanModel, by_size, cholesky, cholesky_solve};
+use super::kalman::{Core, Engine, KalmanModel, by_size};
+use super::linalg::{cholesky, cholesky_solve};
 use super::{FilterError, check_sample, for_each_sample};
 use nalgebra::{SMatrix, SVector};
 

@@ -224,14 +224,6 @@ impl SensorSpec {
 }
 
 impl SimConfig {
-    /// This config with its preset (if any) expanded: the preset's keys, overridden by these.
-    pub fn expanded(&self) -> Result<SimConfig, crate::ConfigError> {
-        match &self.preset {
-            Some(name) => Ok(super::presets::preset(name)?.merge(&SimConfig { preset: None, ..self.clone() })),
-            None => Ok(self.clone()),
-        }
-    }
-
     /// Layers `over` on top of `self`: every key `over` sets wins; `[[gyro]]` tables replace
     /// the base's as a whole; `duration_s` and `samples` replace each other.
     pub fn merge(mut self, over: &SimConfig) -> SimConfig {

@@ -102,6 +102,15 @@ pub fn mpu6050() -> SimConfig {
     }
 }
 
+/// `config` with its preset (if any) expanded: the preset's keys, overridden by the
+/// config's own.
+pub fn expanded(config: &SimConfig) -> Result<SimConfig, ConfigError> {
+    match &config.preset {
+        Some(name) => Ok(preset(name)?.merge(&SimConfig { preset: None, ..config.clone() })),
+        None => Ok(config.clone()),
+    }
+}
+
 /// A preset by name.
 pub fn preset(name: &str) -> Result<SimConfig, ConfigError> {
     match name {
