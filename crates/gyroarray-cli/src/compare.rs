@@ -7,7 +7,9 @@ use crate::{Failure, Global};
 use anyhow::anyhow;
 use clap::Args as ClapArgs;
 use gyroarray::allan::Term;
-use gyroarray::experiment::{Data, Method, Row, Setup, Signal, Traces, compare, ma_window, paper};
+use gyroarray::experiment::{Data, Row, Setup, Signal, Traces, compare, ma_window, paper};
+use gyroarray::filter::FilterSpec;
+use gyroarray::metrics::PROBE_TOP;
 use gyroarray::sim::{ArraySim, ProfileSpec, SimConfig, presets};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -160,12 +162,7 @@ fn setup(args: &Args, names: &[String]) -> Result<Setup, Failure> {
     if let Some(list) = &args.methods {
         s.methods = list
             .split(',')
-            .map(|m| {
-                Method::from_name(m.trim()).ok_or_else(|| {
-                    let all: Vec<_> = Method::ALL.iter().map(|m| m.name()).collect();
-                    Failure::input(anyhow!("--methods: unknown method `{m}`; one of {}", all.join(", ")))
-                })
-            })
+            .map(|m| m.trim().parse::<FilterSpec>().map_err(|e| Failure::input(anyhow!("--methods: {}", e.why()))))
             .collect::<Result<_, _>>()?;
     }
     if let Some(col) = &args.single {
@@ -231,7 +228,7 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
         bar.set_length(total as u64);
         bar.set_position(done as u64);
     })
-    .map_err(|e| Failure::input(anyhow!("{}: {e}", source.title)))?;
+    .map_err(|e| Failure::input(anyhow::Error::new(e).context(source.title.clone())))?;
     bar.finish_and_clear();
     let text = match args.format.as_str() {
         "json" => {
@@ -250,7 +247,7 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
 #[derive(Serialize)]
 struct JsonRow {
     signal: &'static str,
-    method: &'static str,
+    method: String,
     /// Static rows: the output's 1-sigma std; dynamic rows: null.
     std_dps: Option<f64>,
     bias_dps: Option<f64>,
@@ -281,7 +278,7 @@ struct Json {
 fn json(source: &Source, rows: &[Row]) -> Json {
     let row = |r: &Row, moving: bool| JsonRow {
         signal: r.signal.name(),
-        method: r.method.name(),
+        method: r.method.to_string(),
         std_dps: (!moving).then_some(r.std_dps),
         bias_dps: (!moving).then_some(r.bias_dps),
         rmse_dps: moving.then_some(r.rmse_dps),
@@ -316,7 +313,7 @@ fn term(t: Option<Term>) -> String {
 fn bw(r: &Row, nyquist: f64) -> String {
     match r.bandwidth_hz {
         Some(b) => format!("{b:.3}"),
-        None => format!("> {:.0}", 0.45 * 2.0 * nyquist),
+        None => format!("> {:.0}", PROBE_TOP * 2.0 * nyquist),
     }
 }
 
@@ -336,7 +333,7 @@ fn header(source: &Source, setup: &Setup, len: usize) -> String {
     )
 }
 
-fn paper_cell(signal: Signal, m: Method, on: bool) -> String {
+fn paper_cell(signal: Signal, m: &FilterSpec, on: bool) -> String {
     match paper::std_dps(signal, m) {
         Some(v) if on => format!("{v:.4}"),
         _ => "".into(),
@@ -345,7 +342,7 @@ fn paper_cell(signal: Signal, m: Method, on: bool) -> String {
 
 /// Table rows as cells: (static, dynamic).
 fn cells(source: &Source, rows: &[Row]) -> (Vec<Vec<String>>, Vec<Vec<String>>) {
-    let raw = |s: Signal| rows.iter().find(|r| r.signal == s && r.method == Method::Raw).map(|r| r.std_dps);
+    let raw = |s: Signal| rows.iter().find(|r| r.signal == s && r.method.to_string() == "raw").map(|r| r.std_dps);
     let nyq = source.rate_hz / 2.0;
     let st = rows
         .iter()
@@ -354,10 +351,10 @@ fn cells(source: &Source, rows: &[Row]) -> (Vec<Vec<String>>, Vec<Vec<String>>) 
             let flag = if r.allan_below_filter { " *" } else { "" };
             vec![
                 r.signal.name().into(),
-                r.method.name().into(),
+                r.method.to_string(),
                 if r.causal { "yes".into() } else { "no (offline)".into() },
                 format!("{:.4}", r.std_dps),
-                paper_cell(r.signal, r.method, source.paper),
+                paper_cell(r.signal, &r.method, source.paper),
                 imp,
                 format!("{:+.4}", r.bias_dps),
                 format!("{}{flag}", term(r.arw_deg_sqrt_h)),
@@ -370,13 +367,13 @@ fn cells(source: &Source, rows: &[Row]) -> (Vec<Vec<String>>, Vec<Vec<String>>) 
     let dy = rows
         .iter()
         .map(|r| {
-            let p = match paper::dynamic_error_std(r.method) {
+            let p = match paper::dynamic_error_std(&r.method) {
                 Some(v) if source.paper_moving => format!("{v:.4}"),
                 _ => String::new(),
             };
             vec![
                 r.signal.name().into(),
-                r.method.name().into(),
+                r.method.to_string(),
                 format!("{:.4}", r.rmse_dps),
                 format!("{:.4}", r.error_std_dps),
                 p,
@@ -452,19 +449,17 @@ fn notes(source: &Source) -> Vec<String> {
 /// The paper's Table 1 layout: rows single and array, a column per method, std in deg/s
 /// (the paper's beside ours on the paper preset).
 fn table1(source: &Source, rows: &[Row]) -> (Vec<String>, Vec<Vec<String>>) {
-    let methods = [Method::Raw, Method::Kalman, Method::MovingAverage, Method::Wavelet, Method::SageHusa];
-    let present: Vec<Method> = methods.into_iter().filter(|m| rows.iter().any(|r| r.method == *m)).collect();
+    let methods = ["raw", "kalman", "moving-average", "wavelet", "sage-husa"];
+    let present: Vec<&str> = methods.into_iter().filter(|m| rows.iter().any(|r| r.method.to_string() == *m)).collect();
     let mut head = vec!["1-sigma std, deg/s".to_string()];
-    head.extend(
-        present.iter().map(|m| if *m == Method::Raw { "before (raw)".to_string() } else { m.name().to_string() }),
-    );
+    head.extend(present.iter().map(|m| if *m == "raw" { "before (raw)".to_string() } else { m.to_string() }));
     let body = [Signal::Single, Signal::Array]
         .into_iter()
         .map(|sig| {
             let mut r = vec![if sig == Signal::Single { "single gyro".to_string() } else { "array".to_string() }];
             for m in &present {
-                let ours = rows.iter().find(|x| x.signal == sig && x.method == *m).map(|x| x.std_dps);
-                let cell = match (ours, paper::std_dps(sig, *m)) {
+                let ours = rows.iter().find(|x| x.signal == sig && x.method.to_string() == *m);
+                let cell = match (ours.map(|x| x.std_dps), ours.and_then(|x| paper::std_dps(sig, &x.method))) {
                     (Some(o), Some(p)) if source.paper => format!("{o:.4} ({p:.4})"),
                     (Some(o), _) => format!("{o:.4}"),
                     (None, _) => "-".into(),
@@ -530,12 +525,14 @@ fn html(
     let rate = source.rate_hz;
     let burn = (setup.burn_in_s * rate) as usize;
     let mut figures = Vec::new();
+    let allan_names: Vec<String> = traces.allan.iter().map(|(_, m, _, _)| m.to_string()).collect();
     for signal in [Signal::Single, Signal::Array] {
         let series: Vec<Series<'_>> = traces
             .allan
             .iter()
-            .filter(|(s, _, _, _)| *s == signal)
-            .map(|(_, m, c, f)| Series { name: m.name(), curve: c, fit: f.as_ref() })
+            .zip(&allan_names)
+            .filter(|((s, _, _, _), _)| *s == signal)
+            .map(|((_, _, c, f), name)| Series { name, curve: c, fit: f.as_ref() })
             .collect();
         let svg = allan_svg(&series, &format!("Allan deviation, {} signal, static", signal.name()), "OADEV, deg/s")
             .map_err(|e| Failure::internal(anyhow!("plot: {e}")))?;
@@ -544,14 +541,11 @@ fn html(
     // Time series: the first 20 s of the moving test after the burn-in.
     let span = burn..(burn + (20.0 * rate) as usize).min(truth.len());
     let t = |k: usize| k as f64 / rate;
+    let dynamic_names: Vec<String> = traces.dynamic_out.iter().map(|(_, m, _)| m.to_string()).collect();
     let mut lines = Vec::new();
-    for (s, m, y) in &traces.dynamic_out {
-        if *s == Signal::Array && matches!(m, Method::Raw | Method::Kalman | Method::Wavelet | Method::SageHusa) {
-            lines.push(Line {
-                name: m.name(),
-                points: span.clone().map(|k| (t(k), y[k] - truth[k])).collect(),
-                joined: true,
-            });
+    for ((s, _, y), name) in traces.dynamic_out.iter().zip(&dynamic_names) {
+        if *s == Signal::Array && matches!(name.as_str(), "raw" | "kalman" | "wavelet" | "sage-husa") {
+            lines.push(Line { name, points: span.clone().map(|k| (t(k), y[k] - truth[k])).collect(), joined: true });
         }
     }
     figures.push(
@@ -565,15 +559,19 @@ fn html(
         .map_err(|e| Failure::internal(anyhow!("plot: {e}")))?,
     );
     // The trade-off: static std against bandwidth.
-    let nyq = 0.45 * rate;
-    let names: Vec<String> = setup.methods.iter().map(|m| format!("{} (single, array)", m.name())).collect();
+    let nyq = PROBE_TOP * rate;
+    let names: Vec<String> = setup.methods.iter().map(|m| format!("{m} (single, array)")).collect();
     let trade: Vec<Line<'_>> = setup
         .methods
         .iter()
         .zip(&names)
-        .map(|(&m, name)| Line {
+        .map(|(m, name)| Line {
             name,
-            points: rows.iter().filter(|r| r.method == m).map(|r| (r.bandwidth_hz.unwrap_or(nyq), r.std_dps)).collect(),
+            points: rows
+                .iter()
+                .filter(|r| r.method == *m)
+                .map(|r| (r.bandwidth_hz.unwrap_or(nyq), r.std_dps))
+                .collect(),
             joined: true,
         })
         .collect();
@@ -581,7 +579,7 @@ fn html(
         xy_svg(
             &trade,
             "Noise against bandwidth: each method's single-gyro and array points, joined",
-            "measured -3 dB bandwidth, Hz (above the probe: plotted at 0.45 fs)",
+            &format!("measured -3 dB bandwidth, Hz (above the probe: plotted at {PROBE_TOP} fs)"),
             "static std, deg/s",
             true,
         )
@@ -593,7 +591,7 @@ fn html(
             labels,
             "<li>{} {}: {:.4} deg/s at {}</li>",
             r.signal.name(),
-            r.method.name(),
+            r.method,
             r.std_dps,
             r.bandwidth_hz.map_or(format!("&gt; {nyq:.0} Hz"), |b| format!("{b:.3} Hz"))
         );

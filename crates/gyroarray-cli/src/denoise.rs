@@ -5,12 +5,13 @@ use crate::output::{Output, progress};
 use crate::{Failure, Global};
 use anyhow::anyhow;
 use clap::Args as ClapArgs;
+use gyroarray::ConfigError;
 use gyroarray::filter::{
-    Adapt, ArrayKalman, Average, CausalWavelet, Denoiser, KalmanModel, MovingAverage, RUpdate, RunningMean, SageHusa,
-    hold_first, rts_smooth, run_columns,
+    Average, CenteredMean, Denoiser, Filter, FilterError, FilterSpec, KalmanModel, SampleError, Smoother, Tuning,
+    WaveletSmoother, cutoff_hz, hold_first,
 };
 use gyroarray::fusion::Weights;
-use gyroarray::wavelet::{DenoiseConfig, Mode, NoiseLevel, Rule, Thresholding, Transform, Wavelet, WaveletDenoiser};
+use gyroarray::wavelet::{Mode, Rule, Thresholding, Wavelet};
 use gyroarray_io::{Recording, load_kalman_model, write_f64};
 use std::io::Write;
 use std::path::PathBuf;
@@ -125,12 +126,67 @@ pub(crate) fn flag(name: &str, e: impl std::fmt::Display) -> Failure {
     Failure::input(anyhow!("--{name}: {e}"))
 }
 
+/// A filter's parameter error (exit 2): a parameter of `spec` by its flag (the spec's keys are
+/// the flags' names), data too short as the data's fault, anything else as it is.
+pub(crate) fn spec_error(spec: &FilterSpec, e: ConfigError) -> Failure {
+    match &e {
+        ConfigError::TooShort { why, .. } => Failure::input(anyhow!("the data: {why}")),
+        e if spec.has_parameter(e.field()) => flag(&e.field().replace('_', "-"), e.why()),
+        _ => Failure::input(e),
+    }
+}
+
+/// The filter the flags name, every flag the method takes set (their values checked here where
+/// the message names the flag; ranges are checked when the filter is built).
+pub(crate) fn spec(args: &Args) -> Result<FilterSpec, Failure> {
+    let mut spec = FilterSpec::named(&args.method).ok_or_else(|| flag("method", &args.method))?;
+    if args.method == "wavelet" {
+        // Names checked first, for messages that name the flag.
+        Wavelet::new(&args.wavelet).map_err(|e| flag("wavelet", e.why()))?;
+        let mode: Mode = args.mode.parse().map_err(|e: ConfigError| flag("mode", e.why()))?;
+        let rule: Rule = args.threshold.parse().map_err(|e: ConfigError| flag("threshold", e.why()))?;
+        let thresholding: Thresholding =
+            args.thresholding.parse().map_err(|e: ConfigError| flag("thresholding", e.why()))?;
+        let none = |v: Option<usize>| v.map_or("none".to_string(), |v| v.to_string());
+        for (k, v) in [
+            ("wavelet", args.wavelet.clone()),
+            ("mode", mode.name().into()),
+            ("level", none(args.level)),
+            ("threshold", rule.name().into()),
+            ("thresholding", thresholding.name().into()),
+            ("noise", args.noise.clone()),
+            ("transform", args.transform.clone()),
+            ("shifts", args.shifts.to_string()),
+            ("causal-window", none(args.causal_window)),
+            ("causal-delay", args.causal_delay.to_string()),
+        ] {
+            spec.set(k, &v).map_err(|e| flag(k, e.why()))?;
+        }
+    }
+    let none = |v: Option<usize>| v.map_or("none".to_string(), |v| v.to_string());
+    for (k, v) in [
+        ("weights", args.weights.clone()),
+        ("smooth", args.smooth.to_string()),
+        ("forgetting", args.forgetting.to_string()),
+        ("adapt", args.adapt.clone()),
+        ("r-update", args.r_update.clone()),
+        ("window", none(args.window)),
+        ("centered", args.centered.to_string()),
+    ] {
+        if spec.has_parameter(k) {
+            spec.set(k, &v).map_err(|e| flag(k, e.why()))?;
+        }
+    }
+    Ok(spec)
+}
+
+/// The array's noise model: from --model, or tuned from the longest stretch of the recording
+/// with every gyro present (all of it, without gaps).
 fn model(args: &Args, rec: &Recording, breaks: &[usize]) -> Result<KalmanModel, Failure> {
     let src = rec.source.display().to_string();
     let m = match &args.model {
         Some(p) => load_kalman_model(p)?,
         None => {
-            // Tuned on the longest stretch with every gyro present (all of it, without gaps).
             let (from, to) = crate::input::longest_complete(&rec.channels, breaks);
             let refs: Vec<&[f64]> = rec.channels.iter().map(|c| &c[from..to]).collect();
             KalmanModel::from_data(&refs, rec.rate_hz, args.q_omega).map_err(|e| {
@@ -149,67 +205,15 @@ fn model(args: &Args, rec: &Recording, breaks: &[usize]) -> Result<KalmanModel, 
     Ok(m)
 }
 
-/// The array average's weights.
-fn weights(args: &Args, rec: &Recording, breaks: &[usize]) -> Result<Weights, Failure> {
+/// What `spec` is tuned to on this recording: its noise model when the method needs one.
+fn tuning(args: &Args, rec: &Recording, breaks: &[usize], spec: &FilterSpec) -> Result<Tuning, Failure> {
     let n = rec.channels.len();
-    if n == 1 || args.weights == "equal" {
-        return Weights::equal(n).map_err(|e| flag("columns", e));
-    }
-    let m = model(args, rec, breaks)?;
-    Weights::optimal(m.r(), n).map_err(|e| Failure::input(anyhow!("R: {e}")))
-}
-
-pub(crate) fn kalman_filter(args: &Args, m: KalmanModel) -> Result<Box<dyn Denoiser>, Failure> {
-    if args.method == "kalman" {
-        return Ok(Box::new(ArrayKalman::new(&m)));
-    }
-    let update = match args.r_update.as_str() {
-        "residual" => RUpdate::Residual,
-        "paper" => RUpdate::Paper,
-        "biased" => RUpdate::Biased,
-        _ => RUpdate::DifferentialScale,
+    let t = if spec.needs_model(n) {
+        Tuning::from_model(model(args, rec, breaks)?)
+    } else {
+        Tuning::new(n).map_err(|e| flag("columns", e))?
     };
-    let adapt = if args.adapt == "rq" { Adapt::RQ } else { Adapt::R };
-    let sh = SageHusa::builder(m)
-        .forgetting(args.forgetting)
-        .r_update(update)
-        .adapt(adapt)
-        .check()
-        .map_err(|e| flag(&e.field().replace('_', "-"), e.why()))?;
-    Ok(Box::new(sh))
-}
-
-fn wavelet_config(args: &Args) -> Result<DenoiseConfig, Failure> {
-    let wavelet = Wavelet::new(&args.wavelet).map_err(|e| flag("wavelet", e.why()))?;
-    let mode: Mode = args.mode.parse().map_err(|e: gyroarray::ConfigError| flag("mode", e.why()))?;
-    let rule: Rule = args.threshold.parse().map_err(|e: gyroarray::ConfigError| flag("threshold", e.why()))?;
-    let thresholding: Thresholding =
-        args.thresholding.parse().map_err(|e: gyroarray::ConfigError| flag("thresholding", e.why()))?;
-    Ok(DenoiseConfig {
-        mode,
-        level: args.level,
-        rule,
-        thresholding,
-        noise: if args.noise == "per-level" { NoiseLevel::PerLevel } else { NoiseLevel::Finest },
-        transform: if args.transform == "swt" { Transform::Swt } else { Transform::Dwt },
-        shifts: args.shifts,
-        ..DenoiseConfig::new(wavelet)
-    })
-}
-
-/// A wavelet parameter error, named by its flag.
-fn wavelet_flag(e: gyroarray::ConfigError, causal: bool) -> Failure {
-    let name = match e.field() {
-        "length" if causal => "causal-window",
-        "length" => "file",
-        "window" => "causal-window",
-        "delay" => "causal-delay",
-        f => f,
-    };
-    if name == "file" {
-        return Failure::input(anyhow!("the data: {}", e.why()));
-    }
-    flag(name, e.why())
+    t.with_rate(rec.rate_hz).map_err(Failure::input)
 }
 
 /// `run(stretch)` on each stretch of the array samples between `breaks` (the samples after
@@ -219,16 +223,20 @@ fn over_spans(
     cols: &[&[f64]],
     breaks: &[usize],
     source: &str,
-    mut run: impl FnMut(&[&[f64]]) -> Result<Vec<f64>, (usize, gyroarray::filter::FilterError)>,
+    mut run: impl FnMut(&[&[f64]], &mut [f64]) -> Result<(), SampleError>,
 ) -> Result<Vec<f64>, Failure> {
     let len = cols.first().map_or(0, |c| c.len());
-    let mut out = Vec::with_capacity(len);
+    let mut out = vec![0.0; len];
     for (from, to) in spans(len, breaks) {
         let part: Vec<&[f64]> = cols.iter().map(|c| &c[from..to]).collect();
-        out.extend(run(&part).map_err(|(k, e)| Failure::input(anyhow!("{source}: sample {}: {e}", from + k + 1)))?);
+        run(&part, &mut out[from..to])
+            .map_err(|e| Failure::input(anyhow!("{source}: sample {}: {}", from + e.index + 1, e.source)))?;
     }
     Ok(out)
 }
+
+/// Samples a streaming filter takes between two steps of the progress bar.
+const PROGRESS_STEP: usize = 1 << 16;
 
 /// Runs a streaming filter over the array samples, one slice per gyro, starting it again
 /// (`reset`) at each of `breaks`.
@@ -239,9 +247,18 @@ fn stream(
     source: &str,
     bar: &indicatif::ProgressBar,
 ) -> Result<Vec<f64>, Failure> {
-    over_spans(cols, breaks, source, |part| {
+    over_spans(cols, breaks, source, |part, out| {
         f.reset();
-        run_columns(f, part, |_| bar.inc(1 << 16))
+        let len = out.len();
+        for from in (0..len).step_by(PROGRESS_STEP) {
+            let to = (from + PROGRESS_STEP).min(len);
+            let piece: Vec<&[f64]> = part.iter().map(|c| &c[from..to]).collect();
+            f.process_into(&piece, &mut out[from..to]).map_err(|e| SampleError::new(from + e.index, e.source))?;
+            if to - from == PROGRESS_STEP {
+                bar.inc(PROGRESS_STEP as u64);
+            }
+        }
+        Ok(())
     })
 }
 
@@ -261,31 +278,44 @@ fn fused(w: &Weights, cols: &[&[f64]], source: &str) -> Result<Vec<f64>, Failure
     Ok(y)
 }
 
-/// One output series per input series (the average, or each column).
-fn offline(args: &Args, series: &[Vec<f64>], rate: f64, verbose: bool) -> Result<Vec<Vec<f64>>, Failure> {
-    let len = series[0].len();
-    let mut outs = Vec::with_capacity(series.len());
-    if args.method == "moving-average" {
-        let m = window(args, len)?;
-        for x in series {
-            let mut y = vec![0.0; len];
-            RunningMean::centered(m, x, &mut y).map_err(|e| flag("window", e.why()))?;
-            outs.push(y);
+/// An offline smoother of one fused series (the average, or a column), each stretch between
+/// `breaks` on its own (--gaps split); what it did is reported for the first.
+fn offline(
+    args: &Args,
+    spec: &FilterSpec,
+    x: Vec<f64>,
+    breaks: &[usize],
+    rate: f64,
+    verbose: bool,
+) -> Result<Vec<f64>, Failure> {
+    let tuning = Tuning::new(1).and_then(|t| t.with_rate(rate)).map_err(Failure::input)?;
+    let mut y = vec![0.0; x.len()];
+    for (i, (from, to)) in spans(x.len(), breaks).into_iter().enumerate() {
+        if spec.method() == "moving-average" {
+            window(args, to - from)?;
         }
-        if verbose {
-            eprintln!(
-                "moving average of {m} samples, centred (offline, no delay): -3 dB at {:.4} Hz",
-                0.443 * rate / m as f64
-            );
+        let Filter::Offline(mut f) = spec.build(&tuning).map_err(|e| spec_error(spec, e))? else {
+            unreachable!("an offline spec builds a smoother");
+        };
+        f.process_into(&[&x[from..to]], &mut y[from..to]).map_err(|e| match e.source {
+            FilterError::Unfit(c) => spec_error(spec, c),
+            other => Failure::input(anyhow!("the data: {other}")),
+        })?;
+        if verbose && i == 0 {
+            report_offline(spec, f.as_ref(), rate);
         }
-        return Ok(outs);
     }
-    let cfg = wavelet_config(args)?;
-    let mut d = WaveletDenoiser::new(&cfg, len).map_err(|e| wavelet_flag(e, false))?;
-    for x in series {
-        outs.push(d.denoise(x).map_err(|e| Failure::input(anyhow!("the data: {e}")))?);
-    }
-    if verbose {
+    Ok(y)
+}
+
+/// Says on stderr what an offline smoother did.
+fn report_offline(spec: &FilterSpec, f: &dyn Smoother, rate: f64) {
+    if let Some(m) = f.as_any().downcast_ref::<CenteredMean>() {
+        let m = m.window();
+        eprintln!("moving average of {m} samples, centred (offline, no delay): -3 dB at {:.4} Hz", cutoff_hz(rate, m));
+    } else if let (Some(d), Some(Ok(cfg))) =
+        (f.as_any().downcast_ref::<WaveletSmoother>().and_then(WaveletSmoother::last), spec.wavelet_config())
+    {
         let t: Vec<String> = d.thresholds().iter().map(|t| format!("{t:.4}")).collect();
         eprintln!(
             "wavelet {} {} level {} ({:?}, {:?}, {:?}, offline): thresholds finest first [{}] deg/s",
@@ -298,20 +328,6 @@ fn offline(args: &Args, series: &[Vec<f64>], rate: f64, verbose: bool) -> Result
             t.join(", ")
         );
     }
-    Ok(outs)
-}
-
-/// [`offline`] on one series, each stretch between `breaks` on its own (--gaps split); the
-/// parameters are reported for the first.
-fn offline_spans(args: &Args, x: Vec<f64>, breaks: &[usize], rate: f64, verbose: bool) -> Result<Vec<f64>, Failure> {
-    if breaks.is_empty() {
-        return Ok(offline(args, &[x], rate, verbose)?.remove(0));
-    }
-    let mut y = Vec::with_capacity(x.len());
-    for (from, to) in spans(x.len(), breaks) {
-        y.extend(offline(args, &[x[from..to].to_vec()], rate, verbose && from == 0)?.remove(0));
-    }
-    Ok(y)
 }
 
 fn window(args: &Args, len: usize) -> Result<usize, Failure> {
@@ -325,46 +341,49 @@ fn window(args: &Args, len: usize) -> Result<usize, Failure> {
     Ok(m)
 }
 
-/// A causal single-series or array filter for the moving average or the causal wavelet.
+/// The causal filter `spec` names, for `tuning`'s array: the window flags checked against the
+/// data's length `len` (when known), what it is reported on stderr when `verbose`.
 pub(crate) fn causal(
     args: &Args,
-    w: Weights,
-    len: usize,
-    rate: f64,
+    spec: &FilterSpec,
+    tuning: &Tuning,
+    len: Option<usize>,
     verbose: bool,
 ) -> Result<Box<dyn Denoiser>, Failure> {
-    if args.method == "moving-average" {
-        let m = window(args, len)?;
-        let f = MovingAverage::new(w, m).map_err(|e| flag("window", e.why()))?;
-        if verbose {
-            eprintln!(
-                "moving average of {m} samples, causal: delay {} samples ({:.4} s), -3 dB at {:.4} Hz",
-                f.group_delay(),
-                f.group_delay() / rate,
-                0.443 * rate / m as f64
-            );
-        }
-        return Ok(Box::new(f));
+    if spec.method() == "moving-average" {
+        window(args, len.unwrap_or(usize::MAX))?;
     }
-    let cfg = wavelet_config(args)?;
-    let win = args.causal_window.unwrap_or(0);
-    if win > len {
+    if let (Some(win), Some(len)) = (args.causal_window.filter(|_| spec.method() == "wavelet"), len)
+        && win > len
+    {
         return Err(flag(
             "causal-window",
             format!("a window of {win} samples is longer than the data ({len} samples)"),
         ));
     }
-    let f = CausalWavelet::new(w, &cfg, win, args.causal_delay).map_err(|e| wavelet_flag(e, true))?;
-    if verbose {
-        eprintln!(
-            "wavelet {} {} over a sliding window of {win} samples, causal: delay {} samples ({:.4} s)",
-            cfg.wavelet.name(),
-            cfg.mode,
-            args.causal_delay,
-            args.causal_delay as f64 / rate
-        );
+    let Filter::Causal(f) = spec.build(tuning).map_err(|e| spec_error(spec, e))? else {
+        unreachable!("a causal spec builds a streaming filter");
+    };
+    if verbose && let Some(rate) = tuning.rate_hz() {
+        if let Some(m) = args.window.filter(|_| spec.method() == "moving-average") {
+            eprintln!(
+                "moving average of {m} samples, causal: delay {} samples ({:.4} s), -3 dB at {:.4} Hz",
+                f.group_delay(),
+                f.group_delay() / rate,
+                cutoff_hz(rate, m)
+            );
+        } else if let Some(Ok(cfg)) = spec.wavelet_config() {
+            eprintln!(
+                "wavelet {} {} over a sliding window of {} samples, causal: delay {} samples ({:.4} s)",
+                cfg.wavelet.name(),
+                cfg.mode,
+                args.causal_window.unwrap_or(0),
+                args.causal_delay,
+                args.causal_delay as f64 / rate
+            );
+        }
     }
-    Ok(Box::new(f))
+    Ok(f)
 }
 
 pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
@@ -374,8 +393,8 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
     let src = rec.source.display().to_string();
     let cols: Vec<&[f64]> = rec.channels.iter().map(Vec::as_slice).collect();
     let len = cols[0].len();
+    let rate = rec.rate_hz;
     let verbose = !global.quiet;
-    let smoothing = matches!(args.method.as_str(), "moving-average" | "wavelet");
     check_each(&args)?;
     if args.smooth && args.method != "kalman" {
         return Err(flag("smooth", "the RTS smoother is for --method kalman"));
@@ -383,47 +402,47 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
     if args.method != "moving-average" && (args.window.is_some() || args.centered) {
         return Err(flag("window", "--window and --centered are for --method moving-average"));
     }
-    if args.method == "wavelet" {
-        wavelet_config(&args)?; // bad wavelet flags before any tuning
-    }
+    let spec = spec(&args)?;
     let bar = progress(len as u64 * if args.each { cols.len() as u64 } else { 1 }, "samples", global.quiet);
-    let live =
-        args.method == "wavelet" && args.causal_window.is_some() || args.method == "moving-average" && !args.centered;
-    let (names, outs): (Vec<String>, Vec<Vec<f64>>) = if args.smooth {
-        let m = model(&args, &rec, &breaks)?;
-        if verbose {
-            eprintln!("Kalman RTS smoother (offline, non-causal: each output also uses the samples after it)");
-        }
-        let y = over_spans(&cols, &breaks, &src, |part| rts_smooth(&m, part, |_| bar.inc(1 << 16)))?;
-        (vec!["rate".into()], vec![y])
-    } else if !smoothing {
-        let mut f: Box<dyn Denoiser> = if args.method == "average" {
-            Box::new(Average::new(weights(&args, &rec, &breaks)?))
-        } else {
-            kalman_filter(&args, model(&args, &rec, &breaks)?)?
-        };
-        (vec!["rate".into()], vec![stream(f.as_mut(), &cols, &breaks, &src, &bar)?])
-    } else if args.each {
+    let (names, outs): (Vec<String>, Vec<Vec<f64>>) = if args.each {
+        // Each column on its own, through a one-gyro filter.
+        let one = Tuning::new(1).and_then(|t| t.with_rate(rate)).map_err(Failure::input)?;
         let mut outs = Vec::with_capacity(cols.len());
         for c in &cols {
-            if live {
-                let mut f = causal(&args, Weights::equal(1).map_err(|e| flag("each", e))?, len, rec.rate_hz, verbose)?;
-                outs.push(stream(f.as_mut(), &[c], &breaks, &src, &bar)?);
+            outs.push(if spec.causal() {
+                let mut f = causal(&args, &spec, &one, Some(len), verbose)?;
+                stream(f.as_mut(), &[c], &breaks, &src, &bar)?
             } else {
                 let x = fused(&Weights::equal(1).map_err(|e| flag("each", e))?, &[c], &src)?;
-                outs.push(offline_spans(&args, x, &breaks, rec.rate_hz, verbose && outs.is_empty())?);
-            }
+                offline(&args, &spec, x, &breaks, rate, verbose && outs.is_empty())?
+            });
         }
         (rec.names.clone(), outs)
     } else {
-        let w = weights(&args, &rec, &breaks)?;
-        let outs = if live {
-            let mut f = causal(&args, w, len, rec.rate_hz, verbose)?;
-            vec![stream(f.as_mut(), &cols, &breaks, &src, &bar)?]
-        } else {
-            vec![offline_spans(&args, fused(&w, &cols, &src)?, &breaks, rec.rate_hz, verbose)?]
+        let tuning = tuning(&args, &rec, &breaks, &spec)?;
+        let y = match spec.weights() {
+            // The smoothers of one signal: the array fused first, then smoothed.
+            Some(w) if !spec.causal() => {
+                let w = tuning.weights(w).map_err(|e| spec_error(&spec, e))?;
+                offline(&args, &spec, fused(&w, &cols, &src)?, &breaks, rate, verbose)?
+            }
+            _ if !spec.causal() => {
+                let Filter::Offline(mut f) = spec.build(&tuning).map_err(|e| spec_error(&spec, e))? else {
+                    unreachable!("an offline spec builds a smoother");
+                };
+                if verbose {
+                    eprintln!("Kalman RTS smoother (offline, non-causal: each output also uses the samples after it)");
+                }
+                over_spans(&cols, &breaks, &src, |part, out| {
+                    f.process_observed(part, out, &mut |_| bar.inc(PROGRESS_STEP as u64))
+                })?
+            }
+            _ => {
+                let mut f = causal(&args, &spec, &tuning, Some(len), verbose)?;
+                stream(f.as_mut(), &cols, &breaks, &src, &bar)?
+            }
         };
-        (vec!["rate".into()], outs)
+        (vec!["rate".into()], vec![y])
     };
     bar.finish_and_clear();
     write(&args, &outs, &names, rec.rate_hz, rec.times.as_deref(), &gaps, global)

@@ -1,11 +1,11 @@
 //! `gyroarray stream`: filter CSV lines as they arrive (stdin, a file, a serial port), one
 //! output line per input line, flushed.
 
-use crate::denoise::{self, causal, flag, kalman_filter};
+use crate::denoise::{self, causal, flag};
 use crate::output::Output;
 use crate::{Failure, Global};
 use anyhow::anyhow;
-use gyroarray::filter::{Average, Denoiser};
+use gyroarray::filter::{Denoiser, Tuning};
 use gyroarray::fusion::Weights;
 use gyroarray_io::{CsvRows, load_kalman_model, write_f64};
 use std::io::{BufRead, BufReader, Read, Write};
@@ -88,28 +88,27 @@ fn filters(a: &denoise::Args, n: usize) -> Result<Vec<Box<dyn Denoiser>>, Failur
     {
         return Err(Failure::input(anyhow!("--model is for {} gyros, the input has {n} columns", m.gyros())));
     }
-    let weights = |n: usize| -> Result<Weights, Failure> {
+    // Optimal weights need the model's R (one gyro needs none).
+    let weights = |n: usize| -> Result<(), Failure> {
         match (&model, a.weights.as_str(), n) {
             (Some(m), "optimal", k) if k > 1 => {
-                Weights::optimal(m.r(), k).map_err(|e| Failure::input(anyhow!("R: {e}")))
+                Weights::optimal(m.r(), k).map(|_| ()).map_err(|e| Failure::input(anyhow!("R: {e}")))
             }
             (None, "optimal", k) if k > 1 => {
                 Err(flag("weights", "optimal weights come from a noise model: give --model, or --weights equal"))
             }
-            _ => Weights::equal(n).map_err(|e| flag("columns", e)),
+            _ => Ok(()),
         }
     };
     if a.smooth {
         return Err(flag("smooth", "the RTS smoother looks ahead: stream is causal"));
     }
     match a.method.as_str() {
-        "average" => Ok(vec![Box::new(Average::new(weights(n)?))]),
-        "kalman" | "sage-husa" => {
-            let m = model.ok_or_else(|| {
-                flag("model", "stream's Kalman filters need a model (they cannot tune on data not yet read)")
-            })?;
-            Ok(vec![kalman_filter(a, m)?])
+        "average" => weights(n)?,
+        "kalman" | "sage-husa" if model.is_none() => {
+            return Err(flag("model", "stream's Kalman filters need a model (they cannot tune on data not yet read)"));
         }
+        "kalman" | "sage-husa" => {}
         _ => {
             if a.centered {
                 return Err(flag("centered", "a centred moving average looks ahead: stream is causal"));
@@ -117,15 +116,25 @@ fn filters(a: &denoise::Args, n: usize) -> Result<Vec<Box<dyn Denoiser>>, Failur
             if a.method == "wavelet" && a.causal_window.is_none() {
                 return Err(flag("causal-window", "stream needs the sliding-window wavelet: give --causal-window W"));
             }
-            if a.each {
-                (0..n)
-                    .map(|_| causal(a, Weights::equal(1).map_err(|e| flag("each", e))?, usize::MAX, 1.0, false))
-                    .collect()
-            } else {
-                Ok(vec![causal(a, weights(n)?, usize::MAX, 1.0, false)?])
+            if !a.each {
+                weights(n)?;
             }
         }
     }
+    let spec = denoise::spec(a)?;
+    let tuned = |t: Tuning| match a.input.rate {
+        Some(r) => t.with_rate(r).map_err(|e| flag("rate", e.why())),
+        None => Ok(t),
+    };
+    if a.each {
+        let one = tuned(Tuning::new(1).map_err(|e| flag("each", e))?)?;
+        return (0..n).map(|_| causal(a, &spec, &one, None, false)).collect();
+    }
+    let tuning = tuned(match model {
+        Some(m) => Tuning::from_model(m),
+        None => Tuning::new(n).map_err(|e| flag("columns", e))?,
+    })?;
+    Ok(vec![causal(a, &spec, &tuning, None, false)?])
 }
 
 pub fn run(args: StreamArgs, global: &Global) -> Result<(), Failure> {

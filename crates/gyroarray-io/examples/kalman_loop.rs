@@ -16,16 +16,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let rec = read_csv(std::io::BufReader::new(std::fs::File::open(data)?), data, &CsvOptions::default())?;
     let m = load_kalman_model(model)?;
-    let n = rec.channels.len();
-    let len = rec.channels[0].len();
-    let mut zs = Vec::with_capacity(n * len);
-    for k in 0..len {
-        zs.extend(rec.channels.iter().map(|c| c[k]));
-    }
-    let mut out = vec![0.0; len];
+    let cols = rec.columns();
+    let mut out = vec![0.0; rec.len()];
     let mut f = ArrayKalman::new(&m);
     let t = Instant::now();
-    f.process_into(&zs, &mut out)?;
+    f.process_into(&cols, &mut out)?;
     let el = t.elapsed().as_secs_f64();
     println!("{el:.4}");
     std::hint::black_box(&out);

@@ -21,6 +21,24 @@ pub struct Recording {
     pub steps: Option<crate::TimeSteps>,
 }
 
+impl Recording {
+    /// The channels as slices, one per channel: the layout every batch filter and analysis
+    /// of the engine takes.
+    pub fn columns(&self) -> Vec<&[f64]> {
+        self.channels.iter().map(Vec::as_slice).collect()
+    }
+
+    /// Samples per channel.
+    pub fn len(&self) -> usize {
+        self.channels.first().map_or(0, Vec::len)
+    }
+
+    /// True when there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
 /// A vector for a long record, with room for `capacity` values, whose pages the kernel may
 /// back with transparent huge pages (Linux, `madvise`): filling 80 MB then costs a few dozen
 /// page faults instead of 20,000 (measured on this project's machine: 32 ms instead of 53 ms

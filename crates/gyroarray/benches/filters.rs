@@ -3,7 +3,7 @@
 //! `cargo bench -p gyroarray --bench filters`
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use gyroarray::filter::{ArrayKalman, Denoiser, KalmanModel, NoiseTuning, SageHusa, rts_smooth};
+use gyroarray::filter::{ArrayKalman, Denoiser, KalmanModel, NoiseTuning, RtsSmoother, SageHusa, Smoother};
 use gyroarray::rng::Stream;
 use std::hint::black_box;
 
@@ -22,13 +22,16 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("filters, 4 gyros");
     g.throughput(Throughput::Elements(SAMPLES as u64));
     let mut kf = ArrayKalman::new(&m);
-    g.bench_function("kalman", |b| b.iter(|| kf.process_into(black_box(&zs), &mut out).expect("runs")));
+    g.bench_function("kalman", |b| b.iter(|| kf.process_frames_into(black_box(&zs), &mut out).expect("runs")));
     let mut sh = SageHusa::builder(m.clone()).check().expect("valid");
-    g.bench_function("sage-husa (adapt R)", |b| b.iter(|| sh.process_into(black_box(&zs), &mut out).expect("runs")));
+    g.bench_function("sage-husa (adapt R)", |b| {
+        b.iter(|| sh.process_frames_into(black_box(&zs), &mut out).expect("runs"))
+    });
     let cols: Vec<Vec<f64>> = (0..GYROS).map(|i| zs.iter().skip(i).step_by(GYROS).copied().collect()).collect();
     let refs: Vec<&[f64]> = cols.iter().map(Vec::as_slice).collect();
+    let mut rts = RtsSmoother::new(&m);
     g.bench_function("kalman RTS smoother (forward and back)", |b| {
-        b.iter(|| rts_smooth(&m, black_box(&refs), |_| {}).expect("runs"))
+        b.iter(|| rts.process_into(black_box(&refs), &mut out).expect("runs"))
     });
     g.finish();
 }

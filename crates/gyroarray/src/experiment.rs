@@ -10,67 +10,9 @@
 
 use crate::ConfigError;
 use crate::allan::{AllanPlan, Curve, Deviation, NoiseFit, TauMax, Taus, Term};
-use crate::filter::{
-    ArrayKalman, Average, DEFAULT_BANDWIDTH_HZ, Denoiser, KalmanModel, MovingAverage, SageHusa, hold_first, run_columns,
-};
-use crate::fusion::Weights;
+use crate::filter::{DEFAULT_BANDWIDTH_HZ, FilterSpec, SampleError, Tuning, hold_first, window_for_bandwidth};
 use crate::metrics::{self, Probe};
-use crate::wavelet::{DenoiseConfig, Transform, Wavelet, WaveletDenoiser};
-
-/// A method compared.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Method {
-    /// The single gyro as it is; for the array, the plain mean.
-    Raw,
-    /// The array's optimal weighted average (array only).
-    Average,
-    /// The array Kalman filter (N = 1 for the single gyro), tuned from the data.
-    Kalman,
-    /// A causal moving average with the Kalman filter's default bandwidth.
-    MovingAverage,
-    /// Wavelet threshold denoising, db4, universal soft threshold (offline).
-    Wavelet,
-    /// The translation-invariant (stationary) wavelet denoiser, sym8 (offline).
-    WaveletSwt,
-    /// The improved Sage-Husa adaptive filter.
-    SageHusa,
-}
-
-impl Method {
-    /// Every method, in report order.
-    pub const ALL: [Method; 7] = [
-        Method::Raw,
-        Method::Average,
-        Method::Kalman,
-        Method::MovingAverage,
-        Method::Wavelet,
-        Method::WaveletSwt,
-        Method::SageHusa,
-    ];
-
-    /// The name in reports and JSON.
-    pub fn name(self) -> &'static str {
-        match self {
-            Method::Raw => "raw",
-            Method::Average => "average",
-            Method::Kalman => "kalman",
-            Method::MovingAverage => "moving-average",
-            Method::Wavelet => "wavelet",
-            Method::WaveletSwt => "wavelet-swt",
-            Method::SageHusa => "sage-husa",
-        }
-    }
-
-    /// The method of this name.
-    pub fn from_name(s: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|m| m.name() == s)
-    }
-
-    /// Whether its output at a step uses only samples up to that step.
-    pub fn causal(self) -> bool {
-        !matches!(self, Method::Wavelet | Method::WaveletSwt)
-    }
-}
+use crate::units::{S_PER_H, SQRT_S_PER_H};
 
 /// Single gyro or the whole array.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -97,7 +39,7 @@ pub struct Row {
     /// Single or array.
     pub signal: Signal,
     /// The method.
-    pub method: Method,
+    pub method: FilterSpec,
     /// 1-sigma std of the static output, deg/s.
     pub std_dps: f64,
     /// Mean of the static output, deg/s.
@@ -126,8 +68,8 @@ pub struct Row {
 /// What to compare.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Setup {
-    /// Methods (Average is skipped for the single gyro).
-    pub methods: Vec<Method>,
+    /// Methods (the optimal average is skipped for the single gyro, where it is the raw gyro).
+    pub methods: Vec<FilterSpec>,
     /// Which gyro is "the single gyro" (0-based).
     pub single: usize,
     /// Seconds at the start of every output left out of the figures (filters settling).
@@ -138,7 +80,7 @@ pub struct Setup {
 
 impl Default for Setup {
     fn default() -> Self {
-        Self { methods: Method::ALL.to_vec(), single: 0, burn_in_s: 2.0, bandwidth_hz: DEFAULT_BANDWIDTH_HZ }
+        Self { methods: FilterSpec::all(), single: 0, burn_in_s: 2.0, bandwidth_hz: DEFAULT_BANDWIDTH_HZ }
     }
 }
 
@@ -159,109 +101,71 @@ pub struct Data<'a> {
 #[derive(Debug, Clone, Default)]
 pub struct Traces {
     /// (signal, method, static output).
-    pub static_out: Vec<(Signal, Method, Vec<f64>)>,
+    pub static_out: Vec<(Signal, FilterSpec, Vec<f64>)>,
     /// (signal, method, dynamic output).
-    pub dynamic_out: Vec<(Signal, Method, Vec<f64>)>,
+    pub dynamic_out: Vec<(Signal, FilterSpec, Vec<f64>)>,
     /// (signal, method, the static output's Allan deviation after the burn-in, its fit).
-    pub allan: Vec<(Signal, Method, Curve, Option<NoiseFit>)>,
+    pub allan: Vec<(Signal, FilterSpec, Curve, Option<NoiseFit>)>,
 }
 
 /// A failure to run the comparison on these data.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum CompareError {
     /// A parameter or the data's shape is wrong.
-    #[error("{0}")]
+    #[error(transparent)]
     Config(#[from] ConfigError),
-    /// A filter refused the data.
-    #[error("{method} on the {signal} signal: {why}")]
+    /// A filter could not be built for the data, or refused them.
+    #[error("{method} on the {signal} signal")]
     Filter {
         /// The method.
-        method: &'static str,
+        method: String,
         /// single or array.
         signal: &'static str,
         /// What it said.
-        why: String,
+        source: FilterFailure,
     },
 }
 
+/// Why a filter of the comparison failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum FilterFailure {
+    /// It could not be built for the data.
+    #[error(transparent)]
+    Build(#[from] ConfigError),
+    /// It refused a sample.
+    #[error(transparent)]
+    Run(#[from] SampleError),
+}
+
 /// The tuned filters' models.
-struct Tuning {
-    single: KalmanModel,
-    array: KalmanModel,
+struct Tunings {
+    single: Tuning,
+    array: Tuning,
 }
 
-fn q_omega(bandwidth_hz: f64, model_r: &[f64], n: usize, rate: f64) -> Option<f64> {
-    // The value from_data would choose for DEFAULT_BANDWIDTH_HZ is its default; other
-    // bandwidths scale the rate's random walk through the fused noise.
-    if (bandwidth_hz - DEFAULT_BANDWIDTH_HZ).abs() < 1e-12 {
-        return None;
-    }
-    let w = Weights::optimal(model_r, n).ok()?;
-    let r_eq = w.output_variance(model_r);
-    Some(crate::filter::q_w_for_bandwidth(r_eq, bandwidth_hz, 1.0 / rate))
-}
-
-fn tune(setup: &Setup, data: &Data<'_>) -> Result<Tuning, CompareError> {
-    let n = data.static_channels.len();
+fn tune(setup: &Setup, data: &Data<'_>) -> Result<Tunings, CompareError> {
     let rate = data.rate_hz;
     let single_ch = [data.static_channels[setup.single]];
-    let single0 = KalmanModel::from_data(&single_ch, rate, None)?;
-    let array0 = KalmanModel::from_data(data.static_channels, rate, None)?;
     // Another bandwidth changes only the rate's random walk: no second Allan fit.
-    let single = match q_omega(setup.bandwidth_hz, single0.r(), 1, rate) {
-        Some(q) => single0.with_q_omega(q)?,
-        None => single0,
-    };
-    let array = match q_omega(setup.bandwidth_hz, array0.r(), n, rate) {
-        Some(q) => array0.with_q_omega(q)?,
-        None => array0,
-    };
-    Ok(Tuning { single, array })
+    let single = Tuning::from_data(&single_ch, rate)?.with_bandwidth(setup.bandwidth_hz)?;
+    let array = Tuning::from_data(data.static_channels, rate)?.with_bandwidth(setup.bandwidth_hz)?;
+    Ok(Tunings { single, array })
 }
 
-/// Runs `method` over `cols` (one slice per gyro) and returns one fused output per sample.
-fn run(method: Method, cols: &[&[f64]], model: &KalmanModel, setup: &Setup, rate: f64) -> Result<Vec<f64>, String> {
-    let n = cols.len();
-    let len = cols[0].len();
-    let optimal = || Weights::optimal(model.r(), n).map_err(|e| e.to_string());
-    let mut f: Box<dyn Denoiser> = match method {
-        Method::Raw => Box::new(Average::new(Weights::equal(n).map_err(|e| e.to_string())?)),
-        Method::Average => Box::new(Average::new(optimal()?)),
-        Method::Kalman => Box::new(ArrayKalman::new(model)),
-        Method::SageHusa => Box::new(SageHusa::builder(model.clone()).check().map_err(|e| e.to_string())?),
-        Method::MovingAverage => {
-            Box::new(MovingAverage::new(optimal()?, ma_window(setup, rate)).map_err(|e| e.to_string())?)
-        }
-        Method::Wavelet | Method::WaveletSwt => {
-            let mut avg = Average::new(optimal()?);
-            let x = stream(&mut avg, cols)?;
-            let cfg = if method == Method::Wavelet {
-                DenoiseConfig::new(Wavelet::new("db4").map_err(|e| e.to_string())?)
-            } else {
-                DenoiseConfig {
-                    transform: Transform::Swt,
-                    ..DenoiseConfig::new(Wavelet::new("sym8").map_err(|e| e.to_string())?)
-                }
-            };
-            let mut d = WaveletDenoiser::new(&cfg, len).map_err(|e| e.to_string())?;
-            return d.denoise(&x).map_err(|e| e.to_string());
-        }
-    };
-    stream(f.as_mut(), cols)
+/// Runs `method` over `cols` (one slice per gyro) and returns one fused output per sample,
+/// leading NaN (every gyro missing at the start) held at the first output.
+fn run(method: &FilterSpec, cols: &[&[f64]], tuning: &Tuning) -> Result<Vec<f64>, FilterFailure> {
+    let mut out = method.build(tuning)?.process_columns(cols)?;
+    hold_first(&mut out);
+    Ok(out)
 }
 
 /// The moving average's window: the one with the Kalman filters' bandwidth
 /// (-3 dB at 0.443 fs / M).
 pub fn ma_window(setup: &Setup, rate_hz: f64) -> usize {
-    ((0.443 * rate_hz / setup.bandwidth_hz).round() as usize).max(1)
-}
-
-/// The filter's outputs over `cols`, leading NaN (every gyro missing at the start) held at
-/// the first output.
-fn stream(f: &mut dyn Denoiser, cols: &[&[f64]]) -> Result<Vec<f64>, String> {
-    let mut out = run_columns(f, cols, |_| {}).map_err(|(k, e)| format!("sample {}: {e}", k + 1))?;
-    hold_first(&mut out);
-    Ok(out)
+    window_for_bandwidth(rate_hz, setup.bandwidth_hz)
 }
 
 /// Runs the comparison. `progress` is called after each unit of work with (done, total).
@@ -289,25 +193,33 @@ pub fn compare(
     // The probe: tones over the static data's own noise.
     let single_std = metrics::std(&data.static_channels[setup.single][burn..]);
     let window = len - burn;
-    let probe = Probe::new(rate, window, 24, 10.0 * rate / window as f64, 0.45 * rate, 5.0 * single_std.max(1e-6));
+    let probe = Probe::new(
+        rate,
+        window,
+        24,
+        10.0 * rate / window as f64,
+        metrics::PROBE_TOP * rate,
+        5.0 * single_std.max(1e-6),
+    );
     let tones = probe.signal(len);
-    let jobs: Vec<(Signal, Method)> = [Signal::Single, Signal::Array]
+    let optimal = FilterSpec::named("average");
+    let jobs: Vec<(Signal, &FilterSpec)> = [Signal::Single, Signal::Array]
         .into_iter()
-        .flat_map(|s| setup.methods.iter().map(move |&m| (s, m)))
-        .filter(|&(s, m)| !(s == Signal::Single && m == Method::Average))
+        .flat_map(|s| setup.methods.iter().map(move |m| (s, m)))
+        .filter(|&(s, m)| !(s == Signal::Single && Some(m) == optimal.as_ref()))
         .collect();
     let mut rows = Vec::new();
     let mut traces = Traces::default();
     for (done, &(signal, method)) in jobs.iter().enumerate() {
-        let (model, pick): (&KalmanModel, Vec<usize>) = match signal {
+        let (model, pick): (&Tuning, Vec<usize>) = match signal {
             Signal::Single => (&tuning.single, vec![setup.single]),
             Signal::Array => (&tuning.array, (0..n).collect()),
         };
-        let err = |why: String| CompareError::Filter { method: method.name(), signal: signal.name(), why };
+        let err = |source| CompareError::Filter { method: method.to_string(), signal: signal.name(), source };
         let st: Vec<&[f64]> = pick.iter().map(|&i| data.static_channels[i]).collect();
         let dy: Vec<&[f64]> = pick.iter().map(|&i| data.dynamic_channels[i]).collect();
-        let y = run(method, &st, model, setup, rate).map_err(err)?;
-        let yd = run(method, &dy, model, setup, rate).map_err(err)?;
+        let y = run(method, &st, model).map_err(err)?;
+        let yd = run(method, &dy, model).map_err(err)?;
         // The probe over each gyro's own noise (its mean removed).
         let noisy: Vec<Vec<f64>> = st
             .iter()
@@ -317,7 +229,7 @@ pub fn compare(
             })
             .collect();
         let noisy_refs: Vec<&[f64]> = noisy.iter().map(Vec::as_slice).collect();
-        let yp = run(method, &noisy_refs, model, setup, rate).map_err(err)?;
+        let yp = run(method, &noisy_refs, model).map_err(err)?;
         let response = probe.response(&yp);
         let ys = &y[burn..];
         let curve = plan.compute(ys).ok();
@@ -331,11 +243,10 @@ pub fn compare(
         let truth = &data.truth[burn..yd.len()];
         rows.push(Row {
             signal,
-            method,
             std_dps: metrics::std(ys),
             bias_dps: metrics::mean(ys),
-            arw_deg_sqrt_h: fit.as_ref().map(|f| scale(f.arw, 60.0)),
-            bias_instability_deg_h: fit.as_ref().map(|f| scale(f.bias_instability, 3600.0)),
+            arw_deg_sqrt_h: fit.as_ref().map(|f| scale(f.arw, SQRT_S_PER_H)),
+            bias_instability_deg_h: fit.as_ref().map(|f| scale(f.bias_instability, S_PER_H)),
             allan_below_filter,
             rmse_dps: metrics::rmse(yds, truth),
             error_std_dps: metrics::error_std(yds, truth),
@@ -343,12 +254,13 @@ pub fn compare(
             bandwidth_hz: response.bandwidth_hz,
             delay_s: response.delay_s,
             causal: method.causal(),
+            method: method.clone(),
         });
         if let Some(c) = curve {
-            traces.allan.push((signal, method, c, fit));
+            traces.allan.push((signal, method.clone(), c, fit));
         }
-        traces.static_out.push((signal, method, y));
-        traces.dynamic_out.push((signal, method, yd));
+        traces.static_out.push((signal, method.clone(), y));
+        traces.dynamic_out.push((signal, method.clone(), yd));
         progress(done + 1, jobs.len());
     }
     Ok((rows, traces))
@@ -356,16 +268,21 @@ pub fn compare(
 
 /// The paper's Table 1 and Allan figures (MODEL.md section 6), for the paper preset.
 pub mod paper {
-    use super::{Method, Signal};
+    use super::{FilterSpec, Signal};
+
+    /// Which of the paper's methods a spec is (by its name, defaults only).
+    fn name(method: &FilterSpec) -> String {
+        method.to_string()
+    }
 
     /// The paper's 1-sigma std, deg/s, of a method on a signal (None: not reported).
-    pub fn std_dps(signal: Signal, method: Method) -> Option<f64> {
-        let (single, array) = match method {
-            Method::Raw => (0.4784, 0.1723),
-            Method::Kalman => (0.1255, 0.0735),
-            Method::MovingAverage => (0.1185, 0.0482),
-            Method::Wavelet => (0.0877, 0.0375),
-            Method::SageHusa => (0.0275, 0.0066),
+    pub fn std_dps(signal: Signal, method: &FilterSpec) -> Option<f64> {
+        let (single, array) = match name(method).as_str() {
+            "raw" => (0.4784, 0.1723),
+            "kalman" => (0.1255, 0.0735),
+            "moving-average" => (0.1185, 0.0482),
+            "wavelet" => (0.0877, 0.0375),
+            "sage-husa" => (0.0275, 0.0066),
             _ => return None,
         };
         Some(if signal == Signal::Single { single } else { array })
@@ -373,21 +290,21 @@ pub mod paper {
 
     /// The paper's ARW (deg/sqrt(h)) and bias instability (deg/h) before (raw) and after
     /// Sage-Husa.
-    pub fn allan(signal: Signal, method: Method) -> Option<(f64, f64)> {
-        match (signal, method) {
-            (Signal::Single, Method::Raw) => Some((0.70, 222.79)),
-            (Signal::Single, Method::SageHusa) => Some((0.17, 31.61)),
-            (Signal::Array, Method::Raw) => Some((0.40, 71.11)),
-            (Signal::Array, Method::SageHusa) => Some((0.03, 5.83)),
+    pub fn allan(signal: Signal, method: &FilterSpec) -> Option<(f64, f64)> {
+        match (signal, name(method).as_str()) {
+            (Signal::Single, "raw") => Some((0.70, 222.79)),
+            (Signal::Single, "sage-husa") => Some((0.17, 31.61)),
+            (Signal::Array, "raw") => Some((0.40, 71.11)),
+            (Signal::Array, "sage-husa") => Some((0.03, 5.83)),
             _ => None,
         }
     }
 
     /// The paper's dynamic test: std of the error before and after Sage-Husa, deg/s.
-    pub fn dynamic_error_std(method: Method) -> Option<f64> {
-        match method {
-            Method::Raw => Some(0.0385),
-            Method::SageHusa => Some(0.0168),
+    pub fn dynamic_error_std(method: &FilterSpec) -> Option<f64> {
+        match name(method).as_str() {
+            "raw" => Some(0.0385),
+            "sage-husa" => Some(0.0168),
             _ => None,
         }
     }
@@ -413,16 +330,16 @@ mod tests {
         let data = Data { rate_hz: st.rate_hz, static_channels: &s, dynamic_channels: &d, truth: &dy.truth };
         let (rows, _) = compare(&Setup::default(), &data, |_, _| {}).expect("runs");
         assert_eq!(rows.len(), 6 + 7);
-        let raw = |sig| rows.iter().find(|r| r.signal == sig && r.method == Method::Raw).expect("raw").std_dps;
+        let raw = |sig| rows.iter().find(|r| r.signal == sig && r.method.to_string() == "raw").expect("raw").std_dps;
         assert!(raw(Signal::Array) < raw(Signal::Single));
         for r in &rows {
             assert!(r.std_dps.is_finite() && r.rmse_dps.is_finite() && r.delay_s.is_finite(), "{r:?}");
-            if !matches!(r.method, Method::Raw | Method::Average) {
+            if r.method.method() != "average" {
                 assert!(r.std_dps < raw(r.signal), "{r:?}");
             }
         }
         // The moving average was given the Kalman filter's bandwidth: it measures so.
-        let ma = rows.iter().find(|r| r.signal == Signal::Array && r.method == Method::MovingAverage).expect("ma");
+        let ma = rows.iter().find(|r| r.signal == Signal::Array && r.method.method() == "moving-average").expect("ma");
         let bw = ma.bandwidth_hz.expect("low-pass");
         assert!((bw - 2.0).abs() < 0.3, "{bw}");
     }

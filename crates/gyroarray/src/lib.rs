@@ -21,6 +21,7 @@ pub mod experiment;
 pub mod filter;
 pub mod fusion;
 pub mod metrics;
+mod named;
 pub mod noise;
 pub mod rng;
 pub mod sim;

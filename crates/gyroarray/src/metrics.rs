@@ -68,6 +68,11 @@ pub fn lag(y: &[f64], truth: &[f64], rate_hz: f64, max_lag: usize) -> f64 {
     shift / rate_hz
 }
 
+/// The highest tone of the bandwidth probe `compare` runs, as a fraction of the sample rate
+/// (below Nyquist, 0.5, with room for the tone to be resolved): a filter whose gain stays
+/// above -3 dB up to it has a bandwidth above `PROBE_TOP` fs.
+pub const PROBE_TOP: f64 = 0.45;
+
 /// A multi-tone probe: tones on exact DFT bins of a window, Schroeder phases (a low crest
 /// factor), each of amplitude `amplitude`.
 #[derive(Debug, Clone)]

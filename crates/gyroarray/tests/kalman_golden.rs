@@ -1,7 +1,7 @@
 //! The array Kalman filter against filterpy 1.4.5's KalmanFilter (F = I, H = [I | 1],
 //! predict then update, Joseph form): golden file from tools/oracles/kalman_golden.py.
 
-use gyroarray::filter::{ArrayKalman, Denoiser, KalmanModel, rts_smooth};
+use gyroarray::filter::{ArrayKalman, Denoiser, KalmanModel, RtsSmoother, Smoother};
 use serde_json::Value;
 
 fn golden() -> Value {
@@ -36,7 +36,7 @@ fn kalman_equals_filterpy_for_1_4_and_8_gyros() {
         let z = flat(&c["z"]);
         let want = flat(&c["w"]);
         let mut f = ArrayKalman::new(&model);
-        let got = f.process(&z).expect("runs");
+        let got = f.process_frames(&z).expect("runs");
         assert_eq!(got.len(), want.len());
         let worst = got.iter().zip(&want).map(|(a, b)| (a - b).abs()).fold(0.0f64, f64::max);
         assert!(worst < 1e-9, "N = {n}: worst |w - filterpy| = {worst:e}");
@@ -64,7 +64,7 @@ fn rts_smoother_equals_filterpy() {
         let z = flat(&c["z"]);
         let cols: Vec<Vec<f64>> = (0..n).map(|i| z.iter().skip(i).step_by(n).copied().collect()).collect();
         let refs: Vec<&[f64]> = cols.iter().map(Vec::as_slice).collect();
-        let got = rts_smooth(&model, &refs, |_| {}).expect("runs");
+        let got = RtsSmoother::new(&model).process_columns(&refs).expect("runs");
         let want = flat(&c["w_smooth"]);
         assert_eq!(got.len(), want.len());
         let worst = got.iter().zip(&want).map(|(a, b)| (a - b).abs()).fold(0.0f64, f64::max);

@@ -77,7 +77,7 @@ fn true_model(sine: bool) -> KalmanModel {
 }
 
 fn rmse(f: &mut dyn Denoiser, d: &SimData) -> f64 {
-    let y = f.process(&d.rates).expect("runs");
+    let y = f.process_frames(&d.rates).expect("runs");
     let e: f64 = y[BURN_IN..].iter().zip(&d.truth[BURN_IN..]).map(|(a, b)| (a - b) * (a - b)).sum();
     (e / (y.len() - BURN_IN) as f64).sqrt()
 }

@@ -13,7 +13,7 @@ pub(crate) const MAX_INFLATION: f64 = 100.0;
 pub const DEFAULT_FORGETTING: f64 = 0.99;
 
 /// Which form of the R estimate.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum RUpdate {
     /// Eq. (27): lambda R + d (e e' - H P- H'), before the gain.
     Paper,
@@ -25,17 +25,25 @@ pub enum RUpdate {
     /// differential part only (the components orthogonal to 1, which the rate's tracking
     /// error never reaches): s = lambda s + d (|P e+|^2 + tr(P P_bb P)) / tr(P R0 P), with
     /// P = I - 1 1'/N. The default for N >= 2 (for one gyro it is the residual form).
+    #[default]
     DifferentialScale,
 }
 
+crate::named::named_enum!(RUpdate, "r_update", "R update", {
+    Paper => "paper", Biased => "biased", Residual => "residual", DifferentialScale => "differential",
+});
+
 /// What the filter adapts.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Adapt {
     /// R only (default).
+    #[default]
     R,
     /// R and Q (eq. (29)).
     RQ,
 }
+
+crate::named::named_enum!(Adapt, "adapt", "adaptation", { R => "r", RQ => "rq" });
 
 /// Checked parameters of the adaptation.
 #[derive(Debug, Clone, PartialEq)]

@@ -1,20 +1,24 @@
-//! Filters that turn array samples (N rates, deg/s) into one fused, filtered rate, all behind
-//! one streaming trait, [`Denoiser`]: `step` one array sample at a time, `reset`, a stated
-//! `delay`, and batch helpers on top that allocate nothing per sample.
+//! Filters that turn array samples (N rates, deg/s) into one fused, filtered rate. Causal
+//! filters stream behind one trait, [`Denoiser`]: `step` one array sample at a time, `reset`, a
+//! stated `delay`, and batch helpers on top that allocate nothing per sample. Offline filters
+//! (each output may use the samples after it) take a whole series behind [`Smoother`].
+//! [`FilterSpec`] names every method with its parameters, and builds it for a [`Tuning`] (the
+//! array's noise model and rate).
 //!
 //! - [`Average`]: a weighted average ([`crate::fusion::Weights`]), no memory, delay 0;
-//! - [`ArrayKalman`]: the array Kalman filter of MODEL.md section 2 (N = 1 is the single-gyro
-//!   filter);
-//! - [`SageHusa`]: the improved Sage-Husa adaptive filter of MODEL.md section 3;
-//! - [`rts_smooth`]: the Rauch-Tung-Striebel smoother of the array Kalman filter (offline and
-//!   non-causal, so a function over the whole record, not a [`Denoiser`]);
+//! - [`ArrayKalman`]: the array Kalman filter (the paper's (2)-(15); N = 1 is the single-gyro
+//!   filter), and [`RtsSmoother`], its Rauch-Tung-Striebel smoother (offline);
+//! - [`SageHusa`]: the improved Sage-Husa adaptive filter (the paper's (16)-(29));
 //! - [`MovingAverage`]: a running mean of the average, delay (M-1)/2 ([`RunningMean`] for
-//!   one signal, and the centred offline form);
-//! - [`CausalWavelet`]: wavelet threshold denoising of a sliding window of the average, in
-//!   real time with a chosen delay.
+//!   one signal), and [`CenteredMean`], the centred form (offline);
+//! - [`WaveletSmoother`]: wavelet threshold denoising of the average (offline), and
+//!   [`CausalWavelet`], the same over a sliding window, in real time with a chosen delay.
 //!
 //! A NaN in a slot of an array sample means that gyro is missing at that step: the average
 //! leaves it out, the Kalman filters skip its update.
+//!
+//! A series is given as columns, `&[&[f64]]`, one slice per gyro (as a recording holds it);
+//! interleaved frames only where a stream delivers them ([`Denoiser::process_frames_into`]).
 
 mod adaptive;
 mod kalman;
@@ -22,18 +26,23 @@ mod linalg;
 mod moving_average;
 mod rts;
 mod sage_husa;
+mod spec;
 mod wavelet;
 
 pub use kalman::{ArrayKalman, DEFAULT_BANDWIDTH_HZ, KalmanModel, MAX_GYROS, NoiseTuning, StepInfo, q_w_for_bandwidth};
-pub use moving_average::{MovingAverage, RunningMean};
-pub use rts::rts_smooth;
+pub use moving_average::{
+    CUTOFF_PER_WINDOW, CenteredMean, MovingAverage, RunningMean, cutoff_hz, window_for_bandwidth,
+};
+pub use rts::RtsSmoother;
 pub use sage_husa::{Adapt, DEFAULT_FORGETTING, RUpdate, SageHusa, SageHusaBuilder};
-pub use wavelet::CausalWavelet;
+pub use spec::{Filter, FilterSpec, Tuning, WeightsSpec};
+pub use wavelet::{CausalWavelet, WaveletSmoother};
 
 use crate::fusion::Weights;
 
 /// A failure while filtering (the parameters were fine; the data was not).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum FilterError {
     /// An array sample had the wrong number of rates.
     #[error("an array sample has {got} rates, the filter was built for {expected}")]
@@ -57,7 +66,7 @@ pub enum FilterError {
         /// Bytes asked for.
         bytes: usize,
     },
-    /// A batch's output buffer does not fit its input.
+    /// A batch's output buffer does not fit its input, or its columns differ in length.
     #[error("the output holds {got} samples, the input has {expected}")]
     Output {
         /// Samples in the input.
@@ -65,10 +74,62 @@ pub enum FilterError {
         /// Room in the output.
         got: usize,
     },
+    /// Every sample of the series is missing (NaN): an offline smoother has nothing to work on.
+    #[error("every sample is missing (NaN)")]
+    AllMissing,
+    /// The series does not suit the smoother's parameters (too short for its window or
+    /// transform depth, say): the planning error for this length.
+    #[error("{0}")]
+    Unfit(crate::ConfigError),
 }
 
-/// A streaming filter of array samples.
-pub trait Denoiser {
+/// A filter refused sample `index` (0-based) of a series; `source` says why.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("sample {}", .index + 1)]
+#[non_exhaustive]
+pub struct SampleError {
+    /// The sample, 0-based (its array sample, for an array).
+    pub index: usize,
+    /// What was wrong with it.
+    pub source: FilterError,
+}
+
+impl SampleError {
+    /// Sample `index` (0-based) was refused with `source`.
+    pub fn new(index: usize, source: FilterError) -> Self {
+        Self { index, source }
+    }
+
+    /// The whole series was refused before any sample (its shape).
+    pub fn shape(source: FilterError) -> Self {
+        Self { index: 0, source }
+    }
+}
+
+/// Checks a batch: `cols` one slice per gyro, `width` of them, all of one length, and `out`
+/// of that length. The length.
+pub(crate) fn check_columns(cols: &[&[f64]], width: usize, out: usize) -> Result<usize, SampleError> {
+    if cols.len() != width {
+        return Err(SampleError::shape(FilterError::Width { expected: width, got: cols.len() }));
+    }
+    let len = cols.first().map_or(0, |c| c.len());
+    if let Some(c) = cols.iter().find(|c| c.len() != len) {
+        return Err(SampleError::new(len.min(c.len()), FilterError::Output { expected: len, got: c.len() }));
+    }
+    if out != len {
+        return Err(SampleError::shape(FilterError::Output { expected: len, got: out }));
+    }
+    Ok(len)
+}
+
+/// A streaming filter of array samples: causal, one fused and filtered rate out per array
+/// sample in.
+///
+/// A series is given as columns (`&[&[f64]]`, one slice of samples per gyro), as a
+/// recording holds it: [`Denoiser::process_into`], [`Denoiser::process_columns`]. Interleaved
+/// frames (`width()` rates per array sample, sample after sample, as a stream or a raw file
+/// delivers them) go through [`Denoiser::process_frames_into`].
+pub trait Denoiser: Send {
     /// Gyros per array sample.
     fn width(&self) -> usize;
 
@@ -89,73 +150,126 @@ pub trait Denoiser {
         self.delay() as f64
     }
 
-    /// Whether the output at a step depends only on samples up to that step.
-    fn causal(&self) -> bool {
-        true
-    }
-
     /// Back to the state right after construction.
     fn reset(&mut self);
 
-    /// Filters `zs` (interleaved, `width()` rates per sample) into `out` (one per sample),
-    /// without allocating.
-    fn process_into(&mut self, zs: &[f64], out: &mut [f64]) -> Result<(), FilterError> {
+    /// Filters a series given as columns (one slice per gyro, all of one length) into `out`
+    /// (one per sample), without allocating. Calls on consecutive pieces of a series give
+    /// what one call on the whole gives. A sample the filter refuses stops the run.
+    fn process_into(&mut self, cols: &[&[f64]], out: &mut [f64]) -> Result<(), SampleError> {
+        let len = check_columns(cols, self.width(), out.len())?;
+        let (mut stack, mut heap) = ([0.0; MAX_FRAME], Vec::new());
+        let z = frame(&mut stack, &mut heap, cols.len());
+        for_each_sample(cols, len, z, |k, z| {
+            out[k] = self.step(z)?;
+            Ok(())
+        })
+    }
+
+    /// [`Denoiser::process_into`] into a new vector.
+    fn process_columns(&mut self, cols: &[&[f64]]) -> Result<Vec<f64>, SampleError> {
+        let mut out = vec![0.0; cols.first().map_or(0, |c| c.len())];
+        self.process_into(cols, &mut out)?;
+        Ok(out)
+    }
+
+    /// Filters interleaved frames `zs` (`width()` rates per array sample) into `out` (one
+    /// per sample), without allocating.
+    fn process_frames_into(&mut self, zs: &[f64], out: &mut [f64]) -> Result<(), SampleError> {
         let w = self.width();
         if w == 0 || !zs.len().is_multiple_of(w) {
-            return Err(FilterError::Width { expected: w, got: zs.len() % w.max(1) });
+            return Err(SampleError::new(
+                zs.len() / w.max(1),
+                FilterError::Width { expected: w, got: zs.len() % w.max(1) },
+            ));
         }
         if out.len() != zs.len() / w {
-            return Err(FilterError::Output { expected: zs.len() / w, got: out.len() });
+            return Err(SampleError::shape(FilterError::Output { expected: zs.len() / w, got: out.len() }));
         }
-        for (z, o) in zs.chunks_exact(w).zip(out.iter_mut()) {
-            *o = self.step(z)?;
+        for (k, (z, o)) in zs.chunks_exact(w).zip(out.iter_mut()).enumerate() {
+            *o = self.step(z).map_err(|e| SampleError::new(k, e))?;
         }
         Ok(())
     }
 
-    /// [`Denoiser::process_into`] into a new vector.
-    fn process(&mut self, zs: &[f64]) -> Result<Vec<f64>, FilterError> {
+    /// [`Denoiser::process_frames_into`] into a new vector.
+    fn process_frames(&mut self, zs: &[f64]) -> Result<Vec<f64>, SampleError> {
         let mut out = vec![0.0; zs.len() / self.width().max(1)];
-        self.process_into(zs, &mut out)?;
+        self.process_frames_into(zs, &mut out)?;
         Ok(out)
     }
 }
 
-/// Runs `f` over array samples given as one slice per gyro (all of one length): one output
-/// per sample. `progress(k)` is called every 65,536 samples with the samples done. A sample
-/// the filter refuses stops the run: `Err((index, error))`, 0-based.
-pub fn run_columns(
-    f: &mut dyn Denoiser,
-    cols: &[&[f64]],
-    progress: impl FnMut(usize),
-) -> Result<Vec<f64>, (usize, FilterError)> {
-    let mut out = Vec::with_capacity(cols.first().map_or(0, |c| c.len()));
-    let mut z = vec![0.0; cols.len()];
-    for_each_sample(cols, &mut z, progress, |z| {
-        out.push(f.step(z)?);
+/// An offline filter: a whole series in, a whole series out, each output free to use the
+/// samples after it (so it has no delay, and cannot stream). Like a [`Denoiser`] it fuses an
+/// array into one rate; the series is given as columns, one slice per gyro.
+pub trait Smoother: Send {
+    /// Gyros per array sample.
+    fn width(&self) -> usize;
+
+    /// Smooths the series `cols` (one slice per gyro, all of one length) into `out` (one per
+    /// sample). Buffers sized for a length are kept, so calls on series of one length
+    /// allocate nothing after the first.
+    fn process_into(&mut self, cols: &[&[f64]], out: &mut [f64]) -> Result<(), SampleError>;
+
+    /// [`Smoother::process_into`], calling `progress(samples done)` as it goes (for a long
+    /// run's progress bar); by default once, at the end.
+    fn process_observed(
+        &mut self,
+        cols: &[&[f64]],
+        out: &mut [f64],
+        progress: &mut dyn FnMut(usize),
+    ) -> Result<(), SampleError> {
+        self.process_into(cols, out)?;
+        progress(out.len());
         Ok(())
-    })?;
-    Ok(out)
+    }
+
+    /// [`Smoother::process_into`] into a new vector.
+    fn process_columns(&mut self, cols: &[&[f64]]) -> Result<Vec<f64>, SampleError> {
+        let mut out = vec![0.0; cols.first().map_or(0, |c| c.len())];
+        self.process_into(cols, &mut out)?;
+        Ok(out)
+    }
+
+    /// Samples between an input and the output that describes it: 0 (the whole series is
+    /// seen at once).
+    fn delay(&self) -> usize {
+        0
+    }
+
+    /// The smoother as [`std::any::Any`], to reach what a concrete type reports (the
+    /// thresholds a wavelet smoother used, say) behind a `Box<dyn Smoother>`.
+    fn as_any(&self) -> &dyn std::any::Any;
 }
 
-/// `each(z)` on every array sample of `cols` (one slice per gyro, all of the first one's
-/// length), gathered into `z` (one value per column); `progress(k)` every 65,536 samples
-/// with the samples done. The first error stops the walk: `Err((index, error))`, 0-based.
+/// The most gyros a frame gathered on the stack holds (more go to the heap, once per call).
+pub(crate) const MAX_FRAME: usize = 32;
+
+/// A buffer for one array sample of `width` rates: on the stack when it fits, else on the heap.
+pub(crate) fn frame<'a>(stack: &'a mut [f64; MAX_FRAME], heap: &'a mut Vec<f64>, width: usize) -> &'a mut [f64] {
+    if width <= MAX_FRAME {
+        &mut stack[..width]
+    } else {
+        heap.resize(width, 0.0);
+        heap
+    }
+}
+
+/// `each(k, z)` on every array sample `k` of `cols` (one slice per gyro, `len` samples each),
+/// gathered into `z` (one value per column). The first error stops the walk, named by its
+/// sample.
 pub(crate) fn for_each_sample(
     cols: &[&[f64]],
+    len: usize,
     z: &mut [f64],
-    mut progress: impl FnMut(usize),
-    mut each: impl FnMut(&[f64]) -> Result<(), FilterError>,
-) -> Result<(), (usize, FilterError)> {
-    let len = cols.first().map_or(0, |c| c.len());
+    mut each: impl FnMut(usize, &[f64]) -> Result<(), FilterError>,
+) -> Result<(), SampleError> {
     for k in 0..len {
         for (zi, c) in z.iter_mut().zip(cols) {
             *zi = c[k];
         }
-        each(z).map_err(|e| (k, e))?;
-        if (k + 1) % (1 << 16) == 0 {
-            progress(k + 1);
-        }
+        each(k, z).map_err(|e| SampleError::new(k, e))?;
     }
     Ok(())
 }
@@ -167,6 +281,17 @@ pub fn hold_first(y: &mut [f64]) -> Option<()> {
     let v = y[first];
     y[..first].fill(v);
     Some(())
+}
+
+/// The array's weighted average of each sample of `cols` into `out` (resized to the series),
+/// a gyro missing (NaN) left out; a sample with every gyro missing takes the last average
+/// (the first, at the start). Every sample missing is an error.
+pub(crate) fn fuse_series(weights: &Weights, cols: &[&[f64]], out: &mut Vec<f64>) -> Result<(), SampleError> {
+    let len = cols.first().map_or(0, |c| c.len());
+    out.resize(len, 0.0);
+    let mut avg = Average::new(weights.clone());
+    avg.process_into(cols, out)?;
+    hold_first(out).ok_or(SampleError::shape(FilterError::AllMissing))
 }
 
 /// Checks one array sample's width and values.
@@ -247,11 +372,25 @@ mod tests {
     fn average_steps_and_batches_alike_and_checks_widths() {
         let mut a = Average::new(Weights::equal(2).expect("n > 0"));
         let zs = [1.0, 3.0, 2.0, f64::NAN, f64::NAN, f64::NAN];
-        assert_eq!(a.process(&zs).expect("ok"), vec![2.0, 2.0, 2.0]);
+        assert_eq!(a.process_frames(&zs).expect("ok"), vec![2.0, 2.0, 2.0]);
+        a.reset();
+        let (c0, c1) = ([1.0, 2.0, f64::NAN], [3.0, f64::NAN, f64::NAN]);
+        assert_eq!(a.process_columns(&[&c0, &c1]).expect("ok"), vec![2.0, 2.0, 2.0]);
         assert_eq!(a.step(&[1.0]), Err(FilterError::Width { expected: 2, got: 1 }));
         assert!(matches!(a.step(&[1.0, f64::INFINITY]), Err(FilterError::Infinite { gyro: 1, .. })));
         let mut out = [0.0; 2];
-        assert!(matches!(a.process_into(&zs, &mut out), Err(FilterError::Output { .. })));
+        assert!(matches!(
+            a.process_frames_into(&zs, &mut out),
+            Err(SampleError { source: FilterError::Output { .. }, .. })
+        ));
+        assert!(matches!(
+            a.process_into(&[&c0, &c1], &mut out),
+            Err(SampleError { source: FilterError::Output { .. }, .. })
+        ));
+        assert!(matches!(a.process_into(&[&c0], &mut out), Err(SampleError { source: FilterError::Width { .. }, .. })));
+        let inf = [0.0, f64::INFINITY, 0.0];
+        let e = a.process_columns(&[&c0, &inf]).expect_err("infinite");
+        assert_eq!((e.index, e.to_string()), (1, "sample 2".to_string()));
         a.reset();
         assert!(a.step(&[f64::NAN, f64::NAN]).expect("ok").is_nan());
     }

@@ -6,9 +6,25 @@
 //! the run, at O(1) work per sample (two additions, one division, and a backward pass over
 //! each finished block).
 
-use super::{Denoiser, FilterError, Fuser};
+use super::{Denoiser, FilterError, Fuser, SampleError, Smoother, check_columns};
 use crate::ConfigError;
 use crate::fusion::Weights;
+
+/// A moving average of M samples at rate fs has its -3 dB point at about this times fs / M
+/// (0.4429..., where |sin(pi f M / fs) / (M sin(pi f / fs))| = 1/sqrt(2), for M of a few and
+/// more).
+pub const CUTOFF_PER_WINDOW: f64 = 0.443;
+
+/// The -3 dB frequency, Hz, of a moving average of `window` samples at `rate_hz`.
+pub fn cutoff_hz(rate_hz: f64, window: usize) -> f64 {
+    CUTOFF_PER_WINDOW * rate_hz / window as f64
+}
+
+/// The window (samples, at least 1) whose moving average has its -3 dB point at
+/// `bandwidth_hz`.
+pub fn window_for_bandwidth(rate_hz: f64, bandwidth_hz: f64) -> usize {
+    ((CUTOFF_PER_WINDOW * rate_hz / bandwidth_hz).round() as usize).max(1)
+}
 
 /// The running mean of the last `M` samples of one signal (fewer at the start).
 #[derive(Debug, Clone)]
@@ -108,41 +124,82 @@ impl RunningMean {
         self.prefix = 0.0;
         self.seen = 0;
     }
+}
 
-    /// Centred mean, offline: `out[k]` is the mean of `x[k - d ..= k + M - 1 - d]` with
-    /// d = (M - 1) / 2, the window cut at the ends of the data (so the ends are means of fewer
-    /// samples). The window must fit the data.
-    pub fn centered(window: usize, x: &[f64], out: &mut [f64]) -> Result<(), ConfigError> {
-        let mut f = Self::new(window)?;
-        if window > x.len() {
-            return Err(ConfigError::invalid(
+/// The centred mean of `x` into `out` (both of one length, at least the window): `out[k]` is
+/// the mean of `x[k - d ..= k + M - 1 - d]` with d = (M - 1) / 2, the window cut at the ends
+/// of the data (so the ends are means of fewer samples). `causal` is scratch of that length.
+fn centered(mean: &mut RunningMean, x: &[f64], out: &mut [f64], causal: &mut [f64]) {
+    let window = mean.window();
+    let n = x.len();
+    let d = (window - 1) / 2;
+    let r = window - 1 - d;
+    // The causal mean at j covers x[j - M + 1 ..= j]: the centred window of k = j - r.
+    mean.reset();
+    if mean.process_into(x, causal).is_err() {
+        unreachable!("the buffers are of one length");
+    }
+    out[..n - r].copy_from_slice(&causal[r..]);
+    // The last r outputs: windows x[k - d ..= n - 1], summed from the end (in `causal`, whose
+    // first n - r values are no longer needed).
+    let mut acc = 0.0;
+    let first = (n - r).saturating_sub(d);
+    let sums = &mut causal[..n - first];
+    for t in (first..n).rev() {
+        acc += x[t];
+        sums[t - first] = acc;
+    }
+    for (k, o) in out.iter_mut().enumerate().skip(n - r) {
+        let lo = k.saturating_sub(d);
+        *o = sums[lo - first] / (n - lo) as f64;
+    }
+}
+
+/// The centred moving average of the array's weighted average, offline (no delay): each
+/// output is the mean of the M samples around it, the windows cut at the ends of the data.
+/// The window must fit the series.
+#[derive(Debug, Clone)]
+pub struct CenteredMean {
+    weights: Weights,
+    mean: RunningMean,
+    fused: Vec<f64>,
+    scratch: Vec<f64>,
+}
+
+impl CenteredMean {
+    /// A centred mean of `window` samples (>= 1) of the array fused with `weights`.
+    pub fn new(weights: Weights, window: usize) -> Result<Self, ConfigError> {
+        Ok(Self { weights, mean: RunningMean::new(window)?, fused: Vec::new(), scratch: Vec::new() })
+    }
+
+    /// The window, in samples.
+    pub fn window(&self) -> usize {
+        self.mean.window()
+    }
+}
+
+impl Smoother for CenteredMean {
+    fn width(&self) -> usize {
+        self.weights.len()
+    }
+
+    fn process_into(&mut self, cols: &[&[f64]], out: &mut [f64]) -> Result<(), SampleError> {
+        let len = check_columns(cols, self.weights.len(), out.len())?;
+        let window = self.mean.window();
+        if window > len {
+            return Err(SampleError::shape(FilterError::Unfit(ConfigError::invalid(
                 "window",
-                format!("a window of {window} samples is longer than the data ({} samples)", x.len()),
-            ));
+                format!("a window of {window} samples is longer than the data ({len} samples)"),
+            ))));
         }
-        if out.len() != x.len() {
-            return Err(ConfigError::invalid("output", format!("{} values for {} samples", out.len(), x.len())));
-        }
-        let n = x.len();
-        let d = (window - 1) / 2;
-        let r = window - 1 - d;
-        // The causal mean at j covers x[j - M + 1 ..= j]: the centred window of k = j - r.
-        let mut causal = vec![0.0; n];
-        f.process_into(x, &mut causal).map_err(|e| ConfigError::invalid("output", e.to_string()))?;
-        out[..n - r].copy_from_slice(&causal[r..]);
-        // The last r outputs: windows x[k - d ..= n - 1], summed from the end.
-        let mut acc = 0.0;
-        let first = (n - r).saturating_sub(d);
-        let mut sums = vec![0.0; n - first];
-        for t in (first..n).rev() {
-            acc += x[t];
-            sums[t - first] = acc;
-        }
-        for (k, o) in out.iter_mut().enumerate().skip(n - r) {
-            let lo = k.saturating_sub(d);
-            *o = sums[lo - first] / (n - lo) as f64;
-        }
+        super::fuse_series(&self.weights, cols, &mut self.fused)?;
+        self.scratch.resize(len, 0.0);
+        centered(&mut self.mean, &self.fused, out, &mut self.scratch);
         Ok(())
+    }
+
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
     }
 }
 
@@ -244,7 +301,8 @@ mod tests {
         let x: Vec<f64> = (0..10).map(|k| (k * k) as f64).collect();
         for m in [1usize, 2, 3, 4, 5, 10] {
             let mut out = vec![0.0; 10];
-            RunningMean::centered(m, &x, &mut out).expect("fits");
+            let mut f = CenteredMean::new(Weights::equal(1).expect("1"), m).expect("m > 0");
+            f.process_into(&[&x], &mut out).expect("fits");
             let d = (m - 1) / 2;
             for (k, y) in out.iter().enumerate() {
                 let lo = k.saturating_sub(d);
@@ -254,7 +312,9 @@ mod tests {
             }
         }
         let mut out = vec![0.0; 10];
-        assert_eq!(RunningMean::centered(11, &x, &mut out).expect_err("too long").field(), "window");
+        let mut long = CenteredMean::new(Weights::equal(1).expect("1"), 11).expect("m > 0");
+        let e = long.process_into(&[&x], &mut out).expect_err("too long");
+        assert!(matches!(e.source, FilterError::Unfit(ref c) if c.field() == "window"), "{e:?}");
         assert_eq!(RunningMean::new(0).expect_err("empty").field(), "window");
     }
 
@@ -264,7 +324,7 @@ mod tests {
         let mut f = MovingAverage::new(w, 3).expect("ok");
         assert_eq!(f.delay(), 1);
         assert_eq!(f.group_delay(), 1.0);
-        let out = f.process(&[1.0, 3.0, f64::NAN, f64::NAN, 4.0, 4.0, 6.0, 6.0]).expect("ok");
+        let out = f.process_frames(&[1.0, 3.0, f64::NAN, f64::NAN, 4.0, 4.0, 6.0, 6.0]).expect("ok");
         // Fused: 2, (missing: held) 2, 4, 6.
         assert_eq!(out, vec![2.0, 2.0, 8.0 / 3.0, 4.0]);
     }

@@ -7,54 +7,81 @@
 //! X^s_k = X_k + C_k (X^s_(k+1) - X_k), P^s_k = P_k + C_k (P^s_(k+1) - P-_(k+1)) C_k'. This is
 //! filterpy's `KalmanFilter.rts_smoother(Xs, Ps)` with F = I (golden test, 1e-9 deg/s).
 //!
-//! Not a [`super::Denoiser`]: an output depends on samples after it, so it cannot stream.
+//! A [`Smoother`], not a [`super::Denoiser`]: an output depends on samples after it, so it
+//! cannot stream.
 //! Memory: (N + 1)(N + 4) / 2 values per sample for the stored states (160 bytes for 4
 //! gyros: 1.6 GB for 1e7 samples); an allocation that fails is an error, not an abort.
 
 use super::kalman::{Core, Engine, KalmanModel, by_size};
 use super::linalg::{cholesky, cholesky_solve};
-use super::{FilterError, check_sample, for_each_sample};
+use super::{FilterError, SampleError, Smoother, check_columns, check_sample, for_each_sample};
 use nalgebra::{SMatrix, SVector};
 
-/// The smoothed rate (deg/s) of every sample of the array given as one slice per gyro (all of
-/// one length, as many as the model's gyros). Missing samples (NaN) are skipped by the
-/// filter and smoothed over; samples before the first present one get the estimate the later
-/// data give them; when no gyro is ever present, every output is NaN. `progress(k)` is called
-/// every 65,536 samples of the forward pass. A sample the filter refuses (an infinite rate)
-/// stops the run: `Err((index, error))`, 0-based.
-pub fn rts_smooth(
-    model: &KalmanModel,
-    cols: &[&[f64]],
-    mut progress: impl FnMut(usize),
-) -> Result<Vec<f64>, (usize, FilterError)> {
-    if cols.len() != model.gyros() {
-        return Err((0, FilterError::Width { expected: model.gyros(), got: cols.len() }));
-    }
-    let len = cols.first().map_or(0, |c| c.len());
-    if let Some(c) = cols.iter().find(|c| c.len() != len) {
-        return Err((len.min(c.len()), FilterError::Output { expected: len, got: c.len() }));
-    }
-    by_size!(model.gyros(), smooth(model, cols, len, &mut progress))
+/// The RTS smoother of the array Kalman filter with these matrices, as a [`Smoother`].
+/// Missing samples (NaN) are skipped by the filter and smoothed over; samples before the
+/// first present one get the estimate the later data give them; when no gyro is ever
+/// present, every output is NaN. The stored states are kept between calls (allocated once for
+/// the longest series).
+#[derive(Debug, Clone)]
+pub struct RtsSmoother {
+    model: KalmanModel,
+    xs: Vec<f64>,
+    ps: Vec<f64>,
 }
 
+impl RtsSmoother {
+    /// The smoother of the array Kalman filter of `model`.
+    pub fn new(model: &KalmanModel) -> Self {
+        Self { model: model.clone(), xs: Vec::new(), ps: Vec::new() }
+    }
+}
+
+impl Smoother for RtsSmoother {
+    fn width(&self) -> usize {
+        self.model.gyros()
+    }
+
+    fn process_into(&mut self, cols: &[&[f64]], out: &mut [f64]) -> Result<(), SampleError> {
+        self.process_observed(cols, out, &mut |_| {})
+    }
+
+    /// `progress` is called every 65,536 samples of the forward pass.
+    fn process_observed(
+        &mut self,
+        cols: &[&[f64]],
+        out: &mut [f64],
+        progress: &mut dyn FnMut(usize),
+    ) -> Result<(), SampleError> {
+        let len = check_columns(cols, self.model.gyros(), out.len())?;
+        let (model, xs, ps) = (&self.model, &mut self.xs, &mut self.ps);
+        by_size!(model.gyros(), smooth(model, cols, len, xs, ps, out, progress))
+    }
+
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
 fn smooth<const N: usize, const S: usize>(
     model: &KalmanModel,
     cols: &[&[f64]],
     len: usize,
+    xs: &mut Vec<f64>,
+    ps: &mut Vec<f64>,
+    out: &mut [f64],
     progress: &mut dyn FnMut(usize),
-) -> Result<Vec<f64>, (usize, FilterError)> {
+) -> Result<(), SampleError> {
     let packed = S * (S + 1) / 2;
-    let mut xs: Vec<f64> = Vec::new();
-    let mut ps: Vec<f64> = Vec::new();
     let memory = FilterError::Memory { bytes: len.saturating_mul(S + packed).saturating_mul(8) };
-    xs.try_reserve_exact(len.saturating_mul(S)).map_err(|_| (0, memory.clone()))?;
-    ps.try_reserve_exact(len.saturating_mul(packed)).map_err(|_| (0, memory))?;
-    let mut out = Vec::new();
-    out.try_reserve_exact(len).map_err(|_| (0, FilterError::Memory { bytes: len.saturating_mul(8) }))?;
+    xs.clear();
+    ps.clear();
+    xs.try_reserve_exact(len.saturating_mul(S)).map_err(|_| SampleError::shape(memory.clone()))?;
+    ps.try_reserve_exact(len.saturating_mul(packed)).map_err(|_| SampleError::shape(memory))?;
     // Forward: the filter, keeping each posterior (P by its upper triangle).
     let mut core = Core::<N, S>::new(model, None);
     let mut started = false;
-    for_each_sample(cols, &mut [0.0; N], progress, |z| {
+    for_each_sample(cols, len, &mut [0.0; N], |k, z| {
         check_sample(z, N)?;
         started |= z.iter().any(|v| !v.is_nan());
         core.step(z);
@@ -64,11 +91,14 @@ fn smooth<const N: usize, const S: usize>(
                 ps.push(core.p[(i, j)]);
             }
         }
+        if (k + 1) % (1 << 16) == 0 {
+            progress(k + 1);
+        }
         Ok(())
     })?;
     if !started || len == 0 {
-        out.resize(len, f64::NAN);
-        return Ok(out);
+        out.fill(f64::NAN);
+        return Ok(());
     }
     let unpack = |k: usize| {
         let mut p = SMatrix::<f64, S, S>::zeros();
@@ -84,7 +114,6 @@ fn smooth<const N: usize, const S: usize>(
     };
     let state = |k: usize| SVector::<f64, S>::from_column_slice(&xs[k * S..(k + 1) * S]);
     // Backward: (xn, pn) is the smoothed state and covariance at k + 1.
-    out.resize(len, 0.0);
     let mut xn = state(len - 1);
     let mut pn = unpack(len - 1);
     out[len - 1] = xn[N];
@@ -106,13 +135,17 @@ fn smooth<const N: usize, const S: usize>(
         }
         out[k] = xn[N];
     }
-    Ok(out)
+    Ok(())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::filter::{ArrayKalman, Denoiser, NoiseTuning};
+
+    fn rts_smooth(m: &KalmanModel, cols: &[&[f64]]) -> Result<Vec<f64>, SampleError> {
+        RtsSmoother::new(m).process_columns(cols)
+    }
 
     fn model(n: usize) -> KalmanModel {
         let mut t = NoiseTuning::uniform(n, 100.0, 0.7, 200.0, 0.1);
@@ -138,8 +171,8 @@ mod tests {
             let (truth, cols) = data(4, 20_000, seed);
             let refs: Vec<&[f64]> = cols.iter().map(Vec::as_slice).collect();
             let m = model(4);
-            let smoothed = rts_smooth(&m, &refs, |_| {}).expect("runs");
-            let filtered = crate::filter::run_columns(&mut ArrayKalman::new(&m), &refs, |_| {}).expect("runs");
+            let smoothed = rts_smooth(&m, &refs).expect("runs");
+            let filtered = ArrayKalman::new(&m).process_columns(&refs).expect("runs");
             assert_eq!(smoothed.len(), truth.len());
             let (es, ef) = (rmse(&smoothed, &truth), rmse(&filtered, &truth));
             // Two-sided use of the data: the error of a random-walk smoother is about 1/sqrt(2)
@@ -158,17 +191,20 @@ mod tests {
             c[2000..2100].fill(f64::NAN);
         }
         let refs: Vec<&[f64]> = cols.iter().map(Vec::as_slice).collect();
-        let y = rts_smooth(&model(3), &refs, |_| {}).expect("runs");
+        let y = rts_smooth(&model(3), &refs).expect("runs");
         assert!(y.iter().all(|v| v.is_finite()));
         assert!(rmse(&y, &truth) < 0.1, "{}", rmse(&y, &truth));
         cols[1][321] = f64::INFINITY;
         let refs: Vec<&[f64]> = cols.iter().map(Vec::as_slice).collect();
-        let (k, e) = rts_smooth(&model(3), &refs, |_| {}).unwrap_err();
-        assert_eq!((k, e), (321, FilterError::Infinite { gyro: 1, value: f64::INFINITY }));
+        let e = rts_smooth(&model(3), &refs).unwrap_err();
+        assert_eq!(e, SampleError::new(321, FilterError::Infinite { gyro: 1, value: f64::INFINITY }));
         let nan = vec![f64::NAN; 10];
-        assert!(rts_smooth(&model(1), &[&nan], |_| {}).expect("runs").iter().all(|v| v.is_nan()));
-        assert!(rts_smooth(&model(1), &[&[]], |_| {}).expect("runs").is_empty());
-        assert!(matches!(rts_smooth(&model(2), &[&nan], |_| {}), Err((0, FilterError::Width { .. }))));
+        assert!(rts_smooth(&model(1), &[&nan]).expect("runs").iter().all(|v| v.is_nan()));
+        assert!(rts_smooth(&model(1), &[&[]]).expect("runs").is_empty());
+        assert!(matches!(
+            rts_smooth(&model(2), &[&nan]),
+            Err(SampleError { index: 0, source: FilterError::Width { .. } })
+        ));
     }
 
     /// The last smoothed sample is the filter's last estimate (nothing comes after it).
@@ -177,7 +213,7 @@ mod tests {
         let (_, cols) = data(2, 3000, 4);
         let refs: Vec<&[f64]> = cols.iter().map(Vec::as_slice).collect();
         let m = model(2);
-        let y = rts_smooth(&m, &refs, |_| {}).expect("runs");
+        let y = rts_smooth(&m, &refs).expect("runs");
         let mut f = ArrayKalman::new(&m);
         let mut last = 0.0;
         for (a, b) in cols[0].iter().zip(&cols[1]) {

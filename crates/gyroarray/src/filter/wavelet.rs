@@ -1,9 +1,59 @@
-//! Real-time wavelet denoising: the offline denoiser over a sliding window.
+//! Wavelet threshold denoising of an array: offline over the whole series
+//! ([`WaveletSmoother`]), or in real time over a sliding window ([`CausalWavelet`]).
 
-use super::{Denoiser, FilterError, Fuser};
+use super::{Denoiser, FilterError, Fuser, SampleError, Smoother, check_columns, fuse_series};
 use crate::ConfigError;
 use crate::fusion::Weights;
 use crate::wavelet::{DenoiseConfig, WaveletDenoiser};
+
+/// Wavelet threshold denoising of the array's weighted average, offline: the whole series is
+/// denoised at once (the transform planned for its length, once per length). A gyro missing
+/// (NaN) is left out of the average; a sample with every gyro missing takes the last average.
+#[derive(Debug, Clone)]
+pub struct WaveletSmoother {
+    weights: Weights,
+    config: DenoiseConfig,
+    denoiser: Option<WaveletDenoiser>,
+    fused: Vec<f64>,
+}
+
+impl WaveletSmoother {
+    /// A smoother of the array fused with `weights`, denoised as `config` says. The
+    /// configuration is checked against each series' length when it is planned for it
+    /// ([`FilterError::Unfit`] when it does not suit).
+    pub fn new(weights: Weights, config: &DenoiseConfig) -> Self {
+        Self { weights, config: config.clone(), denoiser: None, fused: Vec::new() }
+    }
+
+    /// The denoiser of the last series (its level and thresholds), None before the first.
+    pub fn last(&self) -> Option<&WaveletDenoiser> {
+        self.denoiser.as_ref()
+    }
+}
+
+impl Smoother for WaveletSmoother {
+    fn width(&self) -> usize {
+        self.weights.len()
+    }
+
+    fn process_into(&mut self, cols: &[&[f64]], out: &mut [f64]) -> Result<(), SampleError> {
+        let len = check_columns(cols, self.weights.len(), out.len())?;
+        fuse_series(&self.weights, cols, &mut self.fused)?;
+        if self.denoiser.as_ref().is_none_or(|d| d.len() != len) {
+            let d = WaveletDenoiser::new(&self.config, len).map_err(|e| SampleError::shape(FilterError::Unfit(e)))?;
+            self.denoiser = Some(d);
+        }
+        let Some(d) = self.denoiser.as_mut() else { unreachable!("planned above") };
+        if d.denoise_into(&self.fused, out).is_err() {
+            unreachable!("the plan fits the series, and the fused series is finite");
+        }
+        Ok(())
+    }
+
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
+    }
+}
 
 /// Wavelet threshold denoising of the array's weighted average, causal: at each step the last
 /// W samples are denoised (the plan is made once) and the output is the denoised sample D
@@ -30,13 +80,15 @@ impl CausalWavelet {
     pub fn new(weights: Weights, config: &DenoiseConfig, window: usize, delay: usize) -> Result<Self, ConfigError> {
         if delay >= window {
             return Err(ConfigError::invalid(
-                "delay",
+                "causal_delay",
                 format!("a delay of {delay} needs a window longer than {delay}"),
             ));
         }
-        let denoiser = WaveletDenoiser::new(config, window).map_err(|e| match e.field() {
-            "length" => ConfigError::invalid("window", e.why()),
-            _ => e,
+        // The window is the length of the signals the denoiser sees: too short a window is a
+        // bad window.
+        let denoiser = WaveletDenoiser::new(config, window).map_err(|e| match e {
+            ConfigError::TooShort { .. } => e.renamed("causal_window"),
+            e => e,
         })?;
         Ok(Self {
             fuser: Fuser::new(weights),
@@ -124,8 +176,8 @@ mod tests {
             }
         }
         let e = CausalWavelet::new(Weights::equal(1).expect("1"), &base, 64, 64).expect_err("delay");
-        assert_eq!(e.field(), "delay");
+        assert_eq!(e.field(), "causal_delay");
         let e = CausalWavelet::new(Weights::equal(1).expect("1"), &base, 4, 0).expect_err("short");
-        assert_eq!(e.field(), "window");
+        assert_eq!(e.field(), "causal_window");
     }
 }

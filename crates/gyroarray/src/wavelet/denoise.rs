@@ -7,9 +7,10 @@ use super::{Coeffs, Mode, Plan, Rule, Thresholding, Wavelet, WaveletError, iswt,
 use crate::ConfigError;
 
 /// Which transform the thresholds act on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Transform {
     /// The decimated transform (`wavedec` / `waverec`).
+    #[default]
     Dwt,
     /// The stationary transform (`swt` / `iswt`): translation invariant, periodic at the
     /// ends. A length that is not a multiple of 2^level is first extended at the end
@@ -17,14 +18,19 @@ pub enum Transform {
     Swt,
 }
 
+crate::named::named_enum!(Transform, "transform", "transform", { Dwt => "dwt", Swt => "swt" });
+
 /// Where the noise level of each band comes from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum NoiseLevel {
     /// One sigma from the finest details `cD_1`, for every band (white noise; the default).
+    #[default]
     Finest,
     /// A sigma per band from its own details (coloured noise).
     PerLevel,
 }
+
+crate::named::named_enum!(NoiseLevel, "noise", "noise level", { Finest => "finest", PerLevel => "per-level" });
 
 /// Everything that defines an offline wavelet denoiser.
 #[derive(Debug, Clone, PartialEq)]
@@ -85,7 +91,7 @@ impl WaveletDenoiser {
     /// A denoiser for signals of `n` samples.
     pub fn new(config: &DenoiseConfig, n: usize) -> Result<Self, ConfigError> {
         if n < 2 {
-            return Err(ConfigError::invalid("length", format!("{n} samples: wavelet denoising needs at least 2")));
+            return Err(ConfigError::too_short(n, format!("{n} samples: wavelet denoising needs at least 2")));
         }
         if config.shifts == 0 || config.shifts > n {
             return Err(ConfigError::invalid("shifts", format!("{} shifts: 1..={n} expected", config.shifts)));
@@ -97,8 +103,8 @@ impl WaveletDenoiser {
             return Err(ConfigError::invalid("level", "level 0 leaves nothing to threshold; 1 or more expected"));
         }
         if level == 0 {
-            return Err(ConfigError::invalid(
-                "length",
+            return Err(ConfigError::too_short(
+                n,
                 format!("{n} samples are too few for {} ({f} taps): at least {} needed", config.wavelet.name(), f - 1),
             ));
         }

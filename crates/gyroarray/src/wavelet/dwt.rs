@@ -444,7 +444,7 @@ impl Plan {
     /// ([`max_level`]); a level above it is refused (PyWavelets only warns).
     pub fn new(wavelet: Wavelet, mode: Mode, n: usize, level: Option<usize>) -> Result<Self, ConfigError> {
         if n == 0 {
-            return Err(ConfigError::invalid("length", "the signal is empty"));
+            return Err(ConfigError::too_short(0, "the signal is empty"));
         }
         let max = max_level(n, wavelet.len());
         let level = level.unwrap_or(max);

@@ -74,7 +74,7 @@ pub enum WaveletError {
 
 /// How a signal is extended past its ends (PyWavelets' `Modes`; `x` is the signal, `n` its
 /// length).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum Mode {
     /// Zeros: `0 0 | x | 0 0`.
     Zero,
@@ -82,6 +82,7 @@ pub enum Mode {
     Constant,
     /// Mirrored with the edge sample repeated (half-sample symmetric): `x1 x0 | x | xn xn-1`.
     /// PyWavelets' default.
+    #[default]
     Symmetric,
     /// Mirrored about the edge sample (whole-sample symmetric): `x2 x1 | x | xn-1 xn-2`.
     Reflect,
@@ -127,6 +128,8 @@ impl Mode {
         }
     }
 }
+
+crate::named::serde_by_name!(Mode);
 
 impl fmt::Display for Mode {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {

@@ -22,9 +22,10 @@ use crate::ConfigError;
 use std::str::FromStr;
 
 /// How a coefficient is shrunk by a threshold.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Thresholding {
     /// `x * max(1 - t/|x|, 0)`: everything shrinks by t.
+    #[default]
     Soft,
     /// Zero below t, unchanged above.
     Hard,
@@ -32,7 +33,19 @@ pub enum Thresholding {
     Garrote,
 }
 
+crate::named::serde_by_name!(Thresholding);
+crate::named::serde_by_name!(Rule);
+
 impl Thresholding {
+    /// Its name: `soft`, `hard` or `garrote`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Soft => "soft",
+            Self::Hard => "hard",
+            Self::Garrote => "garrote",
+        }
+    }
+
     /// One coefficient, thresholded by `t`.
     #[inline]
     pub fn value(self, x: f64, t: f64) -> f64 {
@@ -114,9 +127,10 @@ impl FromStr for Thresholding {
 }
 
 /// How the threshold of a band is chosen.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Rule {
     /// `sigma sqrt(2 ln n)` (VisuShrink).
+    #[default]
     Universal,
     /// Stein's unbiased risk estimate, minimised per band.
     Sure,
@@ -147,6 +161,17 @@ impl FromStr for Rule {
 }
 
 impl Rule {
+    /// Its name: `universal`, `sure`, `heursure`, `minimax` or `bayes`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Universal => "universal",
+            Self::Sure => "sure",
+            Self::HeurSure => "heursure",
+            Self::Minimax => "minimax",
+            Self::Bayes => "bayes",
+        }
+    }
+
     /// The threshold for `band`, noise `sigma` in it, the signal `n` samples long.
     /// `scratch` is reused for sorting.
     pub fn threshold(self, band: &[f64], sigma: f64, n: usize, scratch: &mut Vec<f64>) -> f64 {
