@@ -5,8 +5,8 @@ use crate::output::Output;
 use crate::{Failure, Global};
 use anyhow::anyhow;
 use gyroarray::allan::{AllanPlan, Curve, Deviation, NoiseFit, ONE_SIGMA, ReadOff, TauMax, Taus, Term, read_off};
-use gyroarray::units::{AngleRandomWalk, RateRandomWalk};
-use gyroarray_io::Recording;
+use gyroarray::units::{S_PER_H, SQRT_S_PER_H};
+use gyroarray_io::{Recording, kalibr_imu_yaml, kalibr_noise_density, kalibr_random_walk};
 use serde::Serialize;
 use std::io::Write;
 use std::path::PathBuf;
@@ -263,10 +263,10 @@ struct JsonOut {
 
 /// Unit factors from the canonical deg-based values to the reported units.
 const Q_DEG: f64 = 1.0;
-const N_DEG_SQRT_H: f64 = 60.0;
-const B_DEG_H: f64 = 3600.0;
-const K_DEG_H_SQRT_H: f64 = 3600.0 * 60.0;
-const R_DEG_H2: f64 = 3600.0 * 3600.0;
+const N_DEG_SQRT_H: f64 = SQRT_S_PER_H;
+const B_DEG_H: f64 = S_PER_H;
+const K_DEG_H_SQRT_H: f64 = S_PER_H * SQRT_S_PER_H;
+const R_DEG_H2: f64 = S_PER_H * S_PER_H;
 
 struct Analysis {
     name: String,
@@ -315,9 +315,8 @@ fn json(rec: &Recording, an: &[Analysis], dev: Deviation, level: f64) -> JsonOut
                     rrw_deg_h_sqrt_h: r.rrw.map(|v| v * K_DEG_H_SQRT_H),
                 }),
                 kalibr: a.fit.as_ref().map(|f| JsonKalibr {
-                    gyroscope_noise_density: AngleRandomWalk::from_deg_per_sqrt_s(f.arw.value).rad_per_s_per_sqrt_hz(),
-                    gyroscope_random_walk: RateRandomWalk::from_deg_per_s_per_sqrt_s(f.rrw.value)
-                        .rad_per_s2_per_sqrt_hz(),
+                    gyroscope_noise_density: kalibr_noise_density(f),
+                    gyroscope_random_walk: kalibr_random_walk(f),
                 }),
             })
             .collect(),
@@ -374,13 +373,13 @@ fn table(rec: &Recording, an: &[Analysis], dev: Deviation, level: f64) -> String
                 s.push_str(&format!(
                     "    angle random walk N  {} deg/sqrt(h)   = {:.4e} rad/s/sqrt(Hz) (Kalibr gyroscope_noise_density)\n",
                     fmt_term(&f.arw, N_DEG_SQRT_H),
-                    AngleRandomWalk::from_deg_per_sqrt_s(f.arw.value).rad_per_s_per_sqrt_hz()
+                    kalibr_noise_density(f)
                 ));
                 s.push_str(&format!("    bias instability B   {} deg/h\n", fmt_term(&f.bias_instability, B_DEG_H)));
                 s.push_str(&format!(
                     "    rate random walk K   {} deg/h/sqrt(h) = {:.4e} rad/s^2/sqrt(Hz) (Kalibr gyroscope_random_walk)\n",
                     fmt_term(&f.rrw, K_DEG_H_SQRT_H),
-                    RateRandomWalk::from_deg_per_s_per_sqrt_s(f.rrw.value).rad_per_s2_per_sqrt_hz()
+                    kalibr_random_walk(f)
                 ));
                 s.push_str(&format!("    rate ramp R          {} deg/h^2\n", fmt_term(&f.rate_ramp, R_DEG_H2)));
             }
@@ -410,30 +409,7 @@ fn kalibr_yaml(rec: &Recording, an: &[Analysis]) -> Result<String, Failure> {
             "--kalibr: no column has a noise fit (it needs --deviation oadev or adev)"
         )));
     }
-    let nd = |f: &NoiseFit| AngleRandomWalk::from_deg_per_sqrt_s(f.arw.value).rad_per_s_per_sqrt_hz();
-    let rw = |f: &NoiseFit| RateRandomWalk::from_deg_per_s_per_sqrt_s(f.rrw.value).rad_per_s2_per_sqrt_hz();
-    let mut s = format!(
-        "# Kalibr IMU noise model, gyroscope part, from `gyroarray allan {}`.\n\
-         # White noise density in rad/s/sqrt(Hz) and random walk in rad/s^2/sqrt(Hz): the largest over\n\
-         # the columns below (fitted Allan terms; an upper bound is marked). Kalibr also needs the\n\
-         # accelerometer_* entries of the same IMU; add them before use. Many users inflate these\n\
-         # values (x2..x10) to cover unmodelled effects.\n",
-        rec.source.display()
-    );
-    for (name, f) in &fits {
-        s.push_str(&format!(
-            "#   {name}: noise density {:.6e}{}, random walk {:.6e}{}\n",
-            nd(f),
-            if f.arw.upper_bound_only { " (upper bound)" } else { "" },
-            rw(f),
-            if f.rrw.upper_bound_only { " (upper bound)" } else { "" }
-        ));
-    }
-    let max = |g: &dyn Fn(&NoiseFit) -> f64| fits.iter().map(|(_, f)| g(f)).fold(0.0, f64::max);
-    s.push_str(&format!("update_rate: {}\n", rec.rate_hz));
-    s.push_str(&format!("gyroscope_noise_density: {}\n", max(&nd)));
-    s.push_str(&format!("gyroscope_random_walk: {}\n", max(&rw)));
-    Ok(s)
+    Ok(kalibr_imu_yaml(&format!("gyroarray allan {}", rec.source.display()), rec.rate_hz, &fits))
 }
 
 fn csv(an: &[Analysis], dev: Deviation) -> String {
@@ -459,7 +435,8 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
         (rec, curves, level)
     } else {
         let mut rec = read_input(&args)?;
-        let breaks: Vec<usize> = crate::input::apply_gaps(&mut rec, &args.input)?.into_iter().map(|b| b.0).collect();
+        let breaks: Vec<usize> =
+            crate::input::apply_gaps(&mut rec, &args.input)?.into_iter().map(|b| b.sample).collect();
         let len = rec.channels[0].len();
         let src = rec.source.display().to_string();
         let level = args.ci.unwrap_or(ONE_SIGMA);
@@ -475,7 +452,7 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
             // Stretches between gaps and missing samples, pooled (Stable32's treatment).
             let mut curves = Vec::new();
             for (c, y) in rec.channels.iter().enumerate() {
-                let pieces = crate::input::stretches(y, &breaks);
+                let pieces = gyroarray_io::stretches(y, &breaks);
                 let total: usize = pieces.iter().map(|p| p.len()).sum();
                 let curve = planned(total)?
                     .compute_pieces(&pieces)

@@ -1,6 +1,5 @@
 //! `gyroarray denoise`: fuse and filter an array recording into one rate.
 
-use crate::input::spans;
 use crate::output::{Output, progress};
 use crate::{Failure, Global};
 use anyhow::anyhow;
@@ -12,6 +11,7 @@ use gyroarray::filter::{
 };
 use gyroarray::fusion::Weights;
 use gyroarray::wavelet::{Mode, Rule, Thresholding, Wavelet};
+use gyroarray_io::{Break, longest_complete, spans};
 use gyroarray_io::{Recording, load_kalman_model, write_f64};
 use std::io::Write;
 use std::path::PathBuf;
@@ -187,7 +187,7 @@ fn model(args: &Args, rec: &Recording, breaks: &[usize]) -> Result<KalmanModel, 
     let m = match &args.model {
         Some(p) => load_kalman_model(p)?,
         None => {
-            let (from, to) = crate::input::longest_complete(&rec.channels, breaks);
+            let (from, to) = longest_complete(&rec.channels, breaks);
             let refs: Vec<&[f64]> = rec.channels.iter().map(|c| &c[from..to]).collect();
             KalmanModel::from_data(&refs, rec.rate_hz, args.q_omega).map_err(|e| {
                 Failure::input(anyhow!("{src}: cannot tune the filter from the data ({e}); give --model"))
@@ -389,7 +389,7 @@ pub(crate) fn causal(
 pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
     let mut rec = crate::input::read_inputs(&args.files, &args.input, &args.raw, true)?;
     let gaps = crate::input::apply_gaps(&mut rec, &args.input)?;
-    let breaks: Vec<usize> = gaps.iter().map(|g| g.0).collect();
+    let breaks: Vec<usize> = gaps.iter().map(|g| g.sample).collect();
     let src = rec.source.display().to_string();
     let cols: Vec<&[f64]> = rec.channels.iter().map(Vec::as_slice).collect();
     let len = cols[0].len();
@@ -457,7 +457,7 @@ fn write(
     names: &[String],
     rate: f64,
     times: Option<&[f64]>,
-    gaps: &[(usize, usize)],
+    gaps: &[Break],
     global: &Global,
 ) -> Result<(), Failure> {
     let times = times.filter(|t| t.len() == outs[0].len());
@@ -477,8 +477,8 @@ fn write(
     let dt = 1.0 / rate;
     let (mut skipped, mut next_gap) = (0usize, 0usize);
     for k in 0..len {
-        while next_gap < gaps.len() && gaps[next_gap].0 == k {
-            skipped += gaps[next_gap].1;
+        while next_gap < gaps.len() && gaps[next_gap].sample == k {
+            skipped += gaps[next_gap].missing;
             next_gap += 1;
         }
         if raw {

@@ -3,6 +3,7 @@
 use crate::output::Output;
 use crate::{Failure, Global};
 use clap::Args as ClapArgs;
+use gyroarray::metrics::RunningStats as Column;
 use gyroarray_io::{TimeSteps, for_each_csv_row, for_each_raw};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -32,47 +33,6 @@ pub struct Args {
     /// Output file (`-` or absent: stdout).
     #[arg(long, short, value_name = "FILE")]
     output: Option<PathBuf>,
-}
-
-/// Running statistics of one column.
-#[derive(Debug, Clone, Default)]
-struct Column {
-    n: u64,
-    mean: f64,
-    m2: f64,
-    min: f64,
-    max: f64,
-    /// Samples at the current max / min, the current run at it, the longest run.
-    at_max: (u64, u64, u64),
-    at_min: (u64, u64, u64),
-}
-
-impl Column {
-    fn push(&mut self, v: f64) {
-        self.n += 1;
-        if self.n == 1 {
-            (self.min, self.max) = (v, v);
-        }
-        let d = v - self.mean;
-        self.mean += d / self.n as f64;
-        self.m2 += d * (v - self.mean);
-        let (above, below) = (v > self.max, v < self.min);
-        Self::extreme(&mut self.max, &mut self.at_max, v, above);
-        Self::extreme(&mut self.min, &mut self.at_min, v, below);
-    }
-
-    fn extreme(x: &mut f64, at: &mut (u64, u64, u64), v: f64, beyond: bool) {
-        if beyond {
-            *x = v;
-            *at = (1, 1, 1);
-        } else if v == *x {
-            at.0 += 1;
-            at.1 += 1;
-            at.2 = at.2.max(at.1);
-        } else {
-            at.1 = 0;
-        }
-    }
 }
 
 #[derive(Serialize)]
@@ -110,16 +70,18 @@ struct JsonInfo {
     columns: Vec<JsonColumn>,
 }
 
+/// A run this long at an extreme counts as saturation.
+const SATURATION_RUN: u64 = 3;
+
 fn column_json(name: &str, c: &Column) -> JsonColumn {
-    let sat = |at: (u64, u64, u64)| if at.2 >= 3 { at.0 } else { 0 };
     JsonColumn {
         name: name.to_string(),
-        min: c.min,
-        max: c.max,
-        mean: c.mean,
-        std: if c.n > 1 { (c.m2 / (c.n - 1) as f64).sqrt() } else { 0.0 },
-        saturated_high: sat(c.at_max),
-        saturated_low: sat(c.at_min),
+        min: c.min(),
+        max: c.max(),
+        mean: c.mean(),
+        std: c.std(),
+        saturated_high: c.held_at_max(SATURATION_RUN),
+        saturated_low: c.held_at_min(SATURATION_RUN),
     }
 }
 
@@ -204,7 +166,7 @@ fn text(i: &JsonInfo) -> String {
         i.columns.len(),
         i.rate_hz,
         i.duration_s,
-        i.duration_s / 3600.0
+        i.duration_s / gyroarray::units::S_PER_H
     );
     match &i.time_steps {
         Some(t) => {

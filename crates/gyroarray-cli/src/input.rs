@@ -3,7 +3,7 @@
 use crate::Failure;
 use anyhow::anyhow;
 use gyroarray_io::{
-    Columns, CsvOptions, Delimiter, ImuOptions, Missing, RawFormat, Recording, read_csv_sized, read_raw,
+    Break, Columns, CsvOptions, Delimiter, GapMode, ImuOptions, Missing, RawFormat, Recording, read_csv_sized, read_raw,
 };
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -150,6 +150,9 @@ impl RawArgs {
             _ => Some(Kind::Raw(self.format())),
         };
         if let Some(k) = kind {
+            if matches!(k, Kind::Raw(_)) && self.channels == 0 {
+                return Err(Failure::input(anyhow!("{}:1:1: --channels must be >= 1", input.0.display())));
+            }
             return Ok((k, input));
         }
         let ext = input.0.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
@@ -251,101 +254,15 @@ pub fn open(path: &Path) -> Result<Input, Failure> {
     Ok((path.to_path_buf(), Box::new(ProgressReader::new(f, size)), size))
 }
 
-/// Applies `--gaps` to a recording: an error at the first gap; for split the stretches after
-/// the gaps, as (index of the first sample after the gap, samples missing in it); or the
-/// missing samples filled in by linear interpolation between their neighbours (interpolate;
-/// no stretches then). Either way the rate becomes that of the steps that are not gaps.
-pub fn apply_gaps(rec: &mut Recording, args: &CsvArgs) -> Result<Vec<(usize, usize)>, Failure> {
-    let Some(steps) = rec.steps.as_ref().filter(|s| s.gaps > 0) else { return Ok(Vec::new()) };
-    let first = steps.gap_list[0];
-    // The sample period, from the steps that are not gaps.
-    let n_steps = rec.channels.first().map_or(0, Vec::len).saturating_sub(1);
-    let gap_sum: f64 = steps.gap_list.iter().map(|g| g.step_s).sum();
-    let period = if n_steps > steps.gaps {
-        (steps.mean_s * n_steps as f64 - gap_sum) / (n_steps - steps.gaps) as f64
-    } else {
-        steps.mean_s
+/// Applies `--gaps` to a recording (see [`gyroarray_io::apply_gaps`]): the breaks after the
+/// gaps with --gaps split, none otherwise.
+pub fn apply_gaps(rec: &mut Recording, args: &CsvArgs) -> Result<Vec<Break>, Failure> {
+    let mode = match args.gaps.as_str() {
+        "split" => GapMode::Split,
+        "interpolate" => GapMode::Interpolate,
+        _ => GapMode::Error,
     };
-    if args.gaps == "error" {
-        return Err(Failure::input(anyhow!(
-            "{}: {} gap(s) in the time stamps, the first of {:.6} s (about {} samples missing at the {:.6} s sample period) before {} {}; \
-             --gaps split analyses the stretches apart, --gaps interpolate fills them",
-            rec.source.display(),
-            steps.gaps,
-            first.step_s,
-            first.missing(period),
-            period,
-            steps.position,
-            first.line
-        )));
-    }
-    if steps.gaps > steps.gap_list.len() {
-        return Err(Failure::input(anyhow!(
-            "{}: {} gaps, more than the {} this handles",
-            rec.source.display(),
-            steps.gaps,
-            steps.gap_list.len()
-        )));
-    }
-    let at: Vec<usize> = steps.gap_list.iter().map(|g| g.sample).collect();
-    let fill: Vec<usize> = steps.gap_list.iter().map(|g| g.missing(period)).collect();
-    rec.rate_hz = 1.0 / period;
-    if args.gaps == "split" {
-        return Ok(at.into_iter().zip(fill).collect());
-    }
-    rec.times = None; // the filled samples have none
-    for c in &mut rec.channels {
-        let mut out = gyroarray_io::long_vec(c.len() + fill.iter().sum::<usize>() + 1);
-        let mut from = 0;
-        for (&s, &q) in at.iter().zip(&fill) {
-            out.extend_from_slice(&c[from..s]);
-            let (a, b) = (c[s - 1], c[s]);
-            out.extend((1..=q).map(|j| a + (b - a) * j as f64 / (q + 1) as f64));
-            from = s;
-        }
-        out.extend_from_slice(&c[from..]);
-        *c = out;
-    }
-    Ok(Vec::new())
-}
-
-/// The stretches of `y` between the `breaks` (indices where a stretch starts) and its missing
-/// (NaN) samples, which belong to none.
-pub fn stretches<'a>(y: &'a [f64], breaks: &[usize]) -> Vec<&'a [f64]> {
-    spans(y.len(), breaks)
-        .into_iter()
-        .flat_map(|(from, to)| y[from..to].split(|v| v.is_nan()))
-        .filter(|run| !run.is_empty())
-        .collect()
-}
-
-/// The sample ranges of a record of `len` samples between `breaks` (where stretches start).
-pub fn spans(len: usize, breaks: &[usize]) -> Vec<(usize, usize)> {
-    let mut cuts: Vec<usize> = breaks.iter().copied().filter(|&b| b > 0 && b < len).collect();
-    cuts.push(len);
-    let mut from = 0;
-    cuts.into_iter().map(|to| (std::mem::replace(&mut from, to), to)).collect()
-}
-
-/// The longest sample range with no gap (`breaks`) and no missing value in any channel.
-pub fn longest_complete(channels: &[Vec<f64>], breaks: &[usize]) -> (usize, usize) {
-    let len = channels.first().map_or(0, Vec::len);
-    let (mut best, mut start) = ((0, 0), 0);
-    let mut b = breaks.iter().peekable();
-    for k in 0..=len {
-        let cut = k == len || b.peek() == Some(&&k) || channels.iter().any(|c| c[k].is_nan());
-        if b.peek() == Some(&&k) {
-            b.next();
-        }
-        if cut {
-            if k - start > best.1 - best.0 {
-                best = (start, k);
-            }
-            // A break starts a stretch at k; a missing value starts one after it.
-            start = if k < len && channels.iter().any(|c| c[k].is_nan()) { k + 1 } else { k };
-        }
-    }
-    best
+    Ok(gyroarray_io::apply_gaps(rec, mode)?)
 }
 
 /// Reads one recording from `files`: one file as [`read_recording_with`]; several, each
@@ -362,56 +279,10 @@ pub fn read_inputs(files: &[PathBuf], csv: &CsvArgs, raw: &RawArgs, keep_time: b
     }
     let mut recs = Vec::with_capacity(files.len());
     for f in files {
-        let rec = read_recording_with(open(f)?, csv, raw, true)?;
-        if rec.times.is_none() || rec.origin_s.is_none() {
-            return Err(Failure::input(anyhow!(
-                "{}: aligning several files needs time stamps, and this one has none",
-                rec.source.display()
-            )));
-        }
-        recs.push(rec);
+        recs.push(read_recording_with(open(f)?, csv, raw, true)?);
     }
-    let mut seen = std::collections::HashMap::<String, usize>::new();
-    for r in &recs {
-        for n in &r.names {
-            *seen.entry(n.clone()).or_default() += 1;
-        }
-    }
-    let mut out = recs.remove(0);
-    let origin = out.origin_s.unwrap_or(0.0);
-    let times: Vec<f64> = out.times.clone().unwrap_or_default();
-    let half = 0.5 / out.rate_hz;
-    let stem = |r: &Recording| r.source.file_stem().map_or(String::new(), |s| s.to_string_lossy().into_owned());
-    let prefix = |r: &Recording, n: &str| if seen[n] > 1 { format!("{}:{n}", stem(r)) } else { n.to_string() };
-    out.names = out.names.iter().map(|n| prefix(&out, n)).collect();
-    for r in recs {
-        let their: Vec<f64> =
-            r.times.as_deref().unwrap_or_default().iter().map(|t| t + r.origin_s.unwrap_or(0.0)).collect();
-        let mut j = 0usize;
-        let mut picks: Vec<Option<usize>> = Vec::with_capacity(times.len());
-        for (k, t) in times.iter().enumerate() {
-            let at = origin + t;
-            gyroarray_io::step_to_nearest(&mut j, their.len(), |i| (their[i] - at).abs());
-            if (their[j] - at).abs() <= half {
-                picks.push(Some(j));
-            } else if csv.missing == "skip" {
-                picks.push(None);
-            } else {
-                return Err(Failure::input(anyhow!(
-                    "{}: no sample within half a period ({:.6} s) of {}'s sample {} at {:.6} s (--missing skip makes it a missing sample)",
-                    r.source.display(),
-                    half,
-                    out.source.display(),
-                    k + 1,
-                    at
-                )));
-            }
-        }
-        for (n, c) in r.names.iter().zip(&r.channels) {
-            out.names.push(prefix(&r, n));
-            out.channels.push(picks.iter().map(|p| p.map_or(f64::NAN, |i| c[i])).collect());
-        }
-    }
+    let missing = if csv.missing == "skip" { Missing::Skip } else { Missing::Error };
+    let mut out = gyroarray_io::align(recs, missing)?;
     if !keep_time {
         out.times = None;
     }

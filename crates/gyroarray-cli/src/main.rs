@@ -74,8 +74,29 @@ impl Failure {
 }
 
 impl From<gyroarray_io::IoError> for Failure {
+    /// The reader's message, and what to do about it in this tool's flags.
     fn from(e: gyroarray_io::IoError) -> Self {
-        if e.is_input_error() { Self::input(e) } else { Self::internal(e) }
+        if !e.is_input_error() {
+            return Self::internal(e);
+        }
+        match e.hint() {
+            Some(h) => Self::input(anyhow::anyhow!("{e}{}", hint(h))),
+            None => Self::input(e),
+        }
+    }
+}
+
+/// A reader's hint, in this tool's flags (appended to its message).
+fn hint(h: gyroarray_io::Hint) -> &'static str {
+    use gyroarray_io::Hint;
+    match h {
+        Hint::MissingValue => " (--missing skip reads it as a missing sample)",
+        Hint::MissingSample => " (--missing skip makes it a missing sample)",
+        Hint::NoHeader => ": give --rate (and --columns by 1-based index)",
+        Hint::NoTimeColumn => "; name it with --time-column or give --rate",
+        Hint::NoRate => ": give --rate",
+        Hint::Gaps => "; --gaps split analyses the stretches apart, --gaps interpolate fills them",
+        _ => "",
     }
 }
 

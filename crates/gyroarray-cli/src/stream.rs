@@ -7,8 +7,8 @@ use crate::{Failure, Global};
 use anyhow::anyhow;
 use gyroarray::filter::{Denoiser, Tuning};
 use gyroarray::fusion::Weights;
-use gyroarray_io::{CsvRows, load_kalman_model, write_f64};
-use std::io::{BufRead, BufReader, Read, Write};
+use gyroarray_io::{CsvStream, IoError, load_kalman_model, write_f64};
+use std::io::{Read, Write};
 use std::path::Path;
 
 #[derive(clap::Args)]
@@ -145,31 +145,12 @@ pub fn run(args: StreamArgs, global: &Global) -> Result<(), Failure> {
     }
     let (name, reader) = source(&args)?;
     let path = Path::new(&name).to_path_buf();
-    let mut input = BufReader::with_capacity(1 << 16, reader);
-    let opts = a.input.options();
-    let mut line = Vec::new();
-    let mut ln = 0u64;
-    let read = |input: &mut BufReader<Box<dyn Read>>, line: &mut Vec<u8>| -> Result<bool, Failure> {
-        line.clear();
-        let n = input.read_until(b'\n', line).map_err(|e| Failure::input(anyhow!("{name}: {e}")))?;
-        while matches!(line.last(), Some(b'\n' | b'\r')) {
-            line.pop();
-        }
-        Ok(n > 0)
-    };
-    // The header: the first line that is not blank.
-    let header = loop {
-        if !read(&mut input, &mut line)? {
-            return Err(Failure::input(anyhow!("{name}: empty input: expected a header line")));
-        }
-        ln += 1;
-        let text = String::from_utf8_lossy(&line);
-        let text = text.trim_start_matches('\u{feff}').trim();
-        if !text.is_empty() {
-            break text.to_string();
-        }
-    };
-    let mut rows = CsvRows::new(&header, &path, ln, &opts)?;
+    // A read error ends the run, named by the input (its message once).
+    let read_failed = |e: IoError| Failure::input(anyhow!("{e}"));
+    let mut rows = CsvStream::new(reader, &path, &a.input.options()).map_err(|e| match e {
+        IoError::Io { .. } => read_failed(e),
+        e => Failure::from(e),
+    })?;
     let names = rows.columns().to_vec();
     let mut fs = filters(a, names.len())?;
     let mut out = Output::open(a.output.as_deref())?;
@@ -190,23 +171,10 @@ pub fn run(args: StreamArgs, global: &Global) -> Result<(), Failure> {
         eprintln!("gyroarray stream: {} over {} column(s), delay {d} samples", a.method, names.len());
     }
     let rate = a.input.rate;
-    let mut replay = rows.headerless().then(|| header.into_bytes());
-    if replay.is_some() {
-        ln -= 1;
-    }
     let (mut done, mut malformed) = (0u64, 0u64);
     let mut ys = vec![0.0; fs.len()];
-    loop {
-        match replay.take() {
-            Some(first) => line = first,
-            None if !read(&mut input, &mut line)? => break,
-            None => {}
-        }
-        ln += 1;
-        if line.iter().all(|b| b.is_ascii_whitespace()) {
-            continue;
-        }
-        let (t, row) = match rows.parse(&line, &path, ln) {
+    while let Some(row) = rows.next_row().map_err(read_failed)? {
+        let (t, row) = match row {
             Ok(v) => v,
             Err(e) => {
                 malformed += 1;
@@ -225,7 +193,7 @@ pub fn run(args: StreamArgs, global: &Global) -> Result<(), Failure> {
         };
         if let Err(e) = stepped {
             malformed += 1;
-            eprintln!("gyroarray: skipped {name}:{ln}: {e}");
+            eprintln!("gyroarray: skipped {name}:{}: {e}", rows.line());
             continue;
         }
         buf.clear();

@@ -44,7 +44,7 @@ pub fn parse_sim_config(text: &str, path: &Path) -> Result<SimConfig, IoError> {
             }
             _ => message.to_string(),
         };
-        IoError::Parse { path: path.to_path_buf(), line, column, why }
+        IoError::parse(path, line, column, why)
     })?;
     if let Some(ProfileSpec::Csv { path: p }) = &cfg.profile {
         let base = path.parent().unwrap_or(Path::new("."));

@@ -1,8 +1,9 @@
 //! Recordings of IMU messages (ROS 2 MCAP, ROS 1 bags, PX4 ULog): one stream of stamped rate
 //! triads per topic or instance, assembled into one array recording aligned by time stamp.
 
-use crate::csv_in::{StepStats, pick_columns};
-use crate::{Columns, IoError, Missing, Recording, TimeSteps};
+use crate::csv::pick_columns;
+use crate::steps::{StepStats, step_to_nearest};
+use crate::{Columns, Hint, IoError, Missing, Recording, TimeSteps};
 use std::io::Read;
 use std::path::Path;
 
@@ -60,7 +61,7 @@ pub(crate) fn select(path: &Path, mut streams: Vec<ImuStream>, opts: &ImuOptions
 }
 
 pub(crate) fn data_err(path: &Path, why: String) -> IoError {
-    IoError::Data { path: path.to_path_buf(), why }
+    IoError::data(path, why)
 }
 
 /// One recording from the streams: channels `{name}:x|y|z` in deg/s, on the time stamps of
@@ -111,22 +112,22 @@ pub fn assemble(path: &Path, streams: Vec<ImuStream>, opts: &ImuOptions) -> Resu
                 return Err(data_err(
                     path,
                     format!(
-                        "topic `{}` has no sample within half a period ({} ns) of {} ns, sample {} of `{}` \
-                         (--missing skip makes it a missing sample)",
+                        "topic `{}` has no sample within half a period ({} ns) of {} ns, sample {} of `{}`",
                         s.name,
                         half,
                         t,
                         k + 1,
                         reference.name
                     ),
-                ));
+                )
+                .with_hint(Some(Hint::MissingSample)));
             };
             if !(v.is_finite() || v.is_nan() && opts.missing == Missing::Skip) {
-                let hint = if v.is_nan() { " (--missing skip makes it a missing sample)" } else { "" };
                 return Err(data_err(
                     path,
-                    format!("topic `{}`, message {}: the rate {} is {v}{hint}", s.name, *j + 1, names[col]),
-                ));
+                    format!("topic `{}`, message {}: the rate {} is {v}", s.name, *j + 1, names[col]),
+                )
+                .with_hint(v.is_nan().then_some(Hint::MissingSample)));
             }
             channels[c].push(v);
         }
@@ -140,15 +141,6 @@ pub fn assemble(path: &Path, streams: Vec<ImuStream>, opts: &ImuOptions) -> Resu
         origin_s: Some(t0 as f64 * 1e-9),
         steps: steps.finish().map(|s| TimeSteps { position: "sample", ..s }),
     })
-}
-
-/// Moves `j` (a cursor into `len` time-ordered samples, kept across calls for times that
-/// increase) to the sample nearest in time: forward while the next one is at least as near,
-/// `distance(i)` being sample i's distance from the time sought.
-pub fn step_to_nearest<D: PartialOrd>(j: &mut usize, len: usize, distance: impl Fn(usize) -> D) {
-    while *j + 1 < len && distance(*j + 1) <= distance(*j) {
-        *j += 1;
-    }
 }
 
 /// A little-endian or big-endian reader over a message's bytes, with the offset in errors.

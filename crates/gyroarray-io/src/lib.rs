@@ -23,16 +23,18 @@ mod atomic;
 #[cfg(feature = "rosbag")]
 mod bag_in;
 mod config;
-mod csv_in;
+mod csv;
 mod csv_out;
 mod error;
 mod imu;
+mod kalibr;
 #[cfg(feature = "mcap")]
 mod mcap_in;
 mod model;
 mod profile;
 mod raw;
 mod recording;
+mod steps;
 #[cfg(feature = "ulog")]
 mod ulog_in;
 
@@ -40,13 +42,14 @@ pub use atomic::AtomicFile;
 #[cfg(feature = "rosbag")]
 pub use bag_in::read_bag;
 pub use config::{config_to_toml, load_sim_config, parse_sim_config};
-pub use csv_in::{
-    Columns, CsvInfo, CsvOptions, CsvRows, Delimiter, Gap, MAX_LINE, Missing, TimeSteps, for_each_csv_row,
-    names_rad_per_s, read_csv, read_csv_sized, time_unit_from_name,
+pub use csv::{
+    Columns, CsvInfo, CsvOptions, CsvRows, CsvStream, Delimiter, MAX_LINE, Missing, for_each_csv_row, names_rad_per_s,
+    read_csv, read_csv_sized, time_unit_from_name,
 };
 pub use csv_out::{SimCsvWriter, write_f64};
-pub use error::IoError;
-pub use imu::{ImuOptions, ImuStream, assemble, decode_imu_cdr, decode_imu_ros1, step_to_nearest};
+pub use error::{Hint, IoError};
+pub use imu::{ImuOptions, ImuStream, assemble, decode_imu_cdr, decode_imu_ros1};
+pub use kalibr::{kalibr_imu_yaml, kalibr_noise_density, kalibr_random_walk};
 #[cfg(feature = "mcap")]
 pub use mcap_in::read_mcap;
 pub use model::{load_kalman_model, parse_kalman_model};
@@ -55,5 +58,8 @@ pub use raw::{
     RawFormat, for_each_raw, for_each_raw_f64, for_each_raw_f64_frames, for_each_raw_frames, read_raw, read_raw_f64,
 };
 pub use recording::{Recording, long_vec};
+pub use steps::{
+    Break, Gap, GapMode, MAX_GAPS, TimeSteps, align, apply_gaps, longest_complete, spans, step_to_nearest, stretches,
+};
 #[cfg(feature = "ulog")]
 pub use ulog_in::read_ulog;

@@ -23,6 +23,7 @@ struct ModelFile {
 /// Parses a model file's text; errors name the line and column, or the matrix and why.
 pub fn parse_kalman_model(text: &str, path: &Path) -> Result<KalmanModel, IoError> {
     let m: ModelFile = serde_json::from_str(text).map_err(|e| IoError::Parse {
+        hint: None,
         path: path.to_path_buf(),
         line: e.line() as u64,
         column: e.column() as u64,
@@ -31,6 +32,7 @@ pub fn parse_kalman_model(text: &str, path: &Path) -> Result<KalmanModel, IoErro
     let rows = |name: &str, v: &[Vec<f64>]| -> Result<Vec<f64>, IoError> {
         if let Some((i, r)) = v.iter().enumerate().find(|(_, r)| r.len() != v.len()) {
             return Err(IoError::Data {
+                hint: None,
                 path: path.to_path_buf(),
                 why: format!("`{name}` must be square: row {i} has {} values, there are {} rows", r.len(), v.len()),
             });

@@ -5,6 +5,7 @@ use std::path::Path;
 /// header line (e.g. `time_s,rate_dps`), times strictly increasing.
 pub fn parse_profile_csv(text: &str, path: &Path) -> Result<Vec<[f64; 2]>, IoError> {
     let err = |line: usize, column: u64, why: String| IoError::Parse {
+        hint: None,
         path: path.to_path_buf(),
         line: line as u64 + 1,
         column,
@@ -45,6 +46,7 @@ pub fn parse_profile_csv(text: &str, path: &Path) -> Result<Vec<[f64; 2]>, IoErr
     }
     if points.is_empty() {
         return Err(IoError::Parse {
+            hint: None,
             path: path.to_path_buf(),
             line: 1,
             column: 1,

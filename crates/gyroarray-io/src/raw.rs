@@ -1,6 +1,6 @@
 //! Raw little-endian binary recordings in: f64, f32, i16, channels interleaved.
 
-use crate::csv_in::parse_err;
+use crate::csv::parse_err;
 use crate::{IoError, Recording, long_vec};
 use std::io::Read;
 use std::path::Path;
@@ -100,17 +100,17 @@ fn read_f64_direct<R: Read>(mut input: R, path: &Path, mut out: Vec<f64>) -> Res
 fn whole_frames(path: &Path, total: u64, channels: usize, format: RawFormat) -> Result<(), IoError> {
     let frame = (format.bytes() * channels) as u64;
     if total == 0 {
-        return Err(IoError::Data { path: path.to_path_buf(), why: "empty file".into() });
+        return Err(IoError::data(path, "empty file"));
     }
     if !total.is_multiple_of(frame) {
-        return Err(IoError::Data {
-            path: path.to_path_buf(),
-            why: format!(
+        return Err(IoError::data(
+            path,
+            format!(
                 "{total} bytes is not a whole number of {channels}-channel {} frames ({frame} bytes); the last frame starts at byte offset {}",
                 format.name(),
                 total / frame * frame
             ),
-        });
+        ));
     }
     Ok(())
 }
@@ -127,15 +127,15 @@ fn all_finite(path: &Path, vals: &[f64], first: usize, channels: usize, size: us
 
 /// The error for a non-finite value at `value_index` (interleaved order).
 fn not_finite(path: &Path, v: f64, value_index: usize, channels: usize, size: usize) -> IoError {
-    IoError::Data {
-        path: path.to_path_buf(),
-        why: format!(
+    IoError::data(
+        path,
+        format!(
             "value {v} at byte offset {} (sample {}, channel {}) is not finite",
             value_index * size,
             value_index / channels,
             value_index % channels + 1
         ),
-    }
+    )
 }
 
 /// Streams raw little-endian f64 samples, `channels` interleaved: `on_value(channel, value)`
@@ -235,7 +235,7 @@ pub fn for_each_raw_frames<R: Read>(
     mut on_frames: impl FnMut(&[f64]),
 ) -> Result<u64, IoError> {
     if channels == 0 {
-        return Err(parse_err(path, 1, 1, "--channels must be >= 1".into()));
+        return Err(parse_err(path, 1, 1, "channels must be >= 1".into()));
     }
     let size = format.bytes();
     let frame = size * channels;

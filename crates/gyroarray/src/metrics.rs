@@ -20,6 +20,86 @@ pub fn std(x: &[f64]) -> f64 {
     (x.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / (x.len() - 1) as f64).sqrt()
 }
 
+/// Running statistics of one signal in one pass: count, mean and variance (Welford's
+/// update), range, and how long the signal is held at its extremes (a sensor at its full
+/// scale repeats the extreme value in runs).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RunningStats {
+    n: u64,
+    mean: f64,
+    m2: f64,
+    min: f64,
+    max: f64,
+    /// Samples at the current max / min, the current run at it, the longest run.
+    at_max: (u64, u64, u64),
+    at_min: (u64, u64, u64),
+}
+
+impl RunningStats {
+    /// One more sample.
+    pub fn push(&mut self, v: f64) {
+        self.n += 1;
+        if self.n == 1 {
+            (self.min, self.max) = (v, v);
+        }
+        let d = v - self.mean;
+        self.mean += d / self.n as f64;
+        self.m2 += d * (v - self.mean);
+        let (above, below) = (v > self.max, v < self.min);
+        Self::extreme(&mut self.max, &mut self.at_max, v, above);
+        Self::extreme(&mut self.min, &mut self.at_min, v, below);
+    }
+
+    fn extreme(x: &mut f64, at: &mut (u64, u64, u64), v: f64, beyond: bool) {
+        if beyond {
+            *x = v;
+            *at = (1, 1, 1);
+        } else if v == *x {
+            at.0 += 1;
+            at.1 += 1;
+            at.2 = at.2.max(at.1);
+        } else {
+            at.1 = 0;
+        }
+    }
+
+    /// Samples seen.
+    pub fn count(&self) -> u64 {
+        self.n
+    }
+
+    /// Mean (0 before any sample).
+    pub fn mean(&self) -> f64 {
+        self.mean
+    }
+
+    /// 1-sigma standard deviation (divided by n - 1; 0 below two samples).
+    pub fn std(&self) -> f64 {
+        if self.n > 1 { (self.m2 / (self.n - 1) as f64).sqrt() } else { 0.0 }
+    }
+
+    /// Smallest sample.
+    pub fn min(&self) -> f64 {
+        self.min
+    }
+
+    /// Largest sample.
+    pub fn max(&self) -> f64 {
+        self.max
+    }
+
+    /// Samples at the maximum when it was held for `run` samples or more in a row at least
+    /// once (saturation), else 0.
+    pub fn held_at_max(&self, run: u64) -> u64 {
+        if self.at_max.2 >= run { self.at_max.0 } else { 0 }
+    }
+
+    /// The same at the minimum.
+    pub fn held_at_min(&self, run: u64) -> u64 {
+        if self.at_min.2 >= run { self.at_min.0 } else { 0 }
+    }
+}
+
 /// Root mean square of `y - truth`.
 pub fn rmse(y: &[f64], truth: &[f64]) -> f64 {
     let n = y.len().min(truth.len());

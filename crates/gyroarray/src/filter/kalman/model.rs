@@ -7,7 +7,7 @@ use super::super::linalg::{psd_projection, symmetrise};
 use crate::allan::{AllanPlan, Deviation, TauMax, Taus};
 use crate::error::ConfigError;
 use crate::fusion::{Weights, check_covariance};
-use crate::units::SQRT_S_PER_H;
+use crate::units::{S_PER_H, SQRT_S_PER_H};
 
 /// Largest array the Kalman filters are compiled for.
 pub const MAX_GYROS: usize = 16;
@@ -77,7 +77,7 @@ impl KalmanModel {
         }
         // White sample std N / sqrt(dt); RRW increment std K sqrt(dt) (MODEL.md section 1).
         let s: Vec<f64> = t.arw_deg_sqrt_h.iter().map(|a| a / SQRT_S_PER_H / dt.sqrt()).collect();
-        let k: Vec<f64> = t.rrw_deg_h_sqrt_h.iter().map(|v| v / 3600.0 / SQRT_S_PER_H * dt.sqrt()).collect();
+        let k: Vec<f64> = t.rrw_deg_h_sqrt_h.iter().map(|v| v / S_PER_H / SQRT_S_PER_H * dt.sqrt()).collect();
         let mut r = vec![0.0; n * n];
         let mut q_b = vec![0.0; n * n];
         for i in 0..n {

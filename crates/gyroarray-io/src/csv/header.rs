@@ -1,0 +1,47 @@
+//! The header line, and what its column names say: the time column and its unit, rad/s
+//! columns, accelerometer columns.
+
+/// The text of a candidate header line: None when it is blank (the header is the first line
+/// that is not); a byte-order mark and the spaces around are dropped.
+pub(crate) fn header_text(line: &[u8]) -> Option<String> {
+    let text = String::from_utf8_lossy(line);
+    let text = text.trim_start_matches('\u{feff}').trim();
+    (!text.is_empty()).then(|| text.to_string())
+}
+
+/// Seconds per unit of a time column, from its name: `[ns]`, `_ns`, `(ns)` and the like for
+/// ns, us (or µs) and ms; otherwise seconds.
+pub fn time_unit_from_name(name: &str) -> f64 {
+    let n = name.to_ascii_lowercase().replace('µ', "u");
+    let has = |u: &str| {
+        n.contains(&format!("[{u}]")) || n.contains(&format!("({u})")) || n.ends_with(&format!("_{u}")) || n == u
+    };
+    if has("ns") {
+        1e-9
+    } else if has("us") {
+        1e-6
+    } else if has("ms") {
+        1e-3
+    } else {
+        1.0
+    }
+}
+
+/// Whether a column's header names rad/s.
+pub fn names_rad_per_s(name: &str) -> bool {
+    let n = name.to_ascii_lowercase();
+    ["rad s^-1", "rad/s", "rad s-1", "_rads", "_rad_s", "(rads)", "[rads]"].iter().any(|u| n.contains(u))
+}
+
+/// Whether a column's header names an accelerometer (left out of `Columns::All`).
+pub(crate) fn names_acceleration(name: &str) -> bool {
+    let n = name.to_ascii_lowercase();
+    ["m s^-2", "m/s^2", "m/s2", "m s-2"].iter().any(|u| n.contains(u))
+        || n.starts_with("a_rs_s")
+        || n.starts_with("acc")
+}
+
+pub(crate) fn looks_like_time(name: &str) -> bool {
+    let n = name.to_ascii_lowercase();
+    n == "t" || n.starts_with("time") || n.starts_with("timestamp")
+}

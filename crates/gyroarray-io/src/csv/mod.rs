@@ -1,0 +1,339 @@
+//! CSV recordings in: the header's columns and units, rows read fast and checked, the time
+//! stamps' steps and gaps.
+
+mod header;
+mod lines;
+mod number;
+mod options;
+mod rows;
+
+pub use header::{names_rad_per_s, time_unit_from_name};
+pub use lines::MAX_LINE;
+pub use options::{Columns, CsvOptions, Delimiter, Missing};
+pub use rows::{CsvRows, CsvStream};
+
+pub(crate) use options::pick_columns;
+
+use crate::steps::StepStats;
+use crate::{IoError, Recording, TimeSteps};
+use header::header_text;
+use lines::{Lines, lines_next};
+use std::io::Read;
+use std::path::Path;
+
+pub(crate) fn parse_err(path: &Path, line: u64, column: u64, why: String) -> IoError {
+    IoError::parse(path, line, column, why)
+}
+
+/// What a streamed CSV turned out to hold.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CsvInfo {
+    /// Names of the columns read.
+    pub names: Vec<String>,
+    /// Sample rate, Hz.
+    pub rate_hz: f64,
+    /// Data rows.
+    pub rows: usize,
+    /// The time stamps' steps, when there is a time column.
+    pub steps: Option<TimeSteps>,
+    /// The first time stamp, s (the times are relative to it).
+    pub origin_s: Option<f64>,
+}
+
+/// Reads a CSV recording with a header line. With a time column the rate is the sample count
+/// over the time span, and time must increase; otherwise `rate_hz` is required. `size_hint`
+/// (the input's length in bytes, when known) sizes the channels once, from the length of the
+/// first rows.
+pub fn read_csv<R: Read>(input: R, path: &Path, opts: &CsvOptions) -> Result<Recording, IoError> {
+    read_csv_sized(input, path, opts, None)
+}
+
+/// [`read_csv`] with the input's length in bytes, to size the channels once.
+pub fn read_csv_sized<R: Read>(
+    input: R,
+    path: &Path,
+    opts: &CsvOptions,
+    size_hint: Option<u64>,
+) -> Result<Recording, IoError> {
+    let channels: std::cell::RefCell<Vec<Vec<f64>>> = Default::default();
+    let mut times: Vec<f64> = Vec::new();
+    let info = for_each_csv_row(
+        input,
+        path,
+        opts,
+        |names, bytes_per_row| {
+            let rows = match (size_hint, bytes_per_row) {
+                (Some(size), Some(b)) if b > 0.0 => (size as f64 / b * 1.02) as usize + 16,
+                _ => 0,
+            };
+            *channels.borrow_mut() = names.iter().map(|_| crate::long_vec(rows)).collect();
+        },
+        |t, row| {
+            for (c, v) in channels.borrow_mut().iter_mut().zip(row) {
+                c.push(*v);
+            }
+            if opts.keep_time {
+                times.push(t);
+            }
+        },
+    )?;
+    Ok(Recording {
+        source: path.to_path_buf(),
+        names: info.names,
+        channels: channels.into_inner(),
+        rate_hz: info.rate_hz,
+        times: (opts.keep_time && info.steps.is_some()).then_some(times),
+        origin_s: info.origin_s,
+        steps: info.steps,
+    })
+}
+
+/// Reports the header with the first rows' mean length, then those rows.
+fn flush_first(
+    on_header: &mut impl FnMut(&[String], Option<f64>),
+    on_row: &mut impl FnMut(f64, &[f64]),
+    names: &[String],
+    first: &[f64],
+    bytes: usize,
+) {
+    // Each row is kept as its time, then its values.
+    let rows = first.len() / (names.len() + 1);
+    on_header(names, Some(bytes as f64 / rows.max(1) as f64));
+    first.chunks_exact(names.len() + 1).for_each(|r| on_row(r[0], &r[1..]));
+}
+
+/// Streams a CSV recording row by row without keeping it: `on_header(names, bytes_per_row)`
+/// gets the names of the columns read and the mean length of the first rows (to size
+/// storage), `on_row(t, values)` each row's time (s since the first stamp; NaN without a time
+/// column) and its values of those columns (scaled; NaN for a missing value with
+/// [`Missing::Skip`]). Same checks and errors as [`read_csv`]; memory does not grow with
+/// the file.
+pub fn for_each_csv_row<R: Read>(
+    input: R,
+    path: &Path,
+    opts: &CsvOptions,
+    mut on_header: impl FnMut(&[String], Option<f64>),
+    mut on_row: impl FnMut(f64, &[f64]),
+) -> Result<CsvInfo, IoError> {
+    let mut lines = Lines::new(input);
+    let mut ln: u64 = 0;
+    // Header: the first non-empty line.
+    let header = loop {
+        match lines_next(&mut lines, path, ln + 1)? {
+            None => return Err(parse_err(path, ln.max(1), 1, "empty file: expected a header line and data".into())),
+            Some((s, e)) => {
+                ln += 1;
+                if let Some(text) = header_text(&lines.buf[s..e]) {
+                    break text;
+                }
+            }
+        }
+    };
+    let mut parser = CsvRows::new(&header, path, ln, opts)?;
+    let picked_names = parser.columns().to_vec();
+    let mut steps = StepStats::default();
+    // The first rows are kept until their mean length sizes the caller's storage.
+    const FIRST: usize = 64;
+    let mut first: Vec<f64> = Vec::with_capacity(FIRST * (picked_names.len() + 1));
+    let mut first_bytes = 0usize;
+    // A headerless file's first line is its first row.
+    let mut replay = if parser.headerless { Some(header.into_bytes()) } else { None };
+    if replay.is_some() {
+        ln -= 1;
+    }
+    loop {
+        let replayed = replay.take();
+        let text: &[u8] = if let Some(first) = &replayed {
+            first
+        } else {
+            match lines_next(&mut lines, path, ln + 1)? {
+                None => break,
+                Some((s, e)) => &lines.buf[s..e],
+            }
+        };
+        ln += 1;
+        if text.iter().all(|b| b.is_ascii_whitespace()) {
+            continue;
+        }
+        if parser.rows < FIRST {
+            first_bytes += text.len() + 1;
+        }
+        let (prev, done) = (parser.t_last, parser.rows + 1);
+        let (t, row) = parser.parse(text, path, ln)?;
+        if let Some(t) = t.filter(|_| done > 1) {
+            steps.push(t - prev, ln, done - 1);
+        }
+        let t = t.unwrap_or(f64::NAN);
+        if done > FIRST {
+            on_row(t, row);
+        } else {
+            first.push(t);
+            first.extend_from_slice(row);
+            if done == FIRST {
+                flush_first(&mut on_header, &mut on_row, &picked_names, &first, first_bytes);
+            }
+        }
+    }
+    let (rows, time_idx, t_first, t_last) = (parser.rows, parser.time_idx, parser.t_first, parser.t_last);
+    let origin_s = parser.origin_s();
+    if rows == 0 {
+        return Err(parse_err(path, ln, 1, "no data rows after the header".into()));
+    }
+    if rows < FIRST {
+        flush_first(&mut on_header, &mut on_row, &picked_names, &first, first_bytes);
+    }
+    let rate_hz = match opts.rate_hz {
+        Some(r) => r,
+        None if time_idx.is_some() && rows >= 2 => (rows - 1) as f64 / (t_last - t_first),
+        None => return Err(parse_err(path, ln, 1, "one sample: a rate needs at least two time stamps".into())),
+    };
+    let steps = time_idx.and_then(|_| steps.finish());
+    Ok(CsvInfo { names: picked_names, rate_hz, rows, steps, origin_s })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::number::{parse_i64, parse_i64_prefix};
+    use super::*;
+
+    fn csv(text: &str, opts: &CsvOptions) -> Result<Recording, String> {
+        read_csv(text.as_bytes(), Path::new("d.csv"), opts).map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn reads_columns_and_rate() {
+        let r = csv("time_s,a,b\n0,1,2\n0.5,3,4\n1.0,5,6\n", &CsvOptions::default()).unwrap();
+        assert_eq!(r.names, vec!["a", "b"]);
+        assert_eq!(r.channels, vec![vec![1.0, 3.0, 5.0], vec![2.0, 4.0, 6.0]]);
+        assert_eq!(r.rate_hz, 2.0);
+        let o = CsvOptions { columns: Columns::Named(vec!["b".into(), "2".into()]), ..Default::default() };
+        let r = csv("time_s,a,b\n0,1,2\n1,3,4\n", &o).unwrap();
+        assert_eq!(r.channels, vec![vec![2.0, 4.0], vec![1.0, 3.0]]);
+        let o = CsvOptions { time_column: None, rate_hz: Some(100.0), scale: 2.0, ..Default::default() };
+        let r = csv("x\n1\n2\n", &o).unwrap();
+        assert_eq!(r.channels, vec![vec![2.0, 4.0]]);
+    }
+
+    #[test]
+    fn errors_name_line_and_column() {
+        let d = CsvOptions::default();
+        assert_eq!(csv("", &d).unwrap_err(), "d.csv:1:1: empty file: expected a header line and data");
+        assert_eq!(csv("time_s,a\n", &d).unwrap_err(), "d.csv:1:1: no data rows after the header");
+        assert_eq!(csv("time_s,a\n0,1\n1,x\n", &d).unwrap_err(), "d.csv:3:3: column `a`: expected a number, found `x`");
+        assert_eq!(csv("time_s,a\n0,1\n1,NaN\n", &d).unwrap_err(), "d.csv:3:3: column `a`: NaN is not a finite number");
+        assert_eq!(
+            read_csv("time_s,a\n0,1\n1,NaN\n".as_bytes(), Path::new("d.csv"), &d).unwrap_err().hint(),
+            Some(crate::Hint::MissingValue)
+        );
+        assert_eq!(csv("time_s,a\n0,1\n1,\n", &d).unwrap_err(), "d.csv:3:3: column `a`: empty cell, expected a number");
+        assert_eq!(csv("time_s,a\n0,1\n1,inf\n", &d).unwrap_err(), "d.csv:3:3: column `a`: inf is not a finite number");
+        assert_eq!(
+            csv("time_s,a\n0,1\n1,1.5x\n", &d).unwrap_err(),
+            "d.csv:3:3: column `a`: expected a number, found `1.5x`"
+        );
+        assert_eq!(csv("time_s,a\n0,1\n0,2\n", &d).unwrap_err(), "d.csv:3:1: time 0 s repeats");
+        assert_eq!(csv("time_s,a\n0,1\n,2\n", &d).unwrap_err(), "d.csv:3:1: column `time_s`: no time stamp");
+        let long = format!("time_s,a\n0,{}\n", "1".repeat(MAX_LINE + 10));
+        assert_eq!(
+            csv(&long, &d).unwrap_err(),
+            format!("d.csv:2:1: line longer than {MAX_LINE} bytes: not a text recording")
+        );
+        assert_eq!(
+            csv("time_s,a\n0,1\n1\n", &d).unwrap_err(),
+            "d.csv:3:1: expected 2 fields as in the header, found 1"
+        );
+        assert!(csv("time_s,a\n1,1\n0.5,2\n", &d).unwrap_err().starts_with("d.csv:3:1: time 0.5 s does not increase"));
+        assert!(csv("time_s,a\n0,1\n", &d).unwrap_err().contains("one sample"));
+        assert!(csv("x,a\n0,1\n", &d).unwrap_err().contains("no time column `time_s`"));
+        let e = read_csv("1,2\n3,4\n".as_bytes(), Path::new("d.csv"), &d).unwrap_err();
+        assert_eq!((e.to_string(), e.hint()), ("d.csv:1:1: no header line".into(), Some(crate::Hint::NoHeader)));
+        assert_eq!(read_csv("time_s,a\n0,1\n1,inf\n".as_bytes(), Path::new("d.csv"), &d).unwrap_err().hint(), None);
+        let o = CsvOptions { columns: Columns::Named(vec!["z".into()]), ..Default::default() };
+        assert!(csv("time_s,a\n0,1\n", &o).unwrap_err().contains("no column `z`"));
+    }
+
+    #[test]
+    fn missing_values_gaps_bom_and_crlf() {
+        let skip = CsvOptions { missing: Missing::Skip, ..Default::default() };
+        let r = csv("\u{feff}time_s,a,b\r\n0,1,\r\n1,NaN,2\r\n2,NA,null\r\n3,4,5", &skip).unwrap();
+        assert_eq!(r.names, vec!["a", "b"]);
+        let bits = |v: &[f64]| v.iter().map(|x| if x.is_nan() { None } else { Some(*x) }).collect::<Vec<_>>();
+        assert_eq!(bits(&r.channels[0]), vec![Some(1.0), None, None, Some(4.0)]);
+        assert_eq!(bits(&r.channels[1]), vec![None, Some(2.0), None, Some(5.0)]);
+        // A gap of 3 missing samples at line 5, found by the step statistics.
+        let text = "time_s,a\n0,0\n0.1,0\n0.2,0\n0.6,0\n0.7,0\n";
+        let info = for_each_csv_row(text.as_bytes(), Path::new("d.csv"), &CsvOptions::default(), |_, _| (), |_, _| ());
+        let steps = info.unwrap().steps.unwrap();
+        assert_eq!(steps.gaps, 1);
+        assert_eq!(steps.first_gap_line, Some(5));
+        let g = steps.gap_list[0];
+        assert_eq!((g.line, g.sample), (5, 3));
+        assert_eq!(g.missing(0.1), 3);
+    }
+
+    /// The scanner reads what `str::parse` reads, to the bit, across block boundaries.
+    #[test]
+    fn numbers_match_std_across_blocks() {
+        let mut rng = gyroarray::rng::Stream::new(11, 0, 0);
+        let mut text = String::from("time_s,a,b\n");
+        let mut want = (Vec::new(), Vec::new());
+        let rows = 150_000;
+        for k in 0..rows {
+            let a = f64::from_bits(rng.next_u64() >> 2) * if k % 2 == 0 { 1.0 } else { -1e-300 };
+            let b = (rng.next_u64() % 2_000_000) as f64 / 1000.0 - 1000.0;
+            let a = if a.is_finite() { a } else { 1.0 };
+            let bs = if k % 3 == 0 { format!("{b:.3}") } else { format!("{b:e}") };
+            text.push_str(&format!("{k},{a:?},{bs}\n"));
+            want.0.push(a);
+            want.1.push(bs.parse::<f64>().unwrap());
+        }
+        assert!(text.len() > 2 * MAX_LINE);
+        let r = csv(&text, &CsvOptions::default()).unwrap();
+        assert!(r.channels[0].iter().zip(&want.0).all(|(x, y)| x.to_bits() == y.to_bits()));
+        assert!(r.channels[1].iter().zip(&want.1).all(|(x, y)| x.to_bits() == y.to_bits()));
+        assert_eq!(r.rate_hz, 1.0);
+    }
+
+    #[test]
+    fn dialects_euroc_and_headerless_files_are_read() {
+        let read = |text: &str, o: &CsvOptions| read_csv(text.as_bytes(), Path::new("d.csv"), o).expect("reads");
+        let auto = CsvOptions { auto_units: true, ..Default::default() };
+        // EuRoC's imu0/data.csv: ns timestamps, rad/s gyros, accelerometers left out.
+        let euroc = "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],\
+                     a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n\
+                     1403636579758555392,-0.099134701513277898,0.14032447186034408,0.02722713633111154,8.1476917083333333,-0.37592158333333331,-2.4026292499999999\n\
+                     1403636579763555584,-0.099134701513277898,0.13543755477235478,0.033335781729339832,8.033280791666666,-0.40861041666666664,-2.4026292499999999\n\
+                     1403636579768555520,-0.098436569043522262,0.12775810124598366,0.029147326451072312,7.8208484999999994,-0.37592158333333331,-2.4026292499999999\n";
+        let r = read(euroc, &auto);
+        assert_eq!(r.names, vec!["w_RS_S_x [rad s^-1]", "w_RS_S_y [rad s^-1]", "w_RS_S_z [rad s^-1]"]);
+        assert!((r.rate_hz - 200.0).abs() < 0.01, "{}", r.rate_hz);
+        // 19-digit stamps are exact integers (their difference is taken before rounding).
+        assert_eq!(r.rate_hz, 2.0 / ((1403636579768555520i64 - 1403636579758555392) as f64 * 1e-9));
+        assert!((r.channels[0][0] - (-0.0991347015132779f64).to_degrees()).abs() < 1e-12);
+        // Semicolons, a time in ms, spaces around fields.
+        let r = read("time_ms; gx ; gy\n0; 1.5; 2\n10; 1.5; 2\n20; 1.5; 2\n", &auto);
+        assert_eq!(r.names, vec!["gx", "gy"]);
+        assert!((r.rate_hz - 100.0).abs() < 1e-9);
+        // Tabs; whitespace-separated; a headerless file with a rate.
+        assert_eq!(read("time_s\tg\n0\t1\n0.5\t2\n", &auto).channels, vec![vec![1.0, 2.0]]);
+        assert_eq!(read("time_s  g\n0  1\n0.5   2\n", &auto).channels, vec![vec![1.0, 2.0]]);
+        let o = CsvOptions { time_column: None, rate_hz: Some(10.0), ..auto.clone() };
+        let r = read("1,2\n3,4\n", &o);
+        assert_eq!(
+            (r.names.clone(), r.channels.clone()),
+            (vec!["1".to_string(), "2".to_string()], vec![vec![1.0, 3.0], vec![2.0, 4.0]])
+        );
+        // Raw LSB with a scale (MPU-6050 at +-250 deg/s: 131 LSB per deg/s).
+        let o = CsvOptions { scale: 1.0 / 131.0, ..Default::default() };
+        assert_eq!(read("time_s,gz\n0,131\n1,262\n", &o).channels, vec![vec![1.0, 2.0]]);
+        // Integers that i64 holds, and no more.
+        assert_eq!(parse_i64(b"9223372036854775807"), Some(i64::MAX));
+        assert_eq!(parse_i64(b"9223372036854775808"), None);
+        assert_eq!(parse_i64_prefix(b"-1403636579758555392,"), Some((-1403636579758555392, 20)));
+        assert_eq!(parse_i64_prefix(b"12.5"), None);
+        assert_eq!(time_unit_from_name("timestamp [ns]"), 1e-9);
+        assert_eq!(time_unit_from_name("t_us"), 1e-6);
+        assert_eq!(time_unit_from_name("time (ms)"), 1e-3);
+        assert_eq!(time_unit_from_name("time_s"), 1.0);
+    }
+}

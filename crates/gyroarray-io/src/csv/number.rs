@@ -1,0 +1,130 @@
+//! Numbers in cells: integers and decimals read to the same double as `str::parse`, and the
+//! errors that name a cell that is not one.
+
+use super::options::Missing;
+use super::parse_err;
+use crate::{Hint, IoError};
+use std::path::Path;
+
+/// A cell that stands for a missing value.
+pub(crate) fn is_missing(f: &[u8]) -> bool {
+    f.is_empty() || f.eq_ignore_ascii_case(b"nan") || f.eq_ignore_ascii_case(b"na") || f.eq_ignore_ascii_case(b"null")
+}
+
+/// An integer, when `f` is one (digits with an optional sign) that i64 holds.
+#[inline]
+pub(crate) fn parse_i64(f: &[u8]) -> Option<i64> {
+    let (neg, digits) = match f.first() {
+        Some(b'-') => (true, &f[1..]),
+        Some(b'+') => (false, &f[1..]),
+        _ => (false, f),
+    };
+    if digits.is_empty() || digits.len() > 19 {
+        return None;
+    }
+    let mut v: i64 = 0;
+    for &d in digits {
+        if !d.is_ascii_digit() {
+            return None;
+        }
+        v = v.checked_mul(10)?.checked_add(i64::from(d - b'0'))?;
+    }
+    Some(if neg { -v } else { v })
+}
+
+/// Powers of ten that doubles hold exactly.
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20,
+    1e21, 1e22,
+];
+
+/// The finite number at the start of `f` and its length. Plain decimals (`-123.456789`, at
+/// most 2^53 in their digits) are one exact integer divided by an exact power of ten, which
+/// IEEE division rounds correctly: the same double as `str::parse` (Clinger's fast path); any
+/// other form goes to `fast_float2`, also correctly rounded.
+#[inline]
+pub(crate) fn parse_f64_prefix(f: &[u8]) -> Option<(f64, usize)> {
+    let neg = f.first() == Some(&b'-');
+    let mut i = usize::from(matches!(f.first(), Some(b'-' | b'+')));
+    let mut w: u64 = 0;
+    let mut digits = 0usize;
+    let mut frac = 0usize;
+    while i < f.len() && f[i].is_ascii_digit() && digits < 17 {
+        w = w * 10 + u64::from(f[i] - b'0');
+        digits += 1;
+        i += 1;
+    }
+    if i < f.len() && f[i] == b'.' {
+        i += 1;
+        while i < f.len() && f[i].is_ascii_digit() && digits < 17 {
+            w = w * 10 + u64::from(f[i] - b'0');
+            digits += 1;
+            frac += 1;
+            i += 1;
+        }
+    }
+    let plain = digits > 0 && w <= 1 << 53 && frac < POW10.len();
+    if plain && (i == f.len() || !(f[i].is_ascii_digit() || matches!(f[i], b'e' | b'E' | b'.'))) {
+        let v = w as f64 / POW10[frac];
+        return Some((if neg { -v } else { v }, i));
+    }
+    match fast_float2::parse_partial::<f64, _>(f) {
+        Ok((v, n)) if n > 0 && v.is_finite() => Some((v, n)),
+        _ => None,
+    }
+}
+
+/// The integer at the start of `f` (optional sign) and its length, if i64 holds it.
+#[inline]
+pub(crate) fn parse_i64_prefix(f: &[u8]) -> Option<(i64, usize)> {
+    let start = usize::from(matches!(f.first(), Some(b'-' | b'+')));
+    let digits = f[start..].iter().take_while(|b| b.is_ascii_digit()).count();
+    let end = start + digits;
+    if end < f.len() && matches!(f[end], b'.' | b'e' | b'E') {
+        return None;
+    }
+    parse_i64(&f[..end]).map(|v| (v, end))
+}
+
+/// A cell's number; a missing value is NaN with [`Missing::Skip`].
+#[inline(always)]
+pub(crate) fn number(f: &[u8], path: &Path, ln: u64, at: usize, name: &str, missing: Missing) -> Result<f64, IoError> {
+    match fast_float2::parse::<f64, _>(f) {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => not_a_number(f, path, ln, at, name, missing),
+    }
+}
+
+/// [`number`] for a cell that is not a finite number: NaN for a missing value with
+/// [`Missing::Skip`], else the error.
+#[cold]
+#[inline(never)]
+pub(crate) fn not_a_number(
+    f: &[u8],
+    path: &Path,
+    ln: u64,
+    at: usize,
+    name: &str,
+    missing: Missing,
+) -> Result<f64, IoError> {
+    let col = at as u64 + 1;
+    match fast_float2::parse::<f64, _>(f) {
+        _ if missing == Missing::Skip && is_missing(f) => Ok(f64::NAN),
+        Ok(v) => Err(parse_err(path, ln, col, format!("column `{name}`: {v} is not a finite number"))),
+        Err(_) if f.is_empty() => {
+            Err(parse_err(path, ln, col, format!("column `{name}`: empty cell, expected a number")))
+        }
+        Err(_) => Err(parse_err(
+            path,
+            ln,
+            col,
+            format!("column `{name}`: expected a number, found `{}`", String::from_utf8_lossy(f)),
+        )),
+    }
+    .map_err(|e| e.with_hint(hint(missing, f)))
+}
+
+/// How to read past a missing value, when the cell is one.
+pub(crate) fn hint(missing: Missing, f: &[u8]) -> Option<Hint> {
+    (missing == Missing::Error && is_missing(f)).then_some(Hint::MissingValue)
+}

@@ -1,0 +1,108 @@
+//! How to read a CSV recording: which columns, which delimiter, what a missing value is.
+
+/// Which columns of a CSV to read.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Columns {
+    /// Every column except the time column and a column named `truth` (the true rate of a
+    /// simulation).
+    All,
+    /// Columns by header name or 1-based index.
+    Named(Vec<String>),
+}
+
+/// How to read a CSV recording.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CsvOptions {
+    /// Columns to read.
+    pub columns: Columns,
+    /// Name of the time column; None with a `rate_hz` means no time column. When the default
+    /// `time_s` is absent, a column named like a time (`time...`, `timestamp...`, `t`) is
+    /// taken.
+    pub time_column: Option<String>,
+    /// Sample rate, Hz, when there is no time column.
+    pub rate_hz: Option<f64>,
+    /// Multiply every value by this (e.g. rad/s to deg/s, or LSB to deg/s).
+    pub scale: f64,
+    /// Columns whose header names rad/s (`[rad s^-1]`, `rad/s`, `_rads`, ...) are converted
+    /// to deg/s (before `scale`).
+    pub auto_units: bool,
+    /// Field separator; None: detected from the first line (`,` `;` tab, else whitespace).
+    pub delimiter: Option<Delimiter>,
+    /// Seconds per unit of the time column; None: from its name (`[ns]`, `_ms`, `(us)`, ..),
+    /// else seconds.
+    pub time_unit_s: Option<f64>,
+    /// What a missing value is.
+    pub missing: Missing,
+    /// Keep the time stamps ([`Recording::times`]).
+    pub keep_time: bool,
+}
+
+impl Default for CsvOptions {
+    fn default() -> Self {
+        Self {
+            columns: Columns::All,
+            time_column: Some("time_s".into()),
+            rate_hz: None,
+            scale: 1.0,
+            auto_units: false,
+            delimiter: None,
+            time_unit_s: None,
+            missing: Missing::Error,
+            keep_time: false,
+        }
+    }
+}
+
+/// How the fields of a line are separated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Delimiter {
+    /// One byte (`,`, `;`, tab, ...).
+    Byte(u8),
+    /// Runs of spaces or tabs.
+    Whitespace,
+}
+
+impl Delimiter {
+    /// The delimiter a line uses: the most frequent of `,` `;` tab, else whitespace.
+    pub fn detect(line: &str) -> Self {
+        let count = |c: char| line.matches(c).count();
+        let best = [',', ';', '\t'].into_iter().map(|c| (count(c), c)).max_by_key(|&(n, _)| n);
+        match best {
+            Some((n, c)) if n > 0 => Delimiter::Byte(c as u8),
+            _ => Delimiter::Whitespace,
+        }
+    }
+}
+
+/// The columns `columns` picks from `names`: for [`Columns::All`] those `all` keeps; names
+/// or 1-based indices otherwise. The error says what is there.
+pub(crate) fn pick_columns(
+    names: &[String],
+    columns: &Columns,
+    all: impl Fn(usize) -> bool,
+) -> Result<Vec<usize>, String> {
+    match columns {
+        Columns::All => Ok((0..names.len()).filter(|&i| all(i)).collect()),
+        Columns::Named(list) => list
+            .iter()
+            .map(|c| match names.iter().position(|n| n == c) {
+                Some(i) => Ok(i),
+                None => match c.parse::<usize>() {
+                    Ok(k) if k >= 1 && k <= names.len() => Ok(k - 1),
+                    _ => Err(format!("no column `{c}`: the header has {names:?} (or give a 1-based index)")),
+                },
+            })
+            .collect(),
+    }
+}
+
+/// What to do with a missing value (an empty cell, `NaN`, `NA`, `null`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Missing {
+    /// An error naming the line and column.
+    #[default]
+    Error,
+    /// A missing sample: the value is NaN (filters skip their update for it, Allan analysis
+    /// treats it as a gap).
+    Skip,
+}

@@ -1,0 +1,379 @@
+//! A CSV's columns from its header line, and its rows read one at a time.
+
+use super::header::{header_text, looks_like_time, names_acceleration, names_rad_per_s, time_unit_from_name};
+use super::lines::{split_fields, trim};
+use super::number::{number, parse_f64_prefix, parse_i64, parse_i64_prefix};
+use super::options::{CsvOptions, Delimiter, Missing, pick_columns};
+use super::parse_err;
+use crate::{Hint, IoError};
+use std::io::{BufRead, BufReader, Read};
+use std::path::{Path, PathBuf};
+
+/// What a row's time cell held.
+#[derive(Clone, Copy)]
+enum Stamp {
+    None,
+    Int(i64),
+    Float(f64),
+}
+
+/// What a column is to the reader.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Role {
+    Skip,
+    Time,
+    Value(usize),
+}
+
+/// One pass over a well-formed row: every cell read is a finite number (the time an integer
+/// when `int_time`), padded by spaces at most, and there are exactly `roles.len()` fields.
+/// `row` gets the scaled values. None for anything else: the caller looks again.
+#[inline]
+fn fast_row(text: &[u8], delim: u8, roles: &[Role], int_time: bool, row: &mut [f64], scales: &[f64]) -> Option<Stamp> {
+    let mut pos = 0;
+    let mut stamp = Stamp::None;
+    let skip_spaces = |mut p: usize| {
+        while p < text.len() && text[p] == b' ' {
+            p += 1;
+        }
+        p
+    };
+    for (i, role) in roles.iter().enumerate() {
+        match *role {
+            Role::Skip => {
+                while pos < text.len() && text[pos] != delim {
+                    pos += 1;
+                }
+            }
+            Role::Time if int_time => {
+                pos = skip_spaces(pos);
+                let (v, n) = parse_i64_prefix(&text[pos..])?;
+                stamp = Stamp::Int(v);
+                pos = skip_spaces(pos + n);
+            }
+            Role::Time | Role::Value(_) => {
+                pos = skip_spaces(pos);
+                let (v, n) = parse_f64_prefix(&text[pos..])?;
+                match *role {
+                    Role::Value(c) => row[c] = v * scales[c],
+                    _ => stamp = Stamp::Float(v),
+                }
+                pos = skip_spaces(pos + n);
+            }
+        }
+        if i + 1 < roles.len() {
+            if pos >= text.len() || text[pos] != delim {
+                return None;
+            }
+            pos += 1;
+        }
+    }
+    (pos == text.len()).then_some(stamp)
+}
+
+/// A CSV's columns, read from its header line, and the reading of its rows one at a time:
+/// the parser behind [`for_each_csv_row`], for input that arrives a line at a time
+/// (`gyroarray stream`).
+#[derive(Debug, Clone)]
+pub struct CsvRows {
+    names: Vec<String>,
+    picked: Vec<usize>,
+    picked_names: Vec<String>,
+    scales: Vec<f64>,
+    roles: Vec<Role>,
+    delim: Delimiter,
+    pub(crate) time_idx: Option<usize>,
+    time_unit: f64,
+    missing: Missing,
+    fast_ok: bool,
+    width: usize,
+    pub(crate) headerless: bool,
+    ranges: Vec<(usize, usize)>,
+    row: Vec<f64>,
+    t_base: Option<i64>,
+    f_base: Option<f64>,
+    pub(crate) rows: usize,
+    pub(crate) t_first: f64,
+    pub(crate) t_last: f64,
+}
+
+impl CsvRows {
+    /// The columns of `header` (line `ln` of `path`) as `opts` picks them. A header of
+    /// numbers is a first data row (see [`CsvRows::headerless`]).
+    pub fn new(header: &str, path: &Path, ln: u64, opts: &CsvOptions) -> Result<Self, IoError> {
+        let delim = opts.delimiter.unwrap_or_else(|| Delimiter::detect(header));
+        let mut ranges: Vec<(usize, usize)> = Vec::new();
+        split_fields(header.as_bytes(), delim, &mut ranges);
+        let mut names: Vec<String> =
+            ranges.iter().map(|&(s, e)| header[s..e].trim().trim_start_matches('#').trim().to_string()).collect();
+        // No header: the first line is data; the columns are named by their 1-based index.
+        let headerless = names.iter().all(|n| n.parse::<f64>().is_ok());
+        if headerless {
+            names = (1..=names.len()).map(|i| i.to_string()).collect();
+        }
+        // The default time column may go by another name (`timestamp [ns]` in EuRoC).
+        let time_name = match &opts.time_column {
+            Some(t) if t == "time_s" && !names.iter().any(|n| n == t) => {
+                names.iter().find(|n| looks_like_time(n)).cloned().or(Some(t.clone()))
+            }
+            other => other.clone(),
+        };
+        let time_idx = match (&time_name, opts.rate_hz) {
+            (Some(_), None) if headerless => {
+                return Err(parse_err(path, ln, 1, "no header line".into()).with_hint(Some(Hint::NoHeader)));
+            }
+            (Some(t), None) => Some(names.iter().position(|n| n == t).ok_or_else(|| {
+                parse_err(path, ln, 1, format!("no time column `{t}` in the header {names:?}"))
+                    .with_hint(Some(Hint::NoTimeColumn))
+            })?),
+            (Some(t), Some(_)) => names.iter().position(|n| n == t),
+            (None, _) => None,
+        };
+        if time_idx.is_none() && opts.rate_hz.is_none() {
+            return Err(parse_err(path, ln, 1, "no time column".into()).with_hint(Some(Hint::NoRate)));
+        }
+        let picked = pick_columns(&names, &opts.columns, |i| {
+            Some(i) != time_idx && names[i] != "truth" && !names_acceleration(&names[i])
+        })
+        .map_err(|why| parse_err(path, ln, 1, why))?;
+        if picked.is_empty() {
+            return Err(parse_err(path, ln, 1, "no data columns besides the time column".into()));
+        }
+        let picked_names: Vec<String> = picked.iter().map(|&i| names[i].clone()).collect();
+        let scales: Vec<f64> = picked
+            .iter()
+            .map(|&i| {
+                let unit =
+                    if opts.auto_units && names_rad_per_s(&names[i]) { gyroarray::units::DEG_PER_RAD } else { 1.0 };
+                unit * opts.scale
+            })
+            .collect();
+        let time_unit = match (opts.time_unit_s, time_idx) {
+            (Some(u), _) => u,
+            (None, Some(ti)) => time_unit_from_name(&names[ti]),
+            (None, None) => 1.0,
+        };
+        let width = names.len();
+        let roles: Vec<Role> = (0..width)
+            .map(|i| match picked.iter().position(|&p| p == i) {
+                Some(c) => Role::Value(c),
+                None if Some(i) == time_idx => Role::Time,
+                None => Role::Skip,
+            })
+            .collect();
+        // A time column also read as a value goes the careful way (the fast path reads it once).
+        let fast_ok = time_idx.is_none_or(|ti| !picked.contains(&ti));
+        Ok(Self {
+            names,
+            row: vec![0.0; picked.len()],
+            picked_names,
+            picked,
+            scales,
+            roles,
+            delim,
+            time_idx,
+            time_unit,
+            missing: opts.missing,
+            fast_ok,
+            width,
+            headerless,
+            ranges,
+            t_base: None,
+            f_base: None,
+            rows: 0,
+            t_first: f64::NAN,
+            t_last: f64::NAN,
+        })
+    }
+
+    /// The names of the columns read.
+    pub fn columns(&self) -> &[String] {
+        &self.picked_names
+    }
+
+    /// Whether the "header" was a row of numbers (then it is the first row, and the columns
+    /// are named by 1-based index).
+    pub fn headerless(&self) -> bool {
+        self.headerless
+    }
+
+    /// Whether there is a time column.
+    pub fn has_time(&self) -> bool {
+        self.time_idx.is_some()
+    }
+
+    /// Rows accepted so far.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// The first row's time stamp, s (None before it, or without a time column): the times
+    /// [`CsvRows::parse`] gives are relative to it.
+    pub fn origin_s(&self) -> Option<f64> {
+        self.t_base.map(|b| b as f64 * self.time_unit).or(self.f_base.map(|b| b * self.time_unit))
+    }
+
+    /// Reads one data line (line `ln`, for errors): its time in seconds since the first
+    /// row's stamp (None without a time column) and its values, scaled. Time must increase;
+    /// a line in error is not counted and leaves the state as it was.
+    pub fn parse(&mut self, text: &[u8], path: &Path, ln: u64) -> Result<(Option<f64>, &[f64]), IoError> {
+        // The fast path reads a well-formed row in one pass; anything else (the first row,
+        // a missing value, a malformed cell, whitespace-separated fields) goes the careful
+        // way, which also words the errors.
+        let fast = match self.delim {
+            Delimiter::Byte(d) if self.rows > 0 && self.fast_ok => {
+                fast_row(text, d, &self.roles, self.t_base.is_some(), &mut self.row, &self.scales)
+            }
+            _ => None,
+        };
+        let stamp = match fast {
+            Some(stamp) => stamp,
+            None => {
+                split_fields(text, self.delim, &mut self.ranges);
+                if self.ranges.len() != self.width {
+                    return Err(parse_err(
+                        path,
+                        ln,
+                        1,
+                        format!("expected {} fields as in the header, found {}", self.width, self.ranges.len()),
+                    ));
+                }
+                for (c, &i) in self.picked.iter().enumerate() {
+                    let (s, e) = self.ranges[i];
+                    self.row[c] =
+                        number(trim(&text[s..e]), path, ln, s, &self.names[i], self.missing)? * self.scales[c];
+                }
+                match self.time_idx {
+                    None => Stamp::None,
+                    Some(ti) => {
+                        let (s, e) = self.ranges[ti];
+                        let f = trim(&text[s..e]);
+                        // Integer stamps (EuRoC's ns since 1970, about 1.4e18) are taken
+                        // relative to the first one exactly, before they become doubles.
+                        match parse_i64(f).filter(|_| self.rows == 0 || self.t_base.is_some()) {
+                            Some(v) => Stamp::Int(v),
+                            None => match number(f, path, ln, s, &self.names[ti], Missing::Skip)? {
+                                v if v.is_nan() => {
+                                    let why = format!("column `{}`: no time stamp", self.names[ti]);
+                                    return Err(parse_err(path, ln, s as u64 + 1, why));
+                                }
+                                v => Stamp::Float(v),
+                            },
+                        }
+                    }
+                }
+            }
+        };
+        let t = match stamp {
+            Stamp::None => None,
+            Stamp::Int(v) => Some(v.wrapping_sub(*self.t_base.get_or_insert(v)) as f64 * self.time_unit),
+            Stamp::Float(v) if self.t_base.is_some() => {
+                Some((v - self.t_base.map_or(0.0, |b| b as f64)) * self.time_unit)
+            }
+            Stamp::Float(v) => Some((v - *self.f_base.get_or_insert(v)) * self.time_unit),
+        };
+        if let Some(t) = t {
+            if self.rows > 0 && t <= self.t_last {
+                split_fields(text, self.delim, &mut self.ranges);
+                let r = &self.ranges;
+                let s = self.time_idx.map_or(0, |ti| r[ti].0);
+                let f = self.time_idx.map_or(&text[..0], |ti| trim(&text[r[ti].0..r[ti].1]));
+                let base = self.t_base.map_or(self.f_base.unwrap_or(0.0), |b| b as f64);
+                let prev = self.t_last / self.time_unit + base;
+                let (now, unit) = (String::from_utf8_lossy(f), if self.time_unit == 1.0 { " s" } else { "" });
+                let what = if t == self.t_last {
+                    format!("time {now}{unit} repeats")
+                } else {
+                    format!("time {now}{unit} does not increase after {prev}{unit}")
+                };
+                return Err(parse_err(path, ln, s as u64 + 1, what));
+            }
+            if self.rows == 0 {
+                self.t_first = t;
+            }
+            self.t_last = t;
+        }
+        self.rows += 1;
+        Ok((t, &self.row))
+    }
+}
+
+/// A CSV read a line at a time, each row as soon as its line is complete (a pipe, a log being
+/// written, a serial port): the header first, then [`CsvStream::next_row`].
+#[derive(Debug)]
+pub struct CsvStream<R> {
+    input: BufReader<R>,
+    path: PathBuf,
+    rows: CsvRows,
+    line: Vec<u8>,
+    ln: u64,
+    /// A headerless file's first line, read again as its first row.
+    replay: Option<Vec<u8>>,
+}
+
+impl<R: Read> CsvStream<R> {
+    /// Reads `input` up to its header line (the first that is not blank) and makes its columns
+    /// as `opts` picks them.
+    pub fn new(input: R, path: &Path, opts: &CsvOptions) -> Result<Self, IoError> {
+        let mut input = BufReader::with_capacity(1 << 16, input);
+        let mut line = Vec::new();
+        let mut ln = 0;
+        let header = loop {
+            if !read_line(&mut input, &mut line).map_err(|e| IoError::io(path, e))? {
+                return Err(IoError::data(path, "empty input: expected a header line"));
+            }
+            ln += 1;
+            if let Some(text) = header_text(&line) {
+                break text;
+            }
+        };
+        let rows = CsvRows::new(&header, path, ln, opts)?;
+        let replay = rows.headerless().then(|| header.into_bytes());
+        if replay.is_some() {
+            ln -= 1;
+        }
+        Ok(Self { input, path: path.to_path_buf(), rows, line, ln, replay })
+    }
+
+    /// The names of the columns read.
+    pub fn columns(&self) -> &[String] {
+        self.rows.columns()
+    }
+
+    /// The line last read, 1-based.
+    pub fn line(&self) -> u64 {
+        self.ln
+    }
+
+    /// The next row: its time (s since the first row's stamp; None without a time column) and
+    /// its values; `Ok(None)` at the end of the input. A malformed line is `Ok(Some(Err(..)))`
+    /// naming it, and reading goes on after it; a failure to read is `Err`, and final. Blank
+    /// lines are passed over.
+    #[allow(clippy::type_complexity)]
+    pub fn next_row(&mut self) -> Result<Option<Result<(Option<f64>, &[f64]), IoError>>, IoError> {
+        loop {
+            match self.replay.take() {
+                Some(first) => self.line = first,
+                None if !read_line(&mut self.input, &mut self.line).map_err(|e| IoError::io(&self.path, e))? => {
+                    return Ok(None);
+                }
+                None => {}
+            }
+            self.ln += 1;
+            if !self.line.iter().all(|b| b.is_ascii_whitespace()) {
+                break;
+            }
+        }
+        Ok(Some(self.rows.parse(&self.line, &self.path, self.ln)))
+    }
+}
+
+/// The next line of `input` into `line`, without its end (`\n`, `\r\n`); false at the end.
+fn read_line<R: BufRead>(input: &mut R, line: &mut Vec<u8>) -> std::io::Result<bool> {
+    line.clear();
+    let n = input.read_until(b'\n', line)?;
+    while matches!(line.last(), Some(b'\n' | b'\r')) {
+        line.pop();
+    }
+    Ok(n > 0)
+}
