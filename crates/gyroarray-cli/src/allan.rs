@@ -143,15 +143,8 @@ fn stream_input(args: &Args) -> Result<(Recording, Vec<Curve>), Failure> {
         .map(|a| a.curve(rate))
         .collect::<Result<_, _>>()
         .map_err(|e| Failure::input(anyhow!("{}: {e}", name.display())))?;
-    let rec = Recording {
-        source: name,
-        channels: vec![Vec::new(); names.len()],
-        names,
-        rate_hz: rate,
-        times: None,
-        origin_s: None,
-        steps: None,
-    };
+    let channels = vec![Vec::new(); names.len()];
+    let rec = Recording::new(name, names, channels, rate);
     Ok((rec, curves))
 }
 

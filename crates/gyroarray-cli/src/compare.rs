@@ -155,7 +155,8 @@ fn load(args: &Args) -> Result<(Source, Channels), Failure> {
 }
 
 fn setup(args: &Args, names: &[String]) -> Result<Setup, Failure> {
-    let mut s = Setup { bandwidth_hz: args.bandwidth, ..Setup::default() };
+    let mut s = Setup::default();
+    s.bandwidth_hz = args.bandwidth;
     if !(args.bandwidth.is_finite() && args.bandwidth > 0.0) {
         return Err(Failure::input(anyhow!("--bandwidth: a frequency > 0 Hz expected")));
     }
@@ -222,7 +223,7 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
     let setup = setup(&args, &source.names)?;
     let s: Vec<&[f64]> = st.iter().map(Vec::as_slice).collect();
     let d: Vec<&[f64]> = dy.iter().map(Vec::as_slice).collect();
-    let data = Data { rate_hz: source.rate_hz, static_channels: &s, dynamic_channels: &d, truth: &truth };
+    let data = Data::new(source.rate_hz, &s, &d, &truth);
     let bar = progress(1, "filter runs", global.quiet);
     let (rows, traces) = compare(&setup, &data, |done, total| {
         bar.set_length(total as u64);

@@ -76,17 +76,16 @@ impl CsvArgs {
             "ns" => Some(1e-9),
             _ => None,
         };
-        CsvOptions {
-            columns,
-            time_column: Some(self.time_column.clone()),
-            rate_hz: self.rate,
-            scale: self.scale(),
-            auto_units: self.units == "auto",
-            delimiter,
-            time_unit_s,
-            missing: if self.missing == "skip" { Missing::Skip } else { Missing::Error },
-            keep_time: false,
-        }
+        let mut o = CsvOptions::default();
+        o.columns = columns;
+        o.time_column = Some(self.time_column.clone());
+        o.rate_hz = self.rate;
+        o.scale = self.scale();
+        o.auto_units = self.units == "auto";
+        o.delimiter = delimiter;
+        o.time_unit_s = time_unit_s;
+        o.missing = if self.missing == "skip" { Missing::Skip } else { Missing::Error };
+        o
     }
 }
 
@@ -183,7 +182,12 @@ impl RawArgs {
     /// The IMU-log options of these flags.
     pub fn imu_options(&self, csv: &CsvArgs) -> ImuOptions {
         let o = csv.options();
-        ImuOptions { topics: self.topic.clone(), columns: o.columns, scale: csv.scale, missing: o.missing }
+        let mut imu = ImuOptions::default();
+        imu.topics = self.topic.clone();
+        imu.columns = o.columns;
+        imu.scale = csv.scale;
+        imu.missing = o.missing;
+        imu
     }
 }
 
@@ -197,7 +201,11 @@ pub fn read_recording_with(input: Input, csv: &CsvArgs, raw: &RawArgs, keep_time
     let (kind, input) = raw.kind(input)?;
     let (name, reader, size) = input;
     let rec = match kind {
-        Kind::Csv => return read_csv_with((name, reader, size), &CsvOptions { keep_time, ..csv.options() }),
+        Kind::Csv => {
+            let mut opts = csv.options();
+            opts.keep_time = keep_time;
+            return read_csv_with((name, reader, size), &opts);
+        }
         Kind::Raw(format) => {
             let rate = raw.rate(csv)?;
             let mut rec = read_raw(reader, &name, raw.channels, format, rate, size)?;

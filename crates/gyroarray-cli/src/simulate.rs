@@ -106,16 +106,14 @@ fn resolve(args: &Args) -> Result<(SimConfig, ArraySim), Failure> {
     if args.config.is_none() && args.preset.is_none() {
         cfg.preset = Some("paper".into());
     }
-    let flags = SimConfig {
-        preset: args.preset.clone(),
-        rate_hz: args.rate,
-        duration_s: args.duration,
-        samples: args.samples,
-        gyros: args.gyros,
-        seed: args.seed,
-        profile: args.profile.as_deref().map(parse_profile).transpose()?,
-        ..Default::default()
-    };
+    let mut flags = SimConfig::default();
+    flags.preset = args.preset.clone();
+    flags.rate_hz = args.rate;
+    flags.duration_s = args.duration;
+    flags.samples = args.samples;
+    flags.gyros = args.gyros;
+    flags.seed = args.seed;
+    flags.profile = args.profile.as_deref().map(parse_profile).transpose()?;
     let cfg = cfg.merge(&flags);
     let sim = ArraySim::new(&cfg).map_err(|e| {
         let msg = match (flag_for(e.field(), args), &args.config) {

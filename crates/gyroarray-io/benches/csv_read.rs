@@ -5,19 +5,17 @@
 //! `cargo bench -p gyroarray-io --bench csv_read`
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use gyroarray::sim::{ArraySim, SimConfig, presets};
+use gyroarray::sim::{ArraySim, presets};
 use gyroarray_io::{CsvOptions, SimCsvWriter, for_each_csv_row};
 use std::hint::black_box;
 use std::path::Path;
 
 fn bench(c: &mut Criterion) {
-    let cfg = SimConfig {
-        gyros: Some(4),
-        rate_hz: Some(1000.0),
-        samples: Some(500_000),
-        duration_s: None,
-        ..presets::mpu6050()
-    };
+    let mut cfg = presets::mpu6050();
+    cfg.gyros = Some(4);
+    cfg.rate_hz = Some(1000.0);
+    cfg.samples = Some(500_000);
+    cfg.duration_s = None;
     let sim = ArraySim::new(&cfg).expect("valid preset");
     let mut g = c.benchmark_group("csv_read");
     g.sample_size(10);

@@ -104,13 +104,11 @@ mod tests {
 
     #[test]
     fn header_rows_and_round_trip() {
-        let cfg = SimConfig {
-            gyros: Some(3),
-            samples: Some(1000),
-            rate_hz: Some(150.0),
-            noise: gyroarray::sim::NoiseSpec { arw_deg_sqrt_h: Some(0.5), ..Default::default() },
-            ..Default::default()
-        };
+        let mut cfg = SimConfig::default();
+        cfg.gyros = Some(3);
+        cfg.samples = Some(1000);
+        cfg.rate_hz = Some(150.0);
+        cfg.noise.arw_deg_sqrt_h = Some(0.5);
         let sim = ArraySim::new(&cfg).unwrap();
         let data = sim.generate(4);
         let mut out = Vec::new();

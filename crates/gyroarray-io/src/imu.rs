@@ -9,6 +9,7 @@ use std::path::Path;
 
 /// The rate triads of one IMU (a topic, or an instance of a ULog topic), rad/s.
 #[derive(Debug, Clone, Default, PartialEq)]
+#[non_exhaustive]
 pub struct ImuStream {
     /// Topic (or `topic.instance`).
     pub name: String,
@@ -20,6 +21,7 @@ pub struct ImuStream {
 
 /// What to take from an IMU log.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct ImuOptions {
     /// Topics (or `topic.instance`) to read; empty: every IMU topic.
     pub topics: Vec<String>,

@@ -1,10 +1,33 @@
 //! # gyroarray-io
 //!
-//! File formats for gyroarray: simulation configs (TOML), motion profiles and simulated data
-//! as CSV, and output files that appear whole or not at all ([`AtomicFile`]).
+//! File formats for gyroarray: recordings in (CSV of every common dialect, raw binary, ROS 2
+//! MCAP, ROS 1 bags, PX4 ULog; several files aligned by time; gaps and missing values),
+//! simulation configs (TOML), motion profiles, Kalman model files, simulated data as CSV, and
+//! output files that appear whole or not at all ([`AtomicFile`]).
 //!
 //! Every error names the file and, where there is one, the line (and column) and what was
-//! expected.
+//! expected; what a caller could do about it is a [`Hint`], for a tool to word in its own
+//! options.
+//!
+//! Fusing four gyros from a CSV with the improved Sage-Husa filter: read, tune, run.
+//!
+//! ```
+//! use gyroarray::filter::{FilterSpec, Tuning};
+//! # let dir = tempfile::tempdir()?;
+//! # let path = dir.path().join("four.csv");
+//! # let sim = gyroarray::sim::ArraySim::new(&gyroarray::sim::presets::paper())?;
+//! # let mut csv = Vec::new();
+//! # gyroarray_io::SimCsvWriter::default().write(&mut sim.run(), &mut csv, |_| ())?;
+//! # std::fs::write(&path, csv)?;
+//! let rec = gyroarray_io::read_csv_file(&path, &gyroarray_io::CsvOptions::default())?;
+//! let tuning = Tuning::from_data(&rec.columns(), rec.rate_hz)?;
+//! let fused = "sage-husa".parse::<FilterSpec>()?.build(&tuning)?.process_columns(&rec.columns())?;
+//! assert_eq!(fused.len(), 72_000);
+//! # assert!(gyroarray::metrics::std(&fused[300..]) < 0.5 * gyroarray::metrics::std(&rec.channels[0][300..]));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! A simulation config, and what an error in one says:
 //!
 //! ```
 //! use std::path::Path;
@@ -44,7 +67,7 @@ pub use bag_in::read_bag;
 pub use config::{config_to_toml, load_sim_config, parse_sim_config};
 pub use csv::{
     Columns, CsvInfo, CsvOptions, CsvRows, CsvStream, Delimiter, MAX_LINE, Missing, for_each_csv_row, names_rad_per_s,
-    read_csv, read_csv_sized, time_unit_from_name,
+    read_csv, read_csv_file, read_csv_sized, time_unit_from_name,
 };
 pub use csv_out::{SimCsvWriter, write_f64};
 pub use error::{Hint, IoError};

@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 /// Channels of rate data sampled together.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Recording {
     /// Where it came from (for messages).
     pub source: PathBuf,
@@ -22,6 +23,11 @@ pub struct Recording {
 }
 
 impl Recording {
+    /// Channels `channels` named `names`, sampled at `rate_hz`, from `source`; no time stamps.
+    pub fn new(source: PathBuf, names: Vec<String>, channels: Vec<Vec<f64>>, rate_hz: f64) -> Self {
+        Self { source, names, channels, rate_hz, times: None, origin_s: None, steps: None }
+    }
+
     /// The channels as slices, one per channel: the layout every batch filter and analysis
     /// of the engine takes.
     pub fn columns(&self) -> Vec<&[f64]> {

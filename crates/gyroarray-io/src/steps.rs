@@ -6,6 +6,7 @@ use crate::{Hint, IoError, Missing, Recording};
 
 /// Statistics of the steps between time stamps, s.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct TimeSteps {
     /// Smallest step.
     pub min_s: f64,
@@ -29,6 +30,7 @@ pub struct TimeSteps {
 
 /// A step between time stamps over 1.5 times the mean step: samples are missing.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct Gap {
     /// Line (or message) of the sample after the gap, 1-based.
     pub line: u64,

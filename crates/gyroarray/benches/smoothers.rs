@@ -23,12 +23,14 @@ fn bench(c: &mut Criterion) {
             b.iter(|| f.process_into(black_box(&x), &mut out).expect("sizes"))
         });
     }
-    let db4 = DenoiseConfig { level: Some(6), ..DenoiseConfig::new(Wavelet::new("db4").expect("db4")) };
+    let mut db4 = DenoiseConfig::new(Wavelet::new("db4").expect("db4"));
+    db4.level = Some(6);
     let mut d = WaveletDenoiser::new(&db4, SAMPLES).expect("config");
     g.bench_function("wavelet db4 level 6 (wavedec, universal soft, waverec)", |b| {
         b.iter(|| d.denoise_into(black_box(&x), &mut out).expect("finite"))
     });
-    let swt = DenoiseConfig { transform: Transform::Swt, ..db4.clone() };
+    let mut swt = db4.clone();
+    swt.transform = Transform::Swt;
     let mut d = WaveletDenoiser::new(&swt, SAMPLES).expect("config");
     g.bench_function("wavelet db4 level 6, swt", |b| {
         b.iter(|| d.denoise_into(black_box(&x), &mut out).expect("finite"))

@@ -32,7 +32,10 @@ fn main() {
     c.bias_instability_model.tau_min_s = Some(0.01);
     c.bias_instability_model.tau_max_s = Some(3600.0);
     time("all", &c);
-    let mut d = SimConfig { rate_hz: Some(1000.0), samples: Some(5_000_000), gyros: Some(4), ..Default::default() };
+    let mut d = SimConfig::default();
+    d.rate_hz = Some(1000.0);
+    d.samples = Some(5_000_000);
+    d.gyros = Some(4);
     time("nothing", &d);
     d.noise.arw_deg_sqrt_h = Some(0.3);
     time("arw", &d);

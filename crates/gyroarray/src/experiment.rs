@@ -35,6 +35,7 @@ impl Signal {
 
 /// One method on one signal.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Row {
     /// Single or array.
     pub signal: Signal,
@@ -67,6 +68,7 @@ pub struct Row {
 
 /// What to compare.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Setup {
     /// Methods (the optimal average is skipped for the single gyro, where it is the raw gyro).
     pub methods: Vec<FilterSpec>,
@@ -86,6 +88,7 @@ impl Default for Setup {
 
 /// The data: static channels and, optionally, dynamic channels with their truth (same rate).
 #[derive(Debug, Clone, Copy)]
+#[non_exhaustive]
 pub struct Data<'a> {
     /// Sample rate, Hz.
     pub rate_hz: f64,
@@ -97,8 +100,21 @@ pub struct Data<'a> {
     pub truth: &'a [f64],
 }
 
+impl<'a> Data<'a> {
+    /// Static channels and a moving recording with its truth, all at `rate_hz`.
+    pub fn new(
+        rate_hz: f64,
+        static_channels: &'a [&'a [f64]],
+        dynamic_channels: &'a [&'a [f64]],
+        truth: &'a [f64],
+    ) -> Self {
+        Self { rate_hz, static_channels, dynamic_channels, truth }
+    }
+}
+
 /// Outputs of every method, for plots.
 #[derive(Debug, Clone, Default)]
+#[non_exhaustive]
 pub struct Traces {
     /// (signal, method, static output).
     pub static_out: Vec<(Signal, FilterSpec, Vec<f64>)>,

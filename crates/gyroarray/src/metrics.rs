@@ -156,6 +156,7 @@ pub const PROBE_TOP: f64 = 0.45;
 /// A multi-tone probe: tones on exact DFT bins of a window, Schroeder phases (a low crest
 /// factor), each of amplitude `amplitude`.
 #[derive(Debug, Clone)]
+#[non_exhaustive]
 pub struct Probe {
     /// Tone frequencies, Hz, ascending.
     pub freqs_hz: Vec<f64>,
@@ -170,6 +171,7 @@ pub struct Probe {
 
 /// A filter's measured response at the probe's tones.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Response {
     /// Tone frequencies, Hz.
     pub freqs_hz: Vec<f64>,

@@ -16,6 +16,7 @@ pub const FLICKER_FLOOR_VAR: f64 = 0.441_271_200_305_303_2;
 
 /// The five IEEE 952 terms. All default to zero (a perfect gyro).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[non_exhaustive]
 pub struct NoiseParams {
     /// Q: quantization noise, an angle.
     pub quantization: Angle,
@@ -31,6 +32,7 @@ pub struct NoiseParams {
 
 /// The contribution of each term to the Allan variance at one tau, (deg/s)^2.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[non_exhaustive]
 pub struct AvarTerms {
     /// 3 Q^2 / tau^2
     pub quantization: f64,

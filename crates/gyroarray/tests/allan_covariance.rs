@@ -1,24 +1,20 @@
 //! The Allan covariance recovers the correlations the simulator injects.
 
 use gyroarray::allan::{AllanPlan, Deviation, TauMax, Taus};
-use gyroarray::sim::{ArraySim, Correlation, CorrelationSpec, NoiseSpec, SimConfig};
+use gyroarray::sim::{ArraySim, Correlation, SimConfig};
 
 #[test]
 fn correlations_come_back() {
     let (rho_arw, rho_rrw) = (0.3, -0.2);
-    let sim = ArraySim::new(&SimConfig {
-        gyros: Some(4),
-        rate_hz: Some(100.0),
-        duration_s: Some(6.0 * 3600.0),
-        noise: NoiseSpec { arw_deg_sqrt_h: Some(0.3), rrw_deg_h_sqrt_h: Some(200.0), ..Default::default() },
-        correlation: CorrelationSpec {
-            arw: Some(Correlation::Uniform(rho_arw)),
-            rrw: Some(Correlation::Uniform(rho_rrw)),
-            bias_instability: None,
-        },
-        ..Default::default()
-    })
-    .expect("valid");
+    let mut cfg = SimConfig::default();
+    cfg.gyros = Some(4);
+    cfg.rate_hz = Some(100.0);
+    cfg.duration_s = Some(6.0 * 3600.0);
+    cfg.noise.arw_deg_sqrt_h = Some(0.3);
+    cfg.noise.rrw_deg_h_sqrt_h = Some(200.0);
+    cfg.correlation.arw = Some(Correlation::Uniform(rho_arw));
+    cfg.correlation.rrw = Some(Correlation::Uniform(rho_rrw));
+    let sim = ArraySim::new(&cfg).expect("valid");
     let plan =
         AllanPlan::new(sim.samples() as usize, 100.0, &Taus::Octave, Deviation::Oadev, TauMax::Usable).expect("plan");
     let seeds = 6;

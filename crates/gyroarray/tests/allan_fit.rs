@@ -1,29 +1,24 @@
 //! The noise-term fit recovers what the simulator injects.
 
 use gyroarray::allan::{AllanPlan, Deviation, NoiseFit, TauMax, Taus, read_off};
-use gyroarray::sim::{ArraySim, NoiseSpec, SimConfig};
+use gyroarray::sim::{ArraySim, SimConfig};
 
 /// ARW 0.3 deg/sqrt(h), bias instability 50 deg/h, RRW 200 deg/h/sqrt(h), 6 h at 100 Hz,
 /// 50 seeds: ARW within 5% and RRW within 25% in 90% of seeds, B within 30% in 90% of seeds,
 /// and the 68% intervals cover the truth in roughly 68% of seeds.
 #[test]
 fn fit_recovers_injected_terms() {
-    let sim = ArraySim::new(&SimConfig {
-        rate_hz: Some(100.0),
-        duration_s: Some(6.0 * 3600.0),
-        noise: NoiseSpec {
-            arw_deg_sqrt_h: Some(0.3),
-            bias_instability_deg_h: Some(50.0),
-            rrw_deg_h_sqrt_h: Some(200.0),
-            ..Default::default()
-        },
-        // The flicker floor flat from one sample (the default starts at ten): the simulated
-        // process is then the IEEE 952 model at every tau the fit sees. With the default the
-        // fitted ARW comes out 0.3% low, a bias larger than its interval at this length.
-        bias_instability_model: gyroarray::sim::BiasInstabilityModelSpec { tau_min_s: Some(0.01), tau_max_s: None },
-        ..Default::default()
-    })
-    .expect("valid");
+    let mut cfg = SimConfig::default();
+    cfg.rate_hz = Some(100.0);
+    cfg.duration_s = Some(6.0 * 3600.0);
+    cfg.noise.arw_deg_sqrt_h = Some(0.3);
+    cfg.noise.bias_instability_deg_h = Some(50.0);
+    cfg.noise.rrw_deg_h_sqrt_h = Some(200.0);
+    // The flicker floor flat from one sample (the default starts at ten): the simulated
+    // process is then the IEEE 952 model at every tau the fit sees. With the default the
+    // fitted ARW comes out 0.3% low, a bias larger than its interval at this length.
+    cfg.bias_instability_model.tau_min_s = Some(0.01);
+    let sim = ArraySim::new(&cfg).expect("valid");
     let truth = [0.3 / 60.0, 50.0 / 3600.0, 200.0 / 216_000.0];
     let seeds = 50u64;
     let plan =

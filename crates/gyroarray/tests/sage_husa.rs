@@ -8,7 +8,7 @@
 //! averaged over seeds.
 
 use gyroarray::filter::{ArrayKalman, Denoiser, KalmanModel, NoiseTuning, RUpdate, SageHusa};
-use gyroarray::sim::{ArraySim, Correlation, CorrelationSpec, NoiseSpec, ProfileSpec, SimConfig, SimData};
+use gyroarray::sim::{ArraySim, Correlation, ProfileSpec, SimConfig, SimData};
 
 const RATE: f64 = 100.0;
 const GYROS: usize = 4;
@@ -28,19 +28,15 @@ fn data(sine: bool, seed: u64) -> SimData {
         phase_deg: 0.0,
         offset_dps: 0.0,
     });
-    let cfg = SimConfig {
-        rate_hz: Some(RATE),
-        duration_s: Some(DURATION_S),
-        gyros: Some(GYROS as u64),
-        noise: NoiseSpec { arw_deg_sqrt_h: Some(ARW), rrw_deg_h_sqrt_h: Some(RRW), ..Default::default() },
-        correlation: CorrelationSpec {
-            arw: Some(Correlation::Uniform(RHO)),
-            rrw: Some(Correlation::Uniform(RHO)),
-            ..Default::default()
-        },
-        profile,
-        ..Default::default()
-    };
+    let mut cfg = SimConfig::default();
+    cfg.rate_hz = Some(RATE);
+    cfg.duration_s = Some(DURATION_S);
+    cfg.gyros = Some(GYROS as u64);
+    cfg.noise.arw_deg_sqrt_h = Some(ARW);
+    cfg.noise.rrw_deg_h_sqrt_h = Some(RRW);
+    cfg.correlation.arw = Some(Correlation::Uniform(RHO));
+    cfg.correlation.rrw = Some(Correlation::Uniform(RHO));
+    cfg.profile = profile;
     let mut d = ArraySim::new(&cfg).expect("valid config").generate(seed);
     if !sine {
         // The true rate: a random walk with increments of variance Q_STATIC dt.
@@ -61,19 +57,11 @@ fn data(sine: bool, seed: u64) -> SimData {
 /// The true matrices. The true rate's random walk: none when static; for the sine, the
 /// mean square of its per-step increments, (A w dt)^2 / 2.
 fn true_model(sine: bool) -> KalmanModel {
-    let uni: Vec<f64> = (0..GYROS * GYROS).map(|k| if k / GYROS == k % GYROS { 1.0 } else { RHO }).collect();
     let dt = 1.0 / RATE;
     let q_step = if sine { (20.0f64 * 0.628 * dt).powi(2) / 2.0 } else { Q_STATIC * dt };
-    KalmanModel::from_noise(&NoiseTuning {
-        rate_hz: RATE,
-        arw_deg_sqrt_h: vec![ARW; GYROS],
-        rrw_deg_h_sqrt_h: vec![RRW; GYROS],
-        arw_correlation: uni.clone(),
-        rrw_correlation: uni,
-        q_omega: Some(q_step / dt),
-        initial_rate_dps: 0.0,
-    })
-    .expect("valid")
+    let mut t = NoiseTuning::uniform(GYROS, RATE, ARW, RRW, RHO);
+    t.q_omega = Some(q_step / dt);
+    KalmanModel::from_noise(&t).expect("valid")
 }
 
 fn rmse(f: &mut dyn Denoiser, d: &SimData) -> f64 {

@@ -5,7 +5,7 @@
 //! written independently of the engine's.
 
 use gyroarray::noise::FLICKER_FLOOR;
-use gyroarray::sim::{ArraySim, Correlation, NoiseSpec, SimConfig, presets};
+use gyroarray::sim::{ArraySim, Correlation, SimConfig, presets};
 
 /// Overlapping Allan variance of rate samples `y` at averaging factor `m`.
 fn oavar(y: &[f64], rate_hz: f64, m: usize) -> f64 {
@@ -30,13 +30,12 @@ fn oavar(y: &[f64], rate_hz: f64, m: usize) -> f64 {
 }
 
 fn six_hours(arw: f64, rrw: f64) -> ArraySim {
-    ArraySim::new(&SimConfig {
-        rate_hz: Some(100.0),
-        duration_s: Some(6.0 * 3600.0),
-        noise: NoiseSpec { arw_deg_sqrt_h: Some(arw), rrw_deg_h_sqrt_h: Some(rrw), ..Default::default() },
-        ..Default::default()
-    })
-    .expect("valid config")
+    let mut cfg = SimConfig::default();
+    cfg.rate_hz = Some(100.0);
+    cfg.duration_s = Some(6.0 * 3600.0);
+    cfg.noise.arw_deg_sqrt_h = Some(arw);
+    cfg.noise.rrw_deg_h_sqrt_h = Some(rrw);
+    ArraySim::new(&cfg).expect("valid config")
 }
 
 /// 6 h at 100 Hz, ARW 0.3 deg/sqrt(h), RRW 200 deg/h/sqrt(h), 20 seeds.
@@ -92,24 +91,17 @@ fn array(rho: f64, arw: f64, rrw: f64) -> ArraySim {
 }
 
 fn array_bi(rho: f64, arw: f64, rrw: f64, bi: f64) -> ArraySim {
-    ArraySim::new(&SimConfig {
-        gyros: Some(4),
-        rate_hz: Some(100.0),
-        samples: Some(200_000),
-        noise: NoiseSpec {
-            arw_deg_sqrt_h: Some(arw),
-            rrw_deg_h_sqrt_h: Some(rrw),
-            bias_instability_deg_h: Some(bi),
-            ..Default::default()
-        },
-        correlation: gyroarray::sim::CorrelationSpec {
-            arw: Some(Correlation::Uniform(rho)),
-            rrw: Some(Correlation::Uniform(rho)),
-            bias_instability: Some(Correlation::Uniform(rho)),
-        },
-        ..Default::default()
-    })
-    .expect("valid config")
+    let mut cfg = SimConfig::default();
+    cfg.gyros = Some(4);
+    cfg.rate_hz = Some(100.0);
+    cfg.samples = Some(200_000);
+    cfg.noise.arw_deg_sqrt_h = Some(arw);
+    cfg.noise.rrw_deg_h_sqrt_h = Some(rrw);
+    cfg.noise.bias_instability_deg_h = Some(bi);
+    cfg.correlation.arw = Some(Correlation::Uniform(rho));
+    cfg.correlation.rrw = Some(Correlation::Uniform(rho));
+    cfg.correlation.bias_instability = Some(Correlation::Uniform(rho));
+    ArraySim::new(&cfg).expect("valid config")
 }
 
 /// N = 4, rho = 0.3 and -0.2: white noise, RRW drivers and flicker drivers correlated as asked.
@@ -145,13 +137,11 @@ fn correlation_comes_back() {
 /// Bias instability 50 deg/h alone: the Allan deviation is flat at 0.664 B across the band.
 #[test]
 fn bias_instability_floor() {
-    let sim = ArraySim::new(&SimConfig {
-        rate_hz: Some(100.0),
-        duration_s: Some(6.0 * 3600.0),
-        noise: NoiseSpec { bias_instability_deg_h: Some(50.0), ..Default::default() },
-        ..Default::default()
-    })
-    .expect("valid config");
+    let mut cfg = SimConfig::default();
+    cfg.rate_hz = Some(100.0);
+    cfg.duration_s = Some(6.0 * 3600.0);
+    cfg.noise.bias_instability_deg_h = Some(50.0);
+    let sim = ArraySim::new(&cfg).expect("valid config");
     let floor = FLICKER_FLOOR * 50.0 / 3600.0;
     let seeds = 8;
     // m = 1 and 2 lie below the flat band (it starts at 10 samples): there the fast terms'

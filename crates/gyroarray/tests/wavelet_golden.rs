@@ -53,7 +53,8 @@ fn wavedec_waverec_and_denoising_equal_pywavelets_bit_for_bit() {
         assert_eq!(plan.coeff_lens(), want_lens, "{name} {mode} n={} level {level}", x.len());
         let coeffs = plan.wavedec(x).expect("wavedec");
         let rec = plan.waverec(&coeffs).expect("waverec");
-        let cfg = DenoiseConfig { mode, level: Some(level), ..DenoiseConfig::new(w) };
+        let mut cfg = DenoiseConfig::new(w);
+        (cfg.mode, cfg.level) = (mode, Some(level));
         let den = WaveletDenoiser::new(&cfg, x.len()).expect("config").denoise(x).expect("finite");
         let checks = [
             ("coeffs", digest(coeffs.iter())),
@@ -90,7 +91,8 @@ fn db4_coefficients_and_output_equal_pywavelets_value_by_value() {
         for (k, (got, want)) in coeffs.iter().zip(c["coeffs"].as_array().expect("coeffs")).enumerate() {
             assert_eq!(got, numbers(want).as_slice(), "{mode} n={} array {k}", x.len());
         }
-        let cfg = DenoiseConfig { mode, level: Some(level), ..DenoiseConfig::new(w) };
+        let mut cfg = DenoiseConfig::new(w);
+        (cfg.mode, cfg.level) = (mode, Some(level));
         let den = WaveletDenoiser::new(&cfg, x.len()).expect("config").denoise(x).expect("finite");
         assert_eq!(den, numbers(&c["denoised"]), "{mode} n={}", x.len());
     }
@@ -109,7 +111,8 @@ fn swt_iswt_and_swt_denoising_equal_pywavelets_bit_for_bit() {
         let flat = coeffs.iter().flat_map(|(a, d)| [a.as_slice(), d.as_slice()]);
         let inv = iswt(&coeffs, &w).expect("iswt");
         // The denoiser's SWT at a level it may use (it refuses levels past dwt_max_level).
-        let cfg = DenoiseConfig { level: Some(level), transform: Transform::Swt, ..DenoiseConfig::new(w) };
+        let mut cfg = DenoiseConfig::new(w);
+        (cfg.level, cfg.transform) = (Some(level), Transform::Swt);
         let den = WaveletDenoiser::new(&cfg, x.len()).map(|mut d| d.denoise(x).expect("finite"));
         let mut checks = vec![("coeffs", digest(flat)), ("iswt", digest([inv.as_slice()]))];
         if let Ok(den) = &den {

@@ -27,6 +27,7 @@ pub(crate) fn parse_err(path: &Path, line: u64, column: u64, why: String) -> IoE
 
 /// What a streamed CSV turned out to hold.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct CsvInfo {
     /// Names of the columns read.
     pub names: Vec<String>,
@@ -46,6 +47,13 @@ pub struct CsvInfo {
 /// first rows.
 pub fn read_csv<R: Read>(input: R, path: &Path, opts: &CsvOptions) -> Result<Recording, IoError> {
     read_csv_sized(input, path, opts, None)
+}
+
+/// [`read_csv`] of the file at `path`.
+pub fn read_csv_file(path: &Path, opts: &CsvOptions) -> Result<Recording, IoError> {
+    let f = std::fs::File::open(path).map_err(|e| IoError::io(path, e))?;
+    let size = f.metadata().ok().filter(|m| m.is_file()).map(|m| m.len());
+    read_csv_sized(f, path, opts, size)
 }
 
 /// [`read_csv`] with the input's length in bytes, to size the channels once.

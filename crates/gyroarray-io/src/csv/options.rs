@@ -12,6 +12,7 @@ pub enum Columns {
 
 /// How to read a CSV recording.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct CsvOptions {
     /// Columns to read.
     pub columns: Columns,
@@ -33,7 +34,7 @@ pub struct CsvOptions {
     pub time_unit_s: Option<f64>,
     /// What a missing value is.
     pub missing: Missing,
-    /// Keep the time stamps ([`Recording::times`]).
+    /// Keep the time stamps ([`crate::Recording::times`]).
     pub keep_time: bool,
 }
 

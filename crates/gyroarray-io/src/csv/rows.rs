@@ -72,7 +72,7 @@ fn fast_row(text: &[u8], delim: u8, roles: &[Role], int_time: bool, row: &mut [f
 }
 
 /// A CSV's columns, read from its header line, and the reading of its rows one at a time:
-/// the parser behind [`for_each_csv_row`], for input that arrives a line at a time
+/// the parser behind [`super::for_each_csv_row`], for input that arrives a line at a time
 /// (`gyroarray stream`).
 #[derive(Debug, Clone)]
 pub struct CsvRows {

@@ -35,6 +35,7 @@ pub const MAX_ID_POINTS: usize = 1 << 17;
 
 /// The outcome of a lag-1 noise identification.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct NoiseId {
     /// The power-law exponent alpha, rounded.
     pub alpha: i32,

@@ -19,6 +19,7 @@ use rayon::prelude::*;
 
 /// Allan covariance matrices at each tau of a plan.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct AllanCovariance {
     /// Number of channels.
     pub channels: usize,
@@ -32,6 +33,7 @@ pub struct AllanCovariance {
 
 /// The array's noise covariances fitted from an [`AllanCovariance`].
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct NoiseCovariance {
     /// Number of channels.
     pub channels: usize,

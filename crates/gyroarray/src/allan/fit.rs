@@ -33,6 +33,7 @@ use statrs::distribution::{ContinuousCDF, Normal};
 /// One fitted term, in the canonical unit of its kind (deg, deg/sqrt(s), deg/s, deg/s/sqrt(s),
 /// deg/s^2).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct Term {
     /// The estimate; when `upper_bound_only`, the upper bound.
     pub value: f64,
@@ -46,6 +47,7 @@ pub struct Term {
 
 /// The five terms with confidence intervals.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct NoiseFit {
     /// Q, deg.
     pub quantization: Term,
@@ -70,6 +72,7 @@ pub struct NoiseFit {
 
 /// Why a fit could not be made.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum FitError {
     /// The IEEE 952 model describes the Allan variance only.
     #[error("the noise-term model is for the Allan deviation (oadev or adev), not {0}")]
@@ -338,6 +341,7 @@ impl NoiseFit {
 /// freedom. N and K are None when the curve never comes within 0.15 of their slope on their
 /// side of the minimum.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[non_exhaustive]
 pub struct ReadOff {
     /// N, deg/sqrt(s): the -1/2 line at tau = 1 s.
     pub arw: Option<f64>,

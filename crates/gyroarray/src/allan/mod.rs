@@ -72,6 +72,7 @@ impl Deviation {
 
 /// A failure to compute a curve from data.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum AllanError {
     /// The data length differs from the plan's.
     #[error("the plan is for {expected} samples, got {got}")]
@@ -99,6 +100,7 @@ pub enum AllanError {
 
 /// One point of a curve.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct Point {
     /// Averaging factor.
     pub m: usize,
@@ -125,6 +127,7 @@ pub struct Point {
 
 /// A deviation curve.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Curve {
     /// Which deviation.
     pub deviation: Deviation,

@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 /// A whole simulation: array, sensor errors, correlations, motion.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[non_exhaustive]
 pub struct SimConfig {
     /// Start from a named preset (`paper`, `mpu6050`) and override it with the rest.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -53,6 +54,7 @@ pub struct SimConfig {
 /// The five IEEE 952 terms, in the units their names give. Absent means 0.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[non_exhaustive]
 pub struct NoiseSpec {
     /// Q, deg (white angle noise: Allan variance 3 Q^2 / tau^2).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -74,6 +76,7 @@ pub struct NoiseSpec {
 /// Deterministic and per-run sensor errors. Absent means none.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[non_exhaustive]
 pub struct SensorSpec {
     /// Constant bias, deg/s.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -101,6 +104,7 @@ pub struct SensorSpec {
 /// One gyro's overrides of `[noise]` and `[sensor]`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[non_exhaustive]
 pub struct GyroSpec {
     /// Overrides of `[noise]`.
     #[serde(default, skip_serializing_if = "is_default")]
@@ -113,6 +117,7 @@ pub struct GyroSpec {
 /// Correlations across gyros: a number (every pair) or an N x N matrix. Absent means 0.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[non_exhaustive]
 pub struct CorrelationSpec {
     /// Between the white (ARW) noises.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -129,6 +134,7 @@ pub struct CorrelationSpec {
 /// Allan floor 0.664 B (within 2.5%). Defaults: 10 samples to the run's length.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[non_exhaustive]
 pub struct BiasInstabilityModelSpec {
     /// Lower end of the flat band, s.
     #[serde(skip_serializing_if = "Option::is_none")]

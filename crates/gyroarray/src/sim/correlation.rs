@@ -87,6 +87,7 @@ impl Correlation {
 
 /// The matrix is not positive semi-definite.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct NotPsd {
     /// Its smallest eigenvalue.
     pub min_eigenvalue: f64,

@@ -64,6 +64,7 @@ pub const DEFAULT_DURATION_S: f64 = 60.0;
 
 /// One gyro's resolved parameters.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct GyroModel {
     /// The five IEEE 952 terms.
     pub noise: NoiseParams,
@@ -210,6 +211,7 @@ impl ArraySim {
 
 /// A whole simulated run in memory.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct SimData {
     /// Hz
     pub rate_hz: f64,
@@ -225,6 +227,12 @@ impl SimData {
     /// The samples of gyro `i` (0-based).
     pub fn column(&self, i: usize) -> Vec<f64> {
         self.rates.iter().skip(i).step_by(self.gyros).copied().collect()
+    }
+
+    /// Every gyro's samples, one vector per gyro (the layout of recordings and of the
+    /// filters' batch calls).
+    pub fn columns(&self) -> Vec<Vec<f64>> {
+        (0..self.gyros).map(|i| self.column(i)).collect()
     }
 
     /// Number of samples.

@@ -34,6 +34,7 @@ crate::named::named_enum!(NoiseLevel, "noise", "noise level", { Finest => "fines
 
 /// Everything that defines an offline wavelet denoiser.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct DenoiseConfig {
     /// The wavelet.
     pub wavelet: Wavelet,

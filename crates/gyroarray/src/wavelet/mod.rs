@@ -35,6 +35,7 @@ use std::str::FromStr;
 
 /// A failure while transforming (the parameters were fine; the data was not).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum WaveletError {
     /// The signal's length is not the one the plan was made for.
     #[error("the signal has {got} samples, the plan was made for {expected}")]

@@ -12,6 +12,7 @@ const PD_CHECK_EVERY: u64 = 256;
 
 /// What happened in the last step (for callers that watch the filter).
 #[derive(Debug, Clone, PartialEq, Default)]
+#[non_exhaustive]
 pub struct StepInfo {
     /// The innovation e = z - H X- (0 for missing gyros), deg/s.
     pub innovation: Vec<f64>,

@@ -207,6 +207,7 @@ impl KalmanModel {
 
 /// Noise terms to tune the array Kalman filter from (per gyro, the IEEE 952 units).
 #[derive(Debug, Clone, PartialEq, Default)]
+#[non_exhaustive]
 pub struct NoiseTuning {
     /// Sample rate, Hz.
     pub rate_hz: f64,
