@@ -1,5 +1,7 @@
-//! `gyroarray compare`: every method on the single gyro and on the array, static and moving,
-//! with what each costs in bandwidth and delay; markdown, JSON or a self-contained HTML report.
+//! `gyroarray compare`: every method on the single gyro and on the array, at rest and in motion
+//! (the paper's sine, a broadband motion, or a recording of yours), with what each costs in
+//! bandwidth and delay; markdown, JSON or a self-contained HTML report that leads with the
+//! verdict.
 
 use crate::output::{Output, progress};
 use crate::plot::{Line, Series, allan_svg, xy_svg};
@@ -7,29 +9,39 @@ use crate::{Failure, Global};
 use anyhow::anyhow;
 use clap::Args as ClapArgs;
 use gyroarray::allan::Term;
-use gyroarray::experiment::{Data, Row, Setup, Signal, Traces, compare, ma_window, paper};
-use gyroarray::filter::FilterSpec;
+use gyroarray::experiment::{Data, MovingData, Row, Setup, Signal, Traces, compare, ma_window, paper};
+use gyroarray::filter::{Calibration, FilterSpec};
 use gyroarray::metrics::PROBE_TOP;
-use gyroarray::sim::{ArraySim, ProfileSpec, SimConfig, presets};
+use gyroarray::sim::{ArraySim, Profile, ProfileSpec, SimConfig, presets};
+use gyroarray_io::Model;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+
+/// The built-in broadband motion (see `data/README.md`): the KTH MIMU4444 array's random
+/// motion, its z gyros averaged, smoothed at 8 Hz, scaled to a std of 40 deg/s.
+const KTH_MOTION: &str = include_str!("../data/kth_random_motion.csv");
 
 #[derive(ClapArgs)]
 #[command(after_help = "\
 With no FILE it runs on a simulation, by default the paper's 4-gyro MPU-6050 array (150 Hz,
-72,000 samples): static, and again with the true rate 20 sin(0.628 t) deg/s. On a FILE (a
-static recording) the moving test adds that sine to the recording's own noise; --moving takes
-it from a recording with a `truth` column instead. The filters
-are tuned from the static data; the bandwidth and delay are measured with a multi-tone probe
-over the data's noise, through the same path as the data.
+72,000 samples): at rest, then in motion on two tests, the paper's sine 20 sin(0.628 t) deg/s
+and a broadband motion (by default a hand-held one built in: the KTH MIMU4444 array's random
+motion, std 40 deg/s, 103 s). On a FILE (a recording at rest) each motion goes through the
+sensor's low-pass (its bandwidth estimated from the noise) and is added to the recording's own
+noise; --moving takes the motion from a recording with a `truth` column instead. The filters
+are tuned from the static data (or --model); the bandwidth and delay are measured with two
+multi-tone probes over the data's noise, a small one (at rest) and a large one (in motion),
+through the same path as the data.
 
 Examples:
   gyroarray compare
   gyroarray compare --format html -o report.html
   gyroarray compare --simulate mpu6050 --methods raw,kalman,sage-husa --format json
-  gyroarray compare kth_static.csv --single imu6_gz_dps")]
+  gyroarray compare --bandwidth 2 --methods raw,kalman,kalman-paper,moving-average
+  gyroarray simulate --preset paper --seed 7 -o static.csv
+  gyroarray compare static.csv --methods raw,kalman,sage-husa,kalman:motion=cj")]
 pub struct Args {
     /// A static recording (CSV with a header, `-` for stdin). Without it: --simulate.
     file: Option<PathBuf>,
@@ -46,23 +58,31 @@ pub struct Args {
     /// The single gyro: a column name or 1-based index (default: the first column).
     #[arg(long, value_name = "COL")]
     single: Option<String>,
-    /// Methods, comma-separated: raw, average, kalman, moving-average, wavelet, wavelet-swt,
-    /// sage-husa (default: all).
+    /// Methods, comma-separated (default: all): raw, average, kalman, moving-average, wavelet,
+    /// wavelet-swt, sage-husa, kalman-paper, sage-husa-paper, each with parameters as
+    /// NAME:key=value:... (kalman:motion=cj, moving-average:window=15, sage-husa:forgetting=0.97).
     #[arg(long, value_name = "LIST")]
     methods: Option<String>,
-    /// The moving test's true rate, AMPLITUDE_DPS:FREQUENCY_HZ.
+    /// The sine test's true rate, AMPLITUDE_DPS:FREQUENCY_HZ.
     #[arg(long, default_value = "20:0.1", value_name = "A:F")]
     sine: String,
+    /// The broadband test's true rate: kth (built in), none, or a CSV of time_s,rate_dps.
+    #[arg(long, default_value = "kth", value_name = "kth|none|FILE.csv")]
+    broadband: String,
     /// The moving test from a recording instead: a CSV with the same gyro columns and a
     /// column `truth` (deg/s), e.g. from `gyroarray simulate --profile ...` or a rate table.
     #[arg(long, value_name = "FILE.csv")]
     moving: Option<PathBuf>,
-    /// Bandwidth the Kalman-type filters are tuned to (and the moving average's), Hz.
-    #[arg(long, default_value_t = gyroarray::filter::DEFAULT_BANDWIDTH_HZ, value_name = "HZ")]
-    bandwidth: f64,
-    /// Output format.
-    #[arg(long, default_value = "markdown", value_parser = ["markdown", "json", "html"])]
-    format: String,
+    /// Tune the filters from this model (gyroarray calibrate) instead of the static data.
+    #[arg(long, value_name = "FILE.json")]
+    model: Option<PathBuf>,
+    /// A bandwidth for every filter without its own, Hz (default: each method's own: the
+    /// adaptive filters rest at 0.5 Hz, the paper's Kalman filter 2 Hz, the moving average 0.5).
+    #[arg(long, value_name = "HZ")]
+    bandwidth: Option<f64>,
+    /// Output format (default: from the output's extension, .json or .html, else markdown).
+    #[arg(long, value_parser = ["markdown", "json", "html"])]
+    format: Option<String>,
     /// Output file (`-` or absent: stdout).
     #[arg(long, short, value_name = "FILE")]
     output: Option<PathBuf>,
@@ -74,9 +94,17 @@ struct Source {
     names: Vec<String>,
     rate_hz: f64,
     paper: bool,
-    /// The moving test is the paper's (its preset and its sine).
-    paper_moving: bool,
     simulated: bool,
+    /// The moving tests: name, description, whether it is the paper's sine.
+    tests: Vec<(String, String, bool)>,
+    /// Each gyro's sensor low-pass, Hz (0: none; one value: all gyros'), the probes' path.
+    sensor_hz: Vec<f64>,
+}
+
+/// One moving test's data.
+struct Test {
+    channels: Vec<Vec<f64>>,
+    truth: Vec<f64>,
 }
 
 fn sine(args: &Args) -> Result<(f64, f64), Failure> {
@@ -90,17 +118,59 @@ fn sine(args: &Args) -> Result<(f64, f64), Failure> {
     Ok((a, f))
 }
 
+/// The broadband test's true rate as a table profile (None: no broadband test), and its
+/// description.
+fn broadband(args: &Args) -> Result<Option<(Profile, f64, String)>, Failure> {
+    let (points, what) = match args.broadband.as_str() {
+        "none" => return Ok(None),
+        "kth" => (
+            gyroarray_io::parse_profile_csv(KTH_MOTION, Path::new("<built-in kth_random_motion.csv>"))?,
+            "broadband: a hand-held motion (the KTH MIMU4444 array's random motion, 8 Hz, std 40 deg/s)".to_string(),
+        ),
+        path => {
+            let p = Path::new(path);
+            (gyroarray_io::read_profile_csv(p)?, format!("broadband: the true rate of {path}"))
+        }
+    };
+    let end = points.last().map_or(0.0, |p| p[0]);
+    let profile =
+        Profile::Table { times: points.iter().map(|p| p[0]).collect(), rates: points.iter().map(|p| p[1]).collect() };
+    Ok(Some((profile, end, what)))
+}
+
 fn sim_config(name: &str) -> Result<SimConfig, Failure> {
     if name.ends_with(".toml") {
-        return Ok(gyroarray_io::load_sim_config(std::path::Path::new(name))?);
+        return Ok(gyroarray_io::load_sim_config(Path::new(name))?);
     }
     presets::preset(name).map_err(|e| Failure::input(anyhow!("--simulate: {}", e.why())))
 }
 
-type Channels = (Vec<Vec<f64>>, Vec<Vec<f64>>, Vec<f64>);
+type Loaded = (Source, Vec<Vec<f64>>, Vec<Test>, Option<Calibration>);
 
-fn load(args: &Args) -> Result<(Source, Channels), Failure> {
+/// The calibration of --model, for `gyros` gyros named `names`.
+fn model(args: &Args, names: &[String], rate: f64, src: &str) -> Result<Option<Calibration>, Failure> {
+    let Some(path) = &args.model else { return Ok(None) };
+    match gyroarray_io::load_model(path)? {
+        Model::Calibration(cal, _) if cal.gyros == names.len() && (cal.rate_hz / rate - 1.0).abs() <= 0.01 => {
+            Ok(Some(cal))
+        }
+        Model::Calibration(cal, _) => Err(Failure::input(anyhow!(
+            "--model {}: for {} gyros at {} Hz, {src} has {} at {rate} Hz",
+            path.display(),
+            cal.gyros,
+            cal.rate_hz,
+            names.len()
+        ))),
+        Model::Matrices(_) => Err(Failure::input(anyhow!(
+            "--model {}: compare tunes every method from a calibration (gyroarray calibrate), not explicit matrices",
+            path.display()
+        ))),
+    }
+}
+
+fn load(args: &Args) -> Result<Loaded, Failure> {
     let (amp, freq) = sine(args)?;
+    let bb = broadband(args)?;
     if let Some(file) = &args.file {
         if args.simulate.is_some() {
             return Err(Failure::input(anyhow!("give a FILE or --simulate, not both")));
@@ -112,52 +182,105 @@ fn load(args: &Args) -> Result<(Source, Channels), Failure> {
                 file.display()
             )));
         }
-        let len = rec.channels[0].len();
-        let truth: Vec<f64> =
-            (0..len).map(|k| amp * (2.0 * std::f64::consts::PI * freq * k as f64 / rec.rate_hz).sin()).collect();
-        let dynamic = rec
-            .channels
-            .iter()
-            .map(|c| {
-                let m = gyroarray::metrics::mean(c);
-                c.iter().zip(&truth).map(|(v, t)| v - m + t).collect()
-            })
-            .collect();
+        let src = rec.source.display().to_string();
+        let cal = match model(args, &rec.names, rec.rate_hz, &src)? {
+            Some(c) => c,
+            None => {
+                let refs = rec.columns();
+                Calibration::from_data(&refs, rec.rate_hz, None)
+                    .map_err(|e| Failure::input(anyhow!("{src}: cannot calibrate from it: {e}")))?
+            }
+        };
+        let (len, rate) = (rec.len(), rec.rate_hz);
+        // A motion through the sensor's low-pass, added to each gyro's own noise (mean removed).
+        let synth = |truth: Vec<f64>| -> Test {
+            let seen = gyroarray::experiment::through_sensor(&truth, cal.sensor_bandwidth_hz.unwrap_or(0.0), rate);
+            let channels = rec
+                .channels
+                .iter()
+                .map(|c| {
+                    let m = gyroarray::metrics::mean(c);
+                    c.iter().zip(&seen).map(|(v, t)| v - m + t).collect()
+                })
+                .collect();
+            Test { channels, truth }
+        };
+        let mut tests = Vec::new();
+        let mut info = Vec::new();
+        let w: Vec<f64> = (0..len).map(|k| amp * (2.0 * std::f64::consts::PI * freq * k as f64 / rate).sin()).collect();
+        tests.push(synth(w));
+        info.push(("sine".to_string(), format!("the sine {amp} sin(2 pi {freq} t) deg/s"), false));
+        if let Some((profile, end, what)) = bb {
+            let k_end = ((end * rate) as usize).min(len);
+            let mut t = synth((0..k_end).map(|k| profile.rate(k as f64 / rate)).collect());
+            t.channels.iter_mut().for_each(|c| c.truncate(k_end));
+            tests.push(t);
+            info.push(("broadband".to_string(), what, false));
+        }
         let source = Source {
-            title: rec.source.display().to_string(),
+            title: src,
             names: rec.names.clone(),
             rate_hz: rec.rate_hz,
             paper: false,
-            paper_moving: false,
             simulated: false,
+            tests: info,
+            sensor_hz: cal.sensor_bandwidth_hz.into_iter().collect(),
         };
-        return Ok((source, (rec.channels, dynamic, truth)));
+        return Ok((source, rec.channels, tests, Some(cal)));
     }
     let name = args.simulate.clone().unwrap_or_else(|| "paper".into());
     let cfg = sim_config(&name)?;
     let sim = ArraySim::new(&cfg).map_err(|e| Failure::input(anyhow!("--simulate {name}: {e}")))?;
     let st = sim.generate(args.seed);
-    let mut moving = cfg.clone();
-    moving.profile =
-        Some(ProfileSpec::Sine { amplitude_dps: amp, frequency_hz: freq, phase_deg: 0.0, offset_dps: 0.0 });
-    let dy =
-        ArraySim::new(&moving).map_err(|e| Failure::input(anyhow!("--simulate {name}: {e}")))?.generate(args.seed + 1);
     let n = st.gyros;
+    let names: Vec<String> = (1..=n).map(|i| format!("gyro_{i}")).collect();
+    let run = |profile: ProfileSpec, samples: Option<u64>, seed: u64| -> Result<Test, Failure> {
+        let mut moving = cfg.clone();
+        moving.profile = Some(profile);
+        if let Some(s) = samples {
+            (moving.samples, moving.duration_s) = (Some(s), None);
+        }
+        let d = ArraySim::new(&moving).map_err(|e| Failure::input(anyhow!("--simulate {name}: {e}")))?.generate(seed);
+        Ok(Test { channels: d.columns(), truth: d.truth })
+    };
+    let mut tests = vec![run(
+        ProfileSpec::Sine { amplitude_dps: amp, frequency_hz: freq, phase_deg: 0.0, offset_dps: 0.0 },
+        None,
+        args.seed + 1,
+    )?];
+    let paper_sine = name == "paper" && (amp, freq) == (20.0, 0.1);
+    let mut info = vec![(
+        "sine".to_string(),
+        if paper_sine {
+            "the paper's sine 20 sin(0.628 t) deg/s".to_string()
+        } else {
+            format!("the sine {amp} sin(2 pi {freq} t) deg/s")
+        },
+        paper_sine,
+    )];
+    if let Some((Profile::Table { times, rates }, end, what)) = bb {
+        let points = times.iter().zip(&rates).map(|(t, r)| [*t, *r]).collect();
+        let samples = (end * sim.rate_hz()).floor() as u64;
+        tests.push(run(ProfileSpec::Table { points }, Some(samples), args.seed + 2)?);
+        info.push(("broadband".to_string(), what, false));
+    }
     let source = Source {
         title: format!("simulation `{name}` (seed {})", args.seed),
-        names: (1..=n).map(|i| format!("gyro_{i}")).collect(),
+        names: names.clone(),
         rate_hz: st.rate_hz,
         paper: name == "paper",
-        paper_moving: name == "paper" && (amp, freq) == (20.0, 0.1),
         simulated: true,
+        tests: info,
+        sensor_hz: sim.gyros().iter().map(|g| g.bandwidth_hz).collect(),
     };
-    Ok((source, ((0..n).map(|i| st.column(i)).collect(), (0..n).map(|i| dy.column(i)).collect(), dy.truth)))
+    let cal = model(args, &names, st.rate_hz, &source.title)?;
+    Ok((source, st.columns(), tests, cal))
 }
 
 fn setup(args: &Args, names: &[String]) -> Result<Setup, Failure> {
     let mut s = Setup::default();
     s.bandwidth_hz = args.bandwidth;
-    if !(args.bandwidth.is_finite() && args.bandwidth > 0.0) {
+    if args.bandwidth.is_some_and(|b| !(b.is_finite() && b > 0.0)) {
         return Err(Failure::input(anyhow!("--bandwidth: a frequency > 0 Hz expected")));
     }
     if let Some(list) = &args.methods {
@@ -186,7 +309,7 @@ fn setup(args: &Args, names: &[String]) -> Result<Setup, Failure> {
 
 /// The moving recording of --moving: its gyro columns (as the static ones) and its truth.
 /// The input is read once (it may be stdin) and its columns picked twice from memory.
-fn moving(path: &std::path::Path, args: &Args, gyros: usize, rate: f64) -> Result<(Vec<Vec<f64>>, Vec<f64>), Failure> {
+fn moving(path: &Path, args: &Args, gyros: usize, rate: f64) -> Result<Test, Failure> {
     use std::io::Read;
     let (name, mut reader, _) = crate::input::open(path)?;
     let mut bytes = Vec::new();
@@ -211,19 +334,43 @@ fn moving(path: &std::path::Path, args: &Args, gyros: usize, rate: f64) -> Resul
         )));
     }
     let truth = truth.channels.into_iter().next().unwrap_or_default();
-    Ok((rec.channels, truth))
+    Ok(Test { channels: rec.channels, truth })
+}
+
+/// The output format: --format, else the output's extension, else markdown.
+fn format(args: &Args) -> &str {
+    if let Some(f) = &args.format {
+        return f;
+    }
+    match args.output.as_deref().and_then(Path::extension).and_then(|e| e.to_str()) {
+        Some("json") => "json",
+        Some("html" | "htm") => "html",
+        _ => "markdown",
+    }
 }
 
 pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
-    let (mut source, (st, mut dy, mut truth)) = load(&args)?;
+    let (mut source, st, mut tests, cal) = load(&args)?;
     if let Some(path) = &args.moving {
-        (dy, truth) = moving(path, &args, st.len(), source.rate_hz)?;
-        source.paper_moving = false;
+        tests = vec![moving(path, &args, st.len(), source.rate_hz)?];
+        source.tests = vec![if path.as_os_str() == "-" {
+            ("stdin".into(), "the recording on stdin".into(), false)
+        } else {
+            let stem = path.file_stem().map_or("moving".into(), |s| s.to_string_lossy().into_owned());
+            (stem, format!("the recording {}", path.display()), false)
+        }];
     }
-    let setup = setup(&args, &source.names)?;
+    let mut setup = setup(&args, &source.names)?;
+    setup.calibration = cal;
     let s: Vec<&[f64]> = st.iter().map(Vec::as_slice).collect();
-    let d: Vec<&[f64]> = dy.iter().map(Vec::as_slice).collect();
-    let data = Data::new(source.rate_hz, &s, &d, &truth);
+    let test_cols: Vec<Vec<&[f64]>> = tests.iter().map(|t| t.channels.iter().map(Vec::as_slice).collect()).collect();
+    let moving_data: Vec<MovingData<'_>> = tests
+        .iter()
+        .zip(&test_cols)
+        .zip(&source.tests)
+        .map(|((t, c), (name, _, _))| MovingData::new(name, c, &t.truth))
+        .collect();
+    let data = Data::new(source.rate_hz, &s, moving_data).with_sensor(source.sensor_hz.clone());
     let bar = progress(1, "filter runs", global.quiet);
     let (rows, traces) = compare(&setup, &data, |done, total| {
         bar.set_length(total as u64);
@@ -231,13 +378,14 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
     })
     .map_err(|e| Failure::input(anyhow::Error::new(e).context(source.title.clone())))?;
     bar.finish_and_clear();
-    let text = match args.format.as_str() {
+    let truths: Vec<&[f64]> = tests.iter().map(|t| t.truth.as_slice()).collect();
+    let text = match format(&args) {
         "json" => {
             let mut t = serde_json::to_string_pretty(&json(&source, &rows)).map_err(Failure::internal)?;
             t.push('\n');
             t
         }
-        "html" => html(&source, &setup, &rows, &traces, &truth, st[0].len())?,
+        "html" => html(&source, &setup, &rows, &traces, &truths, st[0].len())?,
         _ => markdown(&source, &setup, &rows, st[0].len()),
     };
     let mut out = Output::open(args.output.as_deref())?;
@@ -246,25 +394,42 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
 }
 
 #[derive(Serialize)]
-struct JsonRow {
+struct JsonStatic {
     signal: &'static str,
     method: String,
-    /// Static rows: the output's 1-sigma std; dynamic rows: null.
-    std_dps: Option<f64>,
-    bias_dps: Option<f64>,
-    /// Dynamic rows: against the truth; static rows: null.
-    rmse_dps: Option<f64>,
-    error_std_dps: Option<f64>,
-    lag_s: Option<f64>,
+    causal: bool,
+    std_dps: f64,
+    std_ratio_to_raw: Option<f64>,
+    bias_dps: f64,
     arw_deg_sqrt_h: Option<f64>,
     arw_ci_deg_sqrt_h: Option<[f64; 2]>,
     arw_upper_bound_only: Option<bool>,
     bias_instability_deg_h: Option<f64>,
     bias_instability_ci_deg_h: Option<[f64; 2]>,
-    allan_below_filter: Option<bool>,
+    allan_below_filter: bool,
+    /// At rest (the small probe); null: above the probe's top tone.
     bandwidth_hz: Option<f64>,
     delay_s: f64,
-    causal: bool,
+    /// In motion (the large probe).
+    bandwidth_motion_hz: Option<f64>,
+    delay_motion_s: f64,
+}
+
+#[derive(Serialize)]
+struct JsonMoving {
+    signal: &'static str,
+    method: String,
+    rmse_dps: f64,
+    rmse_ratio_to_raw: Option<f64>,
+    error_std_dps: f64,
+    lag_s: f64,
+}
+
+#[derive(Serialize)]
+struct JsonTest {
+    test: String,
+    description: String,
+    rows: Vec<JsonMoving>,
 }
 
 #[derive(Serialize)]
@@ -272,34 +437,70 @@ struct Json {
     schema: &'static str,
     rate_hz: f64,
     #[serde(rename = "static")]
-    static_rows: Vec<JsonRow>,
-    dynamic: Vec<JsonRow>,
+    static_rows: Vec<JsonStatic>,
+    moving: Vec<JsonTest>,
+}
+
+/// The raw row of `r`'s signal.
+fn raw_of(rows: &[Row], signal: Signal) -> Option<&Row> {
+    rows.iter().find(|x| x.signal == signal && x.method.to_string() == "raw")
+}
+
+/// `r`'s std over its signal's raw one.
+fn std_ratio(rows: &[Row], r: &Row) -> Option<f64> {
+    raw_of(rows, r.signal).map(|raw| r.std_dps / raw.std_dps)
+}
+
+/// `r`'s RMSE on test `t` over its signal's raw one.
+fn rmse_ratio(rows: &[Row], r: &Row, t: usize) -> Option<f64> {
+    raw_of(rows, r.signal).map(|raw| r.moving[t].rmse_dps / raw.moving[t].rmse_dps)
 }
 
 fn json(source: &Source, rows: &[Row]) -> Json {
-    let row = |r: &Row, moving: bool| JsonRow {
-        signal: r.signal.name(),
-        method: r.method.to_string(),
-        std_dps: (!moving).then_some(r.std_dps),
-        bias_dps: (!moving).then_some(r.bias_dps),
-        rmse_dps: moving.then_some(r.rmse_dps),
-        error_std_dps: moving.then_some(r.error_std_dps),
-        lag_s: moving.then_some(r.lag_s),
-        arw_deg_sqrt_h: r.arw_deg_sqrt_h.filter(|_| !moving).map(|t| t.value),
-        arw_ci_deg_sqrt_h: r.arw_deg_sqrt_h.filter(|_| !moving).map(|t| [t.ci_low, t.ci_high]),
-        arw_upper_bound_only: r.arw_deg_sqrt_h.filter(|_| !moving).map(|t| t.upper_bound_only),
-        bias_instability_deg_h: r.bias_instability_deg_h.filter(|_| !moving).map(|t| t.value),
-        bias_instability_ci_deg_h: r.bias_instability_deg_h.filter(|_| !moving).map(|t| [t.ci_low, t.ci_high]),
-        allan_below_filter: (!moving).then_some(r.allan_below_filter),
-        bandwidth_hz: r.bandwidth_hz,
-        delay_s: r.delay_s,
-        causal: r.causal,
-    };
     Json {
-        schema: "gyroarray.compare/1",
+        schema: "gyroarray.compare/2",
         rate_hz: source.rate_hz,
-        static_rows: rows.iter().map(|r| row(r, false)).collect(),
-        dynamic: rows.iter().map(|r| row(r, true)).collect(),
+        static_rows: rows
+            .iter()
+            .map(|r| JsonStatic {
+                signal: r.signal.name(),
+                method: r.method.to_string(),
+                causal: r.causal,
+                std_dps: r.std_dps,
+                std_ratio_to_raw: std_ratio(rows, r),
+                bias_dps: r.bias_dps,
+                arw_deg_sqrt_h: r.arw_deg_sqrt_h.map(|t| t.value),
+                arw_ci_deg_sqrt_h: r.arw_deg_sqrt_h.map(|t| [t.ci_low, t.ci_high]),
+                arw_upper_bound_only: r.arw_deg_sqrt_h.map(|t| t.upper_bound_only),
+                bias_instability_deg_h: r.bias_instability_deg_h.map(|t| t.value),
+                bias_instability_ci_deg_h: r.bias_instability_deg_h.map(|t| [t.ci_low, t.ci_high]),
+                allan_below_filter: r.allan_below_filter,
+                bandwidth_hz: r.bandwidth_hz,
+                delay_s: r.delay_s,
+                bandwidth_motion_hz: r.bandwidth_motion_hz,
+                delay_motion_s: r.delay_motion_s,
+            })
+            .collect(),
+        moving: source
+            .tests
+            .iter()
+            .enumerate()
+            .map(|(t, (name, what, _))| JsonTest {
+                test: name.clone(),
+                description: what.clone(),
+                rows: rows
+                    .iter()
+                    .map(|r| JsonMoving {
+                        signal: r.signal.name(),
+                        method: r.method.to_string(),
+                        rmse_dps: r.moving[t].rmse_dps,
+                        rmse_ratio_to_raw: rmse_ratio(rows, r, t),
+                        error_std_dps: r.moving[t].error_std_dps,
+                        lag_s: r.moving[t].lag_s,
+                    })
+                    .collect(),
+            })
+            .collect(),
     }
 }
 
@@ -311,27 +512,67 @@ fn term(t: Option<Term>) -> String {
     }
 }
 
-fn bw(r: &Row, nyquist: f64) -> String {
-    match r.bandwidth_hz {
+fn bw(b: Option<f64>, rate: f64) -> String {
+    match b {
         Some(b) => format!("{b:.3}"),
-        None => format!("> {:.0}", PROBE_TOP * 2.0 * nyquist),
+        None => format!("> {:.0}", PROBE_TOP * rate),
+    }
+}
+
+/// A ratio to raw, marked when it is worse.
+fn ratio(r: Option<f64>) -> String {
+    match r {
+        Some(v) if v >= 1.005 => format!("{v:.2}x (worse)"),
+        Some(v) => format!("{v:.2}x"),
+        None => String::new(),
     }
 }
 
 fn header(source: &Source, setup: &Setup, len: usize) -> String {
+    let tests: Vec<String> = source.tests.iter().map(|(_, what, _)| what.clone()).collect();
     format!(
-        "{} gyros ({}) at {} Hz, {} samples ({:.0} s); single gyro: {}. Filters tuned from the static data to a {} Hz \
-         bandwidth (moving average: {} samples); the first {} s of every output left out.",
+        "{} gyros ({}) at {} Hz, {} samples at rest ({:.0} s); single gyro: {}. Filters tuned from {}; bandwidth: {} \
+         (moving average: {} samples). In motion: {}. The first {} s of every output left out.",
         source.names.len(),
         source.names.join(", "),
         source.rate_hz,
         len,
         len as f64 / source.rate_hz,
         source.names[setup.single],
-        setup.bandwidth_hz,
+        if setup.calibration.is_some() && !source.simulated { "the calibration" } else { "the static data" },
+        setup.bandwidth_hz.map_or("each method's own".to_string(), |b| format!("{b} Hz")),
         ma_window(setup, source.rate_hz),
+        tests.join("; "),
         setup.burn_in_s
     )
+}
+
+/// The verdict: every method, at rest and in motion against raw, and the price.
+fn verdict(source: &Source, rows: &[Row]) -> (Vec<String>, Vec<Vec<String>>) {
+    let mut head = vec!["signal".to_string(), "method".into(), "at rest: std vs raw".into()];
+    for (name, _, _) in &source.tests {
+        head.push(format!("{name}: RMSE vs raw"));
+    }
+    head.extend(["bandwidth at rest / in motion, Hz".into(), "delay at rest, s".into()]);
+    let body = rows
+        .iter()
+        .filter(|r| r.method.to_string() != "raw")
+        .map(|r| {
+            let mut c = vec![r.signal.name().to_string(), r.method.to_string(), ratio(std_ratio(rows, r))];
+            for t in 0..source.tests.len() {
+                c.push(ratio(rmse_ratio(rows, r, t)));
+            }
+            c.push(format!(
+                "{} / {}{}",
+                bw(r.bandwidth_hz, source.rate_hz),
+                bw(r.bandwidth_motion_hz, source.rate_hz),
+                if r.causal { "" } else { " (offline)" }
+            ));
+            c.push(format!("{:.3}", r.delay_s));
+            c
+        })
+        .collect();
+    (head, body)
 }
 
 fn paper_cell(signal: Signal, m: &FilterSpec, on: bool) -> String {
@@ -341,14 +582,12 @@ fn paper_cell(signal: Signal, m: &FilterSpec, on: bool) -> String {
     }
 }
 
-/// Table rows as cells: (static, dynamic).
-fn cells(source: &Source, rows: &[Row]) -> (Vec<Vec<String>>, Vec<Vec<String>>) {
-    let raw = |s: Signal| rows.iter().find(|r| r.signal == s && r.method.to_string() == "raw").map(|r| r.std_dps);
-    let nyq = source.rate_hz / 2.0;
+/// Table rows as cells: (static, one table per moving test).
+fn cells(source: &Source, rows: &[Row]) -> (Vec<Vec<String>>, Vec<Vec<Vec<String>>>) {
+    let rate = source.rate_hz;
     let st = rows
         .iter()
         .map(|r| {
-            let imp = raw(r.signal).map(|v| format!("{:.1}x", v / r.std_dps)).unwrap_or_default();
             let flag = if r.allan_below_filter { " *" } else { "" };
             vec![
                 r.signal.name().into(),
@@ -356,37 +595,41 @@ fn cells(source: &Source, rows: &[Row]) -> (Vec<Vec<String>>, Vec<Vec<String>>) 
                 if r.causal { "yes".into() } else { "no (offline)".into() },
                 format!("{:.4}", r.std_dps),
                 paper_cell(r.signal, &r.method, source.paper),
-                imp,
+                ratio(std_ratio(rows, r)),
                 format!("{:+.4}", r.bias_dps),
                 format!("{}{flag}", term(r.arw_deg_sqrt_h)),
                 term(r.bias_instability_deg_h),
-                bw(r, nyq),
+                bw(r.bandwidth_hz, rate),
+                bw(r.bandwidth_motion_hz, rate),
                 format!("{:.3}", r.delay_s),
             ]
         })
         .collect();
-    let dy = rows
-        .iter()
-        .map(|r| {
-            let p = match paper::dynamic_error_std(&r.method) {
-                Some(v) if source.paper_moving => format!("{v:.4}"),
-                _ => String::new(),
-            };
-            vec![
-                r.signal.name().into(),
-                r.method.to_string(),
-                format!("{:.4}", r.rmse_dps),
-                format!("{:.4}", r.error_std_dps),
-                p,
-                format!("{:.3}", r.lag_s),
-                bw(r, nyq),
-            ]
+    let mv = (0..source.tests.len())
+        .map(|t| {
+            rows.iter()
+                .map(|r| {
+                    let p = match paper::dynamic_error_std(&r.method) {
+                        Some(v) if source.tests[t].2 => format!("{v:.4}"),
+                        _ => String::new(),
+                    };
+                    vec![
+                        r.signal.name().into(),
+                        r.method.to_string(),
+                        format!("{:.4}", r.moving[t].rmse_dps),
+                        ratio(rmse_ratio(rows, r, t)),
+                        format!("{:.4}", r.moving[t].error_std_dps),
+                        p,
+                        format!("{:.3}", r.moving[t].lag_s),
+                    ]
+                })
+                .collect()
         })
         .collect();
-    (st, dy)
+    (st, mv)
 }
 
-const STATIC_HEAD: [&str; 11] = [
+const STATIC_HEAD: [&str; 12] = [
     "signal",
     "method",
     "causal",
@@ -396,11 +639,12 @@ const STATIC_HEAD: [&str; 11] = [
     "bias, deg/s",
     "ARW, deg/sqrt(h) [68% CI]",
     "bias instability, deg/h",
-    "-3 dB bandwidth, Hz",
+    "bandwidth at rest, Hz",
+    "in motion, Hz",
     "delay, s",
 ];
-const DYNAMIC_HEAD: [&str; 7] =
-    ["signal", "method", "RMSE, deg/s", "error std, deg/s", "paper's error std", "lag, s", "-3 dB bandwidth, Hz"];
+const MOVING_HEAD: [&str; 7] =
+    ["signal", "method", "RMSE, deg/s", "vs raw", "error std, deg/s", "paper's error std", "lag, s"];
 
 fn md_table(head: &[&str], rows: &[Vec<String>]) -> String {
     let mut s = format!("| {} |\n|{}\n", head.join(" | "), " --- |".repeat(head.len()));
@@ -412,35 +656,42 @@ fn md_table(head: &[&str], rows: &[Vec<String>]) -> String {
 
 fn notes(source: &Source) -> Vec<String> {
     let mut v = vec![
-        "Every noise figure is bought with bandwidth: a filter's std and ARW fall as its bandwidth does. The paper \
-         reports none; here each row carries its measured -3 dB bandwidth and delay, so methods can be compared at \
-         equal bandwidth (the moving average is given the Kalman filters' bandwidth on purpose)."
+        "kalman and sage-husa are adaptive (docs/filters.md): a ladder of Kalman filters on the fused array, from a \
+         random walk at the rest bandwidth to the sensor's own inverse, each trusted while it agrees with the next \
+         wider one; the sensor's low-pass is a state, so in motion they undo its lag instead of adding their own. \
+         Their price is the bandwidth at rest; in motion they open (the next column)."
+            .to_string(),
+        "kalman-paper and sage-husa-paper are the paper's exact forms (the rate a random walk, A = I, no sensor \
+         state; Sage-Husa with its eq. (27) R update), tuned to 2 Hz: the paper's experiment, as it reads."
+            .to_string(),
+        "Every noise figure is bought with bandwidth: a fixed filter's std and ARW fall as its bandwidth does, and \
+         its lag grows. Each row carries its measured -3 dB bandwidth and delay, at rest (a small probe) and in \
+         motion (a large one); the moving average is given the adaptive filters' rest bandwidth on purpose."
             .to_string(),
         "ARW marked * was fitted at averaging times shorter than the filter's time constant 1/(2 pi bandwidth): \
-         there the Allan deviation describes the filter, not the sensor (MODEL.md section 5)."
+         there the Allan deviation describes the filter, not the sensor (docs/model.md)."
             .to_string(),
         "The wavelet rows are offline (non-causal): they see the whole record, future included.".to_string(),
-        "Sage-Husa on a single gyro has no redundancy to tell noise from motion: its R estimate takes the tracking \
-         error for noise, R grows and the filter slows (see its bandwidth, and its error on the moving test). On the \
-         array the default R update uses only the differences between gyros, which motion does not reach."
+        "A ratio to raw above 1 (marked worse) means the method is worse than the raw signal on that test: the \
+         raw error in motion is mostly the sensor's own low-pass lag, which only a filter that models it can undo."
             .to_string(),
     ];
     if source.paper {
         v.push(
             "Against the paper: our `paper` preset is tuned to the paper's Allan terms (ARW 0.70 deg/sqrt(h), bias \
              instability 222.79 deg/h for one gyro), and its raw std follows from them at 150 Hz; the paper's raw \
-             std (0.4784 deg/s) is not consistent with its own ARW and white noise at that rate (MODEL.md section 6), \
+             std (0.4784 deg/s) is not consistent with its own ARW and white noise at that rate (docs/model.md), \
              so the raw rows differ. The paper's filtered figures (Sage-Husa 0.0066 deg/s on the array) come with no \
-             bandwidth; ours are at the stated bandwidth, and the paper's improvement far beyond sqrt(N) is mostly \
-             bandwidth given away (MODEL.md section 2). The paper prints one dynamic figure pair for single and array \
-             (a typo); it is shown beside both."
+             bandwidth; the paper's improvement far beyond sqrt(N) is mostly bandwidth given away. The paper \
+             prints one dynamic figure pair for single and array (a typo); it is shown beside both."
                 .to_string(),
         );
     }
     if !source.simulated {
         v.push(
-            "The moving test adds the sine to this recording's own noise (each gyro's mean removed): the truth is \
-             known, the noise is real."
+            "The moving tests pass each true rate through the sensor's low-pass (its bandwidth estimated from the \
+             noise) and add it to this recording's own noise (each gyro's mean removed): the truth is known, the \
+             noise is real."
                 .to_string(),
         );
     }
@@ -477,16 +728,25 @@ fn table1_title(source: &Source) -> &'static str {
     if source.paper { "Table 1 (ours, the paper's in brackets)" } else { "Table 1" }
 }
 
+fn strs(v: &[String]) -> Vec<&str> {
+    v.iter().map(String::as_str).collect()
+}
+
 fn markdown(source: &Source, setup: &Setup, rows: &[Row], len: usize) -> String {
-    let (st, dy) = cells(source, rows);
+    let (st, mv) = cells(source, rows);
     let mut s = format!("# gyroarray compare: {}\n\n{}\n\n", source.title, header(source, setup, len));
+    let (vh, vb) = verdict(source, rows);
+    s += "## Verdict\n\n";
+    s += &md_table(&strs(&vh), &vb);
     let (h1, t1) = table1(source, rows);
-    let _ = write!(s, "## {}\n\n", table1_title(source));
-    s += &md_table(&h1.iter().map(String::as_str).collect::<Vec<_>>(), &t1);
-    s += "\n## Static\n\n";
+    let _ = write!(s, "\n## {}\n\n", table1_title(source));
+    s += &md_table(&strs(&h1), &t1);
+    s += "\n## At rest\n\n";
     s += &md_table(&STATIC_HEAD, &st);
-    s += "\n## Moving\n\n";
-    s += &md_table(&DYNAMIC_HEAD, &dy);
+    for ((_, what, _), table) in source.tests.iter().zip(&mv) {
+        let _ = write!(s, "\n## In motion: {what}\n\n");
+        s += &md_table(&MOVING_HEAD, table);
+    }
     s += "\n## Notes\n\n";
     for n in notes(source) {
         let _ = writeln!(s, "- {n}");
@@ -507,7 +767,8 @@ fn html_table(head: &[&str], rows: &[Vec<String>]) -> String {
     for r in rows {
         s += "<tr>";
         for c in r {
-            let _ = write!(s, "<td>{}</td>", esc(c));
+            let class = if c.ends_with("(worse)") { " class=\"worse\"" } else { "" };
+            let _ = write!(s, "<td{class}>{}</td>", esc(c));
         }
         s += "</tr>";
     }
@@ -519,12 +780,13 @@ fn html(
     setup: &Setup,
     rows: &[Row],
     traces: &Traces,
-    truth: &[f64],
+    truths: &[&[f64]],
     len: usize,
 ) -> Result<String, Failure> {
-    let (st, dy) = cells(source, rows);
+    let (st, mv) = cells(source, rows);
     let rate = source.rate_hz;
     let burn = (setup.burn_in_s * rate) as usize;
+    let plot_err = |e: String| Failure::internal(anyhow!("plot: {e}"));
     let mut figures = Vec::new();
     let allan_names: Vec<String> = traces.allan.iter().map(|(_, m, _, _)| m.to_string()).collect();
     for signal in [Signal::Single, Signal::Array] {
@@ -535,37 +797,41 @@ fn html(
             .filter(|((s, _, _, _), _)| *s == signal)
             .map(|((_, _, c, f), name)| Series { name, curve: c, fit: f.as_ref() })
             .collect();
-        let svg = allan_svg(&series, &format!("Allan deviation, {} signal, static", signal.name()), "OADEV, deg/s")
-            .map_err(|e| Failure::internal(anyhow!("plot: {e}")))?;
+        let svg = allan_svg(&series, &format!("Allan deviation, {} signal, at rest", signal.name()), "OADEV, deg/s")
+            .map_err(plot_err)?;
         figures.push(svg);
     }
-    // Time series: the first 20 s of the moving test after the burn-in.
-    let span = burn..(burn + (20.0 * rate) as usize).min(truth.len());
-    let t = |k: usize| k as f64 / rate;
-    let dynamic_names: Vec<String> = traces.dynamic_out.iter().map(|(_, m, _)| m.to_string()).collect();
-    let mut lines = Vec::new();
-    for ((s, _, y), name) in traces.dynamic_out.iter().zip(&dynamic_names) {
-        if *s == Signal::Array && matches!(name.as_str(), "raw" | "kalman" | "wavelet" | "sage-husa") {
-            lines.push(Line { name, points: span.clone().map(|k| (t(k), y[k] - truth[k])).collect(), joined: true });
-        }
+    // Each moving test: the array's error, the first 20 s after the burn-in.
+    let names: Vec<String> = traces.moving_out.iter().map(|(_, m, _, _)| m.to_string()).collect();
+    for (t, ((_, what, _), truth)) in source.tests.iter().zip(truths).enumerate() {
+        let span = burn..(burn + (20.0 * rate) as usize).min(truth.len());
+        let lines: Vec<Line<'_>> = traces
+            .moving_out
+            .iter()
+            .zip(&names)
+            .filter(|((s, _, k, _), name)| {
+                *s == Signal::Array
+                    && *k == t
+                    && matches!(name.as_str(), "raw" | "kalman" | "sage-husa" | "kalman-paper")
+            })
+            .map(|((_, _, _, y), name)| Line {
+                name,
+                points: span.clone().map(|k| (k as f64 / rate, y[k] - truth[k])).collect(),
+                joined: true,
+            })
+            .collect();
+        figures.push(
+            xy_svg(&lines, &format!("In motion, array: output minus truth ({what})"), "time, s", "error, deg/s", false)
+                .map_err(plot_err)?,
+        );
     }
-    figures.push(
-        xy_svg(
-            &lines,
-            "Moving test, array: output minus truth (lag shows as a sine)",
-            "time, s",
-            "error, deg/s",
-            false,
-        )
-        .map_err(|e| Failure::internal(anyhow!("plot: {e}")))?,
-    );
-    // The trade-off: static std against bandwidth.
+    // The trade-off at rest: static std against the bandwidth at rest.
     let nyq = PROBE_TOP * rate;
-    let names: Vec<String> = setup.methods.iter().map(|m| format!("{m} (single, array)")).collect();
+    let trade_names: Vec<String> = setup.methods.iter().map(|m| format!("{m} (single, array)")).collect();
     let trade: Vec<Line<'_>> = setup
         .methods
         .iter()
-        .zip(&names)
+        .zip(&trade_names)
         .map(|(m, name)| Line {
             name,
             points: rows
@@ -579,44 +845,37 @@ fn html(
     figures.push(
         xy_svg(
             &trade,
-            "Noise against bandwidth: each method's single-gyro and array points, joined",
-            &format!("measured -3 dB bandwidth, Hz (above the probe: plotted at {PROBE_TOP} fs)"),
+            "Noise against bandwidth at rest: each method's single-gyro and array points, joined",
+            &format!("measured -3 dB bandwidth at rest, Hz (above the probe: plotted at {PROBE_TOP} fs)"),
             "static std, deg/s",
             true,
         )
-        .map_err(|e| Failure::internal(anyhow!("plot: {e}")))?,
+        .map_err(plot_err)?,
     );
-    let mut labels = String::new();
-    for r in rows {
-        let _ = write!(
-            labels,
-            "<li>{} {}: {:.4} deg/s at {}</li>",
-            r.signal.name(),
-            r.method,
-            r.std_dps,
-            r.bandwidth_hz.map_or(format!("&gt; {nyq:.0} Hz"), |b| format!("{b:.3} Hz"))
-        );
-    }
     let mut s = String::from(
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>gyroarray compare</title><style>\
          body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}\
          table{border-collapse:collapse;margin:1em 0;font-size:0.9em}th,td{border:1px solid #bbb;padding:4px 8px;text-align:right}\
-         th{background:#eef}td:nth-child(-n+2){text-align:left}figure{margin:1.5em 0}svg{max-width:100%;height:auto}\
+         th{background:#eef}td:nth-child(-n+2){text-align:left}td.worse{background:#fdd}figure{margin:1.5em 0}svg{max-width:100%;height:auto}\
          </style></head><body>",
     );
     let _ = write!(s, "<h1>gyroarray compare: {}</h1><p>{}</p>", esc(&source.title), esc(&header(source, setup, len)));
+    let (vh, vb) = verdict(source, rows);
+    s += "<h2>Verdict</h2>";
+    s += &html_table(&strs(&vh), &vb);
     let (h1, t1) = table1(source, rows);
     let _ = write!(s, "<h2>{}</h2>", table1_title(source));
-    s += &html_table(&h1.iter().map(String::as_str).collect::<Vec<_>>(), &t1);
-    s += "<h2>Static</h2>";
+    s += &html_table(&strs(&h1), &t1);
+    s += "<h2>At rest</h2>";
     s += &html_table(&STATIC_HEAD, &st);
-    s += "<h2>Moving</h2>";
-    s += &html_table(&DYNAMIC_HEAD, &dy);
+    for ((_, what, _), table) in source.tests.iter().zip(&mv) {
+        let _ = write!(s, "<h2>In motion: {}</h2>", esc(what));
+        s += &html_table(&MOVING_HEAD, table);
+    }
     s += "<h2>Figures</h2>";
     for f in &figures {
         let _ = write!(s, "<figure>{f}</figure>");
     }
-    let _ = write!(s, "<details><summary>Trade-off points</summary><ul>{labels}</ul></details>");
     s += "<h2>Notes</h2><ul>";
     for n in notes(source) {
         let _ = write!(s, "<li>{}</li>", esc(&n));

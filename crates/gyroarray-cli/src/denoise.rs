@@ -6,29 +6,36 @@ use anyhow::anyhow;
 use clap::Args as ClapArgs;
 use gyroarray::ConfigError;
 use gyroarray::filter::{
-    Average, CenteredMean, Denoiser, Filter, FilterError, FilterSpec, KalmanModel, SampleError, Smoother, Tuning,
-    WaveletSmoother, cutoff_hz, hold_first,
+    Average, CenteredMean, Denoiser, Filter, FilterError, FilterSpec, SampleError, Smoother, Tuning, WaveletSmoother,
+    cutoff_hz, hold_first,
 };
 use gyroarray::fusion::Weights;
 use gyroarray::wavelet::{Mode, Rule, Thresholding, Wavelet};
 use gyroarray_io::{Break, longest_complete, spans};
-use gyroarray_io::{Recording, load_kalman_model, write_f64};
+use gyroarray_io::{Model, Recording, load_model, write_f64};
 use std::io::Write;
 use std::path::PathBuf;
 
 #[derive(ClapArgs)]
 #[command(after_help = "\
-Without --model the filters tune themselves from the data: R and the bias random walk from
-the recording's own Allan covariance, the rate's random walk from --q-omega or a 2 Hz
-bandwidth. The moving average and the wavelet denoiser filter the array's weighted average
-(optimal weights from the same R, or --weights equal), or each column with --each. The output
-is `time_s,rate` in deg/s (with --each, `time_s` and the input's column names), full
-precision, or raw f64 with --output-format f64.
+The Kalman filters are adaptive by default: low noise at rest (0.5 Hz, or --bandwidth), open
+in motion, the sensor's own low-pass undone (its bandwidth from the calibration). They are
+tuned from a calibration (--model from `gyroarray calibrate` on a recording at rest), or
+without --model from the recording itself, which must then be at rest. --motion rw|ca|cj
+gives the textbook filter of that motion model instead, and kalman-like --motion rw --sensor
+off the paper's (its rate random walk from --q-omega, or for a 2 Hz bandwidth). The moving
+average and the wavelet denoiser filter the array's weighted average (optimal weights from
+the noise model, or --weights equal), or each column with --each. The output is `time_s,rate`
+in deg/s (with --each, `time_s` and the input's column names), full precision, or raw f64
+with --output-format f64.
 
 Examples:
-  gyroarray simulate --preset paper -o paper.csv
-  gyroarray denoise paper.csv --method sage-husa -o fused.csv
-  gyroarray denoise paper.csv --method kalman --model model.json -o fused.csv
+  gyroarray simulate --preset paper -o static.csv
+  gyroarray simulate --preset paper --seed 2 --profile sine:20:0.1 -o moving.csv
+  gyroarray calibrate static.csv -o model.json
+  gyroarray denoise moving.csv --method kalman --model model.json -o fused.csv
+  gyroarray denoise static.csv --method sage-husa -o fused.csv
+  gyroarray denoise moving.csv --method kalman --model model.json --motion cj --bandwidth 5
   gyroarray denoise paper.csv --method average --columns gyro_1,gyro_2
   gyroarray denoise paper.csv --method moving-average --window 15 --centered
   gyroarray denoise paper.csv --method wavelet --wavelet sym8 --threshold sure --transform swt
@@ -39,30 +46,48 @@ pub struct Args {
     /// stamp on the first.
     #[arg(default_value = "-", num_args = 1..)]
     pub(crate) files: Vec<PathBuf>,
-    /// Filter: average, kalman (the array Kalman filter), sage-husa, moving-average, wavelet.
+    /// Filter: average, kalman (the adaptive array Kalman filter), sage-husa (the same with
+    /// the improved Sage-Husa noise estimate), moving-average, wavelet; kalman-paper and
+    /// sage-husa-paper are the paper's exact forms (--motion rw --sensor off, and the paper's R
+    /// update).
     #[arg(long, default_value = "sage-husa",
-          value_parser = ["average", "kalman", "sage-husa", "moving-average", "wavelet"])]
+          value_parser = ["average", "kalman", "sage-husa", "moving-average", "wavelet", "kalman-paper", "sage-husa-paper"])]
     pub(crate) method: String,
     #[command(flatten)]
     pub(crate) input: crate::input::CsvArgs,
     #[command(flatten)]
     pub(crate) raw: crate::input::RawArgs,
-    /// Explicit discrete matrices: {"dt":DT,"q":[[..]],"r":[[..]],"x0":[..],"p0":[[..]]},
-    /// state order [b_1..b_N, w], deg/s. For sage-husa, the starting matrices; for average,
-    /// moving-average and wavelet, R gives the weights.
+    /// The noise model: a calibration from `gyroarray calibrate` (gyroarray.model/1), or the
+    /// paper filter's explicit matrices {"dt":DT,"q":[[..]],"r":[[..]],"x0":[..],"p0":[[..]]}
+    /// (state [b_1..b_N, w], deg/s: exactly that model). For average, moving-average and
+    /// wavelet, its R gives the weights.
     #[arg(long, value_name = "FILE.json")]
     pub(crate) model: Option<PathBuf>,
+    /// Kalman and Sage-Husa: the true rate's motion model: adaptive (the default), rw (random
+    /// walk, the paper's, and the default of the -paper forms), ca (constant acceleration),
+    /// cj (constant jerk).
+    #[arg(long, value_parser = ["adaptive", "rw", "ca", "cj"])]
+    pub(crate) motion: Option<String>,
+    /// Kalman and Sage-Husa: the sensor's low-pass as a state: auto (when its bandwidth is
+    /// known: the default), on, off (the default of the -paper forms).
+    #[arg(long, value_parser = ["auto", "on", "off"])]
+    pub(crate) sensor: Option<String>,
+    /// The bandwidth, Hz: of the Kalman filters with a fixed motion model (default 2), the
+    /// adaptive ones at rest (default 0.5).
+    #[arg(long, value_name = "HZ")]
+    pub(crate) bandwidth: Option<f64>,
     /// Sage-Husa forgetting factor b, in (0, 1).
     #[arg(long, default_value_t = gyroarray::filter::DEFAULT_FORGETTING, value_name = "B")]
     forgetting: f64,
     /// Sage-Husa: adapt R only (r) or R and Q (rq).
     #[arg(long, default_value = "r", value_parser = ["r", "rq"])]
     adapt: String,
-    /// Sage-Husa: the form of the R estimate.
-    #[arg(long, default_value = "differential", value_parser = ["differential", "residual", "paper", "biased"])]
-    r_update: String,
-    /// PSD of the true rate's random walk, (deg/s)^2/s (without --model). Default: the value
-    /// that gives the rate estimate a 2 Hz bandwidth.
+    /// Sage-Husa: the form of the R estimate: differential (the default), residual, paper (the
+    /// default of sage-husa-paper), biased.
+    #[arg(long, value_parser = ["differential", "residual", "paper", "biased"])]
+    r_update: Option<String>,
+    /// The paper's filter (--motion rw --sensor off): PSD of the true rate's random walk,
+    /// (deg/s)^2/s. Default: the value that gives the rate estimate a 2 Hz bandwidth.
     #[arg(long, value_name = "Q")]
     q_omega: Option<f64>,
     /// Weights of the array average: optimal (from R, correlations included) or equal.
@@ -165,55 +190,86 @@ pub(crate) fn spec(args: &Args) -> Result<FilterSpec, Failure> {
     }
     let none = |v: Option<usize>| v.map_or("none".to_string(), |v| v.to_string());
     for (k, v) in [
-        ("weights", args.weights.clone()),
-        ("smooth", args.smooth.to_string()),
-        ("forgetting", args.forgetting.to_string()),
-        ("adapt", args.adapt.clone()),
+        ("weights", Some(args.weights.clone())),
+        ("smooth", Some(args.smooth.to_string())),
+        ("forgetting", Some(args.forgetting.to_string())),
+        ("adapt", Some(args.adapt.clone())),
         ("r-update", args.r_update.clone()),
-        ("window", none(args.window)),
-        ("centered", args.centered.to_string()),
+        ("window", Some(none(args.window))),
+        ("centered", Some(args.centered.to_string())),
+        ("motion", args.motion.clone()),
+        ("sensor", args.sensor.clone()),
     ] {
-        if spec.has_parameter(k) {
+        if let Some(v) = v
+            && spec.has_parameter(k)
+        {
             spec.set(k, &v).map_err(|e| flag(k, e.why()))?;
         }
     }
     Ok(spec)
 }
 
-/// The array's noise model: from --model, or tuned from the longest stretch of the recording
-/// with every gyro present (all of it, without gaps).
-fn model(args: &Args, rec: &Recording, breaks: &[usize]) -> Result<KalmanModel, Failure> {
-    let src = rec.source.display().to_string();
-    let m = match &args.model {
-        Some(p) => load_kalman_model(p)?,
-        None => {
-            let (from, to) = longest_complete(&rec.channels, breaks);
-            let refs: Vec<&[f64]> = rec.channels.iter().map(|c| &c[from..to]).collect();
-            KalmanModel::from_data(&refs, rec.rate_hz, args.q_omega).map_err(|e| {
-                Failure::input(anyhow!("{src}: cannot tune the filter from the data ({e}); give --model"))
-            })?
-        }
-    };
-    if m.gyros() != rec.channels.len() {
+/// A tuning from a model file (either kind), checked against the data: its gyros (`names`),
+/// its rate.
+pub(crate) fn from_model(
+    model: Model,
+    path: &std::path::Path,
+    src: &str,
+    names: &[String],
+    rate: Option<f64>,
+) -> Result<Tuning, Failure> {
+    if model.gyros() != names.len() {
         return Err(Failure::input(anyhow!(
             "--model is for {} gyros, {src} has {} gyro columns ({})",
-            m.gyros(),
-            rec.channels.len(),
-            rec.names.join(", ")
+            model.gyros(),
+            names.len(),
+            names.join(", ")
         )));
     }
-    Ok(m)
+    Ok(match model {
+        Model::Matrices(m) => Tuning::from_model(m),
+        Model::Calibration(cal, _) => {
+            if let Some(r) = rate
+                && (cal.rate_hz / r - 1.0).abs() > 0.01
+            {
+                return Err(Failure::input(anyhow!(
+                    "--model {}: calibrated at {} Hz, {src} is at {r} Hz",
+                    path.display(),
+                    cal.rate_hz
+                )));
+            }
+            Tuning::from_calibration(cal).map_err(Failure::input)?
+        }
+    })
 }
 
-/// What `spec` is tuned to on this recording: its noise model when the method needs one.
+/// What `spec` is tuned to on this recording: its noise model when the method needs one (from
+/// --model, or calibrated on the longest stretch of the recording with every gyro present);
+/// --q-omega and --bandwidth applied.
 fn tuning(args: &Args, rec: &Recording, breaks: &[usize], spec: &FilterSpec) -> Result<Tuning, Failure> {
     let n = rec.channels.len();
-    let t = if spec.needs_model(n) {
-        Tuning::from_model(model(args, rec, breaks)?)
-    } else {
+    let src = rec.source.display().to_string();
+    let mut t = if !spec.needs_model(n) {
         Tuning::new(n).map_err(|e| flag("columns", e))?
+    } else if let Some(p) = &args.model {
+        from_model(load_model(p)?, p, &src, &rec.names, Some(rec.rate_hz))?
+    } else {
+        let (from, to) = longest_complete(&rec.channels, breaks);
+        let refs: Vec<&[f64]> = rec.channels.iter().map(|c| &c[from..to]).collect();
+        Tuning::from_data(&refs, rec.rate_hz).map_err(|e| {
+            Failure::input(anyhow!(
+                "{src}: cannot tune the filter from the data: {e}; run `gyroarray calibrate` on a recording at rest and give its model with --model"
+            ))
+        })?
     };
-    t.with_rate(rec.rate_hz).map_err(Failure::input)
+    t = t.with_rate(rec.rate_hz).map_err(Failure::input)?;
+    if let Some(q) = args.q_omega {
+        t = t.with_q_omega(q).map_err(|e| flag("q-omega", e.why()))?;
+    }
+    if let Some(b) = args.bandwidth {
+        t = t.with_bandwidth(b).map_err(|e| flag("bandwidth", e.why()))?;
+    }
+    Ok(t)
 }
 
 /// `run(stretch)` on each stretch of the array samples between `breaks` (the samples after
@@ -396,8 +452,8 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
     let rate = rec.rate_hz;
     let verbose = !global.quiet;
     check_each(&args)?;
-    if args.smooth && args.method != "kalman" {
-        return Err(flag("smooth", "the RTS smoother is for --method kalman"));
+    if args.smooth && !args.method.starts_with("kalman") {
+        return Err(flag("smooth", "the RTS smoother is for --method kalman or kalman-paper"));
     }
     if args.method != "moving-average" && (args.window.is_some() || args.centered) {
         return Err(flag("window", "--window and --centered are for --method moving-average"));

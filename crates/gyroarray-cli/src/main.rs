@@ -5,6 +5,7 @@
 //! line or key, and what was expected).
 
 mod allan;
+mod calibrate;
 mod compare;
 mod denoise;
 mod info;
@@ -34,6 +35,8 @@ enum Command {
     Simulate(simulate::Args),
     /// Allan deviation with confidence intervals, and the fitted noise terms.
     Allan(allan::Args),
+    /// The array's noise model from a recording at rest, as a model file for --model.
+    Calibrate(calibrate::Args),
     /// Fuse and filter an array into one rate: average, Kalman, Sage-Husa, moving average, wavelet.
     Denoise(denoise::Args),
     /// Filter CSV lines as they arrive (stdin, a file, a serial port), one line out per line in.
@@ -112,6 +115,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Simulate(args) => simulate::run(args, &global),
         Command::Allan(args) => allan::run(args, &global),
+        Command::Calibrate(args) => calibrate::run(args, &global),
         Command::Denoise(args) => denoise::run(args, &global),
         Command::Compare(args) => compare::run(args, &global),
         Command::Info(args) => info::run(args, &global),

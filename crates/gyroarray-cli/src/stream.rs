@@ -7,7 +7,7 @@ use crate::{Failure, Global};
 use anyhow::anyhow;
 use gyroarray::filter::{Denoiser, Tuning};
 use gyroarray::fusion::Weights;
-use gyroarray_io::{CsvStream, IoError, load_kalman_model, write_f64};
+use gyroarray_io::{CsvStream, IoError, Model, load_model, write_f64};
 use std::io::{Read, Write};
 use std::path::Path;
 
@@ -80,9 +80,11 @@ fn serial(port: &str, _baud: u32) -> Result<Box<dyn Read>, Failure> {
     )))
 }
 
-/// The streaming filters for `n` columns: one over the array, or one per column (--each).
-fn filters(a: &denoise::Args, n: usize) -> Result<Vec<Box<dyn Denoiser>>, Failure> {
-    let model = a.model.as_deref().map(load_kalman_model).transpose()?;
+/// The streaming filters for the columns `names` of input `name`: one over the array, or
+/// one per column (--each).
+fn filters(a: &denoise::Args, name: &str, names: &[String]) -> Result<Vec<Box<dyn Denoiser>>, Failure> {
+    let n = names.len();
+    let model = a.model.as_deref().map(load_model).transpose()?;
     if let Some(m) = &model
         && m.gyros() != n
     {
@@ -91,9 +93,10 @@ fn filters(a: &denoise::Args, n: usize) -> Result<Vec<Box<dyn Denoiser>>, Failur
     // Optimal weights need the model's R (one gyro needs none).
     let weights = |n: usize| -> Result<(), Failure> {
         match (&model, a.weights.as_str(), n) {
-            (Some(m), "optimal", k) if k > 1 => {
+            (Some(Model::Matrices(m)), "optimal", k) if k > 1 => {
                 Weights::optimal(m.r(), k).map(|_| ()).map_err(|e| Failure::input(anyhow!("R: {e}")))
             }
+            (Some(_), _, _) => Ok(()),
             (None, "optimal", k) if k > 1 => {
                 Err(flag("weights", "optimal weights come from a noise model: give --model, or --weights equal"))
             }
@@ -105,10 +108,13 @@ fn filters(a: &denoise::Args, n: usize) -> Result<Vec<Box<dyn Denoiser>>, Failur
     }
     match a.method.as_str() {
         "average" => weights(n)?,
-        "kalman" | "sage-husa" if model.is_none() => {
-            return Err(flag("model", "stream's Kalman filters need a model (they cannot tune on data not yet read)"));
+        "kalman" | "sage-husa" | "kalman-paper" | "sage-husa-paper" if model.is_none() => {
+            return Err(flag(
+                "model",
+                "stream's Kalman filters need a model (they cannot tune on data not yet read): `gyroarray calibrate` a recording at rest",
+            ));
         }
-        "kalman" | "sage-husa" => {}
+        "kalman" | "sage-husa" | "kalman-paper" | "sage-husa-paper" => {}
         _ => {
             if a.centered {
                 return Err(flag("centered", "a centred moving average looks ahead: stream is causal"));
@@ -122,16 +128,23 @@ fn filters(a: &denoise::Args, n: usize) -> Result<Vec<Box<dyn Denoiser>>, Failur
         }
     }
     let spec = denoise::spec(a)?;
-    let tuned = |t: Tuning| match a.input.rate {
-        Some(r) => t.with_rate(r).map_err(|e| flag("rate", e.why())),
-        None => Ok(t),
+    let tuned = |t: Tuning| -> Result<Tuning, Failure> {
+        let t = match a.input.rate {
+            Some(r) => t.with_rate(r).map_err(|e| flag("rate", e.why()))?,
+            None => t,
+        };
+        match a.bandwidth {
+            Some(b) => t.with_bandwidth(b).map_err(|e| flag("bandwidth", e.why())),
+            None => Ok(t),
+        }
     };
     if a.each {
         let one = tuned(Tuning::new(1).map_err(|e| flag("each", e))?)?;
         return (0..n).map(|_| causal(a, &spec, &one, None, false)).collect();
     }
+    let path = a.model.clone().unwrap_or_default();
     let tuning = tuned(match model {
-        Some(m) => Tuning::from_model(m),
+        Some(m) => denoise::from_model(m, &path, name, names, a.input.rate)?,
         None => Tuning::new(n).map_err(|e| flag("columns", e))?,
     })?;
     Ok(vec![causal(a, &spec, &tuning, None, false)?])
@@ -152,7 +165,7 @@ pub fn run(args: StreamArgs, global: &Global) -> Result<(), Failure> {
         e => Failure::from(e),
     })?;
     let names = rows.columns().to_vec();
-    let mut fs = filters(a, names.len())?;
+    let mut fs = filters(a, &name, &names)?;
     let mut out = Output::open(a.output.as_deref())?;
     let mut buf = Vec::with_capacity(256);
     buf.extend_from_slice(b"time_s");

@@ -10,41 +10,93 @@ fn rows<'a>(v: &'a Value, part: &str) -> &'a Vec<Value> {
     v[part].as_array().expect("rows")
 }
 
+/// The rows of the moving test `test`.
+fn moving<'a>(v: &'a Value, test: &str) -> &'a Vec<Value> {
+    let tests = v["moving"].as_array().expect("moving tests");
+    tests.iter().find(|t| t["test"] == test).expect("the test")["rows"].as_array().expect("rows")
+}
+
 fn find<'a>(rows: &'a [Value], signal: &str, method: &str) -> &'a Value {
     rows.iter().find(|r| r["signal"] == signal && r["method"] == method).expect("row")
 }
 
+fn num(r: &Value, key: &str) -> f64 {
+    r[key].as_f64().unwrap_or_else(|| panic!("{key} in {r}"))
+}
+
+/// The acceptance on the paper preset, defaults only: at rest the array filters at
+/// most 0.55x the raw std, on the paper's sine at most 0.7x (array) and 0.8x (single) the raw
+/// RMSE, on the shipped broadband motion at most 0.6x and 0.8x; every filter lowers the noise
+/// at rest; the paper's exact forms are there too (and worse than raw in motion, as the paper's
+/// filter is).
 #[test]
-fn the_paper_preset_gives_every_row_and_every_filter_helps() {
+fn the_paper_preset_every_filter_helps_at_rest_and_the_defaults_help_in_motion() {
     let o = gyroarray(&["compare", "--format", "json", "-q"], None);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: Value = serde_json::from_slice(&o.stdout).expect("JSON");
-    assert_eq!(v["schema"], "gyroarray.compare/1");
+    assert_eq!(v["schema"], "gyroarray.compare/2");
     let st = rows(&v, "static");
-    let dy = rows(&v, "dynamic");
-    assert_eq!(st.len(), 13, "6 single rows (no average) and 7 array rows");
-    assert_eq!(dy.len(), 13);
-    let std = |s, m| find(st, s, m)["std_dps"].as_f64().expect("finite std");
+    assert_eq!(st.len(), 17, "8 single rows (no average) and 9 array rows");
+    let (sine, broad) = (moving(&v, "sine"), moving(&v, "broadband"));
+    assert_eq!((sine.len(), broad.len()), (17, 17));
+    let std = |s, m| num(find(st, s, m), "std_dps");
     assert!(std("array", "raw") < std("single", "raw"));
     for r in st {
         let (s, m) = (r["signal"].as_str().expect("signal"), r["method"].as_str().expect("method"));
-        assert!(r["delay_s"].as_f64().expect("delay").is_finite(), "{s} {m}");
+        assert!(num(r, "delay_s").is_finite(), "{s} {m}");
         if m != "raw" && m != "average" {
             assert!(std(s, m) < std(s, "raw"), "{s} {m}: {} vs raw {}", std(s, m), std(s, "raw"));
         }
     }
-    for r in dy {
-        assert!(r["rmse_dps"].as_f64().expect("rmse").is_finite(), "{r}");
+    for m in ["kalman", "sage-husa"] {
+        let rest = num(find(st, "array", m), "std_ratio_to_raw");
+        assert!(rest <= 0.55, "array {m} at rest: {rest}");
+        for (test, rows, array_max, single_max) in [("sine", sine, 0.7, 0.8), ("broadband", broad, 0.6, 0.8)] {
+            let a = num(find(rows, "array", m), "rmse_ratio_to_raw");
+            let s = num(find(rows, "single", m), "rmse_ratio_to_raw");
+            assert!(a <= array_max && s <= single_max, "{m} on the {test}: array {a}, single {s}");
+        }
+        // Narrow at rest (0.5 Hz by default), open in motion.
+        let r = find(st, "array", m);
+        let bw = num(r, "bandwidth_hz");
+        assert!((bw - 0.5).abs() < 0.05, "{m}: {bw}");
+        assert!(r["bandwidth_motion_hz"].is_null() || num(r, "bandwidth_motion_hz") > 20.0, "{m}: {r}");
     }
-    // The moving average is given the Kalman filters' bandwidth: the probe measures both there.
-    for m in ["kalman", "moving-average"] {
-        let bw = find(st, "array", m)["bandwidth_hz"].as_f64().expect("low-pass");
-        assert!((bw - 2.0).abs() < 0.2, "{m}: {bw}");
-    }
+    let paper = num(find(sine, "array", "kalman-paper"), "rmse_ratio_to_raw");
+    assert!(paper > 1.0, "the paper's form lags the sine: {paper}");
     let md = gyroarray(&["compare", "-q", "--methods", "raw,sage-husa"], None);
     let text = String::from_utf8_lossy(&md.stdout);
-    assert!(text.contains("| array | sage-husa |") && text.contains("0.0066"), "{text}");
-    assert!(text.contains("Against the paper"), "{text}");
+    let verdict = text.find("## Verdict").expect("the verdict");
+    assert!(verdict < text.find("## Table 1").expect("Table 1"), "the verdict leads");
+    assert!(text.contains("| array | sage-husa |") && text.contains("(0.0066)"), "{text}");
+}
+
+/// `--bandwidth B` gives the filters that bandwidth at rest, within 10%, from 0.5 to 20 Hz
+/// (measured by the probe, against the true rate: the sensor's own low-pass included).
+#[test]
+fn the_bandwidth_asked_is_the_bandwidth_measured() {
+    for b in [0.5, 2.0, 5.0, 20.0] {
+        let arg = b.to_string();
+        let args = [
+            "compare",
+            "-q",
+            "--format",
+            "json",
+            "--methods",
+            "raw,kalman,sage-husa,kalman-paper",
+            "--bandwidth",
+            &arg,
+        ];
+        let o = gyroarray(&args, None);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v: Value = serde_json::from_slice(&o.stdout).expect("JSON");
+        for signal in ["single", "array"] {
+            for m in ["kalman", "sage-husa"] {
+                let got = num(find(rows(&v, "static"), signal, m), "bandwidth_hz");
+                assert!((got / b - 1.0).abs() <= 0.1, "{signal} {m} at {b} Hz: {got} Hz");
+            }
+        }
+    }
 }
 
 #[test]
@@ -69,7 +121,7 @@ fn the_html_report_is_self_contained_and_renders_in_chromium() {
     assert!(o.status.success(), "{}", stderr(&o));
     let text = std::fs::read_to_string(&html).expect("report");
     assert!(text.starts_with("<!DOCTYPE html>"));
-    assert_eq!(text.matches("<svg").count(), 4, "two Allan plots, the moving test, the trade-off");
+    assert_eq!(text.matches("<svg").count(), 5, "two Allan plots, the two moving tests, the trade-off");
     for external in ["<script", "<link", "src=", "url("] {
         assert!(!text.contains(external), "the report must need no network: found {external}");
     }
@@ -99,7 +151,7 @@ fn the_html_report_is_self_contained_and_renders_in_chromium() {
 }
 
 /// --moving takes the moving test from a recording with a truth column: the lag of a filter
-/// is measured on it (the moving average of 33 samples at 150 Hz lags 16 samples, 0.107 s).
+/// is measured on it (the moving average of 133 samples at 150 Hz lags 66 samples, 0.44 s).
 #[test]
 fn a_moving_recording_with_truth_gives_the_moving_rows() {
     let dir = tempfile::tempdir().expect("tempdir");
@@ -113,8 +165,8 @@ fn a_moving_recording_with_truth_gives_the_moving_rows() {
     let o = gyroarray(&["compare", "--moving", m, "--methods", "raw,moving-average", "--format", "json", "-q"], None);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: Value = serde_json::from_slice(&o.stdout).expect("JSON");
-    let lag = find(rows(&v, "dynamic"), "array", "moving-average")["lag_s"].as_f64().expect("lag");
-    assert!((lag - 16.0 / 150.0).abs() < 0.01, "{lag}");
+    let lag = num(find(moving(&v, "moving"), "array", "moving-average"), "lag_s");
+    assert!((lag - 66.0 / 150.0).abs() < 0.01, "{lag}");
     // The same from stdin (read once).
     let bytes = std::fs::read(&mv).expect("read back");
     let o2 = gyroarray(
@@ -122,7 +174,8 @@ fn a_moving_recording_with_truth_gives_the_moving_rows() {
         Some(&bytes),
     );
     assert!(o2.status.success(), "{}", stderr(&o2));
-    assert_eq!(o2.stdout, o.stdout);
+    let v2: Value = serde_json::from_slice(&o2.stdout).expect("JSON");
+    assert_eq!(moving(&v2, "stdin"), moving(&v, "moving"));
     let bad = gyroarray(&["compare", "--moving", m, "--columns", "gyro_1"], None);
     assert_eq!(bad.status.code(), Some(2), "{}", stderr(&bad));
 }

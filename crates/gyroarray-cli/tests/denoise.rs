@@ -56,27 +56,42 @@ fn kalman_with_a_model_file_equals_filterpy() {
     }
 }
 
-/// The RTS smoother on the sine: no lag, so far below the causal filter's error; it is
-/// refused where it cannot work (other methods, stream).
+/// The RTS smoother on the sine: no lag, so far below the causal filter of the same model
+/// (the paper's form); it is refused where it cannot work (other methods, stream).
 #[test]
 fn the_smoother_follows_the_sine_and_is_refused_where_it_cannot_look_ahead() {
-    let sim = gyroarray(&["simulate", "--preset", "paper", "--duration", "60", "--profile", "sine:20:0.1", "-q"], None);
+    let dir = tempfile::tempdir().expect("tempdir");
+    let model = dir.path().join("model.json");
+    let m = model.to_str().expect("utf-8");
+    let st = gyroarray(&["simulate", "--preset", "paper", "--duration", "120", "--seed", "3", "-q"], None);
+    let cal = gyroarray(&["calibrate", "-", "-q", "-o", m], Some(&st.stdout));
+    assert!(cal.status.success(), "{}", stderr(&cal));
+    let sim = gyroarray(
+        &["simulate", "--preset", "paper", "--duration", "60", "--seed", "4", "--profile", "sine:20:0.1", "-q"],
+        None,
+    );
     assert!(sim.status.success());
     let truth = column(&sim.stdout, "truth");
     let rmse = |y: &[f64]| (y.iter().zip(&truth).map(|(a, b)| (a - b) * (a - b)).sum::<f64>() / y.len() as f64).sqrt();
-    let filtered = gyroarray(&["denoise", "-", "-q", "--method", "kalman"], Some(&sim.stdout));
-    let smoothed = gyroarray(&["denoise", "-", "-q", "--method", "kalman", "--smooth"], Some(&sim.stdout));
+    let filtered = gyroarray(&["denoise", "-", "-q", "--method", "kalman-paper", "--model", m], Some(&sim.stdout));
+    let smoothed =
+        gyroarray(&["denoise", "-", "-q", "--method", "kalman-paper", "--smooth", "--model", m], Some(&sim.stdout));
     assert!(filtered.status.success() && smoothed.status.success(), "{}", stderr(&smoothed));
     let (ef, es) = (rmse(&column(&filtered.stdout, "rate")), rmse(&column(&smoothed.stdout, "rate")));
     assert_eq!(column(&smoothed.stdout, "time_s"), column(&sim.stdout, "time_s"));
     assert!(es < 0.25 * ef, "smoother {es} deg/s against filter {ef} deg/s");
-    for args in
-        [&["denoise", "-", "--method", "sage-husa", "--smooth"][..], &["stream", "--method", "kalman", "--smooth"]]
-    {
+    for args in [
+        &["denoise", "-", "--method", "sage-husa", "--smooth", "--model", m][..],
+        &["stream", "--method", "kalman", "--smooth", "--model", m],
+    ] {
         let o = gyroarray(args, Some(&sim.stdout));
         assert_eq!(o.status.code(), Some(2), "{args:?}");
         assert!(stderr(&o).contains("--smooth"), "{}", stderr(&o));
     }
+    // Without a model, the moving recording cannot tune the filter: it says what to do.
+    let o = gyroarray(&["denoise", "-", "--method", "kalman"], Some(&sim.stdout));
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("the recording moves") && stderr(&o).contains("gyroarray calibrate"), "{}", stderr(&o));
 }
 
 /// Every method runs on the paper preset, lowers the noise of the raw average, and writes

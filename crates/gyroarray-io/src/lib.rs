@@ -75,7 +75,9 @@ pub use imu::{ImuOptions, ImuStream, assemble, decode_imu_cdr, decode_imu_ros1};
 pub use kalibr::{kalibr_imu_yaml, kalibr_noise_density, kalibr_random_walk};
 #[cfg(feature = "mcap")]
 pub use mcap_in::read_mcap;
-pub use model::{load_kalman_model, parse_kalman_model};
+pub use model::{
+    MODEL_SCHEMA, Model, calibration_to_json, load_kalman_model, load_model, parse_kalman_model, parse_model,
+};
 pub use profile::{parse_profile_csv, read_profile_csv};
 pub use raw::{
     RawFormat, for_each_raw, for_each_raw_f64, for_each_raw_f64_frames, for_each_raw_frames, read_raw, read_raw_f64,

@@ -3,8 +3,12 @@
 //! `cargo bench -p gyroarray --bench filters`
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use gyroarray::filter::{ArrayKalman, Denoiser, KalmanModel, NoiseTuning, RtsSmoother, SageHusa, Smoother};
+use gyroarray::filter::{
+    AdaptiveKalman, ArrayKalman, Calibration, Denoiser, KalmanModel, KinematicKalman, Motion, NoiseTuning, RtsSmoother,
+    SageHusa, Smoother, sensor_alpha,
+};
 use gyroarray::rng::Stream;
+use gyroarray::sim::{ArraySim, presets};
 use std::hint::black_box;
 
 const GYROS: usize = 4;
@@ -29,6 +33,26 @@ fn bench(c: &mut Criterion) {
     });
     let cols: Vec<Vec<f64>> = (0..GYROS).map(|i| zs.iter().skip(i).step_by(GYROS).copied().collect()).collect();
     let refs: Vec<&[f64]> = cols.iter().map(Vec::as_slice).collect();
+    // The adaptive defaults, calibrated on the paper preset (4 gyros, 150 Hz, 40 Hz sensor).
+    let mut cfg = presets::paper();
+    cfg.samples = Some(150 * 120);
+    let cal_data = ArraySim::new(&cfg).expect("valid").generate(3);
+    let cols = cal_data.columns();
+    let crefs: Vec<&[f64]> = cols.iter().map(Vec::as_slice).collect();
+    let cal = Calibration::from_data(&crefs, cal_data.rate_hz, None).expect("calibrates");
+    let mut ak = AdaptiveKalman::new(&cal, 0.5, true).expect("valid");
+    g.bench_function("kalman adaptive (default)", |b| {
+        b.iter(|| ak.process_frames_into(black_box(&zs), &mut out).expect("runs"))
+    });
+    let mut ash = AdaptiveKalman::sage_husa(&cal, 0.5, true, 0.99).expect("valid");
+    g.bench_function("sage-husa adaptive (default)", |b| {
+        b.iter(|| ash.process_frames_into(black_box(&zs), &mut out).expect("runs"))
+    });
+    let km = KalmanModel::from_calibration(&cal, None, &[]).expect("valid");
+    let mut kcj = KinematicKalman::new(&km, Motion::Cj, 2.0, Some(sensor_alpha(40.0, 1.0 / 150.0))).expect("valid");
+    g.bench_function("kalman cj + sensor (textbook)", |b| {
+        b.iter(|| kcj.process_frames_into(black_box(&zs), &mut out).expect("runs"))
+    });
     let mut rts = RtsSmoother::new(&m);
     g.bench_function("kalman RTS smoother (forward and back)", |b| {
         b.iter(|| rts.process_into(black_box(&refs), &mut out).expect("runs"))

@@ -1,17 +1,22 @@
 //! The paper's experiment, end to end and honest: every method on the single gyro and on the
-//! array, static (std, bias, Allan terms), dynamic (error against a known truth, lag), and
-//! what each filter costs (its measured -3 dB bandwidth and delay), side by side.
+//! array, at rest (std, bias, Allan terms), in motion (error against a known truth, lag, on
+//! every moving test given: the paper's sine, a broadband motion, a recording), and what each
+//! filter costs (its measured -3 dB bandwidth and delay, at rest and in motion), side by side.
 //!
-//! The filters are tuned once, from the static data (as a user calibrates at rest), and run
-//! unchanged on the dynamic data and on the bandwidth probe. The probe is a multi-tone signal
-//! (tones from about 10 cycles per record to 0.45 fs, Schroeder phases) added to the static
-//! data's own noise, through the same `step` path as the data, so adaptive and thresholding
-//! filters are measured at the noise they see.
+//! The filters are tuned once, from the static data (as a user calibrates at rest) or from a
+//! calibration given, and run unchanged on the moving data and on the bandwidth probes. A probe
+//! is a multi-tone signal (tones from about 10 cycles per record to 0.45 fs, Schroeder phases)
+//! added to the static data's own noise, through the same `step` path as the data: a small one
+//! (well inside the noise, so adaptive filters stay at rest) measures the bandwidth at rest, as
+//! the difference between the outputs with and without it (the noise cancels, exactly for a
+//! linear filter); a large one (5 times the single gyro's std per tone) the bandwidth in motion.
 
 use crate::ConfigError;
 use crate::allan::{AllanPlan, Curve, Deviation, NoiseFit, TauMax, Taus, Term};
-use crate::filter::{DEFAULT_BANDWIDTH_HZ, FilterSpec, SampleError, Tuning, hold_first, window_for_bandwidth};
-use crate::metrics::{self, Probe};
+use crate::filter::{
+    Calibration, DEFAULT_REST_BANDWIDTH_HZ, FilterSpec, SampleError, Tuning, hold_first, window_for_bandwidth,
+};
+use crate::metrics::{self, Probe, Response};
 use crate::units::{S_PER_H, SQRT_S_PER_H};
 
 /// Single gyro or the whole array.
@@ -33,6 +38,20 @@ impl Signal {
     }
 }
 
+/// One method's error on one moving test.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct Moving {
+    /// The test's name.
+    pub test: String,
+    /// RMSE against the truth, deg/s.
+    pub rmse_dps: f64,
+    /// Std of the error against the truth, deg/s.
+    pub error_std_dps: f64,
+    /// Delay of the output behind the truth, s.
+    pub lag_s: f64,
+}
+
 /// One method on one signal.
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
@@ -52,16 +71,16 @@ pub struct Row {
     /// The fit used averaging times below the filter's time constant 1/(2 pi bandwidth): its
     /// ARW describes the filter, not the sensor.
     pub allan_below_filter: bool,
-    /// RMSE against the truth on the dynamic data, deg/s.
-    pub rmse_dps: f64,
-    /// Std of the error against the truth, deg/s.
-    pub error_std_dps: f64,
-    /// Delay of the output behind the truth on the dynamic data, s.
-    pub lag_s: f64,
-    /// Measured -3 dB bandwidth, Hz (None: above the highest probe tone).
+    /// The error on each moving test, in the order given.
+    pub moving: Vec<Moving>,
+    /// Measured -3 dB bandwidth at rest (the small probe), Hz (None: above the highest tone).
     pub bandwidth_hz: Option<f64>,
-    /// Measured delay (the probe's phase slope well inside the pass band), s.
+    /// Measured delay at rest (the small probe's phase slope well inside the pass band), s.
     pub delay_s: f64,
+    /// Measured -3 dB bandwidth in motion (the large probe), Hz.
+    pub bandwidth_motion_hz: Option<f64>,
+    /// Measured delay in motion, s.
+    pub delay_motion_s: f64,
     /// Whether the method is causal.
     pub causal: bool,
 }
@@ -76,40 +95,91 @@ pub struct Setup {
     pub single: usize,
     /// Seconds at the start of every output left out of the figures (filters settling).
     pub burn_in_s: f64,
-    /// The Kalman-type filters' bandwidth when tuned from data (sets q_w), Hz.
-    pub bandwidth_hz: f64,
+    /// The bandwidth every filter without one of its own is given, Hz (None: each method's
+    /// default: the paper's Kalman filter 2 Hz, the adaptive filters rest at 0.5 Hz, the
+    /// moving average's window at 0.5 Hz).
+    pub bandwidth_hz: Option<f64>,
+    /// The filters' calibration (None: calibrated from the static data).
+    pub calibration: Option<Calibration>,
 }
 
 impl Default for Setup {
     fn default() -> Self {
-        Self { methods: FilterSpec::all(), single: 0, burn_in_s: 2.0, bandwidth_hz: DEFAULT_BANDWIDTH_HZ }
+        Self { methods: FilterSpec::all(), single: 0, burn_in_s: 2.0, bandwidth_hz: None, calibration: None }
     }
 }
 
-/// The data: static channels and, optionally, dynamic channels with their truth (same rate).
+/// A moving test: channels (one slice per gyro, the static data's rate) and their true rate.
 #[derive(Debug, Clone, Copy)]
+#[non_exhaustive]
+pub struct MovingData<'a> {
+    /// Its name in reports.
+    pub name: &'a str,
+    /// The gyros' outputs, deg/s.
+    pub channels: &'a [&'a [f64]],
+    /// The true rate, deg/s.
+    pub truth: &'a [f64],
+}
+
+impl<'a> MovingData<'a> {
+    /// A moving test named `name`.
+    pub fn new(name: &'a str, channels: &'a [&'a [f64]], truth: &'a [f64]) -> Self {
+        Self { name, channels, truth }
+    }
+}
+
+/// The data: static channels and the moving tests (same rate, same gyros).
+#[derive(Debug, Clone)]
 #[non_exhaustive]
 pub struct Data<'a> {
     /// Sample rate, Hz.
     pub rate_hz: f64,
     /// Static recording, one slice per gyro, deg/s.
     pub static_channels: &'a [&'a [f64]],
-    /// A moving recording, one slice per gyro, deg/s.
-    pub dynamic_channels: &'a [&'a [f64]],
-    /// The true rate of the moving recording, deg/s.
-    pub truth: &'a [f64],
+    /// The moving tests.
+    pub moving: Vec<MovingData<'a>>,
+    /// Each gyro's first-order low-pass between the true rate and its samples, -3 dB Hz (0 or
+    /// empty: none): the bandwidth probes pass through it, so a bandwidth is the virtual gyro's
+    /// against the true rate, the sensor's own roll-off included.
+    pub sensor_hz: Vec<f64>,
 }
 
 impl<'a> Data<'a> {
-    /// Static channels and a moving recording with its truth, all at `rate_hz`.
-    pub fn new(
-        rate_hz: f64,
-        static_channels: &'a [&'a [f64]],
-        dynamic_channels: &'a [&'a [f64]],
-        truth: &'a [f64],
-    ) -> Self {
-        Self { rate_hz, static_channels, dynamic_channels, truth }
+    /// Static channels and the moving tests, all at `rate_hz`, with no sensor low-pass.
+    pub fn new(rate_hz: f64, static_channels: &'a [&'a [f64]], moving: Vec<MovingData<'a>>) -> Self {
+        Self { rate_hz, static_channels, moving, sensor_hz: Vec::new() }
     }
+
+    /// The same with each gyro's sensor low-pass, -3 dB Hz (one value: every gyro's).
+    pub fn with_sensor(mut self, sensor_hz: Vec<f64>) -> Self {
+        self.sensor_hz = sensor_hz;
+        self
+    }
+
+    fn sensor(&self, gyro: usize) -> f64 {
+        match self.sensor_hz.as_slice() {
+            [] => 0.0,
+            [one] => *one,
+            all => all.get(gyro).copied().unwrap_or(0.0),
+        }
+    }
+}
+
+/// The true rate `w` as a first-order sensor low-pass of -3 dB bandwidth `bandwidth_hz` (0:
+/// none) sampled at `rate_hz` sees it, y_k = y_(k-1) + a (w_k - y_(k-1)), a = 1 - e^(-2 pi B /
+/// fs), starting at w_0 (the simulator's sensor).
+pub fn through_sensor(w: &[f64], bandwidth_hz: f64, rate_hz: f64) -> Vec<f64> {
+    if bandwidth_hz.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+        return w.to_vec();
+    }
+    let a = -(-2.0 * std::f64::consts::PI * bandwidth_hz / rate_hz).exp_m1();
+    let mut y = w.first().copied().unwrap_or(0.0);
+    w.iter()
+        .map(|&v| {
+            y += a * (v - y);
+            y
+        })
+        .collect()
 }
 
 /// Outputs of every method, for plots.
@@ -118,8 +188,8 @@ impl<'a> Data<'a> {
 pub struct Traces {
     /// (signal, method, static output).
     pub static_out: Vec<(Signal, FilterSpec, Vec<f64>)>,
-    /// (signal, method, dynamic output).
-    pub dynamic_out: Vec<(Signal, FilterSpec, Vec<f64>)>,
+    /// (signal, method, moving test index, its output).
+    pub moving_out: Vec<(Signal, FilterSpec, usize, Vec<f64>)>,
     /// (signal, method, the static output's Allan deviation after the burn-in, its fit).
     pub allan: Vec<(Signal, FilterSpec, Curve, Option<NoiseFit>)>,
 }
@@ -163,11 +233,18 @@ struct Tunings {
 
 fn tune(setup: &Setup, data: &Data<'_>) -> Result<Tunings, CompareError> {
     let rate = data.rate_hz;
-    let single_ch = [data.static_channels[setup.single]];
-    // Another bandwidth changes only the rate's random walk: no second Allan fit.
-    let single = Tuning::from_data(&single_ch, rate)?.with_bandwidth(setup.bandwidth_hz)?;
-    let array = Tuning::from_data(data.static_channels, rate)?.with_bandwidth(setup.bandwidth_hz)?;
-    Ok(Tunings { single, array })
+    let tuned = |t: Tuning| match setup.bandwidth_hz {
+        Some(b) => t.with_bandwidth(b),
+        None => Ok(t),
+    };
+    let (single, array) = match &setup.calibration {
+        Some(cal) => (Tuning::from_calibration(cal.gyro(setup.single)?)?, Tuning::from_calibration(cal.clone())?),
+        None => (
+            Tuning::from_data(&[data.static_channels[setup.single]], rate)?,
+            Tuning::from_data(data.static_channels, rate)?,
+        ),
+    };
+    Ok(Tunings { single: tuned(single)?, array: tuned(array)? })
 }
 
 /// Runs `method` over `cols` (one slice per gyro) and returns one fused output per sample,
@@ -178,11 +255,30 @@ fn run(method: &FilterSpec, cols: &[&[f64]], tuning: &Tuning) -> Result<Vec<f64>
     Ok(out)
 }
 
-/// The moving average's window: the one with the Kalman filters' bandwidth
-/// (-3 dB at 0.443 fs / M).
-pub fn ma_window(setup: &Setup, rate_hz: f64) -> usize {
-    window_for_bandwidth(rate_hz, setup.bandwidth_hz)
+/// The output on the static data with each gyro's mean removed (the probes' baseline).
+fn measure_quiet(method: &FilterSpec, st: &[&[f64]], tuning: &Tuning) -> Result<Vec<f64>, FilterFailure> {
+    let centred: Vec<Vec<f64>> = st
+        .iter()
+        .map(|c| {
+            let m = metrics::mean(c);
+            c.iter().map(|v| v - m).collect()
+        })
+        .collect();
+    let refs: Vec<&[f64]> = centred.iter().map(Vec::as_slice).collect();
+    run(method, &refs, tuning)
 }
+
+/// The moving average's window: the one with the setup's bandwidth, or the adaptive filters'
+/// rest bandwidth (-3 dB at 0.443 fs / M).
+pub fn ma_window(setup: &Setup, rate_hz: f64) -> usize {
+    window_for_bandwidth(rate_hz, setup.bandwidth_hz.unwrap_or(DEFAULT_REST_BANDWIDTH_HZ))
+}
+
+/// The small probe's amplitude per tone, as a fraction of the single gyro's std: well inside
+/// the noise, so that an adaptive filter stays at rest.
+pub const REST_PROBE: f64 = 0.05;
+/// The large probe's amplitude per tone, in the single gyro's stds: motion.
+pub const MOTION_PROBE: f64 = 5.0;
 
 /// Runs the comparison. `progress` is called after each unit of work with (done, total).
 pub fn compare(
@@ -197,27 +293,36 @@ pub fn compare(
     let len = data.static_channels[0].len();
     let rate = data.rate_hz;
     let burn = (setup.burn_in_s * rate) as usize;
-    if len < burn + 64 || data.dynamic_channels.len() != n || data.truth.len() < burn + 64 {
+    if len < burn + 64 {
         return Err(ConfigError::invalid(
             "data",
             format!("{len} static samples: too few for a {} s burn-in", setup.burn_in_s),
         )
         .into());
     }
+    for m in &data.moving {
+        if m.channels.len() != n || m.channels.iter().any(|c| c.len() != m.truth.len()) || m.truth.len() < burn + 64 {
+            return Err(ConfigError::invalid(
+                "data",
+                format!("the moving test `{}` needs {n} channels of its truth's length, more than the burn-in", m.name),
+            )
+            .into());
+        }
+    }
     let tuning = tune(setup, data)?;
     let plan = AllanPlan::new(len - burn, rate, &Taus::Octave, Deviation::Oadev, TauMax::Usable)?;
-    // The probe: tones over the static data's own noise.
-    let single_std = metrics::std(&data.static_channels[setup.single][burn..]);
+    // The probes: tones over the static data's own noise.
+    let single_std = metrics::std(&data.static_channels[setup.single][burn..]).max(1e-6);
     let window = len - burn;
-    let probe = Probe::new(
-        rate,
-        window,
-        24,
-        10.0 * rate / window as f64,
-        metrics::PROBE_TOP * rate,
-        5.0 * single_std.max(1e-6),
-    );
-    let tones = probe.signal(len);
+    let probe = |amplitude: f64| {
+        Probe::new(rate, window, 24, 10.0 * rate / window as f64, metrics::PROBE_TOP * rate, amplitude * single_std)
+    };
+    let (rest_probe, motion_probe) = (probe(REST_PROBE), probe(MOTION_PROBE));
+    let (rest_tones, motion_tones) = (rest_probe.signal(len), motion_probe.signal(len));
+    // Each gyro sees the tones through its sensor.
+    let seen =
+        |tones: &[f64]| -> Vec<Vec<f64>> { (0..n).map(|i| through_sensor(tones, data.sensor(i), rate)).collect() };
+    let (rest_seen, motion_seen) = (seen(&rest_tones), seen(&motion_tones));
     let optimal = FilterSpec::named("average");
     let jobs: Vec<(Signal, &FilterSpec)> = [Signal::Single, Signal::Array]
         .into_iter()
@@ -233,30 +338,52 @@ pub fn compare(
         };
         let err = |source| CompareError::Filter { method: method.to_string(), signal: signal.name(), source };
         let st: Vec<&[f64]> = pick.iter().map(|&i| data.static_channels[i]).collect();
-        let dy: Vec<&[f64]> = pick.iter().map(|&i| data.dynamic_channels[i]).collect();
         let y = run(method, &st, model).map_err(err)?;
-        let yd = run(method, &dy, model).map_err(err)?;
-        // The probe over each gyro's own noise (its mean removed).
-        let noisy: Vec<Vec<f64>> = st
-            .iter()
-            .map(|c| {
-                let m = metrics::mean(c);
-                c.iter().zip(&tones).map(|(v, p)| v - m + p).collect()
-            })
-            .collect();
-        let noisy_refs: Vec<&[f64]> = noisy.iter().map(Vec::as_slice).collect();
-        let yp = run(method, &noisy_refs, model).map_err(err)?;
-        let response = probe.response(&yp);
+        // A probe over each gyro's own noise (its mean removed); at rest, the output without the
+        // probe subtracted.
+        let measure = |probe: &Probe, tones: &[Vec<f64>], quiet: Option<&[f64]>| -> Result<Response, CompareError> {
+            let with = |probe_on: bool| -> Result<Vec<f64>, CompareError> {
+                let noisy: Vec<Vec<f64>> = st
+                    .iter()
+                    .zip(&pick)
+                    .map(|(c, &i)| {
+                        let m = metrics::mean(c);
+                        c.iter().zip(&tones[i]).map(|(v, p)| v - m + if probe_on { *p } else { 0.0 }).collect()
+                    })
+                    .collect();
+                let refs: Vec<&[f64]> = noisy.iter().map(Vec::as_slice).collect();
+                run(method, &refs, model).map_err(err)
+            };
+            let mut y = with(true)?;
+            if let Some(q) = quiet {
+                y.iter_mut().zip(q).for_each(|(a, b)| *a -= b);
+            }
+            Ok(probe.response(&y))
+        };
+        let quiet = measure_quiet(method, &st, model).map_err(err)?;
+        let at_rest = measure(&rest_probe, &rest_seen, Some(&quiet))?;
+        let in_motion = measure(&motion_probe, &motion_seen, None)?;
+        let mut moving = Vec::with_capacity(data.moving.len());
+        for (t, m) in data.moving.iter().enumerate() {
+            let cols: Vec<&[f64]> = pick.iter().map(|&i| m.channels[i]).collect();
+            let yd = run(method, &cols, model).map_err(err)?;
+            let (yds, truth) = (&yd[burn..], &m.truth[burn..]);
+            moving.push(Moving {
+                test: m.name.to_string(),
+                rmse_dps: metrics::rmse(yds, truth),
+                error_std_dps: metrics::error_std(yds, truth),
+                lag_s: metrics::lag(yds, truth, rate, (2.0 * rate) as usize),
+            });
+            traces.moving_out.push((signal, method.clone(), t, yd));
+        }
         let ys = &y[burn..];
         let curve = plan.compute(ys).ok();
         let fit = curve.as_ref().and_then(|c| NoiseFit::auto(c).ok());
         let scale = |t: Term, k: f64| Term { value: t.value * k, ci_low: t.ci_low * k, ci_high: t.ci_high * k, ..t };
-        let allan_below_filter = match (&fit, response.bandwidth_hz) {
+        let allan_below_filter = match (&fit, at_rest.bandwidth_hz) {
             (Some(f), Some(bw)) => (f.from_m as f64 / rate) < 1.0 / (2.0 * std::f64::consts::PI * bw),
             _ => false,
         };
-        let yds = &yd[burn..];
-        let truth = &data.truth[burn..yd.len()];
         rows.push(Row {
             signal,
             std_dps: metrics::std(ys),
@@ -264,11 +391,11 @@ pub fn compare(
             arw_deg_sqrt_h: fit.as_ref().map(|f| scale(f.arw, SQRT_S_PER_H)),
             bias_instability_deg_h: fit.as_ref().map(|f| scale(f.bias_instability, S_PER_H)),
             allan_below_filter,
-            rmse_dps: metrics::rmse(yds, truth),
-            error_std_dps: metrics::error_std(yds, truth),
-            lag_s: metrics::lag(yds, truth, rate, (2.0 * rate) as usize),
-            bandwidth_hz: response.bandwidth_hz,
-            delay_s: response.delay_s,
+            moving,
+            bandwidth_hz: at_rest.bandwidth_hz,
+            delay_s: at_rest.delay_s,
+            bandwidth_motion_hz: in_motion.bandwidth_hz,
+            delay_motion_s: in_motion.delay_s,
             causal: method.causal(),
             method: method.clone(),
         });
@@ -276,7 +403,6 @@ pub fn compare(
             traces.allan.push((signal, method.clone(), c, fit));
         }
         traces.static_out.push((signal, method.clone(), y));
-        traces.dynamic_out.push((signal, method.clone(), yd));
         progress(done + 1, jobs.len());
     }
     Ok((rows, traces))
@@ -332,7 +458,7 @@ mod tests {
     use crate::sim::{ArraySim, ProfileSpec, presets};
 
     #[test]
-    fn on_the_paper_preset_every_row_is_finite_and_every_filter_helps() {
+    fn on_the_paper_preset_every_row_is_finite_and_the_filters_help_at_rest_and_in_motion() {
         let mut cfg = presets::paper();
         cfg.duration_s = Some(120.0);
         cfg.samples = None;
@@ -340,23 +466,33 @@ mod tests {
         cfg.profile =
             Some(ProfileSpec::Sine { amplitude_dps: 20.0, frequency_hz: 0.1, phase_deg: 0.0, offset_dps: 0.0 });
         let dy = ArraySim::new(&cfg).expect("valid").generate(2);
-        let (sc, dc): (Vec<Vec<f64>>, Vec<Vec<f64>>) = (0..4).map(|i| (st.column(i), dy.column(i))).unzip();
+        let (sc, dc): (Vec<Vec<f64>>, Vec<Vec<f64>>) = (st.columns(), dy.columns());
         let s: Vec<&[f64]> = sc.iter().map(Vec::as_slice).collect();
         let d: Vec<&[f64]> = dc.iter().map(Vec::as_slice).collect();
-        let data = Data { rate_hz: st.rate_hz, static_channels: &s, dynamic_channels: &d, truth: &dy.truth };
+        let data = Data::new(st.rate_hz, &s, vec![MovingData::new("sine", &d, &dy.truth)]);
         let (rows, _) = compare(&Setup::default(), &data, |_, _| {}).expect("runs");
-        assert_eq!(rows.len(), 6 + 7);
-        let raw = |sig| rows.iter().find(|r| r.signal == sig && r.method.to_string() == "raw").expect("raw").std_dps;
-        assert!(raw(Signal::Array) < raw(Signal::Single));
+        assert_eq!(rows.len(), 8 + 9);
+        let find = |sig, name: &str| rows.iter().find(|r| r.signal == sig && r.method.to_string() == name).expect(name);
+        let raw = |sig| find(sig, "raw");
+        assert!(raw(Signal::Array).std_dps < raw(Signal::Single).std_dps);
         for r in &rows {
-            assert!(r.std_dps.is_finite() && r.rmse_dps.is_finite() && r.delay_s.is_finite(), "{r:?}");
+            assert!(r.std_dps.is_finite() && r.moving[0].rmse_dps.is_finite() && r.delay_s.is_finite(), "{r:?}");
             if r.method.method() != "average" {
-                assert!(r.std_dps < raw(r.signal), "{r:?}");
+                assert!(r.std_dps < raw(r.signal).std_dps, "{r:?}");
             }
         }
-        // The moving average was given the Kalman filter's bandwidth: it measures so.
-        let ma = rows.iter().find(|r| r.signal == Signal::Array && r.method.method() == "moving-average").expect("ma");
+        // The adaptive filters: below raw at rest and on the sine; narrow at rest, open in motion.
+        for sig in [Signal::Single, Signal::Array] {
+            for name in ["kalman", "sage-husa"] {
+                let r = find(sig, name);
+                assert!(r.moving[0].rmse_dps < raw(sig).moving[0].rmse_dps, "{r:?}");
+                let (rest, motion) = (r.bandwidth_hz.expect("a low-pass at rest"), r.bandwidth_motion_hz);
+                assert!(rest < 1.0 && motion.is_none_or(|m| m > 10.0 * rest), "{name}: {rest} {motion:?}");
+            }
+        }
+        // The moving average was given the adaptive filters' rest bandwidth: it measures so.
+        let ma = find(Signal::Array, "moving-average");
         let bw = ma.bandwidth_hz.expect("low-pass");
-        assert!((bw - 2.0).abs() < 0.3, "{bw}");
+        assert!((bw - 0.5).abs() < 0.1, "{bw}");
     }
 }

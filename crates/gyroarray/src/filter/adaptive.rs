@@ -21,10 +21,12 @@ pub enum RUpdate {
     Biased,
     /// lambda R + d (e+ e+' + H P+ H'), after the update.
     Residual,
-    /// R = s R0 with the scale s estimated, after the update, from the residual's
-    /// differential part only (the components orthogonal to 1, which the rate's tracking
-    /// error never reaches): s = lambda s + d (|P e+|^2 + tr(P P_bb P)) / tr(P R0 P), with
-    /// P = I - 1 1'/N. The default for N >= 2 (for one gyro it is the residual form).
+    /// R = s R0 with the scale s estimated from the samples' differential part only (the
+    /// components orthogonal to 1, which the rate never reaches) and from their change over
+    /// one step (which the biases and their slow flicker barely reach):
+    /// s = lambda s + d |P (z_k - z_(k-1))|^2 / (2 tr(P R0 P)), with P = I - 1 1'/N; no
+    /// update on a step after a missing gyro. The default for N >= 2 (for one gyro it is the
+    /// residual form).
     #[default]
     DifferentialScale,
 }
@@ -66,6 +68,8 @@ pub(crate) struct Adaptive<const N: usize, const S: usize> {
     r_hat: SMatrix<f64, N, N>,
     r0: SMatrix<f64, N, N>,
     scale: f64,
+    /// The last sample with its mean across gyros removed (None: none, or a gyro was missing).
+    pub(crate) prev_pz: Option<SVector<f64, N>>,
     /// tr(P R0 P), P = I - 1 1'/N.
     r0_diff: f64,
     r_lo: f64,
@@ -88,6 +92,7 @@ impl<const N: usize, const S: usize> Adaptive<N, S> {
             r_hat: *r0,
             r0: *r0,
             scale: 1.0,
+            prev_pz: None,
             r0_diff,
             r_lo: p.r_bounds.0 * mean_var,
             r_hi: p.r_bounds.1 * mean_var,
@@ -106,6 +111,7 @@ impl<const N: usize, const S: usize> Adaptive<N, S> {
         self.d = 1.0;
         self.r_hat = *r0;
         self.scale = 1.0;
+        self.prev_pz = None;
         self.q_hat = (self.p.adapt == Adapt::RQ).then_some(*q0);
         self.q_mean = self.p.estimate_means.then(SVector::zeros);
         self.r_mean = self.p.estimate_means.then(SVector::zeros);
@@ -166,25 +172,19 @@ impl<const N: usize, const S: usize> Adaptive<N, S> {
         let mut rc = false;
         let differential = self.p.r_update == RUpdate::DifferentialScale && N >= 2 && self.r0_diff > 0.0;
         if differential {
-            let mut ep = SVector::<f64, N>::zeros();
-            for i in 0..N {
-                ep[i] = z[i] - x_post[i] - x_post[N];
+            // The gyros' sample-to-sample changes orthogonal to 1: no motion (common to all),
+            // no bias (constant over a step), no flicker to speak of (it is slow): white noise.
+            let mean = z.sum() / N as f64;
+            let pz = z.map(|v| v - mean);
+            if let Some(prev) = self.prev_pz {
+                let sample = (pz - prev).norm_squared() / (2.0 * self.r0_diff);
+                let raw = self.scale * lam + sample * d;
+                let s = raw.clamp(self.p.r_bounds.0, self.p.r_bounds.1);
+                rc = s != raw;
+                self.scale = s;
             }
-            let mean = ep.sum() / N as f64;
-            let ep2: f64 = ep.iter().map(|v| (v - mean) * (v - mean)).sum();
-            let (mut tr, mut all) = (0.0, 0.0);
-            for i in 0..N {
-                tr += p_post[(i, i)];
-                for j in 0..N {
-                    all += p_post[(i, j)];
-                }
-            }
-            let sample = (ep2 + tr - all / N as f64) / self.r0_diff;
-            let raw = self.scale * lam + sample * d;
-            let s = raw.clamp(self.p.r_bounds.0, self.p.r_bounds.1);
-            rc = s != raw;
-            self.scale = s;
-            self.r_hat = self.r0 * s;
+            self.prev_pz = Some(pz);
+            self.r_hat = self.r0 * self.scale;
             *r_out = self.r_hat;
         } else if matches!(self.p.r_update, RUpdate::Residual | RUpdate::DifferentialScale) {
             let mut ep = SVector::<f64, N>::zeros();

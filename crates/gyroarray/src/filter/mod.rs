@@ -21,21 +21,29 @@
 //! interleaved frames only where a stream delivers them ([`Denoiser::process_frames_into`]).
 
 mod adaptive;
+mod calibration;
+mod dense;
 mod kalman;
+mod ladder;
 mod linalg;
+mod motion;
 mod moving_average;
 mod rts;
 mod sage_husa;
 mod spec;
 mod wavelet;
 
-pub use kalman::{ArrayKalman, DEFAULT_BANDWIDTH_HZ, KalmanModel, MAX_GYROS, NoiseTuning, StepInfo, q_w_for_bandwidth};
+pub use calibration::{Calibration, ChannelNoise, estimate_sensor_bandwidth};
+pub use dense::KinematicKalman;
+pub use kalman::{ArrayKalman, DEFAULT_BANDWIDTH_HZ, KalmanModel, MAX_GYROS, NoiseTuning, StepInfo};
+pub use ladder::{AdaptiveKalman, DEFAULT_REST_BANDWIDTH_HZ, Ladder, RUNG_BANDWIDTHS_HZ, Rung};
+pub use motion::{MAX_BANDWIDTH_FRACTION, Motion, check_bandwidth, q_w_for_bandwidth, sensor_alpha};
 pub use moving_average::{
     CUTOFF_PER_WINDOW, CenteredMean, MovingAverage, RunningMean, cutoff_hz, window_for_bandwidth,
 };
 pub use rts::RtsSmoother;
 pub use sage_husa::{Adapt, DEFAULT_FORGETTING, RUpdate, SageHusa, SageHusaBuilder};
-pub use spec::{Filter, FilterSpec, Tuning, WeightsSpec};
+pub use spec::{Filter, FilterSpec, Sensor, Tuning, WeightsSpec};
 pub use wavelet::{CausalWavelet, WaveletSmoother};
 
 use crate::fusion::Weights;

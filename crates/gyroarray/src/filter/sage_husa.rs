@@ -10,8 +10,8 @@
 //! - [`RUpdate::Residual`]: R^ = lambda R^ + d (e+ e+' + H P+ H') after the update, with
 //!   e+ = z - H X+: positive definite by construction and unbiased at steady state (it is used
 //!   from the next step on);
-//! - [`RUpdate::DifferentialScale`] (the default): R = s R0, the scale s from the residual's
-//!   components orthogonal to 1 only.
+//! - [`RUpdate::DifferentialScale`] (the default): R = s R0, the scale s from the samples'
+//!   components orthogonal to 1 only, differenced over one step.
 //!
 //! Why the default is not one of the paper's forms: every error of the rate estimate reaches
 //! all gyros alike (H's last column is 1), so on a moving input the common mode of the
@@ -115,7 +115,7 @@ impl SageHusaBuilder {
 }
 
 /// The improved Sage-Husa adaptive filter as a [`Denoiser`].
-pub struct SageHusa(Running);
+pub struct SageHusa(pub(crate) Running);
 
 impl SageHusa {
     /// A builder starting from `model`'s matrices, with the defaults: b = 0.99, the

@@ -21,11 +21,13 @@
 //! `sage-husa`, `moving-average` (causal; `:centered` offline), `wavelet` (offline; with
 //! `causal-window=W` in real time) and `wavelet-swt` (the stationary transform with sym8).
 
+use super::dense::KinematicKalman;
 use super::moving_average::{CenteredMean, window_for_bandwidth};
 use super::wavelet::WaveletSmoother;
 use super::{
-    Adapt, ArrayKalman, Average, CausalWavelet, DEFAULT_BANDWIDTH_HZ, DEFAULT_FORGETTING, Denoiser, KalmanModel,
-    MovingAverage, RUpdate, RtsSmoother, SageHusa, SampleError, Smoother, q_w_for_bandwidth,
+    Adapt, AdaptiveKalman, ArrayKalman, Average, Calibration, CausalWavelet, DEFAULT_BANDWIDTH_HZ, DEFAULT_FORGETTING,
+    DEFAULT_REST_BANDWIDTH_HZ, Denoiser, KalmanModel, Motion, MovingAverage, RUpdate, RtsSmoother, SageHusa,
+    SampleError, Smoother, check_bandwidth,
 };
 use crate::ConfigError;
 use crate::fusion::Weights;
@@ -48,6 +50,20 @@ pub enum WeightsSpec {
 }
 
 crate::named::named_enum!(WeightsSpec, "weights", "weights", { Optimal => "optimal", Equal => "equal" });
+
+/// Whether the sensor's own low-pass is a state of the Kalman-type filters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Sensor {
+    /// When the calibration knows the sensor's bandwidth.
+    #[default]
+    Auto,
+    /// Always (the bandwidth must be known).
+    On,
+    /// Never (the paper's form).
+    Off,
+}
+
+crate::named::named_enum!(Sensor, "sensor", "sensor state", { Auto => "auto", On => "on", Off => "off" });
 
 fn default_forgetting() -> f64 {
     DEFAULT_FORGETTING
@@ -74,15 +90,24 @@ pub enum FilterSpec {
         #[serde(default)]
         weights: WeightsSpec,
     },
-    /// The array Kalman filter (state [b_1..b_N, w]); with `smooth`, its Rauch-Tung-Striebel
-    /// smoother (offline).
+    /// The array Kalman filter: by default adaptive (see [`AdaptiveKalman`]); with `motion`
+    /// rw, ca or cj the textbook filter of that motion model (rw without the sensor state is
+    /// the paper's); with `smooth`, the Rauch-Tung-Striebel smoother of the paper's model
+    /// (offline).
     #[non_exhaustive]
     Kalman {
         /// The RTS smoother instead of the filter.
         #[serde(default)]
         smooth: bool,
+        /// The true rate's motion model.
+        #[serde(default)]
+        motion: Motion,
+        /// The sensor's low-pass as a state.
+        #[serde(default)]
+        sensor: Sensor,
     },
-    /// The improved Sage-Husa adaptive filter.
+    /// The improved Sage-Husa adaptive filter: by default the adaptive filter with R's scale
+    /// estimated from the differences between the gyros; with `motion` rw, the paper's.
     #[non_exhaustive]
     SageHusa {
         /// Forgetting factor b, in (0, 1).
@@ -94,6 +119,12 @@ pub enum FilterSpec {
         /// The form of the R estimate.
         #[serde(default)]
         r_update: RUpdate,
+        /// The true rate's motion model (adaptive or rw).
+        #[serde(default)]
+        motion: Motion,
+        /// The sensor's low-pass as a state (the adaptive form).
+        #[serde(default)]
+        sensor: Sensor,
     },
     /// A moving average of the fused array.
     #[non_exhaustive]
@@ -149,7 +180,17 @@ pub enum FilterSpec {
 }
 
 /// The named methods, in report order, each with its defaults.
-const NAMES: [&str; 7] = ["raw", "average", "kalman", "moving-average", "wavelet", "wavelet-swt", "sage-husa"];
+const NAMES: [&str; 9] = [
+    "raw",
+    "average",
+    "kalman",
+    "moving-average",
+    "wavelet",
+    "wavelet-swt",
+    "sage-husa",
+    "kalman-paper",
+    "sage-husa-paper",
+];
 
 impl FilterSpec {
     /// Every named method with its defaults, in report order: raw, average, kalman,
@@ -176,11 +217,21 @@ impl FilterSpec {
         Some(match name {
             "raw" => FilterSpec::Average { weights: WeightsSpec::Equal },
             "average" => FilterSpec::Average { weights: WeightsSpec::Optimal },
-            "kalman" => FilterSpec::Kalman { smooth: false },
+            "kalman" => FilterSpec::Kalman { smooth: false, motion: Motion::Adaptive, sensor: Sensor::Auto },
+            "kalman-paper" => FilterSpec::Kalman { smooth: false, motion: Motion::Rw, sensor: Sensor::Off },
             "sage-husa" => FilterSpec::SageHusa {
                 forgetting: DEFAULT_FORGETTING,
                 adapt: Adapt::R,
                 r_update: RUpdate::DifferentialScale,
+                motion: Motion::Adaptive,
+                sensor: Sensor::Auto,
+            },
+            "sage-husa-paper" => FilterSpec::SageHusa {
+                forgetting: DEFAULT_FORGETTING,
+                adapt: Adapt::R,
+                r_update: RUpdate::Paper,
+                motion: Motion::Rw,
+                sensor: Sensor::Off,
             },
             "moving-average" => {
                 FilterSpec::MovingAverage { window: None, centered: false, weights: WeightsSpec::Optimal }
@@ -206,7 +257,7 @@ impl FilterSpec {
     /// [`Smoother`]).
     pub fn causal(&self) -> bool {
         match self {
-            FilterSpec::Kalman { smooth } => !smooth,
+            FilterSpec::Kalman { smooth, .. } => !smooth,
             FilterSpec::MovingAverage { centered, .. } => !centered,
             FilterSpec::Wavelet { causal_window, .. } => causal_window.is_some(),
             FilterSpec::Average { .. } | FilterSpec::SageHusa { .. } => true,
@@ -258,19 +309,74 @@ impl FilterSpec {
     pub fn build(&self, tuning: &Tuning) -> Result<Filter, ConfigError> {
         Ok(match self {
             FilterSpec::Average { weights } => Filter::Causal(Box::new(Average::new(tuning.weights(*weights)?))),
-            FilterSpec::Kalman { smooth: false } => Filter::Causal(Box::new(ArrayKalman::new(tuning.require_model()?))),
-            FilterSpec::Kalman { smooth: true } => Filter::Offline(Box::new(RtsSmoother::new(tuning.require_model()?))),
-            FilterSpec::SageHusa { forgetting, adapt, r_update } => Filter::Causal(Box::new(
-                SageHusa::builder(tuning.require_model()?.clone())
-                    .forgetting(*forgetting)
-                    .r_update(*r_update)
-                    .adapt(*adapt)
-                    .check()?,
-            )),
+            FilterSpec::Kalman { smooth: true, motion, .. } => {
+                if !matches!(motion, Motion::Rw | Motion::Adaptive) {
+                    return Err(ConfigError::invalid("smooth", "the RTS smoother is of the paper's model (motion rw)"));
+                }
+                Filter::Offline(Box::new(RtsSmoother::new(&paper_model(tuning)?)))
+            }
+            FilterSpec::Kalman { smooth: false, motion, sensor } => {
+                match (motion, tuning.calibration()) {
+                    // Explicit matrices are exactly that model: the adaptive default takes them as
+                    // they are.
+                    (Motion::Adaptive, None) if tuning.model().is_some() => {
+                        Filter::Causal(Box::new(ArrayKalman::new(tuning.require_model()?)))
+                    }
+                    (Motion::Adaptive, _) => {
+                        let cal = tuning.require_calibration("the adaptive Kalman filter")?;
+                        let rest = tuning.bandwidth_hz().unwrap_or(DEFAULT_REST_BANDWIDTH_HZ);
+                        Filter::Causal(Box::new(AdaptiveKalman::new(cal, rest, tuning.sensor(*sensor)?)?))
+                    }
+                    (Motion::Rw, _) if !tuning.sensor(*sensor)? => {
+                        Filter::Causal(Box::new(ArrayKalman::new(&paper_model(tuning)?)))
+                    }
+                    (_, _) => {
+                        let cal = tuning.require_calibration("a kinematic motion model")?;
+                        let alpha = if tuning.sensor(*sensor)? { cal.sensor_alpha() } else { None };
+                        let bw = tuning.bandwidth_hz().unwrap_or(DEFAULT_BANDWIDTH_HZ);
+                        let model = KalmanModel::from_calibration(cal, None, &[])?;
+                        Filter::Causal(Box::new(KinematicKalman::new(&model, *motion, bw, alpha)?))
+                    }
+                }
+            }
+            FilterSpec::SageHusa { forgetting, adapt, r_update, motion, sensor } => {
+                match (motion, tuning.calibration()) {
+                    (Motion::Adaptive, Some(cal)) => {
+                        if *r_update != RUpdate::DifferentialScale || *adapt != Adapt::R {
+                            return Err(ConfigError::invalid(
+                                "r_update",
+                                "the adaptive Sage-Husa filter estimates R from the differences between the gyros (r-update differential, adapt r); the other forms take the tracking error for noise: use them with motion rw",
+                            ));
+                        }
+                        let rest = tuning.bandwidth_hz().unwrap_or(DEFAULT_REST_BANDWIDTH_HZ);
+                        Filter::Causal(Box::new(AdaptiveKalman::sage_husa(
+                            cal,
+                            rest,
+                            tuning.sensor(*sensor)?,
+                            *forgetting,
+                        )?))
+                    }
+                    (Motion::Adaptive | Motion::Rw, _) => Filter::Causal(Box::new(
+                        SageHusa::builder(paper_model(tuning)?)
+                            .forgetting(*forgetting)
+                            .r_update(*r_update)
+                            .adapt(*adapt)
+                            .check()?,
+                    )),
+                    _ => {
+                        return Err(ConfigError::invalid(
+                            "motion",
+                            "the Sage-Husa filter runs with the adaptive model or the paper's random walk (motion rw)",
+                        ));
+                    }
+                }
+            }
             FilterSpec::MovingAverage { window, centered, weights } => {
                 let m = match (window, tuning.rate_hz) {
                     (Some(m), _) => *m,
-                    (None, Some(rate)) => window_for_bandwidth(rate, tuning.bandwidth_hz),
+                    (None, Some(rate)) => {
+                        window_for_bandwidth(rate, tuning.bandwidth_hz.unwrap_or(DEFAULT_REST_BANDWIDTH_HZ))
+                    }
                     (None, None) => {
                         return Err(ConfigError::invalid(
                             "window",
@@ -317,6 +423,11 @@ impl FilterSpec {
             _ => unreachable!("a spec serialises to an object"),
         }
     }
+}
+
+/// The paper's model of a tuning (its q_w for the tuning's bandwidth, or the default's).
+fn paper_model(tuning: &Tuning) -> Result<KalmanModel, ConfigError> {
+    Ok(tuning.require_model()?.clone())
 }
 
 /// A parameter's value as the CLI writes it: a number, true/false, none, or a name.
@@ -405,16 +516,23 @@ impl fmt::Display for FilterSpec {
     }
 }
 
-/// What the filters are tuned to: the array (its gyros and sample rate), its noise model when
-/// there is one (the Kalman-type filters need it, and so do optimal weights), and the
-/// bandwidth a filter is given when its own parameters do not set it.
+/// What the filters are tuned to: the array (its gyros and sample rate), its noise model
+/// when there is one, and the bandwidth a filter is given when its own parameters do not set
+/// it.
+///
+/// The noise model is a [`Calibration`] (from a recording at rest: R, the bias random walk,
+/// the fused noise spectrum, the sensor's bandwidth: what every filter here can use), or the
+/// explicit matrices of the paper's filter (a [`KalmanModel`]: then exactly that model, no
+/// motion model or adaptation beyond what the method itself does).
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub struct Tuning {
     rate_hz: Option<f64>,
     gyros: usize,
     model: Option<KalmanModel>,
-    bandwidth_hz: f64,
+    calibration: Option<Calibration>,
+    explicit: bool,
+    bandwidth_hz: Option<f64>,
 }
 
 impl Tuning {
@@ -424,18 +542,46 @@ impl Tuning {
         if gyros == 0 {
             return Err(ConfigError::invalid("gyros", "an array needs at least one gyro"));
         }
-        Ok(Self { rate_hz: None, gyros, model: None, bandwidth_hz: DEFAULT_BANDWIDTH_HZ })
+        Ok(Self { rate_hz: None, gyros, model: None, calibration: None, explicit: false, bandwidth_hz: None })
     }
 
-    /// The array of `model` (its sample rate unknown until [`Tuning::with_rate`]).
+    /// The explicit matrices of the paper's filter (its sample rate unknown until
+    /// [`Tuning::with_rate`]): exactly that model.
     pub fn from_model(model: KalmanModel) -> Self {
-        Self { rate_hz: None, gyros: model.gyros(), model: Some(model), bandwidth_hz: DEFAULT_BANDWIDTH_HZ }
+        Self {
+            rate_hz: None,
+            gyros: model.gyros(),
+            model: Some(model),
+            calibration: None,
+            explicit: true,
+            bandwidth_hz: None,
+        }
     }
 
-    /// Tuned from the data's own Allan covariance (see [`KalmanModel::from_data`]), one slice
-    /// per gyro, at `rate_hz`, with the default bandwidth.
+    /// A calibrated array: the paper's model at its default bandwidth, the calibration for
+    /// every other filter.
+    pub fn from_calibration(cal: Calibration) -> Result<Self, ConfigError> {
+        Self::calibrated(cal, &[])
+    }
+
+    fn calibrated(cal: Calibration, first: &[f64]) -> Result<Self, ConfigError> {
+        let model = KalmanModel::from_calibration(&cal, None, first)?;
+        Ok(Self {
+            rate_hz: Some(cal.rate_hz),
+            gyros: cal.gyros,
+            model: Some(model),
+            calibration: Some(cal),
+            explicit: false,
+            bandwidth_hz: None,
+        })
+    }
+
+    /// Calibrated from the data itself, one slice per gyro, at `rate_hz` (see
+    /// [`Calibration::from_data`]; the sensor's bandwidth estimated); the paper's model starts
+    /// its rate at the first fused sample.
     pub fn from_data(channels: &[&[f64]], rate_hz: f64) -> Result<Self, ConfigError> {
-        Self::from_model(KalmanModel::from_data(channels, rate_hz, None)?).with_rate(rate_hz)
+        let first: Vec<f64> = channels.iter().map(|c| c.first().copied().unwrap_or(0.0)).collect();
+        Self::calibrated(Calibration::from_data(channels, rate_hz, None)?, &first)
     }
 
     /// The same tuning for data sampled at `rate_hz`.
@@ -447,7 +593,7 @@ impl Tuning {
         Ok(self)
     }
 
-    /// The same tuning with the true rate's random walk of the model set to `q_omega`,
+    /// The same tuning with the paper model's rate random walk set to `q_omega`,
     /// (deg/s)^2/s (what [`KalmanModel::from_data`] gives with it).
     pub fn with_q_omega(mut self, q_omega: f64) -> Result<Self, ConfigError> {
         if let Some(m) = &self.model {
@@ -456,23 +602,27 @@ impl Tuning {
         Ok(self)
     }
 
-    /// The same tuning for another bandwidth, Hz: the moving average's window when none is
-    /// given, and the Kalman-type filters' rate random walk (re-tuned when the bandwidth is
-    /// not the default; the model is kept if its R gives no optimal weights).
+    /// The same tuning for another bandwidth, Hz: every filter without a bandwidth of its own
+    /// gets it (the paper's model re-tuned to it exactly, unless its matrices were given; the
+    /// adaptive filters rest at it; the moving average's window has its -3 dB point there).
     pub fn with_bandwidth(mut self, bandwidth_hz: f64) -> Result<Self, ConfigError> {
-        if !(bandwidth_hz.is_finite() && bandwidth_hz > 0.0) {
-            return Err(ConfigError::invalid("bandwidth", format!("must be a finite number > 0, got {bandwidth_hz}")));
+        let dt = self.model.as_ref().map(KalmanModel::dt).or(self.rate_hz.map(|r| 1.0 / r));
+        match dt {
+            Some(dt) => check_bandwidth(bandwidth_hz, dt)?,
+            None if !(bandwidth_hz.is_finite() && bandwidth_hz > 0.0) => {
+                return Err(ConfigError::invalid(
+                    "bandwidth",
+                    format!("must be a finite number > 0, got {bandwidth_hz}"),
+                ));
+            }
+            None => {}
         }
         if let Some(m) = &self.model
-            && (bandwidth_hz - DEFAULT_BANDWIDTH_HZ).abs() >= 1e-12
-            && let Ok(w) = Weights::optimal(m.r(), m.gyros())
+            && !self.explicit
         {
-            // The rate's random walk through the fused noise (a per-step variance, given as a
-            // PSD: the bandwidth it gives is off for every value but the default).
-            let q = q_w_for_bandwidth(w.output_variance(m.r()), bandwidth_hz, m.dt());
-            self.model = Some(m.with_q_omega(q)?);
+            self.model = Some(m.with_bandwidth(bandwidth_hz)?);
         }
-        self.bandwidth_hz = bandwidth_hz;
+        self.bandwidth_hz = Some(bandwidth_hz);
         Ok(self)
     }
 
@@ -486,20 +636,37 @@ impl Tuning {
         self.gyros
     }
 
-    /// The bandwidth, Hz.
-    pub fn bandwidth_hz(&self) -> f64 {
+    /// The bandwidth set with [`Tuning::with_bandwidth`], Hz (None: each method's default).
+    pub fn bandwidth_hz(&self) -> Option<f64> {
         self.bandwidth_hz
     }
 
-    /// The noise model, when there is one.
+    /// The paper's model, when there is one.
     pub fn model(&self) -> Option<&KalmanModel> {
         self.model.as_ref()
     }
 
-    /// The model, or an error naming `model` when there is none.
+    /// The calibration, when there is one.
+    pub fn calibration(&self) -> Option<&Calibration> {
+        self.calibration.as_ref()
+    }
+
+    /// The paper's model, or an error naming `model` when there is none.
     pub fn require_model(&self) -> Result<&KalmanModel, ConfigError> {
         self.model.as_ref().ok_or_else(|| {
             ConfigError::invalid("model", "this filter needs a noise model: tune from the data or give one")
+        })
+    }
+
+    /// The calibration, or an error saying where one comes from.
+    pub fn require_calibration(&self, what: &str) -> Result<&Calibration, ConfigError> {
+        self.calibration.as_ref().ok_or_else(|| {
+            ConfigError::invalid(
+                "model",
+                format!(
+                    "{what} needs a calibration (gyroarray calibrate on a recording at rest), not explicit matrices"
+                ),
+            )
         })
     }
 
@@ -512,6 +679,21 @@ impl Tuning {
             (WeightsSpec::Optimal, None) => Err(ConfigError::invalid(
                 "weights",
                 "optimal weights come from a noise model: give one, or equal weights",
+            )),
+        }
+    }
+
+    /// Whether the sensor's low-pass is a state, as `sensor` asks: on when asked (the
+    /// bandwidth must be known), off when asked, and by default when the calibration knows it.
+    fn sensor(&self, sensor: Sensor) -> Result<bool, ConfigError> {
+        let known = self.calibration.as_ref().is_some_and(|c| c.sensor_bandwidth_hz.is_some());
+        match sensor {
+            Sensor::Off => Ok(false),
+            Sensor::Auto => Ok(known),
+            Sensor::On if known => Ok(true),
+            Sensor::On => Err(ConfigError::invalid(
+                "sensor",
+                "the sensor's bandwidth is not known: calibrate with --sensor-bandwidth, or from a static recording that shows it",
             )),
         }
     }
@@ -608,7 +790,11 @@ mod tests {
     fn bad_specs_say_what_is_there() {
         let e = |s: &str| s.parse::<FilterSpec>().expect_err(s).to_string();
         assert!(e("magic").contains("unknown method `magic`; one of raw, average"), "{}", e("magic"));
-        assert!(e("kalman:window=3").contains("`kalman` has no parameter `window`; it has smooth"));
+        assert!(
+            e("kalman:window=3").contains("`kalman` has no parameter `window`; it has motion, sensor, smooth"),
+            "{}",
+            e("kalman:window=3")
+        );
         assert!(
             e("sage-husa:adapt=all").contains("unknown adaptation `all`; one of r, rq"),
             "{}",

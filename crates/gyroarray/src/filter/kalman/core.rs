@@ -59,6 +59,8 @@ pub(crate) trait Engine: Send {
     fn info(&self) -> &StepInfo;
     fn state(&self) -> (Vec<f64>, Vec<f64>);
     fn r_now(&self) -> Vec<f64>;
+    /// The posterior variance of the rate estimate, (deg/s)^2.
+    fn rate_variance(&self) -> f64;
 }
 
 /// The filter for N gyros and S = N + 1 states.
@@ -166,6 +168,11 @@ impl<const N: usize, const S: usize> Core<N, S> {
         let (x_prev, p_prev) = (self.x, self.p);
         // Predict (A = I).
         let adaptive = self.adapt.is_some() && missing == 0;
+        if let Some(a) = self.adapt.as_mut()
+            && missing > 0
+        {
+            a.prev_pz = None;
+        }
         if let Some(a) = self.adapt.as_mut()
             && adaptive
         {
@@ -325,6 +332,10 @@ impl<const N: usize, const S: usize> Engine for Core<N, S> {
             }
         }
         (self.x.iter().copied().collect(), p)
+    }
+
+    fn rate_variance(&self) -> f64 {
+        self.p[(N, N)]
     }
 
     fn r_now(&self) -> Vec<f64> {

@@ -31,7 +31,7 @@ mod model;
 
 pub use core::StepInfo;
 pub(crate) use core::{Core, Engine};
-pub use model::{DEFAULT_BANDWIDTH_HZ, KalmanModel, MAX_GYROS, NoiseTuning, q_w_for_bandwidth};
+pub use model::{DEFAULT_BANDWIDTH_HZ, KalmanModel, MAX_GYROS, NoiseTuning};
 
 use super::adaptive::SageHusaParams;
 use super::{Denoiser, FilterError, check_sample};
@@ -96,7 +96,7 @@ impl Denoiser for Running {
 }
 
 /// The array Kalman filter as a [`Denoiser`].
-pub struct ArrayKalman(Running);
+pub struct ArrayKalman(pub(crate) Running);
 
 impl ArrayKalman {
     /// A filter with these matrices.

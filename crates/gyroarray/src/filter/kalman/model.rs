@@ -3,8 +3,9 @@
 //! covariance ([`KalmanModel::from_data`]), and the rate's random walk for a bandwidth
 //! ([`q_w_for_bandwidth`]).
 
-use super::super::linalg::{psd_projection, symmetrise};
-use crate::allan::{AllanPlan, Deviation, TauMax, Taus};
+use super::super::calibration::Calibration;
+use super::super::linalg::symmetrise;
+pub use super::super::motion::q_w_for_bandwidth;
 use crate::error::ConfigError;
 use crate::fusion::{Weights, check_covariance};
 use crate::units::{S_PER_H, SQRT_S_PER_H};
@@ -127,28 +128,47 @@ impl KalmanModel {
     /// be positive (semi-)definite; q_w as given (deg/s)^2/s, or the default bandwidth; the rate
     /// starts at the first fused sample. Needs at least a few hundred samples.
     pub fn from_data(channels: &[&[f64]], rate_hz: f64, q_omega: Option<f64>) -> Result<Self, ConfigError> {
-        let n = channels.len();
-        if n == 0 || n > MAX_GYROS {
-            return Err(ConfigError::invalid("columns", format!("needs 1..={MAX_GYROS} gyros, got {n}")));
-        }
-        let len = channels[0].len();
-        if channels.iter().any(|c| c.len() != len) {
-            return Err(ConfigError::invalid("columns", "the channels differ in length"));
-        }
-        let plan = AllanPlan::new(len, rate_hz, &Taus::Octave, Deviation::Oadev, TauMax::Usable)?;
-        let cov = plan
-            .covariance(channels)
-            .map_err(|(c, e)| ConfigError::invalid(format!("column {}", c + 1), e.to_string()))?;
-        let fit = cov.fit().map_err(|e| ConfigError::invalid("data", format!("the Allan fit failed: {e}")))?;
-        let dt = 1.0 / rate_hz;
-        let arw = psd_projection(&fit.arw, n, 1e-6);
-        let r: Vec<f64> = arw.iter().map(|v| v / dt).collect();
-        if r.iter().step_by(n + 1).any(|v| v.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)) {
-            return Err(ConfigError::invalid("data", "no white noise (angle random walk) found to set R from"));
-        }
-        let q_b: Vec<f64> = psd_projection(&fit.rrw, n, 0.0).iter().map(|v| v * dt).collect();
+        let cal = Calibration::from_data(channels, rate_hz, None)?;
         let first: Vec<f64> = channels.iter().map(|c| c.first().copied().unwrap_or(0.0)).collect();
-        Self::tuned(dt, r, &q_b, q_omega, |w| w.fuse(&first))
+        Self::from_calibration(&cal, q_omega, &first)
+    }
+
+    /// The paper's model for a calibrated array: its R and Q_b; q_w as given (deg/s)^2/s, or the
+    /// default bandwidth; the rate starting at the fused `first` sample (0 when empty).
+    pub fn from_calibration(cal: &Calibration, q_omega: Option<f64>, first: &[f64]) -> Result<Self, ConfigError> {
+        Self::tuned(
+            cal.dt(),
+            cal.r.clone(),
+            &cal.q_bias,
+            q_omega,
+            |w| if first.is_empty() { 0.0 } else { w.fuse(first) },
+        )
+    }
+
+    /// The same model tuned to a -3 dB bandwidth `hz` of its rate estimate: the rate's random
+    /// walk per step from [`q_w_for_bandwidth`] through the fused noise 1 / (1' R^-1 1).
+    pub fn with_bandwidth(&self, hz: f64) -> Result<Self, ConfigError> {
+        super::super::motion::check_bandwidth(hz, self.dt)?;
+        let w = Weights::optimal(&self.r, self.n)?;
+        let q = q_w_for_bandwidth(w.output_variance(&self.r), hz, self.dt);
+        let mut m = self.clone();
+        let s = self.n + 1;
+        m.q[self.n * s + self.n] = q;
+        Ok(m)
+    }
+
+    /// The same model with the rate's random walk per step set so wide (1e6 times the fused
+    /// noise variance) that its rate estimate follows every sample: the array fused with the
+    /// optimal weights, the biases' differences learnt (the first stage of the adaptive
+    /// filters).
+    pub(crate) fn widened(&self) -> Result<Self, ConfigError> {
+        let w = Weights::optimal(&self.r, self.n)?;
+        let q = 1e6 * w.output_variance(&self.r);
+        let mut m = self.clone();
+        let s = self.n + 1;
+        m.q[self.n * s + self.n] = q;
+        m.p0[self.n * s + self.n] = m.p0[self.n * s + self.n].max(q);
+        Ok(m)
     }
 
     /// Gyros.
@@ -241,14 +261,6 @@ impl NoiseTuning {
             initial_rate_dps: 0.0,
         }
     }
-}
-
-/// q_w per step that gives a random-walk Kalman filter on white noise of variance `r_eq` a
-/// -3 dB bandwidth of about `f_hz`: steady-state gain k = 1 - exp(-2 pi f dt), and
-/// k^2 / (1 - k) = q / r for the scalar filter.
-pub fn q_w_for_bandwidth(r_eq: f64, f_hz: f64, dt: f64) -> f64 {
-    let k = 1.0 - (-2.0 * std::f64::consts::PI * f_hz * dt).exp();
-    r_eq * k * k / (1.0 - k).max(1e-12)
 }
 
 #[cfg(test)]

@@ -1,0 +1,151 @@
+//! `gyroarray calibrate`: the array's noise model from a recording at rest, as a model file
+//! (`gyroarray.model/1`) that `denoise`, `stream` and `compare` take with `--model`.
+
+use crate::output::Output;
+use crate::{Failure, Global};
+use anyhow::anyhow;
+use gyroarray::filter::{AdaptiveKalman, Calibration, DEFAULT_BANDWIDTH_HZ, DEFAULT_REST_BANDWIDTH_HZ, KalmanModel};
+use gyroarray::units::{S_PER_H, SQRT_S_PER_H};
+use gyroarray_io::{Recording, calibration_to_json};
+use std::io::Write;
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+#[command(after_help = "\
+The recording must be at rest (the board still: the true rate is zero, or constant). From its
+Allan covariance come R and the bias random walk, each gyro's IEEE 952 terms with their
+intervals and the correlations between the gyros; from the fused signal's own Allan curve its
+noise terms; from the spectrum of the noise the sensor's bandwidth (a first-order low-pass
+equivalent), unless --sensor-bandwidth gives it. The model file also says the tuning it
+implies: the adaptive filters' ladder and the paper filter's rate random walk.
+
+Examples:
+  gyroarray simulate --preset paper -o static.csv
+  gyroarray calibrate static.csv -o model.json
+  gyroarray calibrate static.csv --start 10 --end 400 --sensor-bandwidth 40 -o model.json
+  gyroarray simulate --preset paper --seed 2 --profile sine:20:0.1 -o moving.csv
+  gyroarray denoise moving.csv --method kalman --model model.json -o fused.csv")]
+pub struct Args {
+    /// Recordings at rest (`-` for stdin): CSV, MCAP, bag, ULog or raw, as `denoise` reads
+    /// them; several files are aligned by time stamp on the first.
+    #[arg(required = true, num_args = 1..)]
+    files: Vec<PathBuf>,
+    #[command(flatten)]
+    input: crate::input::CsvArgs,
+    #[command(flatten)]
+    raw: crate::input::RawArgs,
+    /// Use the recording from this time on, s since its first sample.
+    #[arg(long, value_name = "S")]
+    start: Option<f64>,
+    /// Use the recording up to this time, s since its first sample.
+    #[arg(long, value_name = "S")]
+    end: Option<f64>,
+    /// The sensor's bandwidth, Hz (default: estimated from the noise's spectrum).
+    #[arg(long, value_name = "HZ")]
+    sensor_bandwidth: Option<f64>,
+    /// The adaptive filters' bandwidth at rest the model's tuning section reports, Hz.
+    #[arg(long, default_value_t = DEFAULT_REST_BANDWIDTH_HZ, value_name = "HZ")]
+    bandwidth: f64,
+    /// Output file (`-` or absent: stdout).
+    #[arg(long, short, value_name = "FILE")]
+    output: Option<PathBuf>,
+}
+
+/// The samples of `rec` between `start` and `end` seconds (since its first sample): by its
+/// time stamps when it has them, else by its rate. The range, or an error naming the flags.
+pub(crate) fn stretch(rec: &Recording, start: Option<f64>, end: Option<f64>) -> Result<(usize, usize), Failure> {
+    let len = rec.len();
+    let at = |t: f64| match &rec.times {
+        Some(ts) => ts.partition_point(|&x| x < t),
+        None => ((t * rec.rate_hz).ceil().max(0.0) as usize).min(len),
+    };
+    let from = start.map_or(0, at);
+    let to = end.map_or(len, at);
+    for (name, v) in [("start", start), ("end", end)] {
+        if let Some(v) = v
+            && !(v.is_finite() && v >= 0.0)
+        {
+            return Err(Failure::input(anyhow!("--{name}: a time >= 0 s expected, got {v}")));
+        }
+    }
+    if to <= from {
+        return Err(Failure::input(anyhow!(
+            "--start/--end: no samples between {} s and {} s of {} ({} samples, {:.3} s)",
+            start.unwrap_or(0.0),
+            end.map_or("the end".to_string(), |e| e.to_string()),
+            rec.source.display(),
+            len,
+            len as f64 / rec.rate_hz
+        )));
+    }
+    Ok((from, to))
+}
+
+pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
+    let mut rec = crate::input::read_inputs(&args.files, &args.input, &args.raw, true)?;
+    let gaps = crate::input::apply_gaps(&mut rec, &args.input)?;
+    let src = rec.source.display().to_string();
+    let (from, to) = stretch(&rec, args.start, args.end)?;
+    // The longest stretch without gaps or missing samples inside the one asked for.
+    let part: Vec<Vec<f64>> = rec.channels.iter().map(|c| c[from..to].to_vec()).collect();
+    let breaks: Vec<usize> =
+        gaps.iter().filter(|g| g.sample > from && g.sample < to).map(|g| g.sample - from).collect();
+    let (a, b) = gyroarray_io::longest_complete(&part, &breaks);
+    let refs: Vec<&[f64]> = part.iter().map(|c| &c[a..b]).collect();
+    let cal = Calibration::from_data(&refs, rec.rate_hz, args.sensor_bandwidth)
+        .map_err(|e| Failure::input(anyhow!("{src}: cannot calibrate: {e}")))?;
+    let ladder = AdaptiveKalman::new(&cal, args.bandwidth, true)
+        .map_err(|e| crate::denoise::flag("bandwidth", e.why()))?
+        .ladder()
+        .clone();
+    let paper = KalmanModel::from_calibration(&cal, None, &[]).map_err(Failure::input)?;
+    let t0 = (from + a) as f64 / rec.rate_hz;
+    let note = format!(
+        "gyroarray calibrate {src}: samples {}..{} ({:.3} s to {:.3} s)",
+        from + a,
+        from + b,
+        t0,
+        (from + b) as f64 / rec.rate_hz
+    );
+    let text = calibration_to_json(&cal, &rec.names, &note, &ladder, args.bandwidth, (DEFAULT_BANDWIDTH_HZ, &paper))?;
+    if !global.quiet {
+        summary(&cal, &rec.names, &note);
+    }
+    let mut out = Output::open(args.output.as_deref())?;
+    out.write_all(text.as_bytes()).map_err(|e| Failure::write(&out.name(), e))?;
+    out.finish()
+}
+
+/// What the calibration found, on stderr.
+fn summary(cal: &Calibration, names: &[String], note: &str) {
+    eprintln!("{note}: {} gyros at {} Hz", cal.gyros, cal.rate_hz);
+    let t = |f: Option<&gyroarray::allan::Term>, k: f64| match f {
+        Some(t) if t.upper_bound_only => format!("<= {:.4}", t.value * k),
+        Some(t) => format!("{:.4}", t.value * k),
+        None => "-".into(),
+    };
+    eprintln!("  {:<24} {:>14} {:>16} {:>20}", "gyro", "ARW deg/sqrt(h)", "bias inst. deg/h", "RRW deg/h/sqrt(h)");
+    for (name, f) in names.iter().zip(&cal.fits) {
+        eprintln!(
+            "  {:<24} {:>14} {:>16} {:>20}",
+            name,
+            t(f.as_ref().map(|f| &f.arw), SQRT_S_PER_H),
+            t(f.as_ref().map(|f| &f.bias_instability), S_PER_H),
+            t(f.as_ref().map(|f| &f.rrw), S_PER_H * SQRT_S_PER_H)
+        );
+    }
+    eprintln!(
+        "  {:<24} {:>14.4} {:>16.4} {:>20.4}",
+        "fused (optimal weights)",
+        cal.fused.arw * SQRT_S_PER_H,
+        cal.fused.bias_instability * S_PER_H,
+        cal.fused.rrw * S_PER_H * SQRT_S_PER_H
+    );
+    match cal.sensor_bandwidth_hz {
+        Some(f) => eprintln!(
+            "  sensor bandwidth {f:.2} Hz ({})",
+            if cal.sensor_bandwidth_given { "given" } else { "estimated from the noise spectrum" }
+        ),
+        None => eprintln!("  no sensor low-pass seen below 0.45 fs (the filters model none)"),
+    }
+}

@@ -1,0 +1,480 @@
+//! An array's noise model, calibrated from a recording at rest: what every filter here is tuned
+//! from, and what `gyroarray calibrate` writes (`gyroarray.model/1`).
+//!
+//! - R and the bias random walk Q_b from the array's Allan covariance (Vaccaro & Zaki 2017):
+//!   the white-noise covariance N_ij (R = N / dt) and the rate-random-walk covariance K_ij
+//!   (Q_b = K dt), each projected to be positive (semi-)definite; each gyro's own IEEE 952 fit
+//!   and the correlations come with them.
+//! - The fused signal's noise: the optimal weights w = R^-1 1 / (1' R^-1 1) and the fused
+//!   channel's terms N_f^2 = w' N w, B_f^2 = w' B w, K_f^2 = w' K w, Q_f^2 = sum w_i^2 Q_i^2.
+//!   The adaptive filter's rest statistics are computed from them (the spectrum of the fused
+//!   noise: white, flicker and random walk), so a model carries everything a filter needs.
+//! - The sensor's bandwidth, as a first-order low-pass equivalent: from the lag-1
+//!   autocorrelation of the differenced record (see [`estimate_sensor_bandwidth`]), or given.
+
+use super::kalman::MAX_GYROS;
+use super::linalg::psd_projection;
+use crate::ConfigError;
+use crate::allan::{AllanPlan, Deviation, NoiseFit, TauMax, Taus};
+use crate::fusion::Weights;
+
+/// One channel's noise terms (a gyro's, or the fused signal's), in the canonical units
+/// (deg/sqrt(s), deg/s, deg/s/sqrt(s), deg), and its per-sample white-noise variance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct ChannelNoise {
+    /// Angle random walk N, deg/sqrt(s).
+    pub arw: f64,
+    /// Bias instability B, deg/s.
+    pub bias_instability: f64,
+    /// Rate random walk K, deg/s/sqrt(s).
+    pub rrw: f64,
+    /// Quantization Q, deg.
+    pub quantization: f64,
+    /// Variance of the fused white noise per sample, 1 / (1' R^-1 1), (deg/s)^2.
+    pub white_var: f64,
+}
+
+impl ChannelNoise {
+    /// Terms given directly (deg/sqrt(s), deg/s, deg/s/sqrt(s), deg; per-sample variance).
+    pub fn new(arw: f64, bias_instability: f64, rrw: f64, quantization: f64, white_var: f64) -> Self {
+        Self { arw, bias_instability, rrw, quantization, white_var }
+    }
+
+    /// The terms of an Allan fit (an upper bound counts as 0), the white variance per sample
+    /// N^2 / dt.
+    pub fn of_fit(f: &NoiseFit, dt: f64) -> Self {
+        let t = |t: &crate::allan::Term| if t.upper_bound_only { 0.0 } else { t.value };
+        let n = t(&f.arw);
+        Self::new(n, t(&f.bias_instability), t(&f.rrw), t(&f.quantization), n * n / dt)
+    }
+
+    /// The one-sided power spectral density of the fused noise at `f_hz` before the sensor
+    /// low-pass, (deg/s)^2/Hz, at sample interval `dt`: white 2 N^2, flicker B^2 / (pi f),
+    /// random walk (K / 2 pi)^2 2 / f^2, quantization 2 (2 pi f)^2 Q^2 dt (IEEE 952).
+    pub fn psd(&self, f_hz: f64, dt: f64) -> f64 {
+        let tau = 2.0 * std::f64::consts::PI;
+        2.0 * self.arw * self.arw
+            + self.bias_instability * self.bias_instability / (std::f64::consts::PI * f_hz)
+            + 2.0 * (self.rrw / tau).powi(2) / (f_hz * f_hz)
+            + 2.0 * (tau * f_hz).powi(2) * self.quantization * self.quantization * dt
+    }
+}
+
+/// The averaging factors [`check_at_rest`] takes as the noise's own level, samples.
+pub const AT_REST_SHORT_M: usize = 8;
+/// The longest averaging time at which [`check_at_rest`] looks, s.
+pub const AT_REST_TAU_MAX_S: f64 = 10.0;
+
+/// Whether each curve is a gyro's at rest: noise averages down, so past the shortest few
+/// taus (up to [`AT_REST_SHORT_M`] samples, where a sensor's low-pass or repeated samples can
+/// make the deviation rise) and up to [`AT_REST_TAU_MAX_S`] a resting gyro's Allan deviation
+/// stays below its highest value there (white noise falls as 1/sqrt(tau), flicker flattens
+/// far below it, a rate random walk rises only over minutes). Motion does the opposite: a
+/// 20 deg/s sine at 0.1 Hz puts 10 deg/s at tau = 2 s over 0.5 deg/s at 0.05 s. Calibrating on
+/// it would take the motion for noise.
+fn check_at_rest(curves: &[crate::allan::Curve]) -> Result<(), ConfigError> {
+    for (i, c) in curves.iter().enumerate() {
+        let short = c.points.iter().filter(|p| p.m <= AT_REST_SHORT_M);
+        let Some(top) = short.max_by(|a, b| a.dev.total_cmp(&b.dev)) else { continue };
+        if let Some(p) =
+            c.points.iter().filter(|p| p.m > AT_REST_SHORT_M && p.tau_s <= AT_REST_TAU_MAX_S).find(|p| p.dev > top.dev)
+        {
+            return Err(ConfigError::invalid(
+                format!("column {}", i + 1),
+                format!(
+                    "the recording moves: its Allan deviation rises from {:.4} deg/s at tau = {:.4} s to {:.4} deg/s \
+                     at tau = {:.3} s, where a gyro at rest averages its noise down; a calibration needs a \
+                     recording at rest",
+                    top.dev, top.tau_s, p.dev, p.tau_s
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// An array's noise model from a recording at rest (see the module docs).
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct Calibration {
+    /// Sample rate, Hz.
+    pub rate_hz: f64,
+    /// Gyros.
+    pub gyros: usize,
+    /// Samples the calibration used.
+    pub samples: usize,
+    /// White-noise covariance per sample R, row-major N x N, (deg/s)^2.
+    pub r: Vec<f64>,
+    /// Bias random-walk covariance per step Q_b, row-major N x N, (deg/s)^2.
+    pub q_bias: Vec<f64>,
+    /// Correlation of the white noises, row-major.
+    pub arw_correlation: Vec<f64>,
+    /// Correlation of the rate-random-walk drivers, row-major.
+    pub rrw_correlation: Vec<f64>,
+    /// Each gyro's IEEE 952 fit (None where it was given, not fitted).
+    pub fits: Vec<Option<NoiseFit>>,
+    /// The optimal fusion weights.
+    pub weights: Vec<f64>,
+    /// The fused signal's noise.
+    pub fused: ChannelNoise,
+    /// The sensor's first-order equivalent bandwidth, Hz (None: none seen below Nyquist).
+    pub sensor_bandwidth_hz: Option<f64>,
+    /// Whether `sensor_bandwidth_hz` was given rather than estimated.
+    pub sensor_bandwidth_given: bool,
+}
+
+impl Calibration {
+    /// Calibrates from a recording at rest, one slice per gyro (all of one length, a few
+    /// hundred samples at least), at `rate_hz`; `sensor_bandwidth_hz` given, or estimated from
+    /// the record when None.
+    pub fn from_data(channels: &[&[f64]], rate_hz: f64, sensor_bandwidth_hz: Option<f64>) -> Result<Self, ConfigError> {
+        let n = channels.len();
+        if n == 0 || n > MAX_GYROS {
+            return Err(ConfigError::invalid("columns", format!("needs 1..={MAX_GYROS} gyros, got {n}")));
+        }
+        let len = channels[0].len();
+        if channels.iter().any(|c| c.len() != len) {
+            return Err(ConfigError::invalid("columns", "the channels differ in length"));
+        }
+        let plan = AllanPlan::new(len, rate_hz, &Taus::Octave, Deviation::Oadev, TauMax::Usable)?;
+        let cov = plan
+            .covariance(channels)
+            .map_err(|(c, e)| ConfigError::invalid(format!("column {}", c + 1), e.to_string()))?;
+        check_at_rest(&cov.curves)?;
+        let fit = cov.fit().map_err(|e| ConfigError::invalid("data", format!("the Allan fit failed: {e}")))?;
+        let dt = 1.0 / rate_hz;
+        let arw = psd_projection(&fit.arw, n, 1e-6);
+        let r: Vec<f64> = arw.iter().map(|v| v / dt).collect();
+        if r.iter().step_by(n + 1).any(|v| v.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)) {
+            return Err(ConfigError::invalid("data", "no white noise (angle random walk) found to set R from"));
+        }
+        let q_bias: Vec<f64> = psd_projection(&fit.rrw, n, 0.0).iter().map(|v| v * dt).collect();
+        // Each gyro's own terms, from the taus its noise model describes (NoiseFit::auto skips
+        // those the sensor's low-pass shapes).
+        let fits: Vec<NoiseFit> =
+            cov.curves.iter().zip(&fit.fits).map(|(c, f)| NoiseFit::auto(c).unwrap_or(f.clone())).collect();
+        let per_gyro: Vec<ChannelNoise> = fits.iter().map(|f| ChannelNoise::of_fit(f, dt)).collect();
+        // R's diagonal from those fits: the covariance fit spans every tau, and at the shortest
+        // the sensor's low-pass lowers the Allan variance (a 40 Hz sensor at 150 Hz: R half the
+        // white noise's). The correlations stay the covariance fit's.
+        let mut r = r;
+        let s: Vec<f64> = (0..n)
+            .map(|i| {
+                let want = per_gyro[i].white_var;
+                if want > 0.0 && !fits[i].arw.upper_bound_only { (want / r[i * n + i]).sqrt() } else { 1.0 }
+            })
+            .collect();
+        for i in 0..n {
+            for j in 0..n {
+                r[i * n + j] *= s[i] * s[j];
+            }
+        }
+        let sensor = match sensor_bandwidth_hz {
+            Some(f) if !(f.is_finite() && f > 0.0) => {
+                return Err(ConfigError::invalid("sensor_bandwidth", format!("must be finite and > 0 Hz, got {f}")));
+            }
+            Some(f) => Some(f),
+            None => estimate_sensor_bandwidth(channels, rate_hz, &per_gyro),
+        };
+        let w = Weights::optimal(&r, n)?;
+        // The fused signal's own terms, from its own Allan curve.
+        let fused_signal: Vec<f64> =
+            (0..len).map(|k| w.as_slice().iter().zip(channels).map(|(wi, c)| wi * c[k]).sum()).collect();
+        let fused_fit = plan
+            .compute(&fused_signal)
+            .ok()
+            .and_then(|c| NoiseFit::auto(&c).ok())
+            .ok_or_else(|| ConfigError::invalid("data", "the fused signal's Allan fit failed"))?;
+        Ok(Self {
+            rate_hz,
+            gyros: n,
+            samples: len,
+            r,
+            q_bias,
+            arw_correlation: fit.arw_correlation,
+            rrw_correlation: fit.rrw_correlation,
+            fits: fits.into_iter().map(Some).collect(),
+            weights: w.as_slice().to_vec(),
+            fused: ChannelNoise::of_fit(&fused_fit, dt),
+            sensor_bandwidth_hz: sensor,
+            sensor_bandwidth_given: sensor_bandwidth_hz.is_some(),
+        })
+    }
+
+    /// A calibration from its parts (as a model file holds them): R and Q_b per sample
+    /// (row-major N x N), the fused channel's noise, the sensor's bandwidth (and whether it was
+    /// given), the samples it came from. The weights are the optimal ones for R.
+    #[allow(clippy::too_many_arguments)]
+    pub fn from_parts(
+        rate_hz: f64,
+        r: Vec<f64>,
+        q_bias: Vec<f64>,
+        fused: ChannelNoise,
+        sensor_bandwidth_hz: Option<f64>,
+        sensor_bandwidth_given: bool,
+        samples: usize,
+    ) -> Result<Self, ConfigError> {
+        let mut cal = Self::from_matrices(rate_hz, r, q_bias, sensor_bandwidth_hz)?;
+        for (name, v) in [
+            ("fused.arw", fused.arw),
+            ("fused.bias_instability", fused.bias_instability),
+            ("fused.rrw", fused.rrw),
+            ("fused.quantization", fused.quantization),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(ConfigError::invalid(name, format!("must be finite and >= 0, got {v}")));
+            }
+        }
+        if !(fused.white_var.is_finite() && fused.white_var > 0.0) {
+            return Err(ConfigError::invalid(
+                "fused.white_var",
+                format!("must be finite and > 0, got {}", fused.white_var),
+            ));
+        }
+        if let Some(f) = sensor_bandwidth_hz
+            && !(f.is_finite() && f > 0.0)
+        {
+            return Err(ConfigError::invalid("sensor.bandwidth_hz", format!("must be finite and > 0 Hz, got {f}")));
+        }
+        cal.fused = fused;
+        cal.sensor_bandwidth_given = sensor_bandwidth_given;
+        cal.samples = samples;
+        Ok(cal)
+    }
+
+    /// A calibration given as matrices: R and Q_b per sample (row-major N x N), the fused
+    /// channel's terms recomputed from them (no bias instability known: 0), the sensor's
+    /// bandwidth when known.
+    pub fn from_matrices(
+        rate_hz: f64,
+        r: Vec<f64>,
+        q_bias: Vec<f64>,
+        sensor_bandwidth_hz: Option<f64>,
+    ) -> Result<Self, ConfigError> {
+        if !(rate_hz.is_finite() && rate_hz > 0.0) {
+            return Err(ConfigError::invalid("rate_hz", format!("must be a finite number > 0, got {rate_hz}")));
+        }
+        let n = (r.len() as f64).sqrt() as usize;
+        if n == 0 || n > MAX_GYROS || n * n != r.len() || q_bias.len() != r.len() {
+            return Err(ConfigError::invalid(
+                "r",
+                format!("needs N x N values for N = 1..={MAX_GYROS}, and Q_b alike"),
+            ));
+        }
+        crate::fusion::check_covariance(&r, n, "r")?;
+        crate::fusion::check_covariance(&q_bias, n, "q_bias")?;
+        let dt = 1.0 / rate_hz;
+        let corr = |m: &[f64]| -> Vec<f64> {
+            (0..n * n)
+                .map(|k| {
+                    let (i, j) = (k / n, k % n);
+                    let d = (m[i * n + i] * m[j * n + j]).sqrt();
+                    if i == j {
+                        1.0
+                    } else if d > 0.0 {
+                        (m[k] / d).clamp(-1.0, 1.0)
+                    } else {
+                        0.0
+                    }
+                })
+                .collect()
+        };
+        let arw: Vec<f64> = r.iter().map(|v| v * dt).collect();
+        let rrw: Vec<f64> = q_bias.iter().map(|v| v / dt).collect();
+        let mut cal = Self {
+            rate_hz,
+            gyros: n,
+            samples: 0,
+            arw_correlation: corr(&r),
+            rrw_correlation: corr(&q_bias),
+            r,
+            q_bias,
+            fits: vec![None; n],
+            weights: Vec::new(),
+            fused: ChannelNoise::new(0.0, 0.0, 0.0, 0.0, 0.0),
+            sensor_bandwidth_hz,
+            sensor_bandwidth_given: sensor_bandwidth_hz.is_some(),
+        };
+        cal.fuse(&arw, &vec![0.0; n * n], &rrw, &vec![0.0; n])?;
+        Ok(cal)
+    }
+
+    /// The fused channel's weights and terms from the term matrices (deg-based, row-major).
+    fn fuse(&mut self, arw: &[f64], bi: &[f64], rrw: &[f64], q: &[f64]) -> Result<(), ConfigError> {
+        let n = self.gyros;
+        let w = Weights::optimal(&self.r, n)?;
+        let quad = |m: &[f64]| -> f64 {
+            let ws = w.as_slice();
+            let mut s = 0.0;
+            for i in 0..n {
+                for j in 0..n {
+                    s += ws[i] * ws[j] * m[i * n + j];
+                }
+            }
+            s.max(0.0)
+        };
+        let qf: f64 = w.as_slice().iter().zip(q).map(|(wi, qi)| wi * wi * qi * qi).sum();
+        self.fused = ChannelNoise::new(
+            quad(arw).sqrt(),
+            quad(bi).sqrt(),
+            quad(rrw).sqrt(),
+            qf.sqrt(),
+            w.output_variance(&self.r),
+        );
+        self.weights = w.as_slice().to_vec();
+        Ok(())
+    }
+
+    /// The calibration of gyro `i` alone: its R and bias random walk, its own fitted terms as
+    /// the "fused" channel's (from R when it has no fit), the same sensor.
+    pub fn gyro(&self, i: usize) -> Result<Self, ConfigError> {
+        let n = self.gyros;
+        if i >= n {
+            return Err(ConfigError::invalid("single", format!("gyro {} of {n}", i + 1)));
+        }
+        let dt = self.dt();
+        let r = self.r[i * n + i];
+        let fused = match self.fits.get(i).and_then(Option::as_ref) {
+            Some(f) => ChannelNoise::of_fit(f, dt),
+            None => ChannelNoise::new((r * dt).sqrt(), 0.0, (self.q_bias[i * n + i] / dt).sqrt(), 0.0, r),
+        };
+        Ok(Self {
+            rate_hz: self.rate_hz,
+            gyros: 1,
+            samples: self.samples,
+            r: vec![r],
+            q_bias: vec![self.q_bias[i * n + i]],
+            arw_correlation: vec![1.0],
+            rrw_correlation: vec![1.0],
+            fits: vec![self.fits.get(i).cloned().flatten()],
+            weights: vec![1.0],
+            fused,
+            sensor_bandwidth_hz: self.sensor_bandwidth_hz,
+            sensor_bandwidth_given: self.sensor_bandwidth_given,
+        })
+    }
+
+    /// Sample interval, s.
+    pub fn dt(&self) -> f64 {
+        1.0 / self.rate_hz
+    }
+
+    /// The sensor low-pass's coefficient at this rate (None without a sensor bandwidth).
+    pub fn sensor_alpha(&self) -> Option<f64> {
+        self.sensor_bandwidth_hz.map(|f| super::motion::sensor_alpha(f, self.dt()))
+    }
+}
+
+/// The sensor's bandwidth as a first-order low-pass equivalent, Hz, from a record at rest
+/// (one slice per gyro) and each gyro's noise terms (`noise`, from its Allan fit).
+///
+/// The differenced record d_k = y_k - y_(k-1) has, for noise of spectrum S through the
+/// low-pass y_k = (1 - a) y_(k-1) + a x_k, the lag-1 autocorrelation
+/// rho(a) = int S |L_a|^2 |1 - e^-jw|^2 cos w df / int S |L_a|^2 |1 - e^-jw|^2 df
+/// (-a/2 for white noise alone; the flicker's fast components would bias that closed form,
+/// so the whole spectrum is used). The a whose rho matches the record's is found by bisection;
+/// fc = -ln(1 - a) / (2 pi dt). The median over the gyros; None when no low-pass is seen below
+/// 0.45 fs, or the record is too short.
+pub fn estimate_sensor_bandwidth(channels: &[&[f64]], rate_hz: f64, noise: &[ChannelNoise]) -> Option<f64> {
+    let dt = 1.0 / rate_hz;
+    let mut alphas: Vec<f64> = channels
+        .iter()
+        .zip(noise)
+        .filter_map(|(c, nz)| {
+            let d: Vec<f64> = c.windows(2).map(|w| w[1] - w[0]).filter(|v| v.is_finite()).collect();
+            if d.len() < 100 {
+                return None;
+            }
+            let m = d.iter().sum::<f64>() / d.len() as f64;
+            let (mut c0, mut c1) = (0.0, 0.0);
+            for k in 0..d.len() {
+                c0 += (d[k] - m) * (d[k] - m);
+                if k > 0 {
+                    c1 += (d[k] - m) * (d[k - 1] - m);
+                }
+            }
+            if c0.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+                return None;
+            }
+            let rho = c1 / c0;
+            let (mut lo, mut hi) = (0.01, 0.9999);
+            if differenced_lag1(hi, nz, dt) > rho {
+                return Some(1.0); // whiter than any low-pass: none seen
+            }
+            for _ in 0..50 {
+                let mid = 0.5 * (lo + hi);
+                if differenced_lag1(mid, nz, dt) > rho { lo = mid } else { hi = mid }
+            }
+            Some(0.5 * (lo + hi))
+        })
+        .collect();
+    if alphas.is_empty() {
+        return None;
+    }
+    alphas.sort_by(f64::total_cmp);
+    let a = alphas[alphas.len() / 2];
+    let fc = -(1.0 - a).ln() * rate_hz / (2.0 * std::f64::consts::PI);
+    (fc.is_finite() && fc <= super::motion::MAX_BANDWIDTH_FRACTION * rate_hz).then_some(fc)
+}
+
+/// The lag-1 autocorrelation of the differenced output of the low-pass `a` on noise `nz`.
+fn differenced_lag1(a: f64, nz: &ChannelNoise, dt: f64) -> f64 {
+    let (lo, hi) = (1e-5f64, 0.5 / dt);
+    let n = 2000;
+    let step = (hi / lo).ln() / n as f64;
+    let (mut num, mut den) = (0.0, 0.0);
+    for i in 0..=n {
+        let f = lo * (step * i as f64).exp();
+        let w = 2.0 * std::f64::consts::PI * f * dt;
+        let l2 = a * a / (1.0 - 2.0 * (1.0 - a) * w.cos() + (1.0 - a) * (1.0 - a));
+        let d2 = 2.0 - 2.0 * w.cos();
+        let g = nz.psd(f, dt) * l2 * d2 * f * if i == 0 || i == n { 0.5 } else { 1.0 };
+        num += g * w.cos();
+        den += g;
+    }
+    num / den
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::{ArraySim, presets};
+
+    /// On the paper preset (40 Hz sensor at 150 Hz) the bandwidth comes back within a few
+    /// per cent, and a sensor with none is said to have none.
+    #[test]
+    fn the_sensor_bandwidth_is_estimated() {
+        for seed in 1..4 {
+            let d = ArraySim::new(&presets::paper()).expect("valid").generate(seed);
+            let cols = d.columns();
+            let refs: Vec<&[f64]> = cols.iter().map(Vec::as_slice).collect();
+            let cal = Calibration::from_data(&refs, d.rate_hz, None).expect("calibrates");
+            let f = cal.sensor_bandwidth_hz.expect("a low-pass");
+            assert!((f / 40.0 - 1.0).abs() < 0.05, "seed {seed}: {f}");
+        }
+        let mut s = crate::rng::Stream::new(3, 0, 0);
+        let white: Vec<f64> = (0..20_000).map(|_| s.normal()).collect();
+        let nz = ChannelNoise::new(0.1, 0.0, 0.0, 0.0, 1.0);
+        assert_eq!(estimate_sensor_bandwidth(&[&white], 100.0, &[nz]), None);
+    }
+
+    /// The fused terms of a calibration are those of the weighted average.
+    #[test]
+    fn the_fused_channel_carries_the_array_terms() {
+        let mut cfg = presets::paper();
+        cfg.samples = Some(150 * 600);
+        let d = ArraySim::new(&cfg).expect("valid").generate(5);
+        let cols = d.columns();
+        let refs: Vec<&[f64]> = cols.iter().map(Vec::as_slice).collect();
+        let cal = Calibration::from_data(&refs, d.rate_hz, None).expect("calibrates");
+        // The paper preset's array: ARW 0.40 deg/sqrt(h), bias instability 71.11 deg/h.
+        let arw = cal.fused.arw * 60.0;
+        let bi = cal.fused.bias_instability * 3600.0;
+        assert!((arw / 0.40 - 1.0).abs() < 0.1, "{arw}");
+        assert!((bi / 71.11 - 1.0).abs() < 0.3, "{bi}");
+        assert_eq!(cal.weights.len(), 4);
+        assert!((cal.weights.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        assert!(cal.sensor_bandwidth_hz.is_some_and(|f| (f / 40.0 - 1.0).abs() < 0.1), "{:?}", cal.sensor_bandwidth_hz);
+    }
+}

@@ -1,0 +1,473 @@
+//! The adaptive filter of `kalman` and `sage-husa`: low noise at rest, open in motion.
+//!
+//! Two stages. The first is the array Kalman filter of the paper's form with a rate random
+//! walk so wide that its rate follows every sample: it fuses the gyros with the optimal
+//! weights, learns the differences between their biases (which motion never reaches: Yuan et
+//! al. 2015's observation, here inside the filter), leaves a gyro that is missing out, and
+//! hands on one fused measurement of the sensor's low-passed rate with its variance. For one
+//! gyro it is the gyro.
+//!
+//! The second runs a ladder of steady-state Kalman filters on that fused channel, each with
+//! the sensor's low-pass as a state: at the bottom a random walk at the rest bandwidth (0.5
+//! Hz by default), then constant-jerk models at 3, 12 and 40 Hz (those below 0.45 fs and above
+//! 1.5 times the rest bandwidth), and at the top the sensor's inverse (a random walk with no
+//! smoothing: the rate the low-passed samples imply). Each neighbouring pair is tested for
+//! agreement: D = EWMA over 0.13 s of (x_i - x_(i+1))^2 / sigma_i^2, where sigma_i is the
+//! standard deviation of their difference at rest, computed from the calibrated noise
+//! spectrum (white, flicker, rate random walk, quantization, through the sensor) and the two
+//! filters' responses. A pair opens from D = 1.5 (fully at 4; the rest filter's pair from 3,
+//! fully at 8): the output moves to the wider filter; a wider pair open forces the narrower
+//! ones open. The narrow filters run on their
+//! own throughout (not re-synchronised), so a filter is trusted again only once it has
+//! converged back to its wider neighbour.
+//!
+//! Why this and not the alternatives the literature offers (measured on the paper preset's
+//! sine and on broadband motions; BENCHMARKS.md and the README have the figures): one fixed
+//! kinematic filter cannot be narrow at rest and wide in motion; an IMM of a narrow and a wide
+//! model (Blom & Bar-Shalom) mixes the wide model's jerk uncertainty into the narrow one and
+//! stays 0.72x-0.86x raw at rest; innovation-based adaptive Q reacts only after the error has
+//! grown; re-synchronising a narrow filter to the wide one lets it be trusted before it has
+//! shown it can follow (a 2 Hz vibration came out 1.25x raw). The ladder keeps every filter
+//! honest, and its top is never worse than the raw samples: it undoes the sensor's lag,
+//! which is most of a raw gyro's error in motion.
+//!
+//! The ladder's gains and rest statistics are precomputed for the fused noise variance on a
+//! grid of half octaves (1/8x to 64x the calibrated one); each step uses the entry nearest
+//! the variance the first stage reports (gyros missing, or Sage-Husa's R estimate), so a step
+//! allocates nothing and costs a few dozen operations per rung.
+
+use super::calibration::{Calibration, ChannelNoise};
+use super::kalman::{ArrayKalman, KalmanModel, Running};
+use super::motion::{Channel, M4, Motion, V4};
+use super::{Denoiser, FilterError, RUpdate, SageHusa, check_sample};
+use crate::ConfigError;
+use nalgebra::Complex;
+
+/// The constant-jerk rungs above the rest rung, Hz (those that fit under 0.45 fs).
+pub const RUNG_BANDWIDTHS_HZ: [f64; 3] = [3.0, 12.0, 40.0];
+/// The default rest bandwidth of the adaptive filters, Hz.
+pub const DEFAULT_REST_BANDWIDTH_HZ: f64 = 0.5;
+/// The agreement test's averaging time, s.
+pub const TEST_TIME_S: f64 = 20.0 / 150.0;
+/// D at which a pair starts to open, and at which it is fully open.
+pub const OPEN: (f64, f64) = (1.5, 4.0);
+/// The same for the rest filter and the one above it: stricter, so that at rest the filter
+/// stays at its rest bandwidth (false alarms 1% of the time on the paper preset instead of 9%;
+/// motion opens it within a few samples all the same).
+pub const REST_OPEN: (f64, f64) = (3.0, 8.0);
+
+/// The half-octave grid of noise scales the tables cover: 2^(i/2) for i in
+/// -GRID_BELOW..=GRID_ABOVE.
+const GRID_BELOW: i32 = 6;
+const GRID_ABOVE: i32 = 12;
+
+/// One entry of the table: every rung's gain and every pair's 1 / sigma^2 at one noise scale.
+#[derive(Debug, Clone)]
+struct Entry {
+    gains: Vec<V4>,
+    inv_sigma2: Vec<f64>,
+    /// The rest rung's innovation variance for this noise, (deg/s)^2 (for the R estimate).
+    rest_innovation: f64,
+}
+
+/// A rung's description, for reports.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct Rung {
+    /// The motion model.
+    pub motion: Motion,
+    /// Its -3 dB bandwidth, Hz (None for the sensor's inverse at the top: no smoothing).
+    pub bandwidth_hz: Option<f64>,
+}
+
+/// The ladder of steady-state filters on one fused channel (see the module docs).
+#[derive(Debug, Clone)]
+pub struct Ladder {
+    f: Vec<M4>,
+    h: V4,
+    rungs: Vec<Rung>,
+    table: Vec<Entry>,
+    /// The entry for the last step's noise scale `cur_scale`.
+    cur: Entry,
+    cur_scale: f64,
+    r_full: f64,
+    /// What the first stage's variance over `r_full` is for the calibrated noise (1 for a
+    /// fixed R; for an R estimated from the samples, their variance ratio).
+    scale_unit: f64,
+    x: Vec<V4>,
+    d: Vec<f64>,
+    beta: Vec<f64>,
+    a: f64,
+    started: bool,
+    /// Measurements since the start.
+    seen: u64,
+    /// The single-gyro Sage-Husa R estimate: its scale and forgetting factor (None: off).
+    r_scale: Option<(f64, f64)>,
+}
+
+impl Ladder {
+    /// The ladder for a fused channel of white-noise variance `r` per sample and noise terms
+    /// `noise`, sampled at `dt`, through a sensor of coefficient `alpha` (None: no sensor
+    /// state), resting at `rest_hz`. `r_ref` is the variance the first stage reports for
+    /// that noise (with every gyro present): a step's noise scale is its reported variance
+    /// over `r_ref`.
+    pub(crate) fn new(
+        noise: &ChannelNoise,
+        r: f64,
+        r_ref: f64,
+        dt: f64,
+        alpha: Option<f64>,
+        rest_hz: f64,
+    ) -> Result<Self, ConfigError> {
+        if !(r_ref.is_finite() && r_ref > 0.0) {
+            return Err(ConfigError::invalid(
+                "r",
+                format!("the reference variance must be finite and > 0, got {r_ref}"),
+            ));
+        }
+        if !(r.is_finite() && r > 0.0) {
+            return Err(ConfigError::invalid("r", format!("the fused noise variance must be finite and > 0, got {r}")));
+        }
+        super::motion::check_bandwidth(rest_hz, dt)?;
+        let top_hz = super::motion::MAX_BANDWIDTH_FRACTION / dt;
+        let mut chans = vec![Channel::for_bandwidth(Motion::Rw, rest_hz, r, dt, alpha)?];
+        let mut rungs = vec![Rung { motion: Motion::Rw, bandwidth_hz: Some(rest_hz) }];
+        for &b in RUNG_BANDWIDTHS_HZ.iter().filter(|&&b| b > 1.5 * rest_hz && b <= top_hz) {
+            chans.push(Channel::for_bandwidth(Motion::Cj, b, r, dt, alpha)?);
+            rungs.push(Rung { motion: Motion::Cj, bandwidth_hz: Some(b) });
+        }
+        // The top: the sensor's inverse (a random walk with no smoothing), or the samples
+        // themselves without a sensor state.
+        chans.push(Channel::new(Motion::Rw, 1e8 * r / dt, dt, alpha));
+        rungs.push(Rung { motion: Motion::Rw, bandwidth_hz: None });
+        let table: Vec<Entry> = (-GRID_BELOW..=GRID_ABOVE)
+            .map(|i| {
+                let scale = 2f64.powf(i as f64 / 2.0);
+                let rs = r * scale;
+                let gains: Vec<V4> = chans.iter().map(|c| c.steady_gain(rs)).collect();
+                let noise_here = ChannelNoise::new(
+                    noise.arw * scale.sqrt(),
+                    noise.bias_instability,
+                    noise.rrw,
+                    noise.quantization,
+                    rs,
+                );
+                let inv_sigma2 = (0..chans.len() - 1)
+                    .map(|k| {
+                        let s2 = spectral(&noise_here, alpha, dt, |f| {
+                            (chans[k].noise_response(&gains[k], f) - chans[k + 1].noise_response(&gains[k + 1], f))
+                                .norm_sqr()
+                        });
+                        if s2 > 0.0 { 1.0 / s2 } else { 0.0 }
+                    })
+                    .collect();
+                let rest_innovation =
+                    spectral(&noise_here, alpha, dt, |f| chans[0].innovation_response(&gains[0], f).norm_sqr());
+                Entry { gains, inv_sigma2, rest_innovation }
+            })
+            .collect();
+        let k = chans.len();
+        let cur = table[GRID_BELOW as usize].clone();
+        Ok(Self {
+            f: chans.iter().map(|c| c.f).collect(),
+            h: chans[0].h,
+            rungs,
+            table,
+            cur,
+            cur_scale: 1.0,
+            r_full: r_ref,
+            scale_unit: 1.0,
+            x: vec![V4::zeros(); k],
+            d: vec![0.0; k - 1],
+            beta: vec![0.0; k - 1],
+            a: (dt / TEST_TIME_S).min(1.0),
+            started: false,
+            seen: 0,
+            r_scale: None,
+        })
+    }
+
+    /// The same ladder estimating the noise's scale itself while it rests, within [1/2, 2]
+    /// of the calibrated one (the improved Sage-Husa R estimate for one gyro, which has no
+    /// second gyro to tell noise from motion: it learns only while the rest filter agrees
+    /// well with the one above it, and in motion the adaptation moves the bandwidth, not R):
+    /// s = s (b + (1 - b) e^2 / S) with e the rest filter's innovation and S its variance.
+    pub(crate) fn with_r_estimate(mut self, forgetting: f64) -> Self {
+        self.r_scale = Some((1.0, forgetting));
+        self
+    }
+
+    /// The same ladder for a first stage whose reported variance over `r_ref` is `unit`, not 1,
+    /// for the calibrated noise (the array's Sage-Husa, whose R scale comes from the samples'
+    /// differences: see [`differential_unit`]).
+    pub(crate) fn with_scale_unit(mut self, unit: f64) -> Self {
+        self.scale_unit = unit;
+        self
+    }
+
+    /// The table's entry for noise scale `scale`, interpolated linearly in log scale between
+    /// the two grid points around it (into `cur`, allocating nothing).
+    fn interpolate(&mut self, scale: f64) {
+        let u = (2.0 * scale.max(f64::MIN_POSITIVE).log2()).clamp(-GRID_BELOW as f64, GRID_ABOVE as f64);
+        let i0 = (u.floor() as i32 + GRID_BELOW) as usize;
+        let i1 = (i0 + 1).min(self.table.len() - 1);
+        let t = u - u.floor();
+        let (a, b) = (&self.table[i0], &self.table[i1]);
+        for (g, (ga, gb)) in self.cur.gains.iter_mut().zip(a.gains.iter().zip(&b.gains)) {
+            *g = ga + (gb - ga) * t;
+        }
+        for (v, (va, vb)) in self.cur.inv_sigma2.iter_mut().zip(a.inv_sigma2.iter().zip(&b.inv_sigma2)) {
+            *v = va + (vb - va) * t;
+        }
+        self.cur.rest_innovation = a.rest_innovation + (b.rest_innovation - a.rest_innovation) * t;
+        self.cur_scale = scale;
+    }
+
+    /// The rungs, narrowest first.
+    pub fn rungs(&self) -> &[Rung] {
+        &self.rungs
+    }
+
+    /// How far each pair is open (0: the narrower filter is trusted; 1: the wider one).
+    pub fn openness(&self) -> &[f64] {
+        &self.beta
+    }
+
+    /// Back to no sample seen.
+    pub fn reset(&mut self) {
+        self.started = false;
+        self.seen = 0;
+        self.d.fill(0.0);
+        self.beta.fill(0.0);
+        if let Some((s, _)) = self.r_scale.as_mut() {
+            *s = 1.0;
+        }
+    }
+
+    /// One fused measurement `z` (deg/s; NaN: none this step) of variance `r`, the rate out.
+    #[inline]
+    pub fn step(&mut self, z: f64, r: f64) -> f64 {
+        let k = self.x.len();
+        if !self.started {
+            if z.is_nan() {
+                return f64::NAN;
+            }
+            for x in &mut self.x {
+                *x = V4::new(z, 0.0, 0.0, z);
+            }
+            self.started = true;
+        }
+        let scale = (r / self.r_full / self.scale_unit) * self.r_scale.map_or(1.0, |(s, _)| s);
+        if scale != self.cur_scale {
+            self.interpolate(scale);
+        }
+        let entry = &self.cur;
+        let mut rest_innov = 0.0;
+        for (n, (x, f)) in self.x.iter_mut().zip(&self.f).enumerate() {
+            let xp = f * *x;
+            if z.is_nan() {
+                *x = xp;
+                continue;
+            }
+            let e = z - self.h.dot(&xp);
+            if n == 0 {
+                rest_innov = e;
+            }
+            *x = xp + entry.gains[n] * e;
+        }
+        for p in 0..k - 1 {
+            let dd = self.x[p][0] - self.x[p + 1][0];
+            self.d[p] += self.a * (dd * dd * entry.inv_sigma2[p] - self.d[p]);
+            let (lo, hi) = if p == 0 { REST_OPEN } else { OPEN };
+            self.beta[p] = ((self.d[p] - lo) / (hi - lo)).clamp(0.0, 1.0);
+        }
+        for p in (0..k.saturating_sub(2)).rev() {
+            self.beta[p] = self.beta[p].max(self.beta[p + 1]);
+        }
+        let mut y = self.x[k - 1][0];
+        for p in (0..k - 1).rev() {
+            y += (1.0 - self.beta[p]) * (self.x[p][0] - y);
+        }
+        self.seen += u64::from(!z.is_nan());
+        // R is learnt at rest only: the rest filter inside its agreement with the one above
+        // (D below 2, short of opening at 3; below 1 the samples kept are the quiet ones, and
+        // at a 20 Hz rest bandwidth the estimate came out 30% low), after two test times.
+        if let Some((s, b)) = self.r_scale.as_mut()
+            && !z.is_nan()
+            && self.d[0] < 2.0
+            && self.seen as f64 * self.a > 2.0
+        {
+            let expected = entry.rest_innovation;
+            *s = (*s * (*b + (1.0 - *b) * rest_innov * rest_innov / expected)).clamp(0.5, 2.0);
+        }
+        y
+    }
+}
+
+/// The adaptive default of `kalman` and `sage-husa` (see the module docs): the wide first
+/// stage, then the ladder.
+pub struct AdaptiveKalman {
+    stage1: Running,
+    ladder: Ladder,
+    width: usize,
+}
+
+impl AdaptiveKalman {
+    /// The adaptive Kalman filter of a calibrated array, resting at `rest_hz`, with the sensor's
+    /// low-pass as a state when `sensor` (and the calibration knows its bandwidth).
+    pub fn new(cal: &Calibration, rest_hz: f64, sensor: bool) -> Result<Self, ConfigError> {
+        let wide = KalmanModel::from_calibration(cal, None, &[])?.widened()?;
+        Self::with_stage1(cal, ArrayKalman::new(&wide).0, rest_hz, sensor)
+    }
+
+    /// The improved Sage-Husa form: for an array the first stage estimates R's scale from the
+    /// differences between the gyros (motion never reaches them) with forgetting factor `b`;
+    /// for one gyro the ladder estimates it while it rests, within [1/2, 2] of the calibrated R.
+    pub fn sage_husa(cal: &Calibration, rest_hz: f64, sensor: bool, b: f64) -> Result<Self, ConfigError> {
+        let wide = KalmanModel::from_calibration(cal, None, &[])?.widened()?;
+        if cal.gyros == 1 {
+            if !(b > 0.0 && b < 1.0) {
+                return Err(ConfigError::invalid("forgetting", format!("must be in (0, 1), got {b}")));
+            }
+            let mut f = Self::with_stage1(cal, ArrayKalman::new(&wide).0, rest_hz, sensor)?;
+            f.ladder = f.ladder.with_r_estimate(b);
+            return Ok(f);
+        }
+        let sh = SageHusa::builder(wide).forgetting(b).r_update(RUpdate::DifferentialScale).check()?;
+        let mut f = Self::with_stage1(cal, sh.0, rest_hz, sensor)?;
+        let alpha = if sensor { cal.sensor_alpha() } else { None };
+        f.ladder = f.ladder.with_scale_unit(differential_unit(cal, alpha)?);
+        Ok(f)
+    }
+
+    fn with_stage1(cal: &Calibration, stage1: Running, rest_hz: f64, sensor: bool) -> Result<Self, ConfigError> {
+        let alpha = if sensor { cal.sensor_alpha() } else { None };
+        // The first stage's rate variance with every gyro present: 1 / (1' R^-1 1).
+        let r_ref = crate::fusion::Weights::optimal(&cal.r, cal.gyros)?.output_variance(&cal.r);
+        let ladder = Ladder::new(&cal.fused, cal.fused.white_var, r_ref, cal.dt(), alpha, rest_hz)?;
+        Ok(Self { width: stage1.width(), stage1, ladder })
+    }
+
+    /// The ladder (its rungs, how far it is open).
+    pub fn ladder(&self) -> &Ladder {
+        &self.ladder
+    }
+}
+
+impl Denoiser for AdaptiveKalman {
+    fn width(&self) -> usize {
+        self.width
+    }
+
+    fn step(&mut self, z: &[f64]) -> Result<f64, FilterError> {
+        check_sample(z, self.width)?;
+        let fused = self.stage1.step(z)?;
+        let present = z.iter().any(|v| !v.is_nan());
+        let r = self.stage1.engine.rate_variance();
+        Ok(self.ladder.step(if present { fused } else { f64::NAN }, r))
+    }
+
+    fn reset(&mut self) {
+        self.stage1.reset();
+        self.ladder.reset();
+    }
+}
+
+/// What the array Sage-Husa's R scale is for the calibrated noise: the scale is the variance
+/// of the gyros' differences (P z, P = I - 1 1'/N) changed over one step, over what R alone
+/// gives them, 2 tr(P R P); the samples carry a little more and a little less than R: the
+/// sensor's low-pass takes some white noise out of the change, each gyro's flicker and
+/// quantization (independent across gyros) add theirs. So tr(P S P) / (2 tr(P R P)) with
+/// S = w R + diag(v_i), w the share of white noise's change the sensor passes, v_i the
+/// variance of gyro i's other noise's change (spectra through |1 - e^(-2 pi i f dt)|^2).
+fn differential_unit(cal: &Calibration, alpha: Option<f64>) -> Result<f64, ConfigError> {
+    let (n, dt) = (cal.gyros, cal.dt());
+    let step = |f: f64| 4.0 * (std::f64::consts::PI * f * dt).sin().powi(2);
+    let white = spectral(&ChannelNoise::new(dt.sqrt(), 0.0, 0.0, 0.0, 1.0), alpha, dt, step);
+    let mut s = vec![0.0; n * n];
+    for i in 0..n {
+        let g = cal.gyro(i)?.fused;
+        let rest = spectral(&ChannelNoise::new(0.0, g.bias_instability, 0.0, g.quantization, 0.0), alpha, dt, step);
+        for j in 0..n {
+            s[i * n + j] = white * cal.r[i * n + j] + if i == j { rest } else { 0.0 };
+        }
+    }
+    let diff = |m: &[f64]| (0..n).map(|i| m[i * n + i]).sum::<f64>() - m.iter().sum::<f64>() / n as f64;
+    let (num, den) = (diff(&s), 2.0 * diff(&cal.r));
+    Ok(if num > 0.0 && den > 0.0 { num / den } else { 1.0 })
+}
+
+/// The integral over frequency of `g(f)` times the one-sided spectrum of the fused noise
+/// `noise` as the samples carry it (through the sensor when `alpha`), on a log grid from 1e-4
+/// Hz to Nyquist: with g = |G_a - G_b|^2 the variance at rest of the difference between two
+/// filters' estimates, with g = 1 the samples' own variance.
+fn spectral(noise: &ChannelNoise, alpha: Option<f64>, dt: f64, g: impl Fn(f64) -> f64) -> f64 {
+    let (lo, hi) = (1e-4f64, 0.5 / dt);
+    let n = 1200;
+    let step = (hi / lo).ln() / n as f64;
+    let mut sum = 0.0;
+    for i in 0..=n {
+        let f = lo * (step * i as f64).exp();
+        let sensor = match alpha {
+            Some(al) => {
+                let zinv = Complex::from_polar(1.0, -2.0 * std::f64::consts::PI * f * dt);
+                (Complex::new(al, 0.0) / (Complex::new(1.0, 0.0) - zinv * (1.0 - al))).norm_sqr()
+            }
+            None => 1.0,
+        };
+        let w = if i == 0 || i == n { 0.5 } else { 1.0 };
+        // d f = f d(ln f)
+        sum += w * g(f) * noise.psd(f, dt) * sensor * f * step;
+    }
+    sum
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::filter::motion::sensor_alpha;
+
+    fn ladder() -> (Ladder, f64) {
+        let dt = 1.0 / 150.0;
+        let r = 0.0038;
+        // The paper preset's array: ARW 0.40 deg/sqrt(h), B 71.11 deg/h, K 114 deg/h/sqrt(h).
+        let noise = ChannelNoise::new(0.40 / 60.0, 71.11 / 3600.0, 114.0 / 216_000.0, 0.0, r);
+        (Ladder::new(&noise, r, r, dt, Some(sensor_alpha(40.0, dt)), 0.5).expect("valid"), r)
+    }
+
+    #[test]
+    fn rungs_run_from_rest_to_the_sensor_inverse() {
+        let (l, _) = ladder();
+        let b: Vec<Option<f64>> = l.rungs().iter().map(|r| r.bandwidth_hz).collect();
+        assert_eq!(b, vec![Some(0.5), Some(3.0), Some(12.0), Some(40.0), None]);
+        // At 62.5 Hz the 40 Hz rung is above 0.45 fs.
+        let noise = ChannelNoise::new(0.01, 0.0, 0.0, 0.0, 0.01);
+        let l = Ladder::new(&noise, 0.01, 0.01, 1.0 / 62.5, None, 0.5).expect("valid");
+        assert_eq!(l.rungs().len(), 4);
+        assert!(Ladder::new(&noise, 0.01, 0.01, 1.0 / 62.5, None, 40.0).is_err());
+    }
+
+    /// A constant rate is followed by every rung, so the output is the rest filter's; a step
+    /// in the rate opens the ladder at once and the output follows it within a few samples.
+    #[test]
+    fn rest_and_a_step() {
+        let (mut l, r) = ladder();
+        let mut s = crate::rng::Stream::new(2, 0, 0);
+        let alpha = sensor_alpha(40.0, 1.0 / 150.0);
+        let mut lp = 5.0;
+        let mut y = 0.0;
+        for k in 0..3000 {
+            let w = if k < 1500 { 5.0 } else { 65.0 };
+            lp += alpha * (w - lp);
+            y = l.step(lp + r.sqrt() * s.normal(), r);
+            if (1500..1499 + 4).contains(&k) {
+                assert!(l.openness().iter().all(|&b| b == 1.0), "{k}: {:?}", l.openness());
+            }
+            if k == 1510 {
+                assert!((y - 65.0).abs() < 0.5, "{y}");
+            }
+        }
+        assert!((y - 65.0).abs() < 0.05, "{y}");
+        assert!(l.openness().iter().all(|&b| b == 0.0), "{:?}", l.openness());
+    }
+}
