@@ -1,8 +1,13 @@
 //! The Kalman and Sage-Husa filters on hostile input: steps, spikes of 1e4 deg/s, constant and
 //! noise-free input, saturated runs, missing gyros (NaN), for 1e6 steps per case: the output
-//! is never NaN or infinite and P stays symmetric positive definite.
+//! is never NaN or infinite and P stays symmetric positive definite. The paper's forms, the
+//! adaptive defaults (kalman and sage-husa: P of their first stage) and the kinematic filters
+//! (constant jerk with the sensor state, constant acceleration).
 
-use gyroarray::filter::{Adapt, ArrayKalman, Denoiser, KalmanModel, NoiseTuning, RUpdate, SageHusa};
+use gyroarray::filter::{
+    Adapt, AdaptiveKalman, ArrayKalman, Calibration, Denoiser, KalmanModel, KinematicKalman, Motion, NoiseTuning,
+    RUpdate, SageHusa,
+};
 use gyroarray::rng::Stream;
 use proptest::prelude::*;
 
@@ -36,7 +41,7 @@ fn model() -> KalmanModel {
 }
 
 fn spd(p: &[f64]) -> bool {
-    let s = GYROS + 1;
+    let s = (p.len() as f64).sqrt().round() as usize;
     let m = nalgebra::DMatrix::from_row_slice(s, s, p);
     let sym = (0..s).all(|i| (0..s).all(|j| m[(i, j)] == m[(j, i)]));
     sym && m.cholesky().is_some()
@@ -84,7 +89,8 @@ fn drive<F: Denoiser>(
                 if steps.is_multiple_of(5000) || k + 1 == *len {
                     let p = covariance(f);
                     if !spd(&p) {
-                        let m = nalgebra::DMatrix::from_row_slice(GYROS + 1, GYROS + 1, &p);
+                        let s = (p.len() as f64).sqrt().round() as usize;
+                        let m = nalgebra::DMatrix::from_row_slice(s, s, &p);
                         panic!(
                             "{name}, step {steps}: P is not symmetric positive definite after {seg:?}: eigenvalues {:?}",
                             m.symmetric_eigenvalues().as_slice()
@@ -123,6 +129,25 @@ proptest! {
         ] {
             let mut sh = SageHusa::builder(m.clone()).r_update(update).adapt(adapt).innovation_test(gamma).check().expect("valid");
             drive(&format!("sage-husa {update:?} {adapt:?} {gamma:?}"), &mut sh, |f| f.state().1, &segments, seed);
+        }
+    }
+
+    #[test]
+    fn the_adaptive_and_kinematic_filters_stay_finite_and_positive_definite(
+        segments in proptest::collection::vec(segment(), 1..40),
+        seed in 0u64..1000,
+    ) {
+        let m = model();
+        let cal = Calibration::from_matrices(100.0, m.r().to_vec(), (0..GYROS * GYROS)
+            .map(|i| if i % (GYROS + 1) == 0 { 1e-8 } else { 0.0 }).collect(), Some(30.0)).expect("valid");
+        let mut kf = AdaptiveKalman::new(&cal, 0.5, true).expect("valid");
+        drive("adaptive kalman", &mut kf, |f| f.first_stage_state().1, &segments, seed);
+        let mut sh = AdaptiveKalman::sage_husa(&cal, 0.5, true, 0.99).expect("valid");
+        drive("adaptive sage-husa", &mut sh, |f| f.first_stage_state().1, &segments, seed);
+        let alpha = gyroarray::filter::sensor_alpha(30.0, 0.01);
+        for (motion, alpha) in [(Motion::Cj, Some(alpha)), (Motion::Ca, None)] {
+            let mut k = KinematicKalman::new(&m, motion, 5.0, alpha).expect("valid");
+            drive(&format!("kinematic {motion:?}"), &mut k, |f| f.state().1.to_vec(), &segments, seed);
         }
     }
 }

@@ -12,7 +12,7 @@
 //! - The sensor's bandwidth, as a first-order low-pass equivalent: from the lag-1
 //!   autocorrelation of the differenced record (see [`estimate_sensor_bandwidth`]), or given.
 
-use super::kalman::MAX_GYROS;
+use super::MAX_GYROS;
 use super::linalg::psd_projection;
 use crate::ConfigError;
 use crate::allan::{AllanPlan, Deviation, NoiseFit, TauMax, Taus};

@@ -12,6 +12,10 @@ use super::{Denoiser, FilterError, check_sample};
 use crate::ConfigError;
 use crate::fusion::Weights;
 
+/// How long the kinematic filters coast on their motion model through a stretch with every
+/// gyro missing before they stop extrapolating, s.
+pub const MAX_COAST_S: f64 = 1.0;
+
 /// The kinematic array Kalman filter as a [`Denoiser`] (see the module docs).
 #[derive(Debug, Clone)]
 pub struct KinematicKalman {
@@ -26,6 +30,10 @@ pub struct KinematicKalman {
     x: Vec<f64>,
     p: Vec<f64>,
     started: bool,
+    /// Steps in a row with every gyro missing, and how many the filter coasts on its motion
+    /// model before it stops extrapolating (see [`MAX_COAST_S`]).
+    coasting: usize,
+    max_coast: usize,
     // Scratch, sized once.
     xp: Vec<f64>,
     fp: Vec<f64>,
@@ -56,6 +64,28 @@ impl KinematicKalman {
         let r_eq = Weights::optimal(model.r(), n)?.output_variance(model.r());
         let chan = Channel::for_bandwidth(motion, bandwidth_hz, r_eq, model.dt(), alpha)?;
         Self::with_channel(model, &chan, order)
+    }
+
+    /// The filter of `model`'s R and bias random walk with the rate moving as `motion`, driven
+    /// by white noise of PSD `q` at its highest derivative ((deg/s)^2/s for the random walk,
+    /// per s^2 more for each order above), through a sensor of coefficient `alpha`.
+    pub fn with_process_noise(
+        model: &KalmanModel,
+        motion: Motion,
+        q: f64,
+        alpha: Option<f64>,
+    ) -> Result<Self, ConfigError> {
+        let order =
+            motion.order().ok_or_else(|| ConfigError::invalid("motion", "the kinematic filter takes rw, ca or cj"))?;
+        if !(q.is_finite() && q > 0.0) {
+            return Err(ConfigError::invalid("q", format!("must be finite and > 0, got {q}")));
+        }
+        if let Some(a) = alpha
+            && !(a > 0.0 && a <= 1.0)
+        {
+            return Err(ConfigError::invalid("alpha", format!("must be in (0, 1], got {a}")));
+        }
+        Self::with_channel(model, &Channel::new(motion, q, model.dt(), alpha), order)
     }
 
     /// The filter of `model` with the motion part `chan` of `order` derivatives.
@@ -107,7 +137,39 @@ impl KinematicKalman {
         x0[..n].copy_from_slice(&model.x0()[..n]);
         x0[n] = model.x0()[n];
         x0[meas] = model.x0()[n];
-        Self::from_matrices(n, f, q, model.r().to_vec(), x0, p0, meas)
+        let mut k = Self::from_matrices(n, f, q, model.r().to_vec(), x0, p0, meas)?;
+        k.max_coast = (MAX_COAST_S / model.dt()).ceil() as usize;
+        Ok(k)
+    }
+
+    /// After `steps` steps in a row with every gyro missing, stop extrapolating (see
+    /// [`MAX_COAST_S`]; the textbook filter of [`KinematicKalman::from_matrices`] never stops).
+    pub fn with_max_coast(mut self, steps: usize) -> Self {
+        self.max_coast = steps.max(1);
+        self
+    }
+
+    /// The end of a coast: the rate's derivatives to zero (the rate and the sensor state
+    /// hold), the motion states' covariance back to its starting value, uncorrelated with the
+    /// biases. Without it, a kinematic model's covariance grows as t^5 and loses positive
+    /// definiteness to rounding within minutes, and its estimate runs away along the last
+    /// jerk.
+    fn stop_coasting(&mut self) {
+        let (n, s) = (self.n, self.s);
+        let rate_states = [n, self.meas];
+        for i in n..s {
+            if !rate_states.contains(&i) {
+                self.x[i] = 0.0;
+            }
+        }
+        let p0 = &self.init.1;
+        for i in 0..s {
+            for j in n..s {
+                let v = if i >= n { p0[i * s + j] } else { 0.0 };
+                self.p[i * s + j] = v;
+                self.p[j * s + i] = v;
+            }
+        }
     }
 
     /// From explicit matrices (row-major): state of `s = f.len().sqrt()` elements whose first
@@ -145,6 +207,8 @@ impl KinematicKalman {
             x: x0,
             p: p0,
             started: false,
+            coasting: 0,
+            max_coast: usize::MAX,
             xp: vec![0.0; s],
             fp: vec![0.0; s * s],
             pht: vec![0.0; s * n],
@@ -163,6 +227,11 @@ impl KinematicKalman {
         (&self.x, &self.p)
     }
 
+    /// The transition matrix F and the process noise Q (row-major, states x states).
+    pub fn matrices(&self) -> (&[f64], &[f64]) {
+        (&self.f, &self.q)
+    }
+
     fn predict(&mut self) {
         let s = self.s;
         for i in 0..s {
@@ -175,10 +244,12 @@ impl KinematicKalman {
                 self.fp[i * s + j] = (0..s).map(|k| self.f[i * s + k] * self.p[k * s + j]).sum();
             }
         }
+        // Upper triangle, mirrored: P stays exactly symmetric.
         for i in 0..s {
-            for j in 0..s {
-                self.p[i * s + j] =
-                    (0..s).map(|k| self.fp[i * s + k] * self.f[j * s + k]).sum::<f64>() + self.q[i * s + j];
+            for j in i..s {
+                let v = (0..s).map(|k| self.fp[i * s + k] * self.f[j * s + k]).sum::<f64>() + self.q[i * s + j];
+                self.p[i * s + j] = v;
+                self.p[j * s + i] = v;
             }
         }
     }
@@ -309,6 +380,11 @@ impl Denoiser for KinematicKalman {
             any |= *p;
         }
         self.started |= any;
+        self.coasting = if any { 0 } else { self.coasting + 1 };
+        if self.coasting >= self.max_coast {
+            self.stop_coasting();
+            self.coasting = 0;
+        }
         self.backup.0.copy_from_slice(&self.x);
         self.backup.1.copy_from_slice(&self.p);
         self.predict();
@@ -323,7 +399,9 @@ impl Denoiser for KinematicKalman {
     }
 
     fn reset(&mut self) {
-        (self.x, self.p) = self.init.clone();
+        self.x.copy_from_slice(&self.init.0);
+        self.p.copy_from_slice(&self.init.1);
         self.started = false;
+        self.coasting = 0;
     }
 }

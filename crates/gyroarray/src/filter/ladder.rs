@@ -101,6 +101,12 @@ pub struct Ladder {
     started: bool,
     /// Measurements since the start.
     seen: u64,
+    /// Steps in a row without a measurement, and how many end the coast (a restart).
+    coasting: usize,
+    max_coast: usize,
+    /// The last output, held through the rest of a stretch without measurements once the
+    /// coast has ended (NaN before the first measurement).
+    last: f64,
     /// The single-gyro Sage-Husa R estimate: its scale and forgetting factor (None: off).
     r_scale: Option<(f64, f64)>,
 }
@@ -183,6 +189,9 @@ impl Ladder {
             a: (dt / TEST_TIME_S).min(1.0),
             started: false,
             seen: 0,
+            coasting: 0,
+            max_coast: (super::dense::MAX_COAST_S / dt).ceil() as usize,
+            last: f64::NAN,
             r_scale: None,
         })
     }
@@ -237,6 +246,8 @@ impl Ladder {
     pub fn reset(&mut self) {
         self.started = false;
         self.seen = 0;
+        self.coasting = 0;
+        self.last = f64::NAN;
         self.d.fill(0.0);
         self.beta.fill(0.0);
         if let Some((s, _)) = self.r_scale.as_mut() {
@@ -248,9 +259,18 @@ impl Ladder {
     #[inline]
     pub fn step(&mut self, z: f64, r: f64) -> f64 {
         let k = self.x.len();
+        // A long stretch without measurements ends the coast: the next one starts afresh
+        // (the narrow filters would otherwise take their own time to find the rate again,
+        // and the constant-jerk ones extrapolate the last jerk meanwhile).
+        self.coasting = if z.is_nan() { self.coasting + 1 } else { 0 };
+        if self.coasting >= self.max_coast {
+            self.started = false;
+            self.d.fill(0.0);
+            self.beta.fill(0.0);
+        }
         if !self.started {
             if z.is_nan() {
-                return f64::NAN;
+                return self.last;
             }
             for x in &mut self.x {
                 *x = V4::new(z, 0.0, 0.0, z);
@@ -300,6 +320,7 @@ impl Ladder {
             let expected = entry.rest_innovation;
             *s = (*s * (*b + (1.0 - *b) * rest_innov * rest_innov / expected)).clamp(0.5, 2.0);
         }
+        self.last = y;
         y
     }
 }
@@ -351,6 +372,11 @@ impl AdaptiveKalman {
     /// The ladder (its rungs, how far it is open).
     pub fn ladder(&self) -> &Ladder {
         &self.ladder
+    }
+
+    /// The first stage's posterior state [b_1 .. b_N, w] and covariance (row-major).
+    pub fn first_stage_state(&self) -> (Vec<f64>, Vec<f64>) {
+        self.stage1.engine.state()
     }
 }
 

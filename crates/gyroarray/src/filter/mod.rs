@@ -35,7 +35,10 @@ mod wavelet;
 
 pub use calibration::{Calibration, ChannelNoise, estimate_sensor_bandwidth};
 pub use dense::KinematicKalman;
-pub use kalman::{ArrayKalman, DEFAULT_BANDWIDTH_HZ, KalmanModel, MAX_GYROS, NoiseTuning, StepInfo};
+pub use kalman::{ArrayKalman, DEFAULT_BANDWIDTH_HZ, KalmanModel, NoiseTuning, StepInfo};
+
+/// Largest array the Kalman filters are compiled for.
+pub const MAX_GYROS: usize = 16;
 pub use ladder::{AdaptiveKalman, DEFAULT_REST_BANDWIDTH_HZ, Ladder, RUNG_BANDWIDTHS_HZ, Rung};
 pub use motion::{MAX_BANDWIDTH_FRACTION, Motion, check_bandwidth, q_w_for_bandwidth, sensor_alpha};
 pub use moving_average::{

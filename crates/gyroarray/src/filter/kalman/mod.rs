@@ -31,7 +31,7 @@ mod model;
 
 pub use core::StepInfo;
 pub(crate) use core::{Core, Engine};
-pub use model::{DEFAULT_BANDWIDTH_HZ, KalmanModel, MAX_GYROS, NoiseTuning};
+pub use model::{DEFAULT_BANDWIDTH_HZ, KalmanModel, NoiseTuning};
 
 use super::adaptive::SageHusaParams;
 use super::{Denoiser, FilterError, check_sample};

@@ -3,15 +3,13 @@
 //! covariance ([`KalmanModel::from_data`]), and the rate's random walk for a bandwidth
 //! ([`q_w_for_bandwidth`]).
 
+use super::super::MAX_GYROS;
 use super::super::calibration::Calibration;
 use super::super::linalg::symmetrise;
 pub use super::super::motion::q_w_for_bandwidth;
 use crate::error::ConfigError;
 use crate::fusion::{Weights, check_covariance};
 use crate::units::{S_PER_H, SQRT_S_PER_H};
-
-/// Largest array the Kalman filters are compiled for.
-pub const MAX_GYROS: usize = 16;
 
 /// The bandwidth the default tuning gives the rate estimate when no q_omega is given, Hz.
 pub const DEFAULT_BANDWIDTH_HZ: f64 = 2.0;
