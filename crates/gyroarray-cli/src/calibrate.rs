@@ -134,12 +134,14 @@ fn summary(cal: &Calibration, names: &[String], note: &str) {
             t(f.as_ref().map(|f| &f.rrw), S_PER_H * SQRT_S_PER_H)
         );
     }
+    // The fused terms keep only resolved values (an upper bound of the fit is 0 there).
+    let v = |x: f64| if x > 0.0 { format!("{x:.4}") } else { "not resolved".into() };
     eprintln!(
-        "  {:<24} {:>14.4} {:>16.4} {:>20.4}",
+        "  {:<24} {:>14} {:>16} {:>20}",
         "fused (optimal weights)",
-        cal.fused.arw * SQRT_S_PER_H,
-        cal.fused.bias_instability * S_PER_H,
-        cal.fused.rrw * S_PER_H * SQRT_S_PER_H
+        v(cal.fused.arw * SQRT_S_PER_H),
+        v(cal.fused.bias_instability * S_PER_H),
+        v(cal.fused.rrw * S_PER_H * SQRT_S_PER_H)
     );
     match cal.sensor_bandwidth_hz {
         Some(f) => eprintln!(

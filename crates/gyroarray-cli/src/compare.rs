@@ -801,11 +801,18 @@ fn html(
             .map_err(plot_err)?;
         figures.push(svg);
     }
-    // Each moving test: the array's error, the first 20 s after the burn-in.
+    // Each moving test: the array's error after the burn-in, 20 s of the sine, 3 s of a
+    // broadband motion (so that its cycles can be told apart). A method whose error dwarfs
+    // the raw signal's (more than 10x its RMS) would flatten every other line to zero: it is
+    // left out and named in the title (its figures are in the tables).
     let names: Vec<String> = traces.moving_out.iter().map(|(_, m, _, _)| m.to_string()).collect();
-    for (t, ((_, what, _), truth)) in source.tests.iter().zip(truths).enumerate() {
-        let span = burn..(burn + (20.0 * rate) as usize).min(truth.len());
-        let lines: Vec<Line<'_>> = traces
+    for (t, ((test, _, _), truth)) in source.tests.iter().zip(truths).enumerate() {
+        let secs = if test == "sine" { 20.0 } else { 3.0 };
+        let span = burn..(burn + (secs * rate) as usize).min(truth.len());
+        let rms = |y: &[f64]| {
+            (span.clone().map(|k| (y[k] - truth[k]).powi(2)).sum::<f64>() / span.len().max(1) as f64).sqrt()
+        };
+        let chosen: Vec<(&String, &Vec<f64>)> = traces
             .moving_out
             .iter()
             .zip(&names)
@@ -814,16 +821,24 @@ fn html(
                     && *k == t
                     && matches!(name.as_str(), "raw" | "kalman" | "sage-husa" | "kalman-paper")
             })
-            .map(|((_, _, _, y), name)| Line {
+            .map(|((_, _, _, y), name)| (name, y))
+            .collect();
+        let raw_rms = chosen.iter().find(|(n, _)| n.as_str() == "raw").map_or(f64::INFINITY, |(_, y)| rms(y));
+        let (shown, off): (Vec<_>, Vec<_>) = chosen.into_iter().partition(|(_, y)| rms(y) <= 10.0 * raw_rms);
+        let lines: Vec<Line<'_>> = shown
+            .into_iter()
+            .map(|(name, y)| Line {
                 name,
                 points: span.clone().map(|k| (k as f64 / rate, y[k] - truth[k])).collect(),
                 joined: true,
             })
             .collect();
-        figures.push(
-            xy_svg(&lines, &format!("In motion, array: output minus truth ({what})"), "time, s", "error, deg/s", false)
-                .map_err(plot_err)?,
-        );
+        let mut title = format!("In motion ({test}), array: output minus truth");
+        if !off.is_empty() {
+            let off: Vec<&str> = off.iter().map(|(n, _)| n.as_str()).collect();
+            title += &format!("; off scale: {}", off.join(", "));
+        }
+        figures.push(xy_svg(&lines, &title, "time, s", "error, deg/s", false).map_err(plot_err)?);
     }
     // The trade-off at rest: static std against the bandwidth at rest.
     let nyq = PROBE_TOP * rate;

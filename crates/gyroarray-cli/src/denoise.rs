@@ -36,10 +36,10 @@ Examples:
   gyroarray denoise moving.csv --method kalman --model model.json -o fused.csv
   gyroarray denoise static.csv --method sage-husa -o fused.csv
   gyroarray denoise moving.csv --method kalman --model model.json --motion cj --bandwidth 5
-  gyroarray denoise paper.csv --method average --columns gyro_1,gyro_2
-  gyroarray denoise paper.csv --method moving-average --window 15 --centered
-  gyroarray denoise paper.csv --method wavelet --wavelet sym8 --threshold sure --transform swt
-  gyroarray denoise paper.csv --method wavelet --causal-window 256 --causal-delay 32 --each")]
+  gyroarray denoise static.csv --method average --columns gyro_1,gyro_2
+  gyroarray denoise static.csv --method moving-average --window 15 --centered
+  gyroarray denoise static.csv --method wavelet --wavelet sym8 --threshold sure --transform swt
+  gyroarray denoise static.csv --method wavelet --causal-window 256 --causal-delay 32 --each")]
 pub struct Args {
     /// Input files (`-` or absent: stdin): CSV, ROS 2 MCAP, ROS 1 bag, PX4 ULog, or raw with
     /// --input-format f64|f32|i16. Several files (one per IMU, say) are aligned by time
@@ -220,9 +220,12 @@ pub(crate) fn from_model(
 ) -> Result<Tuning, Failure> {
     if model.gyros() != names.len() {
         return Err(Failure::input(anyhow!(
-            "--model is for {} gyros, {src} has {} gyro columns ({})",
+            "--model {} is for {} gyro{}, {src} has {} gyro column{} ({})",
+            path.display(),
             model.gyros(),
+            if model.gyros() == 1 { "" } else { "s" },
             names.len(),
+            if names.len() == 1 { "" } else { "s" },
             names.join(", ")
         )));
     }

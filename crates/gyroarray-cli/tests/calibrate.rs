@@ -88,6 +88,7 @@ fn a_calibration_at_rest_carries_to_recordings_that_move() {
                 let y = column(&o.stdout, "rate");
                 let (raw, max) = if cols.is_some() { (&gyros[0], single_max) } else { (&mean, array_max) };
                 let ratio = rmse(&y, &truth) / rmse(raw, &truth);
+                eprintln!("{what:<10} {name:<6} {method:<9} RMSE {ratio:.3} x raw");
                 assert!(ratio <= *max, "{method} on the {name} in the {what} motion: {ratio:.3} of raw");
                 if cols.is_none() && *what == "sine" {
                     let o = gyroarray(&args, Some(&rest));
@@ -95,6 +96,7 @@ fn a_calibration_at_rest_carries_to_recordings_that_move() {
                     let g: Vec<Vec<f64>> = (1..=4).map(|i| column(&rest, &format!("gyro_{i}"))).collect();
                     let m: Vec<f64> = (0..y.len()).map(|k| g.iter().map(|c| c[k]).sum::<f64>() / 4.0).collect();
                     let std = |v: &[f64]| gyroarray::metrics::std(&v[300..]);
+                    eprintln!("at rest    {name:<6} {method:<9} std  {:.3} x raw", std(&y) / std(&m));
                     assert!(std(&y) <= 0.6 * std(&m), "{method} at rest: {} vs raw {}", std(&y), std(&m));
                 }
             }

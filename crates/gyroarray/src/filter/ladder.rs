@@ -22,7 +22,7 @@
 //! converged back to its wider neighbour.
 //!
 //! Why this and not the alternatives the literature offers (measured on the paper preset's
-//! sine and on broadband motions; BENCHMARKS.md and the README have the figures): one fixed
+//! sine and on broadband motions; docs/filters.md has the figures): one fixed
 //! kinematic filter cannot be narrow at rest and wide in motion; an IMM of a narrow and a wide
 //! model (Blom & Bar-Shalom) mixes the wide model's jerk uncertainty into the narrow one and
 //! stays 0.72x-0.86x raw at rest; innovation-based adaptive Q reacts only after the error has
@@ -32,9 +32,9 @@
 //! which is most of a raw gyro's error in motion.
 //!
 //! The ladder's gains and rest statistics are precomputed for the fused noise variance on a
-//! grid of half octaves (1/8x to 64x the calibrated one); each step uses the entry nearest
-//! the variance the first stage reports (gyros missing, or Sage-Husa's R estimate), so a step
-//! allocates nothing and costs a few dozen operations per rung.
+//! grid of half octaves (1/8x to 64x the calibrated one); each step interpolates them (linearly
+//! in log scale) at the variance the first stage reports (gyros missing, or Sage-Husa's R
+//! estimate), so a step allocates nothing and costs a few dozen operations per rung.
 
 use super::calibration::{Calibration, ChannelNoise};
 use super::kalman::{ArrayKalman, KalmanModel, Running};
