@@ -164,7 +164,11 @@ fn bad_input_exits_2_naming_the_problem_and_writes_nothing() {
     let bj = bad_json.to_str().expect("utf-8").to_string();
     let two = b"time_s,a,b\n0,1,2\n0.01,1,2\n0.02,1,2\n".as_slice();
     let cases: Vec<(Vec<&str>, &[u8], &str)> = vec![
-        (vec!["denoise", "-", "--method", "kalman", "--model", &m, "-o", &o_arg], two, "is for 1 gyro, <stdin> has 2 gyro columns"),
+        (
+            vec!["denoise", "-", "--method", "kalman", "--model", &m, "-o", &o_arg],
+            two,
+            "is for 1 gyro, <stdin> has 2 gyro columns",
+        ),
         (vec!["denoise", "-", "--method", "kalman", "--model", &bj, "-o", &o_arg], two, "bad.json:"),
         (
             vec![
