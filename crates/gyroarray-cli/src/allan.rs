@@ -12,7 +12,9 @@ use std::io::Write;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
-#[command(after_help = "\
+#[command(
+    allow_negative_numbers = true,
+    after_help = "\
 Rates in deg/s (or rad/s with --units rads). The noise terms are fitted to the Allan variance
 (oadev or adev) by weighted non-negative least squares; a term the data do not show is an upper
 bound (<=). Averaging times reach the usable limit by default (Stable32's stop ratios: N/4 for
@@ -22,7 +24,8 @@ Examples:
   gyroarray allan paper.csv
   gyroarray allan log.csv --columns gx,gy --taus per-decade:10 --format json
   gyroarray simulate --preset mpu6050 | gyroarray allan - --format csv
-  gyroarray allan gyro.bin --input-format f64 --channels 3 --rate 100")]
+  gyroarray allan gyro.bin --input-format f64 --channels 3 --rate 100"
+)]
 pub struct Args {
     /// Input files (`-` for stdin): CSV, ROS 2 MCAP, ROS 1 bag, PX4 ULog, or raw with
     /// --input-format f64|f32|i16. Several files (one per IMU, say) are aligned by time
@@ -48,9 +51,9 @@ pub struct Args {
     /// Confidence level of the intervals (default 0.683, one sigma).
     #[arg(long, value_name = "LEVEL")]
     ci: Option<f64>,
-    /// Output format.
-    #[arg(long, default_value = "table", value_parser = ["table", "json", "csv"])]
-    format: String,
+    /// Output format (default: from the output file's extension, .json or .csv, else table).
+    #[arg(long, value_parser = ["table", "json", "csv"])]
+    format: Option<String>,
     /// Output file (`-` or absent: stdout).
     #[arg(long, short, value_name = "FILE")]
     output: Option<PathBuf>,
@@ -376,7 +379,10 @@ fn table(rec: &Recording, an: &[Analysis], dev: Deviation, level: f64) -> String
                 ));
                 s.push_str(&format!("    rate ramp R          {} deg/h^2\n", fmt_term(&f.rate_ramp, R_DEG_H2)));
             }
-            None => s.push_str(&format!("  noise terms: the IEEE 952 fit needs oadev or adev, not {}\n", dev.name())),
+            None if !matches!(dev.name(), "oadev" | "adev") => {
+                s.push_str(&format!("  noise terms: the IEEE 952 fit needs oadev or adev, not {}\n", dev.name()))
+            }
+            None => s.push_str("  noise terms: no fit (the deviations are not finite and positive)\n"),
         }
         if let Some(r) = a.read {
             let o = |v: Option<f64>, f: f64| v.map_or("-".to_string(), |v| format!("{:.4}", v * f));
@@ -476,7 +482,15 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
             Analysis { name: name.clone(), curve, fit, read }
         })
         .collect();
-    let text = match args.format.as_str() {
+    let format = args.format.clone().unwrap_or_else(|| {
+        match args.output.as_deref().and_then(|p| p.extension()).and_then(|e| e.to_str()) {
+            Some("json") => "json",
+            Some("csv") => "csv",
+            _ => "table",
+        }
+        .to_string()
+    });
+    let text = match format.as_str() {
         "json" => {
             let mut t = serde_json::to_string(&json(&rec, &an, dev, ci_level)).map_err(Failure::internal)?;
             t.push('\n');

@@ -11,7 +11,9 @@ use std::io::Write;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
-#[command(after_help = "\
+#[command(
+    allow_negative_numbers = true,
+    after_help = "\
 The recording must be at rest (the board still: the true rate is zero, or constant). From its
 Allan covariance come R and the bias random walk, each gyro's IEEE 952 terms with their
 intervals and the correlations between the gyros; from the fused signal's own Allan curve its
@@ -24,7 +26,8 @@ Examples:
   gyroarray calibrate static.csv -o model.json
   gyroarray calibrate static.csv --start 10 --end 400 --sensor-bandwidth 40 -o model.json
   gyroarray simulate --preset paper --seed 2 --profile sine:20:0.1 -o moving.csv
-  gyroarray denoise moving.csv --method kalman --model model.json -o fused.csv")]
+  gyroarray denoise moving.csv --method kalman --model model.json -o fused.csv"
+)]
 pub struct Args {
     /// Recordings at rest (`-` for stdin): CSV, MCAP, bag, ULog or raw, as `denoise` reads
     /// them; several files are aligned by time stamp on the first.

@@ -24,7 +24,9 @@ use std::path::{Path, PathBuf};
 const KTH_MOTION: &str = include_str!("../data/kth_random_motion.csv");
 
 #[derive(ClapArgs)]
-#[command(after_help = "\
+#[command(
+    allow_negative_numbers = true,
+    after_help = "\
 With no FILE it runs on a simulation, by default the paper's 4-gyro MPU-6050 array (150 Hz,
 72,000 samples): at rest, then in motion on two tests, the paper's sine 20 sin(0.628 t) deg/s
 and a broadband motion (by default a hand-held one built in: the KTH MIMU4444 array's random
@@ -41,7 +43,8 @@ Examples:
   gyroarray compare --simulate mpu6050 --methods raw,kalman,sage-husa --format json
   gyroarray compare --bandwidth 2 --methods raw,kalman,kalman-paper,moving-average
   gyroarray simulate --preset paper --seed 7 -o static.csv
-  gyroarray compare static.csv --methods raw,kalman,sage-husa,kalman:motion=cj")]
+  gyroarray compare static.csv --methods raw,kalman,sage-husa,kalman:motion=cj"
+)]
 pub struct Args {
     /// A static recording (CSV with a header, `-` for stdin). Without it: --simulate.
     file: Option<PathBuf>,

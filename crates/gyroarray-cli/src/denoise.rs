@@ -17,7 +17,9 @@ use std::io::Write;
 use std::path::PathBuf;
 
 #[derive(ClapArgs)]
-#[command(after_help = "\
+#[command(
+    allow_negative_numbers = true,
+    after_help = "\
 The Kalman filters are adaptive by default: low noise at rest (0.5 Hz, or --bandwidth), open
 in motion, the sensor's own low-pass undone (its bandwidth from the calibration). They are
 tuned from a calibration (--model from `gyroarray calibrate` on a recording at rest), or
@@ -39,7 +41,8 @@ Examples:
   gyroarray denoise static.csv --method average --columns gyro_1,gyro_2
   gyroarray denoise static.csv --method moving-average --window 15 --centered
   gyroarray denoise static.csv --method wavelet --wavelet sym8 --threshold sure --transform swt
-  gyroarray denoise static.csv --method wavelet --causal-window 256 --causal-delay 32 --each")]
+  gyroarray denoise static.csv --method wavelet --causal-window 256 --causal-delay 32 --each"
+)]
 pub struct Args {
     /// Input files (`-` or absent: stdin): CSV, ROS 2 MCAP, ROS 1 bag, PX4 ULog, or raw with
     /// --input-format f64|f32|i16. Several files (one per IMU, say) are aligned by time

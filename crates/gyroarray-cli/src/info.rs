@@ -11,7 +11,9 @@ use std::io::Write;
 use std::path::PathBuf;
 
 #[derive(ClapArgs)]
-#[command(after_help = "\
+#[command(
+    allow_negative_numbers = true,
+    after_help = "\
 Reads the file once, streaming (memory does not grow with it), and reports its columns, the
 sample rate and the jitter of the time stamps, gaps, and per column the range, mean, std and
 signs of saturation (samples stuck at the extreme value in runs).
@@ -19,7 +21,8 @@ signs of saturation (samples stuck at the extreme value in runs).
 Examples:
   gyroarray info log.csv
   gyroarray info imu0/data.csv --format json
-  gyroarray info gyro.bin --input-format f64 --channels 3 --rate 100")]
+  gyroarray info gyro.bin --input-format f64 --channels 3 --rate 100"
+)]
 pub struct Args {
     /// Input file (`-` for stdin): CSV, or raw f64 with --input-format f64.
     file: PathBuf,

@@ -46,6 +46,10 @@ pub struct CsvArgs {
     /// start again after each), or interpolate (the missing samples filled linearly).
     #[arg(long, default_value = "error", value_parser = ["error", "split", "interpolate"])]
     pub gaps: String,
+    /// The largest plausible rate, deg/s (after --units and --scale): a value beyond it is
+    /// bad input (a corrupt cell or sample), named with its line or sample.
+    #[arg(long, default_value_t = gyroarray_io::PLAUSIBLE_RATE_DPS, value_name = "DPS")]
+    pub max_rate: f64,
 }
 
 impl CsvArgs {
@@ -85,6 +89,7 @@ impl CsvArgs {
         o.delimiter = delimiter;
         o.time_unit_s = time_unit_s;
         o.missing = if self.missing == "skip" { Missing::Skip } else { Missing::Error };
+        o.max_abs = self.max_rate;
         o
     }
 }
@@ -213,6 +218,16 @@ pub fn read_recording_with(input: Input, csv: &CsvArgs, raw: &RawArgs, keep_time
             if scale != 1.0 {
                 rec.channels.iter_mut().flatten().for_each(|v| *v *= scale);
             }
+            if let Some((c, k, v)) = implausible(&rec, csv.max_rate) {
+                let offset = (k * rec.channels.len() + c) * format.bytes();
+                return Err(Failure::input(anyhow!(
+                    "{}: value {v:e} at byte offset {offset} (sample {k}, channel {}) is beyond the plausible rate of \
+                     {} deg/s (a corrupt value?) (--max-rate raises the limit)",
+                    name.display(),
+                    c + 1,
+                    csv.max_rate
+                )));
+            }
             rec
         }
         Kind::Mcap => gyroarray_io::read_mcap(reader, &name, &raw.imu_options(csv))?,
@@ -228,7 +243,21 @@ pub fn read_recording_with(input: Input, csv: &CsvArgs, raw: &RawArgs, keep_time
             gyroarray_io::read_bag(&name, &raw.imu_options(csv))?
         }
     };
+    if let Some((c, k, v)) = implausible(&rec, csv.max_rate) {
+        return Err(Failure::input(anyhow!(
+            "{}: sample {k} of {}: {v:e} is beyond the plausible rate of {} deg/s (a corrupt value?) (--max-rate raises \
+             the limit)",
+            name.display(),
+            rec.names.get(c).map_or("?", String::as_str),
+            csv.max_rate
+        )));
+    }
     usable(rec, name)
+}
+
+/// The first value of `rec` beyond `max` in magnitude: (channel, sample, value).
+fn implausible(rec: &Recording, max: f64) -> Option<(usize, usize, f64)> {
+    rec.channels.iter().enumerate().find_map(|(c, ch)| ch.iter().position(|v| v.abs() > max).map(|k| (c, k, ch[k])))
 }
 
 /// Reads a whole CSV recording from `reader` and checks its sample rate.
@@ -251,15 +280,21 @@ pub fn usable(mut rec: Recording, name: PathBuf) -> Result<Recording, Failure> {
 /// regular file.
 pub type Input = (PathBuf, Box<dyn Read>, Option<u64>);
 
-/// Opens `path`, or stdin for `-`, with a progress bar of the bytes read (on a terminal).
+/// Opens `path`, or stdin for `-`, with a progress bar of the bytes read (on a terminal),
+/// decompressed when it is gzip or zstd (by its first bytes; the progress is then of the
+/// compressed bytes, and the length is unknown).
 pub fn open(path: &Path) -> Result<Input, Failure> {
     use crate::output::ProgressReader;
-    if path == Path::new("-") {
-        return Ok((PathBuf::from("<stdin>"), Box::new(ProgressReader::new(std::io::stdin().lock(), None)), None));
-    }
-    let f = std::fs::File::open(path).map_err(|e| Failure::input(anyhow!("{}: {e}", path.display())))?;
-    let size = f.metadata().ok().filter(|m| m.is_file()).map(|m| m.len());
-    Ok((path.to_path_buf(), Box::new(ProgressReader::new(f, size)), size))
+    let (name, reader, size): Input = if path == Path::new("-") {
+        (PathBuf::from("<stdin>"), Box::new(ProgressReader::new(std::io::stdin().lock(), None)), None)
+    } else {
+        let f = std::fs::File::open(path).map_err(|e| Failure::input(anyhow!("{}: {e}", path.display())))?;
+        let size = f.metadata().ok().filter(|m| m.is_file()).map(|m| m.len());
+        (path.to_path_buf(), Box::new(ProgressReader::new(f, size)), size)
+    };
+    let (reader, kind) =
+        gyroarray_io::decompressed(reader).map_err(|e| Failure::input(anyhow!("{}: {e}", name.display())))?;
+    Ok((name, reader, if kind.is_some() { None } else { size }))
 }
 
 /// Applies `--gaps` to a recording (see [`gyroarray_io::apply_gaps`]): the breaks after the

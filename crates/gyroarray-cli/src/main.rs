@@ -99,6 +99,8 @@ fn hint(h: gyroarray_io::Hint) -> &'static str {
         Hint::NoTimeColumn => "; name it with --time-column or give --rate",
         Hint::NoRate => ": give --rate",
         Hint::Gaps => "; --gaps split analyses the stretches apart, --gaps interpolate fills them",
+        Hint::Implausible => " (--max-rate raises the limit)",
+        Hint::Binary => "; raw samples need --input-format f64|f32|i16 --channels N --rate HZ",
         _ => "",
     }
 }
@@ -125,11 +127,25 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(f) => {
             if !f.silent {
-                eprintln!("gyroarray: error: {:#}", f.error);
+                eprintln!("gyroarray: error: {}", message(&f.error));
             }
             ExitCode::from(f.code)
         }
     }
+}
+
+/// An error and its causes, each said once: a cause whose text the message already holds
+/// (an error that prints its source, as most of the io crate's do) is not repeated.
+fn message(e: &anyhow::Error) -> String {
+    let mut chain = e.chain();
+    let mut text = chain.next().map(|c| c.to_string()).unwrap_or_default();
+    for cause in chain {
+        let c = cause.to_string();
+        if !text.contains(&c) {
+            text = format!("{text}: {c}");
+        }
+    }
+    text
 }
 
 #[cfg(test)]

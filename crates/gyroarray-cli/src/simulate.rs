@@ -9,7 +9,9 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 #[derive(clap::Args)]
-#[command(after_help = "\
+#[command(
+    allow_negative_numbers = true,
+    after_help = "\
 With neither --preset nor --config the `paper` preset is used (the source paper's 4-gyro
 MPU-6050 array, 150 Hz, 72,000 samples). Flags override the config file, which overrides its
 preset. Units: deg/s for rates; see examples/sim/*.toml for every config key.
@@ -17,7 +19,8 @@ preset. Units: deg/s for rates; see examples/sim/*.toml for every config key.
 Examples:
   gyroarray simulate --output paper.csv
   gyroarray simulate --preset mpu6050 --duration 3600 --rate 100 --output mpu.csv
-  gyroarray simulate --config examples/sim/paper-array.toml --profile sine:20:0.1 --seed 7 -o sine.csv")]
+  gyroarray simulate --config examples/sim/paper-array.toml --profile sine:20:0.1 --seed 7 -o sine.csv"
+)]
 pub struct Args {
     /// Start from a built-in preset: paper, mpu6050.
     #[arg(long, value_name = "NAME")]

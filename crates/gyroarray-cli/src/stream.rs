@@ -12,7 +12,9 @@ use std::io::{Read, Write};
 use std::path::Path;
 
 #[derive(clap::Args)]
-#[command(after_help = "\
+#[command(
+    allow_negative_numbers = true,
+    after_help = "\
 Reads CSV lines (a header, then rows) and writes `time_s,rate` (or, with --each, time_s and
 the input's columns) for every row as soon as it is read, flushed, in deg/s; time_s is the
 row's own stamp, s since the first. Every filter is causal: average, kalman and sage-husa
@@ -24,7 +26,8 @@ skipped (no output line); the run then ends with exit code 2 and the count.
 
 Examples:
   tail -f log.csv | gyroarray stream --method moving-average --window 15
-  gyroarray stream --method kalman --model model.json --serial /dev/ttyUSB0 --baud 115200")]
+  gyroarray stream --method kalman --model model.json --serial /dev/ttyUSB0 --baud 115200"
+)]
 pub struct StreamArgs {
     #[command(flatten)]
     filter: denoise::Args,

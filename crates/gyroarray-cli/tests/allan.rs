@@ -159,7 +159,7 @@ fn bad_input_exits_2_with_file_and_line() {
         ("short.csv", b"time_s,g\n0,1\n0.1,2\n", &["short.csv", "no oadev point"]),
         ("inf.csv", b"time_s,g\n0,1\n0.1,-inf\n0.2,1\n", &["inf.csv:3:5", "-inf is not a finite number"]),
         ("dup.csv", b"time_s,g\n0,1\n0.1,2\n0.1,3\n", &["dup.csv:4:1", "time 0.1 s repeats"]),
-        ("binary.csv", b"\x89\x00\x17\xfe,\xff\x10\n\x01\x02,\x03\n", &["binary.csv:", "no time column"]),
+        ("binary.csv", b"\x89\x00\x17\xfe,\xff\x10\n\x01\x02,\x03\n", &["binary.csv:1:1", "not text"]),
     ];
     for (name, content, needles) in cases {
         let f = dir.path().join(name);

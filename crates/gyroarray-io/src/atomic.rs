@@ -22,7 +22,16 @@ impl AtomicFile {
             .prefix(".gyroarray-")
             .suffix(".tmp")
             .tempfile_in(&dir)
-            .map_err(|e| IoError::io(&path, e))?;
+            // tempfile's error names the temporary file; the user asked for `path`, and the
+            // folder it would be written in is what is wrong.
+            .map_err(|e| {
+                let why = match e.kind() {
+                    std::io::ErrorKind::NotFound => "no such folder".to_string(),
+                    std::io::ErrorKind::PermissionDenied => "permission denied".to_string(),
+                    k => k.to_string(),
+                };
+                IoError::io(&path, std::io::Error::new(e.kind(), format!("cannot write in {}: {why}", dir.display())))
+            })?;
         Ok(Self { path, writer: BufWriter::with_capacity(1 << 20, tmp) })
     }
 

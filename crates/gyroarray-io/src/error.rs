@@ -19,6 +19,11 @@ pub enum Hint {
     NoRate,
     /// The time stamps have gaps: analyse the stretches apart, or fill the gaps.
     Gaps,
+    /// Binary content where text was expected: a raw file needs its sample format, channel
+    /// count and rate.
+    Binary,
+    /// A value beyond the plausible rate limit: a corrupt value, or a limit to raise.
+    Implausible,
 }
 
 /// What went wrong reading or writing a file.

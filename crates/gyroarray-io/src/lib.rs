@@ -45,6 +45,7 @@
 mod atomic;
 #[cfg(feature = "rosbag")]
 mod bag_in;
+mod compressed;
 mod config;
 mod csv;
 mod csv_out;
@@ -64,10 +65,11 @@ mod ulog_in;
 pub use atomic::AtomicFile;
 #[cfg(feature = "rosbag")]
 pub use bag_in::read_bag;
+pub use compressed::{Compression, decompressed};
 pub use config::{config_to_toml, load_sim_config, parse_sim_config};
 pub use csv::{
-    Columns, CsvInfo, CsvOptions, CsvRows, CsvStream, Delimiter, MAX_LINE, Missing, for_each_csv_row, names_rad_per_s,
-    read_csv, read_csv_file, read_csv_sized, time_unit_from_name,
+    Columns, CsvInfo, CsvOptions, CsvRows, CsvStream, Delimiter, MAX_LINE, Missing, PLAUSIBLE_RATE_DPS,
+    for_each_csv_row, names_rad_per_s, read_csv, read_csv_file, read_csv_sized, time_unit_from_name,
 };
 pub use csv_out::{SimCsvWriter, write_f64};
 pub use error::{Hint, IoError};

@@ -2,11 +2,22 @@
 //! columns, accelerometer columns.
 
 /// The text of a candidate header line: None when it is blank (the header is the first line
-/// that is not); a byte-order mark and the spaces around are dropped.
-pub(crate) fn header_text(line: &[u8]) -> Option<String> {
+/// that is not); a byte-order mark and the spaces around are dropped. Binary data is an error
+/// saying so, with a byte offset in the line, instead of a header of mojibake: a NUL or
+/// another control byte (tab and CR aside), or bytes that are not UTF-8 making up more than a
+/// tenth of the line (a few, as a logger writing `°/s` in Latin-1 does, are read lossily).
+pub(crate) fn header_text(line: &[u8]) -> Result<Option<String>, String> {
+    if let Some(at) = line.iter().position(|&b| b < 0x20 && b != b'\t' && b != b'\r') {
+        return Err(format!("not text: a control byte 0x{:02x} at byte {at} of the first line", line[at]));
+    }
     let text = String::from_utf8_lossy(line);
+    let bad = text.chars().filter(|&c| c == char::REPLACEMENT_CHARACTER).count();
+    if bad > 0 && bad * 10 > text.chars().count() {
+        let at = std::str::from_utf8(line).err().map_or(0, |e| e.valid_up_to());
+        return Err(format!("not text: bytes that are not UTF-8 from byte {at} of the first line"));
+    }
     let text = text.trim_start_matches('\u{feff}').trim();
-    (!text.is_empty()).then(|| text.to_string())
+    Ok((!text.is_empty()).then(|| text.to_string()))
 }
 
 /// Seconds per unit of a time column, from its name: `[ns]`, `_ns`, `(ns)` and the like for

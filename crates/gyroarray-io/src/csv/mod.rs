@@ -9,13 +9,13 @@ mod rows;
 
 pub use header::{names_rad_per_s, time_unit_from_name};
 pub use lines::MAX_LINE;
-pub use options::{Columns, CsvOptions, Delimiter, Missing};
+pub use options::{Columns, CsvOptions, Delimiter, Missing, PLAUSIBLE_RATE_DPS};
 pub use rows::{CsvRows, CsvStream};
 
 pub(crate) use options::pick_columns;
 
 use crate::steps::StepStats;
-use crate::{IoError, Recording, TimeSteps};
+use crate::{Hint, IoError, Recording, TimeSteps};
 use header::header_text;
 use lines::{Lines, lines_next};
 use std::io::Read;
@@ -131,7 +131,9 @@ pub fn for_each_csv_row<R: Read>(
             None => return Err(parse_err(path, ln.max(1), 1, "empty file: expected a header line and data".into())),
             Some((s, e)) => {
                 ln += 1;
-                if let Some(text) = header_text(&lines.buf[s..e]) {
+                if let Some(text) = header_text(&lines.buf[s..e])
+                    .map_err(|why| parse_err(path, ln, 1, why).with_hint(Some(Hint::Binary)))?
+                {
                     break text;
                 }
             }

@@ -36,7 +36,14 @@ pub struct CsvOptions {
     pub missing: Missing,
     /// Keep the time stamps ([`crate::Recording::times`]).
     pub keep_time: bool,
+    /// The largest magnitude a value may have after `scale`, deg/s: beyond it a value is bad
+    /// input (a corrupt cell), not a rate ([`PLAUSIBLE_RATE_DPS`] by default).
+    pub max_abs: f64,
 }
+
+/// The default limit of a plausible rate, deg/s: fifty times the widest MEMS gyro range
+/// (+-2000 deg/s) and far below what would overflow the Allan sums.
+pub const PLAUSIBLE_RATE_DPS: f64 = 1e5;
 
 impl Default for CsvOptions {
     fn default() -> Self {
@@ -50,6 +57,7 @@ impl Default for CsvOptions {
             time_unit_s: None,
             missing: Missing::Error,
             keep_time: false,
+            max_abs: PLAUSIBLE_RATE_DPS,
         }
     }
 }
@@ -90,6 +98,11 @@ pub(crate) fn pick_columns(
                 Some(i) => Ok(i),
                 None => match c.parse::<usize>() {
                     Ok(k) if k >= 1 && k <= names.len() => Ok(k - 1),
+                    Ok(k) => Err(format!(
+                        "no column {k}: the header has {} columns {names:?} (1-based indices 1..={})",
+                        names.len(),
+                        names.len()
+                    )),
                     _ => Err(format!("no column `{c}`: the header has {names:?} (or give a 1-based index)")),
                 },
             })

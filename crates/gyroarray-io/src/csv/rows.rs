@@ -95,6 +95,8 @@ pub struct CsvRows {
     pub(crate) rows: usize,
     pub(crate) t_first: f64,
     pub(crate) t_last: f64,
+    /// The plausible limit of a value, deg/s ([`CsvOptions::max_abs`]).
+    max_abs: f64,
 }
 
 impl CsvRows {
@@ -174,6 +176,7 @@ impl CsvRows {
             time_idx,
             time_unit,
             missing: opts.missing,
+            max_abs: opts.max_abs,
             fast_ok,
             width,
             headerless,
@@ -264,6 +267,16 @@ impl CsvRows {
                 }
             }
         };
+        if let Some(c) = self.row.iter().position(|v| v.abs() > self.max_abs) {
+            split_fields(text, self.delim, &mut self.ranges);
+            let i = self.picked[c];
+            let at = self.ranges.get(i).map_or(1, |&(s, _)| s as u64 + 1);
+            let why = format!(
+                "column `{}`: {:e} is beyond the plausible rate of {} deg/s (a corrupt value?)",
+                self.names[i], self.row[c], self.max_abs
+            );
+            return Err(parse_err(path, ln, at, why).with_hint(Some(Hint::Implausible)));
+        }
         let t = match stamp {
             Stamp::None => None,
             Stamp::Int(v) => Some(v.wrapping_sub(*self.t_base.get_or_insert(v)) as f64 * self.time_unit),
@@ -323,7 +336,9 @@ impl<R: Read> CsvStream<R> {
                 return Err(IoError::data(path, "empty input: expected a header line"));
             }
             ln += 1;
-            if let Some(text) = header_text(&line) {
+            if let Some(text) =
+                header_text(&line).map_err(|why| IoError::parse(path, ln, 1, why).with_hint(Some(Hint::Binary)))?
+            {
                 break text;
             }
         };
