@@ -135,7 +135,9 @@ pub struct Args {
     /// Wavelet (dwt): cycle spinning, the average over this many circular shifts.
     #[arg(long, default_value_t = 1, value_name = "S")]
     shifts: usize,
-    /// Wavelet: denoise in real time over a sliding window of W samples.
+    /// Wavelet: denoise in real time over a sliding window of W samples. The first W - 1
+    /// rows are not denoised: until the window is full each output is the (fused) input D
+    /// samples back, the first sample for the first D rows.
     #[arg(long, value_name = "W")]
     pub(crate) causal_window: Option<usize>,
     /// Wavelet with --causal-window: output delay D, samples (0 <= D < W).

@@ -110,7 +110,32 @@ pub struct Global {
     pub quiet: bool,
 }
 
+/// On SIGINT or SIGTERM: the temporary files of outputs being written are removed (a
+/// day-long run stopped by Ctrl-C or a scheduler leaves no half-written file behind) and the
+/// process ends with 128 + the signal (130, 143), as shells report it.
+#[cfg(unix)]
+fn clean_up_on_signals() {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    match signal_hook::iterator::Signals::new([SIGINT, SIGTERM]) {
+        Ok(mut signals) => {
+            std::thread::spawn(move || {
+                if let Some(sig) = signals.forever().next() {
+                    gyroarray_io::remove_pending();
+                    std::process::exit(128 + sig);
+                }
+            });
+        }
+        Err(e) => {
+            eprintln!("gyroarray: warning: no signal handler ({e}): an interrupted run may leave a temporary file")
+        }
+    }
+}
+
+#[cfg(not(unix))]
+fn clean_up_on_signals() {}
+
 fn main() -> ExitCode {
+    clean_up_on_signals();
     let cli = Cli::parse();
     let global = Global { quiet: cli.quiet };
     output::QUIET.store(cli.quiet, std::sync::atomic::Ordering::Relaxed);

@@ -140,3 +140,55 @@ fn messages_say_each_thing_once_and_name_what_the_user_gave() {
     let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).expect("read")).expect("JSON");
     assert_eq!(v["schema"], "gyroarray.allan/1");
 }
+
+/// The causal wavelet's start (its first W - 1 rows are the input, delayed) is said where a
+/// user reads the flag, and is what the filter does.
+#[test]
+fn the_causal_wavelets_start_is_documented_and_as_documented() {
+    let help = String::from_utf8(ok(&["denoise", "--help"], None)).expect("utf-8");
+    assert!(help.contains("The first W - 1") && help.contains("rows are not denoised"), "{help}");
+    let text = recording(None);
+    let out = ok(
+        &["denoise", "-", "--columns", "g1", "--method", "wavelet", "--causal-window", "64", "--causal-delay", "5"],
+        Some(text.as_bytes()),
+    );
+    let col = |t: &str, i: usize| -> Vec<f64> {
+        t.lines().skip(1).map(|l| l.split(',').nth(i).expect("field").parse().expect("number")).collect()
+    };
+    let (x, y) = (col(&text, 1), col(std::str::from_utf8(&out).expect("utf-8"), 1));
+    for k in 0..63 {
+        assert_eq!(y[k], x[k.saturating_sub(5)], "row {k}");
+    }
+    assert_ne!(y[63], x[58], "row 63 is denoised");
+}
+
+/// A run stopped by SIGTERM or SIGINT while writing its output leaves nothing behind (no
+/// hidden temporary file, no half-written output) and exits 143 or 130.
+#[cfg(unix)]
+#[test]
+fn an_interrupted_run_removes_its_temporary_file() {
+    use std::process::{Command, Stdio};
+    for (signal, code) in [("TERM", 143), ("INT", 130)] {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let out = dir.path().join("big.csv");
+        let mut child = Command::new(env!("CARGO_BIN_EXE_gyroarray"))
+            .args(["simulate", "--duration", "360000", "-q", "-o", out.to_str().expect("utf-8")])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("runs");
+        // Wait for the temporary file to appear (the run is writing).
+        let start = std::time::Instant::now();
+        while std::fs::read_dir(dir.path()).expect("read dir").next().is_none() {
+            assert!(start.elapsed().as_secs() < 20, "no temporary file appeared");
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        let kill = Command::new("kill").args([&format!("-{signal}"), &child.id().to_string()]).status();
+        assert!(kill.expect("kill runs").success());
+        let status = child.wait().expect("ends");
+        assert_eq!(status.code(), Some(code), "SIG{signal}");
+        let left: Vec<_> =
+            std::fs::read_dir(dir.path()).expect("read dir").map(|e| e.expect("entry").file_name()).collect();
+        assert!(left.is_empty(), "SIG{signal} left {left:?}");
+    }
+}

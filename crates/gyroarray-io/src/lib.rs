@@ -62,7 +62,7 @@ mod steps;
 #[cfg(feature = "ulog")]
 mod ulog_in;
 
-pub use atomic::AtomicFile;
+pub use atomic::{AtomicFile, remove_pending};
 #[cfg(feature = "rosbag")]
 pub use bag_in::read_bag;
 pub use compressed::{Compression, decompressed};
