@@ -2,24 +2,13 @@
 //! predict then update, Joseph form): golden file from tools/oracles/kalman_golden.py.
 
 use gyroarray::filter::{ArrayKalman, Denoiser, KalmanModel, RtsSmoother, Smoother};
-use serde_json::Value;
+mod common;
 
-fn golden() -> Value {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/golden/kalman_filterpy.json");
-    serde_json::from_str(&std::fs::read_to_string(path).expect("golden file")).expect("valid JSON")
-}
-
-fn flat(v: &Value) -> Vec<f64> {
-    match v {
-        Value::Array(a) => a.iter().flat_map(flat).collect(),
-        Value::Number(n) => vec![n.as_f64().expect("number")],
-        _ => panic!("not a number array"),
-    }
-}
+use common::{flat, golden};
 
 #[test]
 fn kalman_equals_filterpy_for_1_4_and_8_gyros() {
-    let g = golden();
+    let g = golden("kalman_filterpy.json");
     let cases = g["cases"].as_array().expect("cases");
     assert_eq!(cases.len(), 6);
     for c in cases {
@@ -54,7 +43,7 @@ fn kalman_equals_filterpy_for_1_4_and_8_gyros() {
 /// The RTS smoother against filterpy's `KalmanFilter.rts_smoother` over the same posteriors.
 #[test]
 fn rts_smoother_equals_filterpy() {
-    let g = golden();
+    let g = golden("kalman_filterpy.json");
     for c in g["cases"].as_array().expect("cases") {
         let n = c["n"].as_u64().expect("n") as usize;
         let m = &c["model"];

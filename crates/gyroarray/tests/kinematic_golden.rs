@@ -4,20 +4,9 @@
 //! exponential (Van Loan): golden file from tools/oracles/kinematic_golden.py.
 
 use gyroarray::filter::{Denoiser, KalmanModel, KinematicKalman, Motion};
-use serde_json::Value;
+mod common;
 
-fn golden() -> Value {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/golden/kinematic_filterpy.json");
-    serde_json::from_str(&std::fs::read_to_string(path).expect("golden file")).expect("valid JSON")
-}
-
-fn flat(v: &Value) -> Vec<f64> {
-    match v {
-        Value::Array(a) => a.iter().flat_map(flat).collect(),
-        Value::Number(n) => vec![n.as_f64().expect("number")],
-        _ => panic!("not a number array"),
-    }
-}
+use common::{flat, golden};
 
 fn worst(a: &[f64], b: &[f64]) -> f64 {
     assert_eq!(a.len(), b.len());
@@ -26,7 +15,7 @@ fn worst(a: &[f64], b: &[f64]) -> f64 {
 
 #[test]
 fn the_kinematic_filter_equals_filterpy() {
-    let g = golden();
+    let g = golden("kinematic_filterpy.json");
     let cases = g["cases"].as_array().expect("cases");
     assert_eq!(cases.len(), 12, "n = 1, 4 x three motion models x with and without the sensor");
     for c in cases {
@@ -57,7 +46,7 @@ fn the_kinematic_filter_equals_filterpy() {
 /// The closed-form F and Q of `with_process_noise` are the matrix exponential's.
 #[test]
 fn the_discrete_motion_models_are_van_loans() {
-    let g = golden();
+    let g = golden("kinematic_filterpy.json");
     for c in g["cases"].as_array().expect("cases") {
         let n = c["n"].as_u64().expect("n") as usize;
         let s = c["x0"].as_array().expect("x0").len();
