@@ -218,16 +218,6 @@ pub fn read_recording_with(input: Input, csv: &CsvArgs, raw: &RawArgs, keep_time
             if scale != 1.0 {
                 rec.channels.iter_mut().flatten().for_each(|v| *v *= scale);
             }
-            if let Some((c, k, v)) = implausible(&rec, csv.max_rate) {
-                let offset = (k * rec.channels.len() + c) * format.bytes();
-                return Err(Failure::input(anyhow!(
-                    "{}: value {v:e} at byte offset {offset} (sample {k}, channel {}) is beyond the plausible rate of \
-                     {} deg/s (a corrupt value?) (--max-rate raises the limit)",
-                    name.display(),
-                    c + 1,
-                    csv.max_rate
-                )));
-            }
             rec
         }
         Kind::Mcap => gyroarray_io::read_mcap(reader, &name, &raw.imu_options(csv))?,
@@ -243,12 +233,23 @@ pub fn read_recording_with(input: Input, csv: &CsvArgs, raw: &RawArgs, keep_time
             gyroarray_io::read_bag(&name, &raw.imu_options(csv))?
         }
     };
+    // A value beyond the plausible rate, named where the user can find it: by byte offset in
+    // a raw file, by sample and column in a log.
     if let Some((c, k, v)) = implausible(&rec, csv.max_rate) {
+        let at = match kind {
+            Kind::Raw(format) => {
+                format!(
+                    "at byte offset {} (sample {k}, channel {})",
+                    (k * rec.channels.len() + c) * format.bytes(),
+                    c + 1
+                )
+            }
+            _ => format!("at sample {k} of {}", rec.names.get(c).map_or("?", String::as_str)),
+        };
         return Err(Failure::input(anyhow!(
-            "{}: sample {k} of {}: {v:e} is beyond the plausible rate of {} deg/s (a corrupt value?) (--max-rate raises \
-             the limit)",
+            "{}: value {v:e} {at} is beyond the plausible rate of {} deg/s (a corrupt value?) (--max-rate raises the \
+             limit)",
             name.display(),
-            rec.names.get(c).map_or("?", String::as_str),
             csv.max_rate
         )));
     }
