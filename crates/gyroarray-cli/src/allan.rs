@@ -5,6 +5,7 @@ use crate::output::Output;
 use crate::{Failure, Global};
 use anyhow::anyhow;
 use gyroarray::allan::{AllanPlan, Curve, Deviation, NoiseFit, ONE_SIGMA, ReadOff, TauMax, Taus, Term, read_off};
+use gyroarray::metrics::RunningStats;
 use gyroarray::units::{S_PER_H, SQRT_S_PER_H};
 use gyroarray_io::{Recording, kalibr_imu_yaml, kalibr_noise_density, kalibr_random_walk};
 use serde::Serialize;
@@ -67,6 +68,13 @@ pub struct Args {
     kalibr: Option<PathBuf>,
     #[command(flatten)]
     raw: crate::input::RawArgs,
+    /// Analyse the recording from this time on, s since its first sample (by its time
+    /// stamps, else its rate): to leave out a stretch in motion.
+    #[arg(long, value_name = "S")]
+    start: Option<f64>,
+    /// Analyse the recording up to this time, s since its first sample.
+    #[arg(long, value_name = "S")]
+    end: Option<f64>,
     /// Stream the input instead of loading it: memory stays bounded (about 16 MiB per
     /// channel by default) for inputs of any length. OADEV at octave taus up to 2^18 samples,
     /// or to --tau-max seconds (with --rate).
@@ -84,8 +92,9 @@ fn open_input(args: &Args) -> Result<Input, Failure> {
 /// The default largest averaging factor of --stream.
 const STREAM_M_MAX: usize = 1 << 18;
 
-/// --stream: feeds one accumulator per channel, keeps nothing else.
-fn stream_input(args: &Args) -> Result<(Recording, Vec<Curve>), Failure> {
+/// --stream: feeds one accumulator per channel, keeps nothing else but each channel's
+/// running statistics (for saturation).
+fn stream_input(args: &Args) -> Result<(Recording, Vec<Curve>, Vec<RunningStats>), Failure> {
     use gyroarray::allan::StreamingOadev;
     if args.deviation != "oadev" || args.taus != "octave" {
         return Err(Failure::input(anyhow!("--stream computes oadev at octave taus; drop --deviation/--taus")));
@@ -107,12 +116,17 @@ fn stream_input(args: &Args) -> Result<(Recording, Vec<Curve>), Failure> {
     let scale = args.input.scale();
     let new_acc = || StreamingOadev::new(m_max).and_then(|a| a.with_ci_level(args.ci.unwrap_or(ONE_SIGMA)));
     let mut acc: Vec<StreamingOadev> = Vec::new();
+    let mut stats: Vec<RunningStats> = Vec::new();
     let (names, rate) = if args.raw.is_raw() {
         let rate = args.raw.rate(&args.input)?;
         for _ in 0..args.raw.channels {
             acc.push(new_acc().map_err(Failure::input)?);
         }
-        gyroarray_io::for_each_raw(reader, &name, args.raw.channels, args.raw.format(), |c, v| acc[c].push(v * scale))?;
+        stats = vec![RunningStats::default(); args.raw.channels];
+        gyroarray_io::for_each_raw(reader, &name, args.raw.channels, args.raw.format(), |c, v| {
+            acc[c].push(v * scale);
+            stats[c].push(v * scale);
+        })?;
         ((1..=args.raw.channels).map(|i| format!("ch{i}")).collect(), rate)
     } else {
         let opts = args.input.options();
@@ -130,9 +144,11 @@ fn stream_input(args: &Args) -> Result<(Recording, Vec<Curve>), Failure> {
                             Err(e) => err = Some(e),
                         }
                     }
+                    stats = vec![RunningStats::default(); row.len()];
                 }
-                for (a, v) in acc.iter_mut().zip(row) {
+                for ((a, st), v) in acc.iter_mut().zip(&mut stats).zip(row) {
                     a.push(*v);
+                    st.push(*v);
                 }
             },
         )?;
@@ -148,7 +164,7 @@ fn stream_input(args: &Args) -> Result<(Recording, Vec<Curve>), Failure> {
         .map_err(|e| Failure::input(anyhow!("{}: {e}", name.display())))?;
     let channels = vec![Vec::new(); names.len()];
     let rec = Recording::new(name, names, channels, rate);
-    Ok((rec, curves))
+    Ok((rec, curves, stats))
 }
 
 fn parse_taus(s: &str) -> Result<Taus, Failure> {
@@ -181,8 +197,128 @@ fn parse_tau_max(s: &str) -> Result<TauMax, Failure> {
     }
 }
 
-fn read_input(args: &Args) -> Result<Recording, Failure> {
-    crate::input::read_inputs(&args.files, &args.input, &args.raw, false)
+/// The recording, from --start to --end, the breaks of its gaps in that stretch, and the
+/// time of its first sample there, s.
+fn read_input(args: &Args) -> Result<(Recording, Vec<usize>, f64), Failure> {
+    let keep_time = args.start.is_some() || args.end.is_some();
+    let mut rec = crate::input::read_inputs(&args.files, &args.input, &args.raw, keep_time)?;
+    let breaks: Vec<usize> = crate::input::apply_gaps(&mut rec, &args.input)?.into_iter().map(|b| b.sample).collect();
+    if !keep_time {
+        return Ok((rec, breaks, 0.0));
+    }
+    let (from, to) = crate::calibrate::stretch(&rec, args.start, args.end)?;
+    let offset = rec.times.as_ref().and_then(|t| t.get(from).copied()).unwrap_or(from as f64 / rec.rate_hz);
+    for c in &mut rec.channels {
+        c.truncate(to);
+        c.drain(..from);
+    }
+    rec.times = None;
+    Ok((rec, breaks.into_iter().filter(|&b| b > from && b < to).map(|b| b - from).collect(), offset))
+}
+
+/// Warns on stderr when the recording is not a gyro at rest (its noise terms would describe
+/// the motion): the columns whose Allan deviation rises or that saturate, where they move,
+/// and the --start/--end of the longest stretch still in every column. `motion` is per
+/// column (None when the data were streamed, not kept). `offset_s` is the time of the first
+/// sample analysed (--start).
+fn warn_not_at_rest(
+    rec: &Recording,
+    curves: &[Curve],
+    motion: &[Option<gyroarray::metrics::Motion>],
+    saturated: &[usize],
+    offset_s: f64,
+) {
+    use gyroarray::metrics::{curve_rises, curve_too_loud};
+    let at = |k: usize| offset_s + k as f64 / rec.rate_hz;
+    let mut lines = Vec::new();
+    let mut moving: Vec<std::ops::Range<usize>> = Vec::new();
+    for (c, curve) in curves.iter().enumerate() {
+        let (rise, loud) = (curve_rises(curve), curve_too_loud(curve));
+        let m = motion.get(c).and_then(Option::as_ref);
+        let saturated = saturated.get(c).copied().unwrap_or(0);
+        if rise.is_none() && loud.is_none() && saturated == 0 && m.is_none_or(|m| m.moving.is_empty()) {
+            continue;
+        }
+        let mut why = Vec::new();
+        if let Some(m) = m
+            && let (Some(first), Some(last)) = (m.moving.first(), m.moving.last())
+        {
+            why.push(format!(
+                "moves from {:.1} s to {:.1} s ({} stretch{}, {:.0}% of the samples), up to {:.1} deg/s from its \
+                     level against a noise of {:.3} deg/s per sample",
+                at(first.start),
+                at(last.end),
+                m.moving.len(),
+                if m.moving.len() == 1 { "" } else { "es" },
+                100.0 * m.moving_samples() as f64 / curve.samples.max(1) as f64,
+                m.peak,
+                m.noise
+            ));
+            moving.extend(m.moving.iter().cloned());
+        }
+        if saturated > 0 {
+            why.push(format!("{saturated} samples held at the sensor's full scale"));
+        }
+        if let Some(p) = loud {
+            why.push(format!(
+                "its deviation at tau = {:.4} s is {:.1} deg/s, beyond any gyro's noise ({} deg/s)",
+                p.tau_s,
+                p.dev,
+                gyroarray::metrics::PLAUSIBLE_NOISE_DPS
+            ));
+        }
+        if let Some(r) = rise {
+            why.push(format!(
+                "its Allan deviation rises from {:.4} deg/s at tau = {:.4} s to {:.4} deg/s at tau = {:.3} s, where \
+                 noise averages down",
+                r.from.dev, r.from.tau_s, r.to.dev, r.to.tau_s
+            ));
+        }
+        lines.push(format!("  `{}`: {}", rec.names.get(c).map_or("?", String::as_str), why.join("; ")));
+    }
+    if lines.is_empty() {
+        return;
+    }
+    const SHOWN: usize = 4;
+    if lines.len() > SHOWN {
+        let more = lines.len() - SHOWN + 1;
+        lines.truncate(SHOWN - 1);
+        lines.push(format!("  and {more} more columns alike"));
+    }
+    let mut text = format!(
+        "{}: not at rest, so the noise terms describe the motion, not the gyro:\n{}",
+        rec.source.display(),
+        lines.join("\n")
+    );
+    if motion.iter().all(Option::is_none) {
+        text.push_str(
+            "\n  to find where it moves, run without --stream; then analyse a still stretch with --start/--end",
+        );
+        return crate::output::warn(&text);
+    }
+    // The longest stretch that is still in every column.
+    moving.sort_by_key(|r| r.start);
+    let (mut best, mut from) = (0..0, 0usize);
+    let len = curves.first().map_or(0, |c| c.samples);
+    for r in moving.iter().cloned().chain(std::iter::once(len..len)) {
+        if r.start > from && r.start - from > best.len() {
+            best = from..r.start;
+        }
+        from = from.max(r.end);
+    }
+    if best.len() as f64 >= 10.0 * rec.rate_hz {
+        text.push_str(&format!(
+            "\n  the longest still stretch: --start {:.1} --end {:.1} ({:.0} s)",
+            at(best.start),
+            at(best.end),
+            best.len() as f64 / rec.rate_hz
+        ));
+    } else {
+        text.push_str(
+            "\n  no stretch of 10 s is still in every column: record the gyro at rest, or pick one with --start/--end",
+        );
+    }
+    crate::output::warn(&text);
 }
 
 /// A term in the JSON schema's units.
@@ -428,15 +564,33 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
     let dev = Deviation::from_name(&args.deviation).unwrap_or(Deviation::Oadev);
     let taus = parse_taus(&args.taus)?;
     let tau_max = parse_tau_max(&args.tau_max)?;
-    let (rec, curves, ci_level) = if args.stream {
-        let (rec, curves) = stream_input(&args)?;
+    let (rec, curves, ci_level, motion, saturated, offset) = if args.stream {
+        if args.start.is_some() || args.end.is_some() {
+            return Err(Failure::input(anyhow!("--start/--end need the recording whole: drop --stream")));
+        }
+        let (rec, curves, stats) = stream_input(&args)?;
         let level = curves.first().map_or(ONE_SIGMA, |c| c.ci_level);
-        (rec, curves, level)
+        // Saturation: runs at an extreme far beyond the noise (the deviation at one sample).
+        let saturated: Vec<usize> = stats
+            .iter()
+            .zip(&curves)
+            .map(|(st, c)| {
+                // Motion inflates the short-tau deviations: the smallest of the curve bounds
+                // the noise instead.
+                let noise = c.points.iter().map(|p| p.dev).fold(f64::INFINITY, f64::min);
+                let far = |e: f64| (e - st.mean()).abs() > gyroarray::metrics::SATURATION_FACTOR * noise;
+                let high = if far(st.max()) { st.held_at_max(3) } else { 0 };
+                let low = if far(st.min()) { st.held_at_min(3) } else { 0 };
+                (high + low) as usize
+            })
+            .collect();
+        (rec, curves, level, vec![None; saturated.len()], saturated, 0.0)
     } else {
-        let mut rec = read_input(&args)?;
-        let breaks: Vec<usize> =
-            crate::input::apply_gaps(&mut rec, &args.input)?.into_iter().map(|b| b.sample).collect();
+        let (mut rec, breaks, offset) = read_input(&args)?;
         let len = rec.channels[0].len();
+        // Where each column moves (one pass each, before the channels go to the plan).
+        let motion: Vec<Option<gyroarray::metrics::Motion>> =
+            rec.channels.iter().map(|c| gyroarray::metrics::find_motion(c, rec.rate_hz)).collect();
         let src = rec.source.display().to_string();
         let level = args.ci.unwrap_or(ONE_SIGMA);
         let planned = |len: usize| {
@@ -466,8 +620,10 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
             plan.compute_many_owned(channels)
                 .map_err(|(c, e)| Failure::input(anyhow!("{src}: column `{}`: {e}", rec.names[c])))?
         };
-        (rec, curves, level)
+        let saturated = motion.iter().map(|m| m.as_ref().map_or(0, |m| m.saturated)).collect();
+        (rec, curves, level, motion, saturated, offset)
     };
+    warn_not_at_rest(&rec, &curves, &motion, &saturated, offset);
     let an: Vec<Analysis> = rec
         .names
         .iter()

@@ -88,6 +88,7 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
     let mut rec = crate::input::read_inputs(&args.files, &args.input, &args.raw, true)?;
     let gaps = crate::input::apply_gaps(&mut rec, &args.input)?;
     let src = rec.source.display().to_string();
+    crate::input::one_axis(&rec.names, &src, "calibrate")?;
     let (from, to) = stretch(&rec, args.start, args.end)?;
     // The longest stretch without gaps or missing samples inside the one asked for.
     let part: Vec<Vec<f64>> = rec.channels.iter().map(|c| c[from..to].to_vec()).collect();

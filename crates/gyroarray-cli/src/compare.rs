@@ -186,6 +186,7 @@ fn load(args: &Args) -> Result<Loaded, Failure> {
             )));
         }
         let src = rec.source.display().to_string();
+        crate::input::one_axis(&rec.names, &src, "compare")?;
         let cal = match model(args, &rec.names, rec.rate_hz, &src)? {
             Some(c) => c,
             None => {

@@ -455,6 +455,9 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
     let gaps = crate::input::apply_gaps(&mut rec, &args.input)?;
     let breaks: Vec<usize> = gaps.iter().map(|g| g.sample).collect();
     let src = rec.source.display().to_string();
+    if !args.each {
+        crate::input::one_axis(&rec.names, &src, "denoise")?;
+    }
     let cols: Vec<&[f64]> = rec.channels.iter().map(Vec::as_slice).collect();
     let len = cols[0].len();
     let rate = rec.rate_hz;

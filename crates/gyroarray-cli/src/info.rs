@@ -41,6 +41,16 @@ pub struct Args {
 #[derive(Serialize)]
 struct JsonColumn {
     name: String,
+    /// What the column holds, from its name: gyro, accelerometer, magnetometer,
+    /// temperature, time, truth, other, unknown (read as a rate when no column says gyro).
+    role: &'static str,
+    /// x, y or z, when the name gives it.
+    axis: Option<&'static str>,
+    /// Whether `--columns all` reads it (in denoise, compare, allan, ...).
+    read_as_rate: bool,
+    /// The unit of the figures: deg/s for a rate (after --units and --scale), else as in
+    /// the file.
+    unit: &'static str,
     min: f64,
     max: f64,
     mean: f64,
@@ -76,9 +86,13 @@ struct JsonInfo {
 /// A run this long at an extreme counts as saturation.
 const SATURATION_RUN: u64 = 3;
 
-fn column_json(name: &str, c: &Column) -> JsonColumn {
+fn column_json(name: &str, kind: gyroarray_io::ColumnKind, rate: bool, c: &Column) -> JsonColumn {
     JsonColumn {
         name: name.to_string(),
+        role: kind.role.as_str(),
+        axis: kind.axis.map(|a| a.as_str()),
+        read_as_rate: rate,
+        unit: if kind.role.may_be_rate() { "deg/s" } else { "as in the file" },
         min: c.min(),
         max: c.max(),
         mean: c.mean(),
@@ -117,10 +131,15 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
             ((1..=n).map(|i| format!("ch{i}")).collect(), cols, rate, frames, None)
         } else {
             let mut cols: Vec<Column> = Vec::new();
+            // Every column, each with its role, unless --columns or --axis pick.
+            let mut opts = args.input.options();
+            if opts.columns == gyroarray_io::Columns::All {
+                opts.columns = gyroarray_io::Columns::Every;
+            }
             let info = for_each_csv_row(
                 input.1,
                 &name,
-                &args.input.options(),
+                &opts,
                 |_, _| (),
                 |_, row| {
                     if cols.is_empty() {
@@ -139,7 +158,8 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
         units: "deg/s",
         samples,
         rate_hz: rate,
-        duration_s: samples.saturating_sub(1) as f64 / rate,
+        // The span of the stamps (gaps included); without stamps, the samples at the rate.
+        duration_s: steps.as_ref().map_or(samples.saturating_sub(1) as f64 / rate, TimeSteps::span_s),
         time_steps: steps.map(|s| JsonSteps {
             mean_s: s.mean_s,
             min_s: s.min_s,
@@ -149,7 +169,21 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
             first_gap_line: s.first_gap_line,
             gap_time_s: s.gap_time_s,
         }),
-        columns: names.iter().zip(&cols).map(|(n, c)| column_json(n, c)).collect(),
+        columns: {
+            // The channels of a message log or a raw file are gyro axes.
+            let kind = |n: &str| match kind {
+                Kind::Csv => gyroarray_io::classify(n),
+                _ => gyroarray_io::ColumnKind::new(gyroarray_io::Role::Gyro, gyroarray_io::classify(n).axis),
+            };
+            let kinds: Vec<gyroarray_io::ColumnKind> = names.iter().map(|n| kind(n)).collect();
+            let read = gyroarray_io::rate_columns(&kinds, |_| true);
+            names
+                .iter()
+                .zip(&cols)
+                .enumerate()
+                .map(|(i, (n, c))| column_json(n, kinds[i], read.contains(&i), c))
+                .collect()
+        },
     };
     let text = if args.format == "json" {
         serde_json::to_string_pretty(&info).map_err(Failure::internal)? + "\n"
@@ -191,8 +225,11 @@ fn text(i: &JsonInfo) -> String {
         }
         None => s.push_str("  no time column (rate given)\n"),
     }
-    let _ =
-        writeln!(s, "  {:<24} {:>12} {:>12} {:>12} {:>12}  saturation (deg/s)", "column", "min", "max", "mean", "std");
+    let _ = writeln!(
+        s,
+        "  {:<24} {:<14} {:>4} {:>12} {:>12} {:>12} {:>12}  saturation",
+        "column", "role", "axis", "min", "max", "mean", "std"
+    );
     for c in &i.columns {
         let mut sat = String::new();
         if c.saturated_high > 0 {
@@ -204,7 +241,19 @@ fn text(i: &JsonInfo) -> String {
         if sat.is_empty() {
             sat.push_str("none seen");
         }
-        let _ = writeln!(s, "  {:<24} {:>12.6} {:>12.6} {:>12.6} {:>12.6}  {sat}", c.name, c.min, c.max, c.mean, c.std);
+        let role = if c.read_as_rate { format!("{}*", c.role) } else { c.role.to_string() };
+        let _ = writeln!(
+            s,
+            "  {:<24} {:<14} {:>4} {:>12.6} {:>12.6} {:>12.6} {:>12.6}  {sat}",
+            c.name,
+            role,
+            c.axis.unwrap_or("-"),
+            c.min,
+            c.max,
+            c.mean,
+            c.std
+        );
     }
+    s.push_str("  * read as a rate by --columns all; rates in deg/s, other columns as in the file\n");
     s
 }

@@ -11,10 +11,17 @@ use std::path::{Path, PathBuf};
 /// How to read a CSV recording (flattened into each subcommand's flags).
 #[derive(clap::Args)]
 pub struct CsvArgs {
-    /// Columns, by header name or 1-based index, comma-separated, or `all` (every column but
-    /// the time and `truth`).
+    /// Columns, by header name or 1-based index, comma-separated, or `all`: every gyro
+    /// column, known by its name or unit (`gx`, `GyrZ`, `Gyroscope X (deg/s)`, `imu3_gz_dps`,
+    /// `w_RS_S_x [rad s^-1]`), never a time, `truth`, accelerometer, magnetometer or
+    /// temperature column (when no column says gyro: every column whose name says nothing,
+    /// such as `a` or `ch1`). `gyroarray info FILE` shows each column's role and axis.
     #[arg(long, default_value = "all")]
     pub columns: String,
+    /// Only the gyro columns about this axis, of every IMU (x, y or z, from the names:
+    /// `gz`, `imu2_gz_dps`, `Gyroscope Z`, `TOPIC:z`).
+    #[arg(long, value_name = "AXIS", conflicts_with = "columns", value_parser = clap::value_parser!(gyroarray_io::Axis))]
+    pub axis: Option<gyroarray_io::Axis>,
     /// Sample rate, Hz (needed when there is no time column).
     #[arg(long, value_name = "HZ")]
     pub rate: Option<f64>,
@@ -61,7 +68,9 @@ impl CsvArgs {
 
     /// The reader's options for these flags.
     pub fn options(&self) -> CsvOptions {
-        let columns = if self.columns == "all" {
+        let columns = if let Some(axis) = self.axis {
+            Columns::Axis(axis)
+        } else if self.columns == "all" {
             Columns::All
         } else {
             Columns::Named(self.columns.split(',').map(|c| c.trim().to_string()).collect())
@@ -331,4 +340,41 @@ pub fn read_inputs(files: &[PathBuf], csv: &CsvArgs, raw: &RawArgs, keep_time: b
         out.times = None;
     }
     Ok(out)
+}
+
+/// Refuses to fuse columns about different axes (`gx`, `gy`, `gz` of one IMU are three
+/// rotations, not three gyros of one): exit 2, naming the axes and the flags that pick one
+/// axis of every IMU. Columns without an axis in their names are taken as one axis.
+pub fn one_axis(names: &[String], src: &str, what: &str) -> Result<(), Failure> {
+    use std::collections::BTreeMap;
+    let mut by_axis: BTreeMap<gyroarray_io::Axis, Vec<&str>> = BTreeMap::new();
+    for n in names {
+        if let Some(a) = gyroarray_io::classify(n).axis {
+            by_axis.entry(a).or_default().push(n);
+        }
+    }
+    for n in names {
+        let role = gyroarray_io::classify(n).role;
+        if !role.may_be_rate() {
+            crate::output::warn(&format!(
+                "{src}: `{n}` is named like a {role} column; read as a rate, as --columns asks"
+            ));
+        }
+    }
+    if by_axis.len() < 2 {
+        return Ok(());
+    }
+    let listing: Vec<String> = by_axis.iter().map(|(a, ns)| format!("{a}: {}", ns.join(", "))).collect();
+    let Some((axis, cols)) = by_axis.iter().max_by_key(|(a, ns)| (ns.len(), **a)).map(|(a, ns)| (*a, ns.join(",")))
+    else {
+        return Ok(());
+    };
+    let others: Vec<String> = by_axis.keys().filter(|a| **a != axis).map(|a| format!("--axis {a}")).collect();
+    Err(Failure::input(anyhow!(
+        "{src}: {what} would fuse columns about different axes into one rate ({}), and each axis is a different \
+         rotation. Pick one axis of every IMU: --axis {axis} (the same as --columns {cols}), or {}; or analyse \
+         each column on its own (gyroarray allan)",
+        listing.join("; "),
+        others.join(" or ")
+    )))
 }

@@ -120,3 +120,10 @@ impl<R> Drop for ProgressReader<R> {
         self.bar.finish_and_clear();
     }
 }
+
+/// A warning on stderr (`gyroarray: warning: ...`), unless --quiet.
+pub fn warn(text: &str) {
+    if !QUIET.load(std::sync::atomic::Ordering::Relaxed) {
+        eprintln!("gyroarray: warning: {text}");
+    }
+}

@@ -168,6 +168,9 @@ pub fn run(args: StreamArgs, global: &Global) -> Result<(), Failure> {
         e => Failure::from(e),
     })?;
     let names = rows.columns().to_vec();
+    if !a.each {
+        crate::input::one_axis(&names, &name, "stream")?;
+    }
     let mut fs = filters(a, &name, &names)?;
     let mut out = Output::open(a.output.as_deref())?;
     let mut buf = Vec::with_capacity(256);

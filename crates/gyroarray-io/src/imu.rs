@@ -89,7 +89,10 @@ pub fn assemble(path: &Path, streams: Vec<ImuStream>, opts: &ImuOptions) -> Resu
     let rate_hz = (n - 1) as f64 / ((t1 - t0) as f64 * 1e-9);
     let half = (0.5e9 / rate_hz) as i64;
     let names: Vec<String> = streams.iter().flat_map(|s| ["x", "y", "z"].map(|a| format!("{}:{a}", s.name))).collect();
-    let picked = pick_columns(&names, &opts.columns, |_| true).map_err(|why| data_err(path, why))?;
+    // Every channel of an IMU message is a gyro axis.
+    let kinds: Vec<crate::ColumnKind> =
+        names.iter().map(|n| crate::ColumnKind::new(crate::Role::Gyro, crate::classify(n).axis)).collect();
+    let picked = pick_columns(&names, &kinds, &opts.columns, |_| true).map_err(|why| data_err(path, why))?;
     if picked.is_empty() {
         return Err(data_err(path, "no channels picked".into()));
     }
@@ -134,14 +137,16 @@ pub fn assemble(path: &Path, streams: Vec<ImuStream>, opts: &ImuOptions) -> Resu
             channels[c].push(v);
         }
     }
+    let steps = steps.finish().map(|s| TimeSteps { position: "sample", ..s });
     Ok(Recording {
         source: path.to_path_buf(),
         names: picked.iter().map(|&i| names[i].clone()).collect(),
         channels,
-        rate_hz,
+        // With gaps, the rate of the steps that are not gaps, as for every reader.
+        rate_hz: steps.as_ref().filter(|s| s.gaps > 0).map_or(rate_hz, |s| 1.0 / s.sample_period_s()),
         times: Some(reference.t_ns.iter().map(|&t| (t - t0) as f64 * 1e-9).collect()),
         origin_s: Some(t0 as f64 * 1e-9),
-        steps: steps.finish().map(|s| TimeSteps { position: "sample", ..s }),
+        steps,
     })
 }
 

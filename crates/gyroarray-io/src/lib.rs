@@ -58,6 +58,7 @@ mod model;
 mod profile;
 mod raw;
 mod recording;
+mod roles;
 mod steps;
 #[cfg(feature = "ulog")]
 mod ulog_in;
@@ -85,6 +86,7 @@ pub use raw::{
     RawFormat, for_each_raw, for_each_raw_f64, for_each_raw_f64_frames, for_each_raw_frames, read_raw, read_raw_f64,
 };
 pub use recording::{Recording, long_vec};
+pub use roles::{Axis, ColumnKind, Role, classify, rate_columns};
 pub use steps::{
     Break, Gap, GapMode, MAX_GAPS, TimeSteps, align, apply_gaps, longest_complete, spans, step_to_nearest, stretches,
 };

@@ -26,6 +26,27 @@ pub struct TimeSteps {
     pub gap_list: Vec<Gap>,
     /// What [`Gap::line`] counts: `line` (CSV) or `sample` (message logs).
     pub position: &'static str,
+    /// Steps counted (samples less one).
+    pub count: u64,
+}
+
+impl TimeSteps {
+    /// The sample period, s: the mean of the steps that are not gaps (the mean step when
+    /// there are none). Its inverse is a recording's sample rate, in every reader and
+    /// command (a gap lowers the span's rate, not the sensor's).
+    pub fn sample_period_s(&self) -> f64 {
+        let n = self.count as usize;
+        if self.gaps == 0 || n <= self.gaps {
+            return self.mean_s;
+        }
+        let gap_sum: f64 = self.gap_list.iter().map(|g| g.step_s).sum();
+        (self.mean_s * n as f64 - gap_sum) / (n - self.gaps) as f64
+    }
+
+    /// The time the stamps span, s.
+    pub fn span_s(&self) -> f64 {
+        self.mean_s * self.count as f64
+    }
 }
 
 /// A step between time stamps over 1.5 times the mean step: samples are missing.
@@ -113,6 +134,7 @@ impl StepStats {
             gap_time_s: gaps.iter().map(|g| g.step_s - self.mean).sum(),
             gap_list: gaps,
             position: "line",
+            count: self.n,
         })
     }
 }
@@ -146,14 +168,7 @@ pub struct Break {
 pub fn apply_gaps(rec: &mut Recording, mode: GapMode) -> Result<Vec<Break>, IoError> {
     let Some(steps) = rec.steps.as_ref().filter(|s| s.gaps > 0) else { return Ok(Vec::new()) };
     let first = steps.gap_list[0];
-    // The sample period, from the steps that are not gaps.
-    let n_steps = rec.channels.first().map_or(0, Vec::len).saturating_sub(1);
-    let gap_sum: f64 = steps.gap_list.iter().map(|g| g.step_s).sum();
-    let period = if n_steps > steps.gaps {
-        (steps.mean_s * n_steps as f64 - gap_sum) / (n_steps - steps.gaps) as f64
-    } else {
-        steps.mean_s
-    };
+    let period = steps.sample_period_s();
     if mode == GapMode::Error {
         return Err(IoError::data(
             &rec.source,
@@ -177,7 +192,6 @@ pub fn apply_gaps(rec: &mut Recording, mode: GapMode) -> Result<Vec<Break>, IoEr
     }
     let breaks: Vec<Break> =
         steps.gap_list.iter().map(|g| Break { sample: g.sample, missing: g.missing(period) }).collect();
-    rec.rate_hz = 1.0 / period;
     if mode == GapMode::Split {
         return Ok(breaks);
     }

@@ -1,5 +1,5 @@
 //! The header line, and what its column names say: the time column and its unit, rad/s
-//! columns, accelerometer columns.
+//! columns (the other roles: [`crate::classify`]).
 
 /// The text of a candidate header line: None when it is blank (the header is the first line
 /// that is not); a byte-order mark and the spaces around are dropped. Binary data is an error
@@ -24,8 +24,14 @@ pub(crate) fn header_text(line: &[u8]) -> Result<Option<String>, String> {
 /// ns, us (or µs) and ms; otherwise seconds.
 pub fn time_unit_from_name(name: &str) -> f64 {
     let n = name.to_ascii_lowercase().replace('µ', "u");
+    // `TimeUS` (ArduPilot), `timestampNs`: a time word glued to its unit.
+    let glued = |u: &str| ["time", "timestamp"].iter().any(|w| n.strip_prefix(w) == Some(u));
     let has = |u: &str| {
-        n.contains(&format!("[{u}]")) || n.contains(&format!("({u})")) || n.ends_with(&format!("_{u}")) || n == u
+        n.contains(&format!("[{u}]"))
+            || n.contains(&format!("({u})"))
+            || n.ends_with(&format!("_{u}"))
+            || n == u
+            || glued(u)
     };
     if has("ns") {
         1e-9
@@ -42,14 +48,6 @@ pub fn time_unit_from_name(name: &str) -> f64 {
 pub fn names_rad_per_s(name: &str) -> bool {
     let n = name.to_ascii_lowercase();
     ["rad s^-1", "rad/s", "rad s-1", "_rads", "_rad_s", "(rads)", "[rads]"].iter().any(|u| n.contains(u))
-}
-
-/// Whether a column's header names an accelerometer (left out of `Columns::All`).
-pub(crate) fn names_acceleration(name: &str) -> bool {
-    let n = name.to_ascii_lowercase();
-    ["m s^-2", "m/s^2", "m/s2", "m s-2"].iter().any(|u| n.contains(u))
-        || n.starts_with("a_rs_s")
-        || n.starts_with("acc")
 }
 
 pub(crate) fn looks_like_time(name: &str) -> bool {

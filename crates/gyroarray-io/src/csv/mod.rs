@@ -31,7 +31,8 @@ pub(crate) fn parse_err(path: &Path, line: u64, column: u64, why: String) -> IoE
 pub struct CsvInfo {
     /// Names of the columns read.
     pub names: Vec<String>,
-    /// Sample rate, Hz.
+    /// Sample rate, Hz: the rate of the time steps that are not gaps (the rows over the span
+    /// when there are none), or the rate given.
     pub rate_hz: f64,
     /// Data rows.
     pub rows: usize,
@@ -192,12 +193,14 @@ pub fn for_each_csv_row<R: Read>(
     if rows < FIRST {
         flush_first(&mut on_header, &mut on_row, &picked_names, &first, first_bytes);
     }
-    let rate_hz = match opts.rate_hz {
-        Some(r) => r,
-        None if time_idx.is_some() && rows >= 2 => (rows - 1) as f64 / (t_last - t_first),
-        None => return Err(parse_err(path, ln, 1, "one sample: a rate needs at least two time stamps".into())),
-    };
     let steps = time_idx.and_then(|_| steps.finish());
+    let rate_hz = match (opts.rate_hz, &steps) {
+        (Some(r), _) => r,
+        // With gaps, the rate of the steps that are not gaps (TimeSteps::sample_period_s).
+        (None, Some(s)) if s.gaps > 0 => 1.0 / s.sample_period_s(),
+        (None, _) if time_idx.is_some() && rows >= 2 => (rows - 1) as f64 / (t_last - t_first),
+        (None, _) => return Err(parse_err(path, ln, 1, "one sample: a rate needs at least two time stamps".into())),
+    };
     Ok(CsvInfo { names: picked_names, rate_hz, rows, steps, origin_s })
 }
 
@@ -345,5 +348,8 @@ mod tests {
         assert_eq!(time_unit_from_name("t_us"), 1e-6);
         assert_eq!(time_unit_from_name("time (ms)"), 1e-3);
         assert_eq!(time_unit_from_name("time_s"), 1.0);
+        assert_eq!(time_unit_from_name("TimeUS"), 1e-6);
+        assert_eq!(time_unit_from_name("timestampNs"), 1e-9);
+        assert_eq!(time_unit_from_name("times"), 1.0);
     }
 }

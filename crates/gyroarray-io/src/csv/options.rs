@@ -1,11 +1,21 @@
 //! How to read a CSV recording: which columns, which delimiter, what a missing value is.
 
+use crate::{ColumnKind, rate_columns};
+
 /// Which columns of a CSV to read.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum Columns {
-    /// Every column except the time column and a column named `truth` (the true rate of a
-    /// simulation).
+    /// Every gyro column (by name or unit: `gx`, `Gyroscope X (deg/s)`, `imu3_gz_dps`; see
+    /// [`crate::classify`]); when no column says gyro, every column whose name says nothing
+    /// (`a`, `ch1`). Never the time, a `truth`, an accelerometer, magnetometer, temperature or
+    /// other column.
     All,
+    /// The columns of [`Columns::All`] about one axis (`gz`, `imu2_gz_dps`, `TOPIC:z`).
+    Axis(crate::Axis),
+    /// Every column but the time column, whatever it holds (`gyroarray info`); only the
+    /// columns that may be rates are scaled and checked against the plausible rate.
+    Every,
     /// Columns by header name or 1-based index.
     Named(Vec<String>),
 }
@@ -83,15 +93,30 @@ impl Delimiter {
     }
 }
 
-/// The columns `columns` picks from `names`: for [`Columns::All`] those `all` keeps; names
-/// or 1-based indices otherwise. The error says what is there.
+/// The columns `columns` picks from `names` (of `kinds`; `keep` says which may be read at
+/// all: not the time column): names or 1-based indices, or by role and axis. The error says
+/// what is there.
 pub(crate) fn pick_columns(
     names: &[String],
+    kinds: &[ColumnKind],
     columns: &Columns,
-    all: impl Fn(usize) -> bool,
+    keep: impl Fn(usize) -> bool,
 ) -> Result<Vec<usize>, String> {
     match columns {
-        Columns::All => Ok((0..names.len()).filter(|&i| all(i)).collect()),
+        Columns::All => Ok(rate_columns(kinds, keep)),
+        Columns::Every => Ok((0..names.len()).filter(|&i| keep(i)).collect()),
+        Columns::Axis(axis) => {
+            let all = rate_columns(kinds, keep);
+            let picked: Vec<usize> = all.iter().copied().filter(|&i| kinds[i].axis == Some(*axis)).collect();
+            if picked.is_empty() {
+                let have: Vec<String> = all
+                    .iter()
+                    .map(|&i| format!("{} ({})", names[i], kinds[i].axis.map_or("no axis", |a| a.as_str())))
+                    .collect();
+                return Err(format!("no gyro column about axis {axis}: the rate columns are {}", have.join(", ")));
+            }
+            Ok(picked)
+        }
         Columns::Named(list) => list
             .iter()
             .map(|c| match names.iter().position(|n| n == c) {

@@ -1,10 +1,11 @@
 //! A CSV's columns from its header line, and its rows read one at a time.
 
-use super::header::{header_text, looks_like_time, names_acceleration, names_rad_per_s, time_unit_from_name};
+use super::header::{header_text, looks_like_time, names_rad_per_s, time_unit_from_name};
 use super::lines::{split_fields, trim};
 use super::number::{number, parse_f64_prefix, parse_i64, parse_i64_prefix};
-use super::options::{CsvOptions, Delimiter, Missing, pick_columns};
+use super::options::{Columns, CsvOptions, Delimiter, Missing, pick_columns};
 use super::parse_err;
+use crate::classify;
 use crate::{Hint, IoError};
 use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
@@ -95,8 +96,9 @@ pub struct CsvRows {
     pub(crate) rows: usize,
     pub(crate) t_first: f64,
     pub(crate) t_last: f64,
-    /// The plausible limit of a value, deg/s ([`CsvOptions::max_abs`]).
-    max_abs: f64,
+    /// The plausible limit of each value read, deg/s ([`CsvOptions::max_abs`]; none for a
+    /// column that is not a rate).
+    limits: Vec<f64>,
 }
 
 impl CsvRows {
@@ -134,22 +136,32 @@ impl CsvRows {
         if time_idx.is_none() && opts.rate_hz.is_none() {
             return Err(parse_err(path, ln, 1, "no time column".into()).with_hint(Some(Hint::NoRate)));
         }
-        let picked = pick_columns(&names, &opts.columns, |i| {
-            Some(i) != time_idx && names[i] != "truth" && !names_acceleration(&names[i])
-        })
-        .map_err(|why| parse_err(path, ln, 1, why))?;
+        let kinds: Vec<crate::ColumnKind> = names
+            .iter()
+            .enumerate()
+            .map(
+                |(i, n)| {
+                    if Some(i) == time_idx { crate::ColumnKind::new(crate::Role::Time, None) } else { classify(n) }
+                },
+            )
+            .collect();
+        let picked = pick_columns(&names, &kinds, &opts.columns, |i| Some(i) != time_idx)
+            .map_err(|why| parse_err(path, ln, 1, why))?;
         if picked.is_empty() {
             return Err(parse_err(path, ln, 1, "no data columns besides the time column".into()));
         }
         let picked_names: Vec<String> = picked.iter().map(|&i| names[i].clone()).collect();
+        // With every column read, only those that may be rates are scaled and checked.
+        let rate = |i: usize| opts.columns != Columns::Every || kinds[i].role.may_be_rate();
         let scales: Vec<f64> = picked
             .iter()
             .map(|&i| {
                 let unit =
                     if opts.auto_units && names_rad_per_s(&names[i]) { gyroarray::units::DEG_PER_RAD } else { 1.0 };
-                unit * opts.scale
+                if rate(i) { unit * opts.scale } else { 1.0 }
             })
             .collect();
+        let limits: Vec<f64> = picked.iter().map(|&i| if rate(i) { opts.max_abs } else { f64::INFINITY }).collect();
         let time_unit = match (opts.time_unit_s, time_idx) {
             (Some(u), _) => u,
             (None, Some(ti)) => time_unit_from_name(&names[ti]),
@@ -176,7 +188,7 @@ impl CsvRows {
             time_idx,
             time_unit,
             missing: opts.missing,
-            max_abs: opts.max_abs,
+            limits,
             fast_ok,
             width,
             headerless,
@@ -267,13 +279,13 @@ impl CsvRows {
                 }
             }
         };
-        if let Some(c) = self.row.iter().position(|v| v.abs() > self.max_abs) {
+        if let Some(c) = self.row.iter().zip(&self.limits).position(|(v, l)| v.abs() > *l) {
             split_fields(text, self.delim, &mut self.ranges);
             let i = self.picked[c];
             let at = self.ranges.get(i).map_or(1, |&(s, _)| s as u64 + 1);
             let why = format!(
                 "column `{}`: {:e} is beyond the plausible rate of {} deg/s (a corrupt value?)",
-                self.names[i], self.row[c], self.max_abs
+                self.names[i], self.row[c], self.limits[c]
             );
             return Err(parse_err(path, ln, at, why).with_hint(Some(Hint::Implausible)));
         }

@@ -61,32 +61,30 @@ impl ChannelNoise {
     }
 }
 
-/// The averaging factors [`check_at_rest`] takes as the noise's own level, samples.
-pub const AT_REST_SHORT_M: usize = 8;
-/// The longest averaging time at which [`check_at_rest`] looks, s.
-pub const AT_REST_TAU_MAX_S: f64 = 10.0;
-
-/// Whether each curve is a gyro's at rest: noise averages down, so past the shortest few
-/// taus (up to [`AT_REST_SHORT_M`] samples, where a sensor's low-pass or repeated samples can
-/// make the deviation rise) and up to [`AT_REST_TAU_MAX_S`] a resting gyro's Allan deviation
-/// stays below its highest value there (white noise falls as 1/sqrt(tau), flicker flattens
-/// far below it, a rate random walk rises only over minutes). Motion does the opposite: a
-/// 20 deg/s sine at 0.1 Hz puts 10 deg/s at tau = 2 s over 0.5 deg/s at 0.05 s. Calibrating on
-/// it would take the motion for noise.
+/// Whether each curve is a gyro's at rest ([`crate::metrics::curve_too_loud`],
+/// [`crate::metrics::curve_rises`]): calibrating on motion would take the motion for noise.
 fn check_at_rest(curves: &[crate::allan::Curve]) -> Result<(), ConfigError> {
     for (i, c) in curves.iter().enumerate() {
-        let short = c.points.iter().filter(|p| p.m <= AT_REST_SHORT_M);
-        let Some(top) = short.max_by(|a, b| a.dev.total_cmp(&b.dev)) else { continue };
-        if let Some(p) =
-            c.points.iter().filter(|p| p.m > AT_REST_SHORT_M && p.tau_s <= AT_REST_TAU_MAX_S).find(|p| p.dev > top.dev)
-        {
+        if let Some(p) = crate::metrics::curve_too_loud(c) {
+            return Err(ConfigError::invalid(
+                format!("column {}", i + 1),
+                format!(
+                    "the recording moves: its Allan deviation at tau = {:.4} s is {:.1} deg/s, beyond any gyro's \
+                     noise ({} deg/s); a calibration needs a recording at rest",
+                    p.tau_s,
+                    p.dev,
+                    crate::metrics::PLAUSIBLE_NOISE_DPS
+                ),
+            ));
+        }
+        if let Some(r) = crate::metrics::curve_rises(c) {
             return Err(ConfigError::invalid(
                 format!("column {}", i + 1),
                 format!(
                     "the recording moves: its Allan deviation rises from {:.4} deg/s at tau = {:.4} s to {:.4} deg/s \
                      at tau = {:.3} s, where a gyro at rest averages its noise down; a calibration needs a \
                      recording at rest",
-                    top.dev, top.tau_s, p.dev, p.tau_s
+                    r.from.dev, r.from.tau_s, r.to.dev, r.to.tau_s
                 ),
             ));
         }

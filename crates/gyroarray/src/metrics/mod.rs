@@ -1,7 +1,14 @@
-//! Figures of merit: 1-sigma std, bias, error against truth, lag, and a filter's measured
-//! frequency response (-3 dB bandwidth and delay) from a multi-tone probe.
+//! Figures of merit: 1-sigma std, bias, error against truth, lag, a filter's measured
+//! frequency response (-3 dB bandwidth and delay) from a multi-tone probe, and whether a
+//! recording is at rest ([`find_motion`], [`curve_rises`]).
 
 use std::f64::consts::PI;
+
+mod rest;
+pub use rest::{
+    AT_REST_SHORT_M, AT_REST_TAU_MAX_S, MOTION_MEAN_FACTOR, MOTION_STEP_FACTOR, Motion, PLAUSIBLE_NOISE_DPS, Rise,
+    SATURATION_FACTOR, curve_rises, curve_too_loud, find_motion,
+};
 
 /// Mean.
 pub fn mean(x: &[f64]) -> f64 {

@@ -1,0 +1,255 @@
+//! Column roles and axes from the header (issue 17, items 1, 2, 4 and 6): only gyro columns
+//! are rates, columns about different axes are not fused, a recording that moves is said to,
+//! and `info` and `allan` agree on the rate.
+
+mod common;
+
+use common::{gyroarray, stderr};
+use std::path::Path;
+
+/// A small xorshift source of noise in [-0.5, 0.5).
+struct Noise(u64);
+
+impl Noise {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    }
+}
+
+/// `rows` rows of `header` at 100 Hz: the first column the time, each other `value(k, col)`
+/// plus noise.
+fn table(header: &str, rows: usize, value: impl Fn(usize, usize) -> f64) -> String {
+    let cols = header.split(',').count();
+    let mut n = Noise(0x2545_f491_4f6c_dd1d);
+    let mut s = format!("{header}\n");
+    for k in 0..rows {
+        s += &format!("{}", k as f64 / 100.0);
+        for c in 1..cols {
+            s += &format!(",{:.6}", value(k, c) + 0.2 * n.next());
+        }
+        s.push('\n');
+    }
+    s
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).expect("write");
+    p.to_str().expect("utf-8").to_string()
+}
+
+fn run(args: &[&str]) -> (Option<i32>, String, String) {
+    let o = gyroarray(args, None);
+    (o.status.code(), String::from_utf8_lossy(&o.stdout).into_owned(), stderr(&o))
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let (code, out, err) = run(args);
+    assert_eq!(code, Some(0), "{args:?}: {err}");
+    serde_json::from_str(&out).expect("json")
+}
+
+fn channel_names(v: &serde_json::Value) -> Vec<String> {
+    v["channels"].as_array().expect("channels").iter().map(|c| c["name"].as_str().expect("name").to_string()).collect()
+}
+
+/// `time,gx,gy,gz,ax,ay,az,temp_c`: an IMU with its accelerometer (1 g on z) and temperature.
+fn typical(dir: &Path) -> String {
+    let t = table("time,gx,gy,gz,ax,ay,az,temp_c", 3000, |_, c| match c {
+        6 => 1.0,
+        7 => 25.0,
+        _ => 0.0,
+    });
+    write(dir, "typical.csv", &t)
+}
+
+#[test]
+fn only_gyro_columns_are_rates() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let f = typical(dir.path());
+    let v = json(&["allan", &f, "--format", "json"]);
+    assert_eq!(channel_names(&v), ["gx", "gy", "gz"]);
+    // x-io's logger: the accelerometer (g) and the magnetometer (uT) are not analysed.
+    let xio = "Time (s),Gyroscope X (deg/s),Gyroscope Y (deg/s),Gyroscope Z (deg/s),Accelerometer X (g),\
+               Accelerometer Y (g),Accelerometer Z (g),Magnetometer X (uT),Magnetometer Y (uT),Magnetometer Z (uT)";
+    let x = write(dir.path(), "xio.csv", &table(xio, 3000, |_, c| if c >= 7 { 30.0 } else { 0.0 }));
+    let v = json(&["allan", &x, "--format", "json"]);
+    assert_eq!(channel_names(&v), ["Gyroscope X (deg/s)", "Gyroscope Y (deg/s)", "Gyroscope Z (deg/s)"]);
+    // info shows every column with its role and axis, and which are read as rates.
+    let v = json(&["info", &x, "--format", "json"]);
+    let cols = v["columns"].as_array().expect("columns");
+    assert_eq!(cols.len(), 9);
+    let roles: Vec<(&str, &str, bool)> = cols
+        .iter()
+        .map(|c| (c["role"].as_str().unwrap(), c["axis"].as_str().unwrap_or("-"), c["read_as_rate"].as_bool().unwrap()))
+        .collect();
+    assert_eq!(roles[0], ("gyro", "x", true));
+    assert_eq!(roles[5], ("accelerometer", "z", false));
+    assert_eq!(roles[7], ("magnetometer", "y", false));
+    assert_eq!(cols[7]["unit"], "as in the file");
+    let (code, text, _) = run(&["info", &f]);
+    assert_eq!(code, Some(0));
+    assert!(text.contains("temp_c") && text.contains("temperature"), "{text}");
+    // A column that is not a rate is neither scaled nor held to the plausible rate: a
+    // pressure in Pa beside a gyro.
+    let p = write(
+        dir.path(),
+        "baro.csv",
+        &table("time_s,gz_dps,pressure_pa", 500, |_, c| if c == 2 { 101_325.0 } else { 0.0 }),
+    );
+    let v = json(&["info", &p, "--format", "json", "--scale", "2"]);
+    assert!((v["columns"][1]["mean"].as_f64().unwrap() - 101_325.0).abs() < 1.0, "{v}");
+    // Columns a name says nothing about are still read when no column says gyro.
+    let plain = write(dir.path(), "plain.csv", &table("time_s,a,b", 500, |_, _| 0.0));
+    assert_eq!(channel_names(&json(&["allan", &plain, "--format", "json"])), ["a", "b"]);
+}
+
+#[test]
+fn different_axes_are_not_fused() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let f = typical(dir.path());
+    let (code, out, err) = run(&["denoise", &f, "--method", "average"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(out.is_empty());
+    assert!(err.contains("different axes") && err.contains("x: gx; y: gy; z: gz"), "{err}");
+    assert!(err.contains("--axis z (the same as --columns gz)"), "{err}");
+    // --axis z is --columns gz.
+    let (code, by_axis, err) = run(&["denoise", &f, "--method", "average", "--axis", "z"]);
+    assert_eq!(code, Some(0), "{err}");
+    let (_, by_name, _) = run(&["denoise", &f, "--method", "average", "--columns", "gz"]);
+    assert_eq!(by_axis, by_name);
+    // Each column on its own is no fusion.
+    assert_eq!(run(&["denoise", &f, "--method", "moving-average", "--window", "5", "--each"]).0, Some(0));
+    // Three IMUs, three axes each: every fusing command refuses and names the columns of one axis.
+    let header =
+        (1..=3).flat_map(|i| ["x", "y", "z"].map(|a| format!("imu{i}_g{a}_dps"))).collect::<Vec<_>>().join(",");
+    let three = write(dir.path(), "three.csv", &table(&format!("time_s,{header}"), 3000, |_, _| 0.0));
+    for cmd in [&["compare", &three][..], &["calibrate", &three], &["denoise", &three, "--method", "kalman"]] {
+        let (code, _, err) = run(cmd);
+        assert_eq!(code, Some(2), "{cmd:?}: {err}");
+        assert!(err.contains("--axis z (the same as --columns imu1_gz_dps,imu2_gz_dps,imu3_gz_dps)"), "{cmd:?}: {err}");
+    }
+    let o = gyroarray(&["stream", "-", "--method", "average"], Some(std::fs::read(&three).unwrap().as_slice()));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("different axes"));
+    // One axis of every IMU calibrates; an axis no column has is named.
+    let (code, _, err) = run(&["calibrate", &three, "--axis", "z", "-q"]);
+    assert_eq!(code, Some(0), "{err}");
+    let (code, _, err) = run(&["denoise", &f, "--method", "average", "--axis", "y", "--columns", "gx"]);
+    assert_eq!(code, Some(2), "{err}");
+    let plain = write(dir.path(), "plain.csv", &table("time_s,a,b", 500, |_, _| 0.0));
+    let (code, _, err) = run(&["denoise", &plain, "--method", "average", "--axis", "z"]);
+    assert_eq!(code, Some(2));
+    assert!(err.contains("no gyro column about axis z: the rate columns are a (no axis), b (no axis)"), "{err}");
+    // A column not named like a rate, picked by name, is read with a warning.
+    let (code, _, err) = run(&["denoise", &f, "--method", "average", "--columns", "gz,temp_c"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(err.contains("`temp_c` is named like a temperature column"), "{err}");
+}
+
+/// Real logger headers not among those the issue names, read through the CLI.
+#[test]
+fn held_out_logger_headers() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    // ArduPilot's IMU message: time in microseconds (TimeUS), gyro axes GyrX..GyrZ.
+    let mut t = String::from("TimeUS,I,GyrX,GyrY,GyrZ,AccX,AccY,AccZ,T\n");
+    let mut n = Noise(7);
+    for k in 0..2000u64 {
+        t += &format!("{},0,{:.5},{:.5},{:.5},0.1,0.2,-9.8,41.5\n", 1_000_000 + k * 2500, n.next(), n.next(), n.next());
+    }
+    let f = write(dir.path(), "ardupilot.csv", &t);
+    let v = json(&["allan", &f, "--format", "json"]);
+    assert_eq!(channel_names(&v), ["GyrX", "GyrY", "GyrZ"]);
+    assert!((v["rate_hz"].as_f64().unwrap() - 400.0).abs() < 1e-6, "{}", v["rate_hz"]);
+    // WitMotion's export: the angles (deg) and the field (uT) are not rates.
+    let wit =
+        "Time,AccX(g),AccY(g),AccZ(g),AsX(°/s),AsY(°/s),AsZ(°/s),AngleX(°),AngleY(°),AngleZ(°),HX(uT),HY(uT),HZ(uT)";
+    let f = write(dir.path(), "wit.csv", &table(wit, 1000, |k, c| if (7..=9).contains(&c) { k as f64 } else { 0.0 }));
+    let v = json(&["allan", &f, "--format", "json"]);
+    assert_eq!(channel_names(&v), ["AsX(°/s)", "AsY(°/s)", "AsZ(°/s)"]);
+    let (code, _, err) = run(&["denoise", &f, "--method", "average"]);
+    assert_eq!(code, Some(2));
+    assert!(err.contains("--axis z (the same as --columns AsZ(°/s))"), "{err}");
+}
+
+/// Two gyros at 100 Hz for 120 s, at rest but for a 90 degree turn from 30 s to 32 s and a
+/// spin held at a 250 deg/s full scale from 80 s to 85 s.
+fn moving(dir: &Path) -> String {
+    let t = table("time_s,g1,g2", 12_000, |k, _| {
+        let t = k as f64 / 100.0;
+        if (30.0..32.0).contains(&t) {
+            70.0 * (std::f64::consts::PI * (t - 30.0) / 2.0).sin()
+        } else if (80.0..85.0).contains(&t) {
+            250.0
+        } else {
+            0.0
+        }
+    });
+    // The full scale is a fixed value, not noisy.
+    let t: String = t
+        .lines()
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            match f[0].parse::<f64>() {
+                Ok(t) if (80.0..85.0).contains(&t) => format!("{},250,250\n", f[0]),
+                _ => format!("{l}\n"),
+            }
+        })
+        .collect();
+    write(dir, "moving.csv", &t)
+}
+
+#[test]
+fn allan_says_a_moving_recording_is_not_at_rest() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let f = moving(dir.path());
+    let (code, _, err) = run(&["allan", &f]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(err.contains("not at rest"), "{err}");
+    assert!(err.contains("`g1`: moves from 30.0 s to 85.0 s (2 stretches"), "{err}");
+    assert!(err.contains("samples held at the sensor's full scale"), "{err}");
+    assert!(err.contains("the longest still stretch: --start 32.0 --end 80.0"), "{err}");
+    // --stream keeps no data: it says so from the curve and the extremes.
+    let (code, _, err) = run(&["allan", &f, "--stream"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(err.contains("not at rest") && err.contains("run without --stream"), "{err}");
+    // The still stretch it suggests is at rest; --quiet says nothing.
+    let (code, _, err) = run(&["allan", &f, "--start", "33", "--end", "79"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(!err.contains("not at rest"), "{err}");
+    let (_, _, err) = run(&["allan", &f, "-q"]);
+    assert!(err.is_empty(), "{err}");
+    // A gyro at rest draws no warning.
+    let rest = write(dir.path(), "rest.csv", &table("time_s,g1,g2", 12_000, |_, _| 0.0));
+    let (_, _, err) = run(&["allan", &rest]);
+    assert!(!err.contains("not at rest"), "{err}");
+    // --start/--end pick the samples: the stretch's count.
+    let v = json(&["allan", &rest, "--start", "10", "--end", "20", "--format", "json"]);
+    assert_eq!(v["channels"][0]["samples"], 1000);
+    assert_eq!(run(&["allan", &rest, "--stream", "--start", "1"]).0, Some(2));
+}
+
+#[test]
+fn info_and_allan_agree_on_the_rate() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    // A 0.5 s gap in 50 s at 100 Hz: the rate is the samples' (100 Hz), not the span's.
+    let mut t = String::from("time_s,g1\n");
+    let mut n = Noise(3);
+    let mut time = 0.0;
+    for k in 0..5000 {
+        if k == 2500 {
+            time += 0.5;
+        }
+        t += &format!("{time:.4},{:.5}\n", n.next());
+        time += 0.01;
+    }
+    let f = write(dir.path(), "gap.csv", &t);
+    let info = json(&["info", &f, "--format", "json"]);
+    let allan = json(&["allan", &f, "--gaps", "split", "--format", "json"]);
+    assert_eq!(info["rate_hz"], allan["rate_hz"]);
+    assert!((info["rate_hz"].as_f64().unwrap() - 100.0).abs() < 1e-9, "{}", info["rate_hz"]);
+    assert!((info["duration_s"].as_f64().unwrap() - 50.49).abs() < 1e-9, "{}", info["duration_s"]);
+}

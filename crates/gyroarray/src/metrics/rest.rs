@@ -1,0 +1,245 @@
+//! Whether a recording is a gyro at rest, and where it moves: the Allan analysis and a
+//! calibration measure noise, and motion read as noise gives terms hundreds of times too
+//! large (an "ARW" of 1479 deg/sqrt(h) on a board being turned).
+//!
+//! Two kinds of evidence: the Allan deviation of a resting gyro falls or stays flat between a
+//! few samples and 10 s, where motion makes it rise ([`curve_rises`]), and starts below any
+//! gyro's noise ([`curve_too_loud`]); and, to name where,
+//! one-second windows whose mean leaves the recording's level by far more than the windows at
+//! rest differ from one another, whose samples jump far beyond the noise, or that sit at the
+//! sensor's full scale ([`find_motion`]).
+
+use crate::allan::{Curve, Point};
+use std::ops::Range;
+
+/// The averaging factors [`curve_rises`] takes as the noise's own level, samples.
+pub const AT_REST_SHORT_M: usize = 8;
+/// The longest averaging time at which [`curve_rises`] looks, s.
+pub const AT_REST_TAU_MAX_S: f64 = 10.0;
+
+/// Where an Allan deviation rises as a resting gyro's does not.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct Rise {
+    /// The highest point of the shortest taus (up to [`AT_REST_SHORT_M`] samples).
+    pub from: Point,
+    /// The first later point (up to [`AT_REST_TAU_MAX_S`]) above it.
+    pub to: Point,
+}
+
+/// Whether `curve` rises as a gyro at rest cannot: noise averages down, so past the shortest
+/// few taus (up to [`AT_REST_SHORT_M`] samples, where a sensor's low-pass or repeated samples
+/// can make the deviation rise) and up to [`AT_REST_TAU_MAX_S`] a resting gyro's Allan
+/// deviation stays below its highest value there (white noise falls as 1/sqrt(tau), flicker
+/// flattens far below it, a rate random walk rises only over minutes). Motion does the
+/// opposite: a 20 deg/s sine at 0.1 Hz puts 10 deg/s at tau = 2 s over 0.5 deg/s at 0.05 s.
+pub fn curve_rises(curve: &Curve) -> Option<Rise> {
+    let short = curve.points.iter().filter(|p| p.m <= AT_REST_SHORT_M);
+    let top = short.max_by(|a, b| a.dev.total_cmp(&b.dev))?;
+    let to = curve
+        .points
+        .iter()
+        .filter(|p| p.m > AT_REST_SHORT_M && p.tau_s <= AT_REST_TAU_MAX_S)
+        .find(|p| p.dev > top.dev)?;
+    Some(Rise { from: *top, to: *to })
+}
+
+/// The largest white noise per sample a gyro at rest shows, deg/s: the noisiest MEMS parts
+/// sampled at 8 kHz stay near 1 deg/s; an Allan deviation above this at its shortest tau is
+/// motion or vibration.
+pub const PLAUSIBLE_NOISE_DPS: f64 = 10.0;
+
+/// The shortest-tau point of `curve` when its deviation is beyond [`PLAUSIBLE_NOISE_DPS`].
+pub fn curve_too_loud(curve: &Curve) -> Option<Point> {
+    curve.points.first().filter(|p| p.dev > PLAUSIBLE_NOISE_DPS).copied()
+}
+
+/// Window means this many times the spread of resting windows from the level are motion.
+pub const MOTION_MEAN_FACTOR: f64 = 12.0;
+/// Windows whose step-to-step change is this many times the noise's are motion.
+pub const MOTION_STEP_FACTOR: f64 = 4.0;
+/// A value held at the extreme this many times the noise from the level is saturation.
+pub const SATURATION_FACTOR: f64 = 50.0;
+
+/// Where one channel moves (see [`find_motion`]).
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct Motion {
+    /// Samples per window.
+    pub window: usize,
+    /// The white noise per sample, from the changes between successive samples (the median
+    /// over the windows of their rms over sqrt 2).
+    pub noise: f64,
+    /// The level at rest: the median of the window means.
+    pub level: f64,
+    /// The stretches in motion, sample ranges, in order, merged.
+    pub moving: Vec<Range<usize>>,
+    /// The largest distance of a sample from the level.
+    pub peak: f64,
+    /// Samples at an extreme far from the level that was held three samples in a row or more
+    /// (a sensor at its full scale), as [`super::RunningStats::held_at_max`] counts them.
+    pub saturated: usize,
+    /// The longest stretch outside [`Motion::moving`].
+    pub longest_still: Range<usize>,
+}
+
+impl Motion {
+    /// Samples in motion.
+    pub fn moving_samples(&self) -> usize {
+        self.moving.iter().map(|r| r.len()).sum()
+    }
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let k = v.len() / 2;
+    *v.select_nth_unstable_by(k, f64::total_cmp).1
+}
+
+/// Where `x` (deg/s at `rate_hz`; NaN for a missing sample) moves, by one-second windows (16
+/// samples at least): a window moves when its mean is farther from the level than
+/// [`MOTION_MEAN_FACTOR`] times the resting spread of window means (the larger of the median
+/// change between neighbouring windows, as a standard deviation, and the noise over
+/// sqrt(window)), or when its samples change [`MOTION_STEP_FACTOR`] times faster than the
+/// noise; runs at the extreme [`SATURATION_FACTOR`] times the noise away are saturation. None
+/// for fewer than four windows.
+pub fn find_motion(x: &[f64], rate_hz: f64) -> Option<Motion> {
+    let w = ((rate_hz.round() as usize).max(16)).min(x.len() / 4).max(1);
+    if x.len() < 4 * w || w < 16 {
+        return None;
+    }
+    let windows = x.len() / w;
+    let mut means = Vec::with_capacity(windows);
+    let mut steps = Vec::with_capacity(windows);
+    for k in 0..windows {
+        let s = &x[k * w..(k + 1) * w];
+        let (mut sum, mut n) = (0.0, 0usize);
+        for v in s.iter().filter(|v| v.is_finite()) {
+            sum += v;
+            n += 1;
+        }
+        let (mut d2, mut nd) = (0.0, 0usize);
+        for p in s.windows(2).filter(|p| p[0].is_finite() && p[1].is_finite()) {
+            d2 += (p[1] - p[0]) * (p[1] - p[0]);
+            nd += 1;
+        }
+        means.push(if n > 0 { sum / n as f64 } else { f64::NAN });
+        steps.push(if nd > 0 { (d2 / nd as f64 / 2.0).sqrt() } else { f64::NAN });
+    }
+    let noise = median(&mut steps.iter().copied().filter(|v| v.is_finite()).collect::<Vec<_>>());
+    let level = median(&mut means.iter().copied().filter(|v| v.is_finite()).collect::<Vec<_>>());
+    let mut changes: Vec<f64> = means.windows(2).map(|p| (p[1] - p[0]).abs()).filter(|v| v.is_finite()).collect();
+    let spread = (1.4826 * median(&mut changes) / std::f64::consts::SQRT_2).max(noise / (w as f64).sqrt());
+    if !(noise.is_finite() && level.is_finite() && spread.is_finite()) {
+        return None;
+    }
+    let moves = |k: usize| {
+        spread > 0.0 && (means[k] - level).abs() > MOTION_MEAN_FACTOR * spread
+            || noise > 0.0 && steps[k] > MOTION_STEP_FACTOR * noise
+    };
+    let mut moving: Vec<Range<usize>> = Vec::new();
+    for k in (0..windows).filter(|&k| moves(k)) {
+        let r = k * w..if k + 1 == windows { x.len() } else { (k + 1) * w };
+        match moving.last_mut() {
+            // Still stretches shorter than two windows join the motion around them.
+            Some(last) if r.start <= last.end + 2 * w => last.end = r.end,
+            _ => moving.push(r),
+        }
+    }
+    let (mut peak, mut lo, mut hi) = (0.0f64, f64::INFINITY, f64::NEG_INFINITY);
+    for v in x.iter().filter(|v| v.is_finite()) {
+        peak = peak.max((v - level).abs());
+        lo = lo.min(*v);
+        hi = hi.max(*v);
+    }
+    let held = |e: f64| {
+        if !(noise > 0.0 && (e - level).abs() > SATURATION_FACTOR * noise) {
+            return 0;
+        }
+        // As RunningStats::held_at_max counts: every sample at the extreme, once it was
+        // held three samples in a row.
+        let (mut total, mut run, mut longest) = (0, 0, 0);
+        for v in x {
+            if *v == e {
+                total += 1;
+                run += 1;
+                longest = longest.max(run);
+            } else {
+                run = 0;
+            }
+        }
+        if longest >= 3 { total } else { 0 }
+    };
+    let saturated = held(hi) + held(lo);
+    let mut longest_still = 0..0;
+    let mut from = 0;
+    for r in moving.iter().cloned().chain(std::iter::once(x.len()..x.len())) {
+        if r.start - from > longest_still.len() {
+            longest_still = from..r.start;
+        }
+        from = r.end;
+    }
+    Some(Motion { window: w, noise, level, moving, peak, saturated, longest_still })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Stream;
+
+    fn noise(n: usize, sigma: f64, seed: u64) -> Vec<f64> {
+        let mut rng = Stream::new(seed, 0, 0);
+        (0..n).map(|_| sigma * rng.normal()).collect()
+    }
+
+    #[test]
+    fn white_noise_with_a_drift_is_at_rest() {
+        for seed in 0..5 {
+            let mut x = noise(100 * 3600, 0.3, seed);
+            // A slow bias drift of 0.05 deg/s over the hour.
+            x.iter_mut().enumerate().for_each(|(i, v)| *v += 0.05 * i as f64 / 360_000.0);
+            let m = find_motion(&x, 100.0).expect("long enough");
+            assert!(m.moving.is_empty(), "seed {seed}: {:?}", m.moving);
+            assert_eq!(m.saturated, 0);
+            assert!((m.noise - 0.3).abs() < 0.01, "{}", m.noise);
+            assert_eq!(m.longest_still, 0..x.len());
+        }
+    }
+
+    #[test]
+    fn a_turn_and_a_saturated_spin_are_found_where_they_are() {
+        let rate = 100.0;
+        let mut x = noise(100 * 120, 0.2, 7);
+        // A 90 deg turn between 30 s and 32 s (a half sine of 70 deg/s), a spin held at a
+        // 250 deg/s full scale from 80 s to 85 s.
+        for (i, v) in x.iter_mut().enumerate() {
+            let t = i as f64 / rate;
+            if (30.0..32.0).contains(&t) {
+                *v += 70.0 * (std::f64::consts::PI * (t - 30.0) / 2.0).sin();
+            }
+            if (80.0..85.0).contains(&t) {
+                *v = 250.0;
+            }
+        }
+        let m = find_motion(&x, rate).unwrap();
+        assert_eq!(m.moving.len(), 2, "{:?}", m.moving);
+        assert!(m.moving[0].start <= 3000 && m.moving[0].end >= 3200, "{:?}", m.moving);
+        assert!(m.moving[0].start >= 2800 && m.moving[0].end <= 3400, "{:?}", m.moving);
+        assert!(m.moving[1].start <= 8000 && m.moving[1].end >= 8500, "{:?}", m.moving);
+        assert_eq!(m.saturated, 500);
+        assert!(m.peak >= 250.0 - 1.0);
+        assert!(m.longest_still.len() >= 4700, "{:?}", m.longest_still);
+    }
+
+    #[test]
+    fn short_or_constant_input_is_handled() {
+        assert!(find_motion(&[0.0; 20], 100.0).is_none());
+        let m = find_motion(&vec![1.0; 1000], 100.0).unwrap();
+        assert!(m.moving.is_empty() && m.saturated == 0);
+        let mut x = noise(2000, 0.1, 3);
+        x[500] = f64::NAN;
+        assert!(find_motion(&x, 100.0).unwrap().moving.is_empty());
+    }
+}
