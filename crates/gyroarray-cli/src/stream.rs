@@ -22,11 +22,14 @@ row's own stamp, s since the first. Every filter is causal: average, kalman and 
 weights come from its R), moving-average (delay (M-1)/2) and wavelet with --causal-window W
 (delay --causal-delay). On the same data and model the output is the output of `gyroarray
 denoise`, byte for byte. A malformed line is reported on stderr with its line number and
-skipped (no output line); the run then ends with exit code 2 and the count.
+skipped (no output line); the run then ends with exit code 2 and the count. Built with
+`--features serial`, --serial /dev/ttyUSB0 --baud 115200 reads a serial port.
 
 Examples:
-  tail -f log.csv | gyroarray stream --method moving-average --window 15
-  gyroarray stream --method kalman --model model.json --serial /dev/ttyUSB0 --baud 115200"
+  tail -f log.csv | gyroarray stream --axis z --method moving-average --window 15
+  gyroarray simulate --preset paper -o static.csv
+  gyroarray calibrate static.csv -o model.json
+  gyroarray simulate --preset paper --seed 2 --profile sine:20:0.1 | gyroarray stream --method kalman --model model.json"
 )]
 pub struct StreamArgs {
     #[command(flatten)]
