@@ -803,7 +803,14 @@ fn html(
             .collect();
         let svg = allan_svg(&series, &format!("Allan deviation, {} signal, at rest", signal.name()), "OADEV, deg/s")
             .map_err(plot_err)?;
-        figures.push(svg);
+        let caption = format!(
+            "Allan deviation at rest of the {} signal and of each method's output on it. Dots: the deviation at \
+             each averaging time with its confidence interval; lines: the fitted IEEE 952 noise model; dashed: \
+             the slope guides of angle random walk, bias instability and rate random walk. Lower is less noise: \
+             a filter lowers the short-tau end (white noise) and cannot lower the floor (bias instability).",
+            signal.name()
+        );
+        figures.push((svg, caption));
     }
     // Each moving test: the array's error after the burn-in, 20 s of the sine, 3 s of a
     // broadband motion (so that its cycles can be told apart). A method whose error dwarfs
@@ -835,6 +842,7 @@ fn html(
                 name,
                 points: span.clone().map(|k| (k as f64 / rate, y[k] - truth[k])).collect(),
                 joined: true,
+                faint: false,
             })
             .collect();
         let mut title = format!("In motion ({test}), array: output minus truth");
@@ -842,7 +850,14 @@ fn html(
             let off: Vec<&str> = off.iter().map(|(n, _)| n.as_str()).collect();
             title += &format!("; off scale: {}", off.join(", "));
         }
-        figures.push(xy_svg(&lines, &title, "time, s", "error, deg/s", false).map_err(plot_err)?);
+        let caption = format!(
+            "In motion ({test}): each method's output minus the true rate on the array, over {secs} s after the \
+             {} s burn-in. The nearer zero, the better; the raw line is the fused signal unfiltered. A method whose \
+             error exceeds ten times the raw signal's is left out of the plot (named in its title; its figures are \
+             in the tables); a method whose line lies on another's is drawn dashed and named (on ...).",
+            setup.burn_in_s
+        );
+        figures.push((xy_svg(&lines, &title, "time, s", "error, deg/s", false).map_err(plot_err)?, caption));
     }
     // The trade-off at rest: static std against the bandwidth at rest.
     let nyq = PROBE_TOP * rate;
@@ -859,9 +874,10 @@ fn html(
                 .map(|r| (r.bandwidth_hz.unwrap_or(nyq), r.std_dps))
                 .collect(),
             joined: true,
+            faint: false,
         })
         .collect();
-    figures.push(
+    figures.push((
         xy_svg(
             &trade,
             "Noise against bandwidth at rest: each method's single-gyro and array points, joined",
@@ -870,12 +886,17 @@ fn html(
             true,
         )
         .map_err(plot_err)?,
-    );
+        "The trade-off at rest, both axes logarithmic: each method's static 1-sigma std against the -3 dB \
+         bandwidth it leaves, its single-gyro point (upper) joined to its array point (lower). Down is less \
+         noise, right is more of the signal kept; a method with no measurable roll-off is plotted at the probe's \
+         top frequency."
+            .to_string(),
+    ));
     let mut s = String::from(
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>gyroarray compare</title><style>\
          body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}\
          table{border-collapse:collapse;margin:1em 0;font-size:0.9em}th,td{border:1px solid #bbb;padding:4px 8px;text-align:right}\
-         th{background:#eef}td:nth-child(-n+2){text-align:left}td.worse{background:#fdd}figure{margin:1.5em 0}svg{max-width:100%;height:auto}\
+         th{background:#eef}td:nth-child(-n+2){text-align:left}td.worse{background:#fdd}figure{margin:1.5em 0}figcaption{font-size:0.9em;color:#444;max-width:60em}svg{max-width:100%;height:auto}\
          </style></head><body>",
     );
     let _ = write!(s, "<h1>gyroarray compare: {}</h1><p>{}</p>", esc(&source.title), esc(&header(source, setup, len)));
@@ -892,8 +913,8 @@ fn html(
         s += &html_table(&MOVING_HEAD, table);
     }
     s += "<h2>Figures</h2>";
-    for f in &figures {
-        let _ = write!(s, "<figure>{f}</figure>");
+    for (k, (f, caption)) in figures.iter().enumerate() {
+        let _ = write!(s, "<figure>{f}<figcaption>Figure {}. {}</figcaption></figure>", k + 1, esc(caption));
     }
     s += "<h2>Notes</h2><ul>";
     for n in notes(source) {

@@ -41,7 +41,8 @@ Examples:
   gyroarray denoise static.csv --method average --columns gyro_1,gyro_2
   gyroarray denoise static.csv --method moving-average --window 15 --centered
   gyroarray denoise static.csv --method wavelet --wavelet sym8 --threshold sure --transform swt
-  gyroarray denoise static.csv --method wavelet --causal-window 256 --causal-delay 32 --each"
+  gyroarray denoise static.csv --method wavelet --causal-window 256 --causal-delay 32 --each
+  gyroarray denoise moving.csv --method kalman --model model.json -o fused.csv --plot fused.svg"
 )]
 pub struct Args {
     /// Input files (`-` or absent: stdin): CSV, ROS 2 MCAP, ROS 1 bag, PX4 ULog, or raw with
@@ -149,6 +150,10 @@ pub struct Args {
     /// Output file (`-` or absent: stdout).
     #[arg(long, short, value_name = "FILE")]
     pub(crate) output: Option<PathBuf>,
+    /// Also write an SVG of the input and the filtered rate over time (each series drawn as
+    /// its envelope of 2,000 points, so hours of data stay a small file with every spike).
+    #[arg(long, value_name = "FILE.svg")]
+    pub(crate) plot: Option<PathBuf>,
 }
 
 /// A bad flag value (exit 2), named as the user typed it.
@@ -512,7 +517,49 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
         (vec!["rate".into()], vec![y])
     };
     bar.finish_and_clear();
-    write(&args, &outs, &names, rec.rate_hz, rec.times.as_deref(), &gaps, global)
+    let plot = args.plot.as_ref().map(|p| plot(&args, &rec, &outs, &names).map(|svg| (p, svg))).transpose()?;
+    write(&args, &outs, &names, rec.rate_hz, rec.times.as_deref(), &gaps, global)?;
+    if let Some((path, svg)) = plot {
+        let mut out = Output::open(Some(path))?;
+        out.write_all(svg.as_bytes()).map_err(|e| Failure::write(&out.name(), e))?;
+        out.finish()?;
+    }
+    Ok(())
+}
+
+/// --plot: the filtered rate (or each column's) and the input over time: up to four input
+/// columns, else their mean.
+fn plot(args: &Args, rec: &gyroarray_io::Recording, outs: &[Vec<f64>], names: &[String]) -> Result<String, Failure> {
+    use crate::plot::{Line, envelope, xy_svg};
+    const BUCKETS: usize = 2000;
+    let len = outs[0].len();
+    let t: Vec<f64> = match rec.times.as_deref().filter(|t| t.len() == len) {
+        Some(t) => t.to_vec(),
+        None => (0..len).map(|k| k as f64 / rec.rate_hz).collect(),
+    };
+    let filtered: Vec<String> = if args.each {
+        names.iter().map(|n| format!("{n}, {}", args.method)).collect()
+    } else {
+        vec![format!("{} output", args.method)]
+    };
+    // The input first, light, under the output.
+    let mut lines: Vec<Line<'_>> = Vec::new();
+    let mean_name = format!("input: mean of {} columns", rec.channels.len());
+    let mean: Vec<f64>;
+    if rec.channels.len() <= 4 {
+        for (c, y) in rec.channels.iter().enumerate() {
+            lines.push(Line { name: &rec.names[c], points: envelope(&t, y, BUCKETS), joined: true, faint: true });
+        }
+    } else {
+        let n = rec.channels.len() as f64;
+        mean = (0..len).map(|k| rec.channels.iter().map(|c| c[k]).sum::<f64>() / n).collect();
+        lines.push(Line { name: &mean_name, points: envelope(&t, &mean, BUCKETS), joined: true, faint: true });
+    }
+    for (y, name) in outs.iter().zip(&filtered) {
+        lines.push(Line { name, points: envelope(&t, y, BUCKETS), joined: true, faint: false });
+    }
+    let title = format!("{}: {} (input and output)", rec.source.display(), args.method);
+    xy_svg(&lines, &title, "time, s", "rate, deg/s", false).map_err(|e| Failure::input(anyhow!("--plot: {e}")))
 }
 
 /// Writes the outputs at the input's time stamps (s since the first) when it has them, else

@@ -159,6 +159,12 @@ fn filters(a: &denoise::Args, name: &str, names: &[String]) -> Result<Vec<Box<dy
 pub fn run(args: StreamArgs, global: &Global) -> Result<(), Failure> {
     let a = &args.filter;
     denoise::check_each(a)?;
+    if a.plot.is_some() {
+        return Err(flag(
+            "plot",
+            "stream writes each line as it comes; plot a recording with gyroarray denoise --plot",
+        ));
+    }
     if a.raw.input_format != "auto" && a.raw.input_format != "csv" {
         return Err(flag("input-format", "stream reads CSV lines"));
     }

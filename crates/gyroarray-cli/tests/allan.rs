@@ -87,7 +87,14 @@ fn json_schema_from_stdin_and_files_agree() {
     assert!(p.status.success(), "{}", stderr(&p));
     let svg = std::fs::read_to_string(&svg_path).unwrap();
     assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
-    for label in ["gyro_1", "gyro_2 model", "slope -1/2: N", "slope 0: 0.664 B", "averaging time tau, s"] {
+    for label in [
+        "gyro_1",
+        "gyro_2",
+        "line: the fitted noise model",
+        "slope -1/2: N",
+        "slope 0: 0.664 B",
+        "averaging time tau, s",
+    ] {
         assert!(svg.contains(label), "{label} not in the SVG");
     }
     // ARW near the preset's 0.70 deg/sqrt(h) = 2.04e-4 rad/s/sqrt(Hz) (a 40 Hz filter pulls it low).

@@ -2,6 +2,8 @@
 //! recording, the HTML report in headless Chromium, and bad input.
 
 use serde_json::Value;
+#[path = "common/browser.rs"]
+mod browser;
 mod common;
 
 use common::{gyroarray, stderr};
@@ -125,29 +127,14 @@ fn the_html_report_is_self_contained_and_renders_in_chromium() {
     for external in ["<script", "<link", "src=", "url("] {
         assert!(!text.contains(external), "the report must need no network: found {external}");
     }
-    let Some(chromium) =
-        ["/usr/bin/chromium", "/usr/bin/chromium-browser"].into_iter().find(|p| std::path::Path::new(p).exists())
-    else {
-        println!("SKIPPED the Chromium screenshot: no chromium on this machine (.ci/run installs Debian's)");
-        return;
-    };
-    let shot = dir.path().join("shot.png");
-    let run = std::process::Command::new(chromium)
-        .args(["--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars", "--window-size=1200,2400"])
-        .arg(format!("--screenshot={}", shot.display()))
-        .arg(format!("file://{}", html.display()))
-        .output()
-        .expect("chromium runs");
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&shot).expect("screenshot")));
-    let mut reader = decoder.read_info().expect("a PNG");
-    let mut buf = vec![0; reader.output_buffer_size()];
-    let info = reader.next_frame(&mut buf).expect("a frame");
-    let px = &buf[..info.buffer_size()];
-    let channels = info.color_type.samples();
-    let dark = px.chunks(channels).filter(|p| p.iter().take(3).any(|&c| c < 200)).count();
-    let total = px.len() / channels;
+    let Some(chromium) = browser::chromium() else { return };
+    let shot = browser::screenshot(chromium, &html, 1200, 2400);
+    let (dark, total) = (shot.drawn(0..shot.width, 0..shot.height), shot.width * shot.height);
     assert!(dark * 100 > total, "the screenshot is blank: {dark} of {total} pixels drawn");
+    // It opens with its verdict, and every figure has a caption.
+    let first_table = text.find("<table").expect("a table");
+    assert!(text[..first_table].contains("<h2>Verdict</h2>"), "the report opens with its verdict");
+    assert_eq!(text.matches("<figcaption>").count(), 5);
 }
 
 /// --moving takes the moving test from a recording with a truth column: the lag of a filter
