@@ -28,12 +28,14 @@ mod confidence;
 mod covariance;
 mod fit;
 mod kernel;
+mod merge;
 mod stream;
 mod taus;
 
 pub use confidence::{MIN_ID_POINTS, NoiseId, ONE_SIGMA, chi2_interval, edf_greenhall, noise_id};
 pub use covariance::{AllanCovariance, NoiseCovariance};
 pub use fit::{AUTO_CHI2, AUTO_MAX_SKIP, FIT_MIN_M, FitError, NoiseFit, ReadOff, Term, read_off};
+pub use merge::{MAX_MERGE_M, OadevAccumulator};
 pub use stream::StreamingOadev;
 pub use taus::{TauMax, Taus};
 
