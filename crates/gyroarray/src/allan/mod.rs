@@ -410,7 +410,26 @@ impl AllanPlan {
         kernel::sums(u, &self.ms, order, |m| self.deviation.terms(self.len, m)).into_iter().map(Some).collect()
     }
 
-    fn point(&self, u: &[f64], m: usize, blocked: Option<f64>) -> Point {
+    /// The deviations of `rates` without their intervals (no noise typing, no degrees of
+    /// freedom): (m, deviation, terms) per planned factor. What a caller that wants only the
+    /// curve (allantools' shape) pays for.
+    pub fn deviations(&self, rates: &[f64]) -> Result<Vec<(usize, f64, usize)>, AllanError> {
+        let u = self.integrate(rates)?;
+        let sums = self.blocked_sums(&u);
+        Ok(self
+            .ms
+            .par_iter()
+            .enumerate()
+            .map(|(i, &m)| {
+                let (var, n) = self.variance(&u, m, sums[i]);
+                (m, var.sqrt(), n)
+            })
+            .collect())
+    }
+
+    /// The variance at factor `m` of the integrated record `u` (from the blocked sums when
+    /// they hold it), and its number of terms.
+    fn variance(&self, u: &[f64], m: usize, blocked: Option<f64>) -> (f64, usize) {
         let n = self.deviation.terms(self.len, m);
         let mf = m as f64;
         let var = match self.deviation {
@@ -439,6 +458,12 @@ impl AllanPlan {
                 s / (2.0 * mf * mf * mf * mf * n as f64)
             }
         };
+        (var, n)
+    }
+
+    fn point(&self, u: &[f64], m: usize, blocked: Option<f64>) -> Point {
+        let (var, n) = self.variance(u, m, blocked);
+        let mf = m as f64;
         let (lo, hi) = self.deviation.alpha_range();
         let id = noise_id(u, m, self.deviation.id_dmax());
         Point {
