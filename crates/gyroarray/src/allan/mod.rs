@@ -527,6 +527,23 @@ fn pairwise_sum(x: &[f64]) -> f64 {
 mod tests {
     use super::*;
 
+    /// The curve without intervals is the curve's deviations and counts, bit for bit, for
+    /// every deviation.
+    #[test]
+    fn deviations_are_the_curves_points() {
+        let mut s = crate::rng::Stream::new(5, 0, 0);
+        let y: Vec<f64> = (0..20_000).map(|_| 2.0 + s.normal()).collect();
+        for dev in [Deviation::Oadev, Deviation::Adev, Deviation::Mdev, Deviation::Ohdev] {
+            let plan = AllanPlan::new(y.len(), 50.0, &Taus::Octave, dev, TauMax::Usable).unwrap();
+            let curve = plan.compute(&y).unwrap();
+            let d = plan.deviations(&y).unwrap();
+            assert_eq!(d.len(), curve.points.len());
+            for (p, (m, v, n)) in curve.points.iter().zip(d) {
+                assert_eq!((p.m, p.dev.to_bits(), p.n), (m, v.to_bits(), n), "{dev:?}");
+            }
+        }
+    }
+
     /// Pieces pool to the record's own sums with the terms that straddle a boundary left
     /// out (checked against a direct sum), one piece is the plain curve, and the inverse of
     /// `terms` is exact.
