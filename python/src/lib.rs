@@ -217,6 +217,17 @@ type Triple<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<
 type Arrays<'py> =
     (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
 
+/// The samples of `a`: in place when it is contiguous, else copied into `owned`.
+fn contiguous<'a>(a: &'a PyArrayLike1<'_, f64, AllowTypeChange>, owned: &'a mut Vec<f64>) -> &'a [f64] {
+    match a.as_slice() {
+        Ok(s) => s,
+        Err(_) => {
+            *owned = a.as_array().to_vec();
+            owned
+        }
+    }
+}
+
 fn parse_taus(taus: Option<&Bound<'_, PyAny>>) -> PyResult<TauSpec> {
     let Some(t) = taus.filter(|t| !t.is_none()) else { return Ok(TauSpec::Named("octave".into())) };
     if let Ok(name) = t.extract::<String>() {
@@ -237,14 +248,8 @@ fn deviation<'py>(
     taus: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Arrays<'py>> {
     let spec = parse_taus(taus)?;
-    let owned;
-    let slice: &[f64] = match data.as_slice() {
-        Ok(s) => s,
-        Err(_) => {
-            owned = data.as_array().to_vec();
-            &owned
-        }
-    };
+    let mut owned = Vec::new();
+    let slice = contiguous(&data, &mut owned);
     let data_type = data_type.to_string();
     let computed: PyResult<(Vec<f64>, Vec<Point>)> = py.detach(|| {
         if let (Kind::Oadev, "freq") = (kind, data_type.as_str())
@@ -276,57 +281,29 @@ fn deviation<'py>(
     Ok((col(|k| k.0), col(|k| k.1.0), col(|k| k.1.1), col(|k| k.1.2)))
 }
 
-/// Overlapping Allan deviation, as allantools.oadev: (taus, devs, errs, ns).
-#[pyfunction]
-#[pyo3(signature = (data, rate=1.0, data_type="phase", taus=None))]
-fn oadev<'py>(
-    py: Python<'py>,
-    data: PyArrayLike1<'py, f64, AllowTypeChange>,
-    rate: f64,
-    data_type: &str,
-    taus: Option<&Bound<'py, PyAny>>,
-) -> PyResult<Arrays<'py>> {
-    deviation(py, Kind::Oadev, data, rate, data_type, taus)
+/// The four allantools-shaped functions: `$name(data, rate=1.0, data_type="phase",
+/// taus=None)` returning (taus, devs, errs, ns).
+macro_rules! allantools_fn {
+    ($name:ident, $kind:expr, $doc:literal) => {
+        #[doc = $doc]
+        #[pyfunction]
+        #[pyo3(signature = (data, rate=1.0, data_type="phase", taus=None))]
+        fn $name<'py>(
+            py: Python<'py>,
+            data: PyArrayLike1<'py, f64, AllowTypeChange>,
+            rate: f64,
+            data_type: &str,
+            taus: Option<&Bound<'py, PyAny>>,
+        ) -> PyResult<Arrays<'py>> {
+            deviation(py, $kind, data, rate, data_type, taus)
+        }
+    };
 }
 
-/// Allan deviation (non-overlapping), as allantools.adev: (taus, devs, errs, ns).
-#[pyfunction]
-#[pyo3(signature = (data, rate=1.0, data_type="phase", taus=None))]
-fn adev<'py>(
-    py: Python<'py>,
-    data: PyArrayLike1<'py, f64, AllowTypeChange>,
-    rate: f64,
-    data_type: &str,
-    taus: Option<&Bound<'py, PyAny>>,
-) -> PyResult<Arrays<'py>> {
-    deviation(py, Kind::Adev, data, rate, data_type, taus)
-}
-
-/// Modified Allan deviation, as allantools.mdev: (taus, devs, errs, ns).
-#[pyfunction]
-#[pyo3(signature = (data, rate=1.0, data_type="phase", taus=None))]
-fn mdev<'py>(
-    py: Python<'py>,
-    data: PyArrayLike1<'py, f64, AllowTypeChange>,
-    rate: f64,
-    data_type: &str,
-    taus: Option<&Bound<'py, PyAny>>,
-) -> PyResult<Arrays<'py>> {
-    deviation(py, Kind::Mdev, data, rate, data_type, taus)
-}
-
-/// Overlapping Hadamard deviation, as allantools.ohdev: (taus, devs, errs, ns).
-#[pyfunction]
-#[pyo3(signature = (data, rate=1.0, data_type="phase", taus=None))]
-fn ohdev<'py>(
-    py: Python<'py>,
-    data: PyArrayLike1<'py, f64, AllowTypeChange>,
-    rate: f64,
-    data_type: &str,
-    taus: Option<&Bound<'py, PyAny>>,
-) -> PyResult<Arrays<'py>> {
-    deviation(py, Kind::Ohdev, data, rate, data_type, taus)
-}
+allantools_fn!(oadev, Kind::Oadev, "Overlapping Allan deviation, as allantools.oadev: (taus, devs, errs, ns).");
+allantools_fn!(adev, Kind::Adev, "Allan deviation (non-overlapping), as allantools.adev: (taus, devs, errs, ns).");
+allantools_fn!(mdev, Kind::Mdev, "Modified Allan deviation, as allantools.mdev: (taus, devs, errs, ns).");
+allantools_fn!(ohdev, Kind::Ohdev, "Overlapping Hadamard deviation, as allantools.ohdev: (taus, devs, errs, ns).");
 
 /// An overlapping Allan deviation of rate samples (frequency data) at octave factors up
 /// to `m_max`, pushed in chunks; `merge(later)` appends the accumulator of the data that
@@ -354,14 +331,8 @@ impl OadevAccumulator {
 
     /// Adds rate samples.
     fn push(&mut self, py: Python<'_>, chunk: PyArrayLike1<'_, f64, AllowTypeChange>) {
-        let owned;
-        let slice: &[f64] = match chunk.as_slice() {
-            Ok(s) => s,
-            Err(_) => {
-                owned = chunk.as_array().to_vec();
-                &owned
-            }
-        };
+        let mut owned = Vec::new();
+        let slice = contiguous(&chunk, &mut owned);
         let inner = &mut self.inner;
         py.detach(|| inner.push(slice));
     }
