@@ -298,14 +298,7 @@ fn warn_not_at_rest(
     }
     // The longest stretch that is still in every column.
     moving.sort_by_key(|r| r.start);
-    let (mut best, mut from) = (0..0, 0usize);
-    let len = curves.first().map_or(0, |c| c.samples);
-    for r in moving.iter().cloned().chain(std::iter::once(len..len)) {
-        if r.start > from && r.start - from > best.len() {
-            best = from..r.start;
-        }
-        from = from.max(r.end);
-    }
+    let best = gyroarray::metrics::longest_still(&moving, curves.first().map_or(0, |c| c.samples));
     if best.len() as f64 >= 10.0 * rec.rate_hz {
         text.push_str(&format!(
             "\n  the longest still stretch: --start {:.1} --end {:.1} ({:.0} s)",

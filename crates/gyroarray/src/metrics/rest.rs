@@ -90,6 +90,19 @@ impl Motion {
     }
 }
 
+/// The longest stretch of `0..len` outside every range of `moving` (sorted by their
+/// starts; they may overlap, as the stretches of several columns do).
+pub fn longest_still(moving: &[Range<usize>], len: usize) -> Range<usize> {
+    let (mut best, mut from) = (0..0, 0usize);
+    for r in moving.iter().cloned().chain(std::iter::once(len..len)) {
+        if r.start > from && r.start - from > best.len() {
+            best = from..r.start;
+        }
+        from = from.max(r.end);
+    }
+    best
+}
+
 fn median(v: &mut [f64]) -> f64 {
     if v.is_empty() {
         return f64::NAN;
@@ -173,14 +186,7 @@ pub fn find_motion(x: &[f64], rate_hz: f64) -> Option<Motion> {
         if longest >= 3 { total } else { 0 }
     };
     let saturated = held(hi) + held(lo);
-    let mut longest_still = 0..0;
-    let mut from = 0;
-    for r in moving.iter().cloned().chain(std::iter::once(x.len()..x.len())) {
-        if r.start - from > longest_still.len() {
-            longest_still = from..r.start;
-        }
-        from = r.end;
-    }
+    let longest_still = longest_still(&moving, x.len());
     Some(Motion { window: w, noise, level, moving, peak, saturated, longest_still })
 }
 
