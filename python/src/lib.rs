@@ -8,6 +8,8 @@
 //! removal of points with n <= 1; they return `(taus, devs, errs, ns)` with errs = dev /
 //! sqrt(n). The sums run in Rust over the taus in parallel with the GIL released.
 
+mod engine;
+
 use numpy::{AllowTypeChange, PyArray1, PyArrayLike1};
 use pyo3::exceptions::{PyTypeError, PyUserWarning, PyValueError};
 use pyo3::prelude::*;
@@ -390,5 +392,10 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mdev, m)?)?;
     m.add_function(wrap_pyfunction!(ohdev, m)?)?;
     m.add_class::<OadevAccumulator>()?;
+    m.add("ONE_SIGMA", gyroarray::allan::ONE_SIGMA)?;
+    m.add_function(wrap_pyfunction!(engine::allan_json, m)?)?;
+    m.add_function(wrap_pyfunction!(engine::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(engine::calibrate_json, m)?)?;
+    m.add_function(wrap_pyfunction!(engine::denoise, m)?)?;
     Ok(())
 }

@@ -4,11 +4,12 @@ use crate::input::{CsvArgs, Input};
 use crate::output::Output;
 use crate::{Failure, Global};
 use anyhow::anyhow;
-use gyroarray::allan::{AllanPlan, Curve, Deviation, NoiseFit, ONE_SIGMA, ReadOff, TauMax, Taus, Term, read_off};
+use gyroarray::allan::{AllanPlan, Curve, Deviation, NoiseFit, ONE_SIGMA, TauMax, Taus, Term};
 use gyroarray::metrics::RunningStats;
-use gyroarray::units::{S_PER_H, SQRT_S_PER_H};
-use gyroarray_io::{Recording, kalibr_imu_yaml, kalibr_noise_density, kalibr_random_walk};
-use serde::Serialize;
+use gyroarray_io::{
+    B_DEG_H, ChannelAnalysis as Analysis, K_DEG_H_SQRT_H, N_DEG_SQRT_H, Q_DEG, R_DEG_H2, Recording, allan_json,
+    kalibr_imu_yaml, kalibr_noise_density, kalibr_random_walk,
+};
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -168,33 +169,11 @@ fn stream_input(args: &Args) -> Result<(Recording, Vec<Curve>, Vec<RunningStats>
 }
 
 fn parse_taus(s: &str) -> Result<Taus, Failure> {
-    let bad = || {
-        Failure::input(anyhow!("--taus: expected octave, decade, all, per-decade:N or T1,T2,... in seconds, got `{s}`"))
-    };
-    Ok(match s {
-        "octave" => Taus::Octave,
-        "decade" => Taus::Decade,
-        "all" => Taus::All,
-        _ => {
-            if let Some(n) = s.strip_prefix("per-decade:") {
-                Taus::PerDecade(n.parse().map_err(|_| bad())?)
-            } else {
-                let v: Result<Vec<f64>, _> = s.split(',').map(|t| t.trim().parse::<f64>()).collect();
-                Taus::Seconds(v.map_err(|_| bad())?)
-            }
-        }
-    })
+    s.parse().map_err(|e: gyroarray::ConfigError| Failure::input(anyhow!("--taus: {}", e.why())))
 }
 
 fn parse_tau_max(s: &str) -> Result<TauMax, Failure> {
-    match s {
-        "usable" => Ok(TauMax::Usable),
-        "full" => Ok(TauMax::Full),
-        t => t
-            .parse::<f64>()
-            .map(TauMax::Seconds)
-            .map_err(|_| Failure::input(anyhow!("--tau-max: expected usable, full or a time in seconds, got `{t}`"))),
-    }
+    s.parse().map_err(|e: gyroarray::ConfigError| Failure::input(anyhow!("--tau-max: {}", e.why())))
 }
 
 /// The recording, from --start to --end, the breaks of its gaps in that stretch, and the
@@ -312,140 +291,6 @@ fn warn_not_at_rest(
         );
     }
     crate::output::warn(&text);
-}
-
-/// A term in the JSON schema's units.
-#[derive(Serialize)]
-struct JsonTerm {
-    value: f64,
-    ci_low: f64,
-    ci_high: f64,
-    upper_bound_only: bool,
-}
-
-fn jt(t: &Term, factor: f64) -> JsonTerm {
-    JsonTerm {
-        value: t.value * factor,
-        ci_low: t.ci_low * factor,
-        ci_high: t.ci_high * factor,
-        upper_bound_only: t.upper_bound_only,
-    }
-}
-
-#[derive(Serialize)]
-struct JsonNoise {
-    quantization_deg: JsonTerm,
-    arw_deg_sqrt_h: JsonTerm,
-    bias_instability_deg_h: JsonTerm,
-    rrw_deg_h_sqrt_h: JsonTerm,
-    rate_ramp_deg_h2: JsonTerm,
-}
-
-#[derive(Serialize)]
-struct JsonPoint {
-    tau_s: f64,
-    m: usize,
-    dev: f64,
-    ci_low: f64,
-    ci_high: f64,
-    edf: f64,
-    alpha: i32,
-    alpha_identified: bool,
-}
-
-#[derive(Serialize)]
-struct JsonReadOff {
-    arw_deg_sqrt_h: Option<f64>,
-    bias_instability_deg_h: Option<f64>,
-    rrw_deg_h_sqrt_h: Option<f64>,
-}
-
-#[derive(Serialize)]
-struct JsonKalibr {
-    gyroscope_noise_density: f64,
-    gyroscope_random_walk: f64,
-}
-
-#[derive(Serialize)]
-struct JsonChannel {
-    name: String,
-    samples: usize,
-    points: Vec<JsonPoint>,
-    noise: Option<JsonNoise>,
-    read_off: Option<JsonReadOff>,
-    kalibr: Option<JsonKalibr>,
-}
-
-#[derive(Serialize)]
-struct JsonOut {
-    schema: &'static str,
-    rate_hz: f64,
-    units: &'static str,
-    deviation: &'static str,
-    ci_level: f64,
-    channels: Vec<JsonChannel>,
-}
-
-/// Unit factors from the canonical deg-based values to the reported units.
-const Q_DEG: f64 = 1.0;
-const N_DEG_SQRT_H: f64 = SQRT_S_PER_H;
-const B_DEG_H: f64 = S_PER_H;
-const K_DEG_H_SQRT_H: f64 = S_PER_H * SQRT_S_PER_H;
-const R_DEG_H2: f64 = S_PER_H * S_PER_H;
-
-struct Analysis {
-    name: String,
-    curve: Curve,
-    fit: Option<NoiseFit>,
-    read: Option<ReadOff>,
-}
-
-fn json(rec: &Recording, an: &[Analysis], dev: Deviation, level: f64) -> JsonOut {
-    JsonOut {
-        schema: "gyroarray.allan/1",
-        rate_hz: rec.rate_hz,
-        units: "deg/s",
-        deviation: dev.name(),
-        ci_level: level,
-        channels: an
-            .iter()
-            .map(|a| JsonChannel {
-                name: a.name.clone(),
-                samples: a.curve.samples,
-                points: a
-                    .curve
-                    .points
-                    .iter()
-                    .map(|p| JsonPoint {
-                        tau_s: p.tau_s,
-                        m: p.m,
-                        dev: p.dev,
-                        ci_low: p.ci_low,
-                        ci_high: p.ci_high,
-                        edf: p.edf,
-                        alpha: p.alpha,
-                        alpha_identified: p.alpha_identified,
-                    })
-                    .collect(),
-                noise: a.fit.as_ref().map(|f| JsonNoise {
-                    quantization_deg: jt(&f.quantization, Q_DEG),
-                    arw_deg_sqrt_h: jt(&f.arw, N_DEG_SQRT_H),
-                    bias_instability_deg_h: jt(&f.bias_instability, B_DEG_H),
-                    rrw_deg_h_sqrt_h: jt(&f.rrw, K_DEG_H_SQRT_H),
-                    rate_ramp_deg_h2: jt(&f.rate_ramp, R_DEG_H2),
-                }),
-                read_off: a.read.map(|r| JsonReadOff {
-                    arw_deg_sqrt_h: r.arw.map(|v| v * N_DEG_SQRT_H),
-                    bias_instability_deg_h: r.bias_instability.map(|v| v * B_DEG_H),
-                    rrw_deg_h_sqrt_h: r.rrw.map(|v| v * K_DEG_H_SQRT_H),
-                }),
-                kalibr: a.fit.as_ref().map(|f| JsonKalibr {
-                    gyroscope_noise_density: kalibr_noise_density(f),
-                    gyroscope_random_walk: kalibr_random_walk(f),
-                }),
-            })
-            .collect(),
-    }
 }
 
 fn fmt_term(t: &Term, factor: f64) -> String {
@@ -621,15 +466,7 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
         .names
         .iter()
         .zip(curves)
-        .map(|(name, curve)| {
-            // From --fit-tau-min, or from the first tau the model describes (NoiseFit::auto).
-            let fit = match args.fit_tau_min {
-                Some(t) => NoiseFit::weighted_from(&curve, (t * rec.rate_hz).ceil().max(1.0) as usize).ok(),
-                None => NoiseFit::auto(&curve).ok(),
-            };
-            let read = matches!(dev, Deviation::Oadev | Deviation::Adev).then(|| read_off(&curve));
-            Analysis { name: name.clone(), curve, fit, read }
-        })
+        .map(|(name, curve)| Analysis::new(name.clone(), curve, args.fit_tau_min, rec.rate_hz))
         .collect();
     let format = args.format.clone().unwrap_or_else(|| {
         match args.output.as_deref().and_then(|p| p.extension()).and_then(|e| e.to_str()) {
@@ -641,7 +478,8 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
     });
     let text = match format.as_str() {
         "json" => {
-            let mut t = serde_json::to_string(&json(&rec, &an, dev, ci_level)).map_err(Failure::internal)?;
+            let mut t =
+                serde_json::to_string(&allan_json(rec.rate_hz, dev, ci_level, &an)).map_err(Failure::internal)?;
             t.push('\n');
             t
         }

@@ -4,7 +4,7 @@ use crate::output::{Output, progress};
 use crate::{Failure, Global};
 use anyhow::anyhow;
 use gyroarray::sim::{ArraySim, ProfileSpec, SimConfig, SimRun};
-use gyroarray_io::{SimCsvWriter, config_to_toml, load_sim_config, read_profile_csv};
+use gyroarray_io::{ProfileSpecError, SimCsvWriter, config_to_toml, load_sim_config, parse_profile_spec};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -60,31 +60,10 @@ pub struct Args {
 }
 
 fn parse_profile(spec: &str) -> Result<ProfileSpec, Failure> {
-    let bad = || {
-        Failure::input(anyhow!(
-            "--profile: expected static, static:RATE_DPS, sine:AMPLITUDE_DPS:FREQ_HZ[:PHASE_DEG] or csv:FILE, got `{spec}`"
-        ))
-    };
-    let num = |s: &str| s.trim().parse::<f64>().map_err(|_| bad());
-    let parts: Vec<&str> = spec.splitn(2, ':').collect();
-    match parts.as_slice() {
-        ["static"] => Ok(ProfileSpec::Static { rate_dps: 0.0 }),
-        ["static", r] => Ok(ProfileSpec::Static { rate_dps: num(r)? }),
-        ["sine", rest] => {
-            let v: Vec<&str> = rest.split(':').collect();
-            match v.as_slice() {
-                [a, f] | [a, f, _] => Ok(ProfileSpec::Sine {
-                    amplitude_dps: num(a)?,
-                    frequency_hz: num(f)?,
-                    phase_deg: if v.len() == 3 { num(v[2])? } else { 0.0 },
-                    offset_dps: 0.0,
-                }),
-                _ => Err(bad()),
-            }
-        }
-        ["csv", path] => Ok(ProfileSpec::Table { points: read_profile_csv(path.as_ref())? }),
-        _ => Err(bad()),
-    }
+    parse_profile_spec(spec).map_err(|e| match e {
+        ProfileSpecError::Syntax(_) => Failure::input(anyhow!("--profile: {e}")),
+        ProfileSpecError::File(e) => e.into(),
+    })
 }
 
 /// The flag that sets a config key, if the user gave it.

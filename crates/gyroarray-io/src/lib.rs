@@ -42,6 +42,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+mod allan_json;
 mod atomic;
 #[cfg(feature = "rosbag")]
 mod bag_in;
@@ -63,6 +64,10 @@ mod steps;
 #[cfg(feature = "ulog")]
 mod ulog_in;
 
+pub use allan_json::{
+    ALLAN_SCHEMA, AllanJson, B_DEG_H, ChannelAnalysis, ChannelJson, K_DEG_H_SQRT_H, N_DEG_SQRT_H, Q_DEG, R_DEG_H2,
+    allan_json,
+};
 pub use atomic::{AtomicFile, remove_pending};
 #[cfg(feature = "rosbag")]
 pub use bag_in::read_bag;
@@ -81,7 +86,7 @@ pub use mcap_in::read_mcap;
 pub use model::{
     MODEL_SCHEMA, Model, calibration_to_json, load_kalman_model, load_model, parse_kalman_model, parse_model,
 };
-pub use profile::{parse_profile_csv, read_profile_csv};
+pub use profile::{ProfileSpecError, parse_profile_csv, parse_profile_spec, read_profile_csv};
 pub use raw::{
     RawFormat, for_each_raw, for_each_raw_f64, for_each_raw_f64_frames, for_each_raw_frames, read_raw, read_raw_f64,
 };

@@ -53,7 +53,7 @@ struct ModelFile {
 /// A fitted term in the file's units, with its interval.
 #[derive(Serialize, Deserialize, Debug, Clone, Copy, PartialEq)]
 #[serde(deny_unknown_fields)]
-struct TermJson {
+pub(crate) struct TermJson {
     value: f64,
     ci_low: f64,
     ci_high: f64,
@@ -61,7 +61,7 @@ struct TermJson {
 }
 
 impl TermJson {
-    fn of(t: &Term, factor: f64) -> Self {
+    pub(crate) fn of(t: &Term, factor: f64) -> Self {
         Self {
             value: t.value * factor,
             ci_low: t.ci_low * factor,

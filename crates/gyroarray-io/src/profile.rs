@@ -1,5 +1,44 @@
 use crate::IoError;
+use gyroarray::sim::ProfileSpec;
 use std::path::Path;
+
+/// A `--profile` spec that does not parse.
+#[derive(Debug, thiserror::Error)]
+pub enum ProfileSpecError {
+    /// Not one of the forms.
+    #[error("expected static, static:RATE_DPS, sine:AMPLITUDE_DPS:FREQ_HZ[:PHASE_DEG] or csv:FILE, got `{0}`")]
+    Syntax(String),
+    /// The table file of `csv:FILE`.
+    #[error(transparent)]
+    File(#[from] IoError),
+}
+
+/// A true-rate profile as the CLI's `--profile` writes it: `static`, `static:RATE_DPS`,
+/// `sine:AMPLITUDE_DPS:FREQ_HZ[:PHASE_DEG]`, or `csv:FILE` (columns time_s,rate_dps, read
+/// here).
+pub fn parse_profile_spec(spec: &str) -> Result<ProfileSpec, ProfileSpecError> {
+    let bad = || ProfileSpecError::Syntax(spec.to_string());
+    let num = |s: &str| s.trim().parse::<f64>().map_err(|_| bad());
+    let parts: Vec<&str> = spec.splitn(2, ':').collect();
+    match parts.as_slice() {
+        ["static"] => Ok(ProfileSpec::Static { rate_dps: 0.0 }),
+        ["static", r] => Ok(ProfileSpec::Static { rate_dps: num(r)? }),
+        ["sine", rest] => {
+            let v: Vec<&str> = rest.split(':').collect();
+            match v.as_slice() {
+                [a, f] | [a, f, _] => Ok(ProfileSpec::Sine {
+                    amplitude_dps: num(a)?,
+                    frequency_hz: num(f)?,
+                    phase_deg: if v.len() == 3 { num(v[2])? } else { 0.0 },
+                    offset_dps: 0.0,
+                }),
+                _ => Err(bad()),
+            }
+        }
+        ["csv", path] => Ok(ProfileSpec::Table { points: read_profile_csv(path.as_ref())? }),
+        _ => Err(bad()),
+    }
+}
 
 /// Parses a rate profile: CSV with two columns, time in s and true rate in deg/s, an optional
 /// header line (e.g. `time_s,rate_dps`), times strictly increasing.

@@ -35,6 +35,47 @@ pub enum TauMax {
     Seconds(f64),
 }
 
+impl std::str::FromStr for Taus {
+    type Err = ConfigError;
+
+    /// `octave`, `decade`, `all`, `per-decade:N` or seconds `T1,T2,...` (the CLI's `--taus`).
+    fn from_str(s: &str) -> Result<Self, ConfigError> {
+        let bad = || {
+            ConfigError::invalid(
+                "taus",
+                format!("expected octave, decade, all, per-decade:N or T1,T2,... in seconds, got `{s}`"),
+            )
+        };
+        Ok(match s {
+            "octave" => Taus::Octave,
+            "decade" => Taus::Decade,
+            "all" => Taus::All,
+            _ => match s.strip_prefix("per-decade:") {
+                Some(n) => Taus::PerDecade(n.parse().map_err(|_| bad())?),
+                None => {
+                    let v: Result<Vec<f64>, _> = s.split(',').map(|t| t.trim().parse::<f64>()).collect();
+                    Taus::Seconds(v.map_err(|_| bad())?)
+                }
+            },
+        })
+    }
+}
+
+impl std::str::FromStr for TauMax {
+    type Err = ConfigError;
+
+    /// `usable`, `full` or seconds (the CLI's `--tau-max`).
+    fn from_str(s: &str) -> Result<Self, ConfigError> {
+        match s {
+            "usable" => Ok(TauMax::Usable),
+            "full" => Ok(TauMax::Full),
+            t => t.parse::<f64>().map(TauMax::Seconds).map_err(|_| {
+                ConfigError::invalid("tau_max", format!("expected usable, full or a time in seconds, got `{t}`"))
+            }),
+        }
+    }
+}
+
 impl Deviation {
     /// Largest m with at least two terms in the sum, for `len` rate samples (len + 1 phase
     /// points), or 0 when there is none.
