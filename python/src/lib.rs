@@ -6,9 +6,11 @@
 //! generator (`octave`, `decade`, `all`, `log10` or an array of seconds, rounded to whole
 //! samples, deduplicated, below the data length), its estimators and their `n`, and its
 //! removal of points with n <= 1; they return `(taus, devs, errs, ns)` with errs = dev /
-//! sqrt(n). The sums run in Rust over the taus in parallel with the GIL released.
+//! sqrt(n). The sums run in Rust, in parallel, with the GIL released: oadev's every tau in
+//! one blocked pass (`kernel`), the others one tau per task.
 
 mod engine;
+mod kernel;
 
 use numpy::{AllowTypeChange, PyArray1, PyArrayLike1};
 use pyo3::exceptions::{PyTypeError, PyUserWarning, PyValueError};
@@ -25,17 +27,7 @@ fn to_phase<'a>(data: &'a [f64], rate: f64, data_type: &str) -> PyResult<Cow<'a,
             let first = data.iter().position(|v| !v.is_nan()).unwrap_or(data.len());
             let last = data.iter().rposition(|v| !v.is_nan()).map_or(first, |i| i + 1);
             let y = &data[first..last.max(first)];
-            let finite: Vec<f64> = y.iter().copied().filter(|v| !v.is_nan()).collect();
-            let mean = finite.iter().sum::<f64>() / finite.len() as f64;
-            let dt = 1.0 / rate;
-            let mut x = Vec::with_capacity(y.len() + 1);
-            x.push(0.0);
-            let mut s = 0.0;
-            for v in y {
-                s += v - mean;
-                x.push(s * dt);
-            }
-            Ok(Cow::Owned(x))
+            Ok(Cow::Owned(kernel::phase(y, kernel::mean_finite(y), 1.0 / rate)))
         }
         other => Err(PyValueError::new_err(format!("unknown data_type: {other}"))),
     }
@@ -100,29 +92,14 @@ fn tau_generator(n: usize, rate: f64, taus: &TauSpec) -> PyResult<(Vec<usize>, V
 }
 
 /// Sum of squares of x[i + 2m] - 2 x[i + m] + x[i] for i = 0, s, 2s, .. while i + 2m < len:
-/// (sum, count). Eight lanes, so that the loop vectorizes.
+/// (sum, count).
 fn second_differences(x: &[f64], m: usize, stride: usize) -> (f64, usize) {
     if x.len() <= 2 * m {
         return (0.0, 0);
     }
     let n = (x.len() - 2 * m).div_ceil(stride);
     if stride == 1 {
-        let (a, b, c) = (&x[..n], &x[m..m + n], &x[2 * m..2 * m + n]);
-        let mut lanes = [0.0f64; 8];
-        let (ca, cb, cc) = (a.chunks_exact(8), b.chunks_exact(8), c.chunks_exact(8));
-        let (ra, rb, rc) = (ca.remainder(), cb.remainder(), cc.remainder());
-        for ((a, b), c) in ca.zip(cb).zip(cc) {
-            for k in 0..8 {
-                let d = c[k] - 2.0 * b[k] + a[k];
-                lanes[k] += d * d;
-            }
-        }
-        let mut s: f64 = lanes.iter().sum();
-        for ((a, b), c) in ra.iter().zip(rb).zip(rc) {
-            let d = c - 2.0 * b + a;
-            s += d * d;
-        }
-        return (s, n);
+        return (kernel::block(&x[..n], &x[m..m + n], &x[2 * m..2 * m + n]), n);
     }
     let s = (0..n)
         .map(|i| {
@@ -137,8 +114,8 @@ fn second_differences(x: &[f64], m: usize, stride: usize) -> (f64, usize) {
 /// One point: (dev, err, n).
 type Point = (f64, f64, f64);
 
-fn adev_point(x: &[f64], rate: f64, m: usize, stride: usize) -> Point {
-    let (s, n) = second_differences(x, m, stride);
+/// The Allan point of `n` squared second differences summing to `s` at factor m.
+fn allan_point((s, n): (f64, usize), m: usize, rate: f64) -> Point {
     if n == 0 {
         return (0.0, 0.0, 0.0);
     }
@@ -175,34 +152,6 @@ fn ohdev_point(x: &[f64], rate: f64, m: usize) -> Point {
     let n = n.max(1);
     let h = (s / 6.0 / n as f64).sqrt() / (m as f64 / rate);
     (h, h / (n as f64).sqrt(), n as f64)
-}
-
-/// oadev of frequency data without NaNs by the engine (one pass per tau over the
-/// integrated rates, in parallel): the same taus and n as allantools (phase of N + 1 points:
-/// n = N + 1 - 2m), the points of one term or none left out. None when a sample is NaN.
-fn oadev_of_rates(y: &[f64], rate: f64, spec: &TauSpec) -> Option<PyResult<(Vec<f64>, Vec<Point>)>> {
-    use gyroarray::allan::{AllanPlan, Deviation, TauMax, Taus};
-    if y.iter().any(|v| v.is_nan()) {
-        return None;
-    }
-    let (ms, taus2) = match tau_generator(y.len() + 1, rate, spec) {
-        Ok(v) => v,
-        Err(e) => return Some(Err(e)),
-    };
-    let keep: Vec<(usize, f64)> = ms.into_iter().zip(taus2).filter(|&(m, _)| y.len() + 1 > 2 * m + 1).collect();
-    if keep.is_empty() {
-        return Some(Ok((Vec::new(), Vec::new())));
-    }
-    let seconds: Vec<f64> = keep.iter().map(|&(m, _)| m as f64 / rate).collect();
-    let devs = AllanPlan::new(y.len(), rate, &Taus::Seconds(seconds), Deviation::Oadev, TauMax::Full)
-        .ok()?
-        .deviations(y)
-        .ok()?;
-    if devs.len() != keep.len() || devs.iter().zip(&keep).any(|(d, &(m, _))| d.0 != m) {
-        return None;
-    }
-    let points = devs.iter().map(|&(_, dev, n)| (dev, dev / (n as f64).sqrt(), n as f64)).collect();
-    Some(Ok((keep.into_iter().map(|(_, t)| t).collect(), points)))
 }
 
 #[derive(Clone, Copy)]
@@ -254,23 +203,23 @@ fn deviation<'py>(
     let slice = contiguous(&data, &mut owned);
     let data_type = data_type.to_string();
     let computed: PyResult<(Vec<f64>, Vec<Point>)> = py.detach(|| {
-        if let (Kind::Oadev, "freq") = (kind, data_type.as_str())
-            && let Some(fast) = oadev_of_rates(slice, rate, &spec)
-        {
-            return fast;
-        }
         let x = to_phase(slice, rate, &data_type)?;
         let (ms, taus2) = tau_generator(x.len(), rate, &spec)?;
-        let points: Vec<Point> = ms
-            .par_iter()
-            .zip(taus2.par_iter())
-            .map(|(&m, &tau)| match kind {
-                Kind::Oadev => adev_point(&x, rate, m, 1),
-                Kind::Adev => adev_point(&x, rate, m, m),
-                Kind::Mdev => mdev_point(&x, m, tau),
-                Kind::Ohdev => ohdev_point(&x, rate, m),
-            })
-            .collect();
+        let points: Vec<Point> = match kind {
+            // Every tau in one blocked pass.
+            Kind::Oadev => {
+                kernel::overlapping_sums(&x, &ms).into_iter().zip(&ms).map(|(s, &m)| allan_point(s, m, rate)).collect()
+            }
+            _ => ms
+                .par_iter()
+                .zip(taus2.par_iter())
+                .map(|(&m, &tau)| match kind {
+                    Kind::Mdev => mdev_point(&x, m, tau),
+                    Kind::Ohdev => ohdev_point(&x, rate, m),
+                    _ => allan_point(second_differences(&x, m, m), m, rate),
+                })
+                .collect(),
+        };
         Ok((taus2, points))
     });
     let (taus2, points) = computed?;

@@ -48,6 +48,18 @@ def test_equal_to_allantools(name, data_type, seed):
         same(ours(y, rate, data_type, "all"), theirs(y, rate=rate, data_type=data_type, taus="all"), f"{name} all")
 
 
+@pytest.mark.parametrize("seed", range(2))
+def test_long_series_over_many_pieces(seed):
+    # Longer than the pieces the phase is summed in by the threads (2^18) and than the blocks
+    # of the all-taus pass (4096), of odd length, at a large mean (a rate of 250 deg/s).
+    n = 1_000_003 + 77_777 * seed
+    y = series(n, 100 + seed)
+    for data_type, data in (("freq", y), ("phase", np.cumsum(y) / 100.0)):
+        got = gyroarray.oadev(data, rate=100.0, data_type=data_type, taus="octave")
+        want = allantools.oadev(data, rate=100.0, data_type=data_type, taus="octave")
+        same(got, want, f"oadev {data_type} n={n}")
+
+
 def test_defaults_lists_and_edges():
     y = list(series(500, 7, "white"))
     same(gyroarray.oadev(y), allantools.oadev(y), "defaults on a list")
