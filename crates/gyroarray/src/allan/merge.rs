@@ -153,17 +153,16 @@ impl OadevAccumulator {
     /// Adds, per factor, the windows over the samples whose prefix sums are (hi, lo) that end
     /// at or after sample `from` (the ones before were counted already) and start before
     /// `until` (the ones after are counted elsewhere).
-    fn windows(
+    fn windows<'a>(
         ms: &[usize],
-        hi: &[f64],
-        lo: &[f64],
+        hi: &'a [f64],
+        lo: &'a [f64],
         from: usize,
         until: usize,
         sums: &mut [(f64, f64)],
         counts: &mut [u64],
     ) {
         let len = hi.len() - 1;
-        let window = |a: usize, b: usize| (hi[b] - hi[a]) + (lo[b] - lo[a]);
         for (j, &m) in ms.iter().enumerate() {
             if len < 2 * m {
                 break;
@@ -174,11 +173,29 @@ impl OadevAccumulator {
             if until == 0 || first > last {
                 continue;
             }
-            for i in first..=last {
-                let d = window(i + m, i + 2 * m) - window(i, i + m);
-                add(&mut sums[j], d * d);
-                counts[j] += 1;
+            let count = last + 1 - first;
+            let at = |v: &'a [f64], shift: usize| &v[first + shift..first + shift + count];
+            let (h0, h1, h2) = (at(hi, 0), at(hi, m), at(hi, 2 * m));
+            let (l0, l1, l2) = (at(lo, 0), at(lo, m), at(lo, 2 * m));
+            // d = (window from i + m) - (window from i), each from the double-double prefix
+            // sums; eight lanes of plain sums, added to the compensated total once per call.
+            let term = |k: usize| {
+                let d = ((h2[k] - h1[k]) + (l2[k] - l1[k])) - ((h1[k] - h0[k]) + (l1[k] - l0[k]));
+                d * d
+            };
+            let mut lanes = [0.0f64; 8];
+            let whole = count / 8 * 8;
+            for k in (0..whole).step_by(8) {
+                for (l, lane) in lanes.iter_mut().enumerate() {
+                    *lane += term(k + l);
+                }
             }
+            let mut total: f64 = lanes.iter().sum();
+            for k in whole..count {
+                total += term(k);
+            }
+            add(&mut sums[j], total);
+            counts[j] += count as u64;
         }
     }
 

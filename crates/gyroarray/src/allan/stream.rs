@@ -1,32 +1,30 @@
 //! A streaming OADEV accumulator: octave averaging factors up to a bound, memory O(m_max),
 //! samples pushed one at a time, for inputs of any length (stdin, huge files).
 //!
-//! It keeps the integrated rate of the last 2 m_max samples in a ring, as a double-double
-//! (hi + lo, Knuth's two-sum), so the second differences stay exact to the last bits however
-//! far the integral wanders (the batch path removes the mean first instead; the stream cannot
-//! know it, and the mean cancels in second differences anyway). Noise typing uses the first
-//! [`MAX_ID_POINTS`] block averages of each factor, as the batch path does, so the curve, its
+//! The sums are the mergeable [`OadevAccumulator`]'s (double-double prefix sums of the rates
+//! less their first value, so the second differences keep their last bits however far the
+//! integral wanders; compensated sums of squares). On top of it, the noise typing: the
+//! integral at the starts of the first [`MAX_ID_POINTS`] blocks of each factor, whose
+//! differences are the block averages the batch path types the noise with, so the curve, its
 //! degrees of freedom and its intervals are the batch path's numbers (to rounding).
 
 use super::confidence::{MAX_ID_POINTS, NoiseId, noise_id};
-use super::{AllanPlan, Curve, Deviation, Point, TauMax, Taus};
+use super::merge::MAX_MERGE_M;
+use super::{AllanPlan, Curve, Deviation, OadevAccumulator, Point, TauMax, Taus};
 use crate::error::ConfigError;
 
 /// Streaming overlapping Allan deviation of one channel.
 #[derive(Debug, Clone)]
 pub struct StreamingOadev {
     ms: Vec<usize>,
-    cap: usize,
-    ring_hi: Vec<f64>,
-    ring_lo: Vec<f64>,
-    /// Samples pushed.
+    acc: OadevAccumulator,
+    /// Samples integrated.
     k: usize,
     hi: f64,
     lo: f64,
     offset: Option<f64>,
-    sums: Vec<f64>,
-    /// Per factor: the running block sum and the integrated values at block starts (for
-    /// the first MAX_ID_POINTS blocks), from which block averages come.
+    /// Per factor: the integrated values at block starts (for the first MAX_ID_POINTS
+    /// blocks), from which block averages come.
     block_start: Vec<Vec<f64>>,
     ci_level: f64,
     /// Samples pushed but not yet integrated.
@@ -44,29 +42,25 @@ fn two_sum(a: f64, b: f64) -> (f64, f64) {
 }
 
 impl StreamingOadev {
-    /// Octave factors 1, 2, 4, ... up to `m_max` (memory: 4 m_max pairs of f64, and
-    /// up to 2^17 block values per factor for the noise typing). The sample rate is given to
-    /// [`StreamingOadev::curve`], so a stream whose rate is known only at its end works too.
+    /// Octave factors 1, 2, 4, ... up to `m_max` (memory: 4 m_max f64 for the accumulator's
+    /// edges, and up to 2^17 block values per factor for the noise typing). The sample rate
+    /// is given to [`StreamingOadev::curve`], so a stream whose rate is known only at its end
+    /// works too.
     pub fn new(m_max: usize) -> Result<Self, ConfigError> {
-        if m_max == 0 || m_max > 1 << 30 {
+        if m_max == 0 || m_max > MAX_MERGE_M {
             return Err(ConfigError::invalid(
                 "tau_max",
-                format!("the largest averaging factor must be 1..=2^30, got {m_max}"),
+                format!("the largest averaging factor must be 1..={MAX_MERGE_M}, got {m_max}"),
             ));
         }
+        let acc = OadevAccumulator::new(m_max)?;
         let ms: Vec<usize> = (0..31).map(|j| 1usize << j).take_while(|&m| m <= m_max).collect();
-        // A power of two >= 2 m_max + 1 + one block, so that ring positions are masks, not
-        // divisions, and a block never overwrites a value its own differences still read.
-        let cap = (2 * ms[ms.len() - 1] + 1 + PUSH_BLOCK).next_power_of_two();
         Ok(Self {
-            cap,
-            ring_hi: vec![0.0; cap],
-            ring_lo: vec![0.0; cap],
+            acc,
             k: 0,
             hi: 0.0,
             lo: 0.0,
             offset: None,
-            sums: vec![0.0; ms.len()],
             block_start: ms.iter().map(|_| vec![0.0]).collect(),
             ms,
             ci_level: super::ONE_SIGMA,
@@ -94,47 +88,33 @@ impl StreamingOadev {
         }
     }
 
-    /// Integrates the pending samples into the ring, then runs each factor's second
-    /// differences over the whole block (one sequential sweep per factor instead of 19
-    /// scattered ring reads per sample). Sums accumulate in sample order, as one at a time.
+    /// Hands the pending samples to the accumulator and integrates them for the noise
+    /// typing's block starts.
     fn flush(&mut self) {
-        let k0 = self.k;
-        let mask = self.cap - 1;
-        for i in 0..self.pending.len() {
-            let y = self.pending[i];
+        self.acc.push(&self.pending);
+        for &y in &self.pending {
             let off = *self.offset.get_or_insert(y);
             let (s, e) = two_sum(self.hi, y - off);
-            let (hi, lo) = two_sum(s, self.lo + e);
-            self.hi = hi;
-            self.lo = lo;
+            (self.hi, self.lo) = two_sum(s, self.lo + e);
             self.k += 1;
-            let k = self.k; // index of the newest integrated value u_k
-            self.ring_hi[k & mask] = hi;
-            self.ring_lo[k & mask] = lo;
+            let k = self.k;
             // Block boundaries: the factors dividing k (powers of two: stop at the first that does not).
             for (j, &m) in self.ms.iter().enumerate() {
                 if k & (m - 1) != 0 {
                     break;
                 }
                 if self.block_start[j].len() <= MAX_ID_POINTS {
-                    self.block_start[j].push(hi + lo);
+                    self.block_start[j].push(self.hi + self.lo);
                 }
             }
         }
         self.pending.clear();
-        for (j, &m) in self.ms.iter().enumerate() {
-            let first = (k0 + 1).max(2 * m);
-            let mut sum = self.sums[j];
-            for k in first..=self.k {
-                let (c, a, b) = (k & mask, (k - m) & mask, (k - 2 * m) & mask);
-                // Differences of neighbours first: they are exact while the integral is large.
-                let (h, ha, hb) = (self.ring_hi[c], self.ring_hi[a], self.ring_hi[b]);
-                let (l, la, lb) = (self.ring_lo[c], self.ring_lo[a], self.ring_lo[b]);
-                let d = ((h - ha) - (ha - hb)) + ((l - la) - (la - lb));
-                sum += d * d;
-            }
-            self.sums[j] = sum;
-        }
+    }
+
+    /// The mergeable accumulator of the samples so far.
+    pub fn accumulator(&mut self) -> &OadevAccumulator {
+        self.flush();
+        &self.acc
     }
 
     /// The curve so far, with the batch path's noise typing, degrees of freedom and intervals
@@ -143,8 +123,9 @@ impl StreamingOadev {
         self.flush();
         let plan = AllanPlan::new(self.k, rate_hz, &Taus::Factors(vec![1]), Deviation::Oadev, TauMax::Full)
             .and_then(|p| p.with_ci_level(self.ci_level))?;
+        let devs = self.acc.result(rate_hz);
         let mut points = Vec::new();
-        for (j, &m) in self.ms.iter().enumerate() {
+        for (j, (&m, &(_, dev, _))) in self.ms.iter().zip(&devs).enumerate() {
             let n = Deviation::Oadev.terms(self.k, m);
             if n < 2 {
                 break;
@@ -155,7 +136,7 @@ impl StreamingOadev {
             points.push(Point {
                 m,
                 tau_s: mf / rate_hz,
-                dev: (self.sums[j] / (2.0 * mf * mf * n as f64)).sqrt(),
+                dev,
                 n,
                 alpha: id.map_or(0, |i| i.alpha.clamp(lo, hi)),
                 alpha_identified: id.is_some(),
@@ -171,5 +152,43 @@ impl StreamingOadev {
             ));
         }
         Ok(plan.curve(points))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Stream;
+
+    #[test]
+    fn its_sums_are_the_mergeable_accumulators() {
+        let mut rng = Stream::new(41, 0, 0);
+        let y: Vec<f64> = (0..50_000).map(|_| 120.0 + 0.2 * rng.normal()).collect();
+        let rate = 100.0;
+        let mut whole = StreamingOadev::new(1 << 10).expect("valid");
+        let (mut first, mut second) =
+            (StreamingOadev::new(1 << 10).expect("valid"), StreamingOadev::new(1 << 10).expect("valid"));
+        for (k, &v) in y.iter().enumerate() {
+            whole.push(v);
+            if k < 17_777 { first.push(v) } else { second.push(v) }
+        }
+        let curve = whole.curve(rate).expect("points");
+        // The two halves' accumulators, merged, give the whole stream's deviations.
+        let mut merged = first.accumulator().clone();
+        merged.merge(second.accumulator().clone()).expect("same factors");
+        let devs = merged.result(rate);
+        assert_eq!(curve.points.len(), devs.len());
+        for (p, d) in curve.points.iter().zip(&devs) {
+            assert_eq!(p.n as u64, d.2, "m {}", p.m);
+            assert!((p.dev - d.1).abs() <= 1e-12 * p.dev, "m {}: {} vs {}", p.m, p.dev, d.1);
+        }
+        // And the batch engine's curve, intervals included.
+        let plan = AllanPlan::new(y.len(), rate, &Taus::Octave, Deviation::Oadev, TauMax::Full).expect("plan");
+        let batch = plan.compute(&y).expect("curve");
+        for p in &curve.points {
+            let b = batch.points.iter().find(|b| b.m == p.m).expect("same factors");
+            assert!((p.dev - b.dev).abs() <= 1e-9 * b.dev, "m {}", p.m);
+            assert!((p.ci_high - b.ci_high).abs() <= 1e-9 * b.ci_high, "m {}", p.m);
+        }
     }
 }
