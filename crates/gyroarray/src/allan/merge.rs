@@ -43,8 +43,9 @@ pub struct OadevAccumulator {
     pending: Vec<f64>,
 }
 
+/// Knuth's two-sum: a + b as (the rounded sum, its rounding error).
 #[inline]
-fn two_sum(a: f64, b: f64) -> (f64, f64) {
+pub(super) fn two_sum(a: f64, b: f64) -> (f64, f64) {
     let s = a + b;
     let bb = s - a;
     (s, (a - (s - bb)) + (b - bb))

@@ -9,7 +9,7 @@
 //! degrees of freedom and its intervals are the batch path's numbers (to rounding).
 
 use super::confidence::{MAX_ID_POINTS, NoiseId, noise_id};
-use super::merge::MAX_MERGE_M;
+use super::merge::{MAX_MERGE_M, two_sum};
 use super::{AllanPlan, Curve, Deviation, OadevAccumulator, Point, TauMax, Taus};
 use crate::error::ConfigError;
 
@@ -33,13 +33,6 @@ pub struct StreamingOadev {
 
 /// Samples buffered before a flush.
 const PUSH_BLOCK: usize = 4096;
-
-#[inline]
-fn two_sum(a: f64, b: f64) -> (f64, f64) {
-    let s = a + b;
-    let bb = s - a;
-    (s, (a - (s - bb)) + (b - bb))
-}
 
 impl StreamingOadev {
     /// Octave factors 1, 2, 4, ... up to `m_max` (memory: 4 m_max f64 for the accumulator's
