@@ -76,7 +76,7 @@ pub struct Args {
     /// Analyse the recording up to this time, s since its first sample.
     #[arg(long, value_name = "S")]
     end: Option<f64>,
-    /// Stream the input instead of loading it: memory stays bounded (about 26 MB per
+    /// Stream the input instead of loading it: memory stays bounded (about 27 MB per
     /// channel by default) for inputs of any length. OADEV at octave taus up to 2^18 samples,
     /// or to --tau-max seconds (with --rate), with the mergeable accumulator of the Python
     /// package's OadevAccumulator.

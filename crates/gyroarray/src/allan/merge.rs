@@ -41,6 +41,26 @@ pub struct OadevAccumulator {
     counts: Vec<u64>,
     /// Samples pushed, not folded in yet.
     pending: Vec<f64>,
+    /// The prefix sums of `tail`, kept from fold to fold (derived: not serialized).
+    #[serde(skip)]
+    cache: TailPrefix,
+}
+
+/// The double-double prefix sums of an accumulator's tail less `base` (tail.len() + 1 values
+/// when valid), continued over the pending samples at each fold instead of recomputed over
+/// the tail. Derived state: empty after deserializing or merging, rebuilt at the next fold;
+/// equal to any other, so that it never makes two accumulators of the same data differ.
+#[derive(Debug, Clone, Default)]
+struct TailPrefix {
+    base: f64,
+    hi: Vec<f64>,
+    lo: Vec<f64>,
+}
+
+impl PartialEq for TailPrefix {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 /// Knuth's two-sum: a + b as (the rounded sum, its rounding error).
@@ -63,20 +83,29 @@ fn add(acc: &mut (f64, f64), x: f64) {
     acc.0 = t;
 }
 
-/// Double-double prefix sums of `y` less its first value: p[k] = sum of y[..k] - k y[0].
-fn prefix(y: &[f64], hi: &mut Vec<f64>, lo: &mut Vec<f64>) {
-    hi.clear();
-    lo.clear();
-    hi.push(0.0);
-    lo.push(0.0);
-    let off = y.first().copied().unwrap_or(0.0);
-    let (mut h, mut l) = (0.0, 0.0);
+/// Appends to (hi, lo) the double-double prefix sums of `y` less `base`, continuing from
+/// their last values (from zero when they are empty, which it pushes first).
+fn extend_prefix(y: &[f64], base: f64, hi: &mut Vec<f64>, lo: &mut Vec<f64>) {
+    if hi.is_empty() {
+        hi.push(0.0);
+        lo.push(0.0);
+    }
+    let (mut h, mut l) = (hi[hi.len() - 1], lo[lo.len() - 1]);
+    hi.reserve(y.len());
+    lo.reserve(y.len());
     for &v in y {
-        let (s, e) = two_sum(h, v - off);
+        let (s, e) = two_sum(h, v - base);
         (h, l) = two_sum(s, l + e);
         hi.push(h);
         lo.push(l);
     }
+}
+
+/// Double-double prefix sums of `y` less its first value: p[k] = sum of y[..k] - k y[0].
+fn prefix(y: &[f64], hi: &mut Vec<f64>, lo: &mut Vec<f64>) {
+    hi.clear();
+    lo.clear();
+    extend_prefix(y, y.first().copied().unwrap_or(0.0), hi, lo);
 }
 
 impl OadevAccumulator {
@@ -98,6 +127,7 @@ impl OadevAccumulator {
             sums: vec![(0.0, 0.0); k],
             counts: vec![0; k],
             pending: Vec::new(),
+            cache: TailPrefix::default(),
         })
     }
 
@@ -120,7 +150,9 @@ impl OadevAccumulator {
     /// the caller's to reject: they make every deviation whose windows hold them NaN.
     pub fn push(&mut self, chunk: &[f64]) {
         self.pending.extend_from_slice(chunk);
-        if self.pending.len() >= FOLD_BLOCK.max(self.edge()) {
+        // A quarter of an edge at a time: the tail is moved once per fold, and the kept
+        // prefix needs no recomputing, so small folds cost little and keep memory down.
+        if self.pending.len() >= FOLD_BLOCK.max(self.edge() / 4) {
             self.fold();
         }
     }
@@ -134,19 +166,25 @@ impl OadevAccumulator {
         let pending = std::mem::take(&mut self.pending);
         let edge = self.edge();
         let old = self.tail.len();
-        let mut work = std::mem::take(&mut self.tail);
-        work.extend_from_slice(&pending);
-        let (mut hi, mut lo) = (Vec::with_capacity(work.len() + 1), Vec::with_capacity(work.len() + 1));
-        prefix(&work, &mut hi, &mut lo);
-        Self::windows(&self.ms, &hi, &lo, old, usize::MAX, &mut self.sums, &mut self.counts);
+        let c = &mut self.cache;
+        if c.hi.len() != old + 1 {
+            c.base = self.tail.first().or(pending.first()).copied().unwrap_or(0.0);
+            c.hi.clear();
+            c.lo.clear();
+            extend_prefix(&self.tail, c.base, &mut c.hi, &mut c.lo);
+        }
+        extend_prefix(&pending, c.base, &mut c.hi, &mut c.lo);
+        Self::windows(&self.ms, &c.hi, &c.lo, old, usize::MAX, &mut self.sums, &mut self.counts);
         if self.head.len() < edge {
             let want = edge - self.head.len();
             self.head.extend_from_slice(&pending[..want.min(pending.len())]);
         }
         self.n += pending.len() as u64;
-        let keep = work.len().min(edge);
-        work.drain(..work.len() - keep);
-        self.tail = work;
+        self.tail.extend_from_slice(&pending);
+        let cut = self.tail.len() - self.tail.len().min(edge);
+        self.tail.drain(..cut);
+        c.hi.drain(..cut);
+        c.lo.drain(..cut);
         self.pending = pending;
         self.pending.clear();
     }
@@ -180,20 +218,22 @@ impl OadevAccumulator {
             let (l0, l1, l2) = (at(lo, 0), at(lo, m), at(lo, 2 * m));
             // d = (window from i + m) - (window from i), each from the double-double prefix
             // sums; eight lanes of plain sums, added to the compensated total once per call.
-            let term = |k: usize| {
-                let d = ((h2[k] - h1[k]) + (l2[k] - l1[k])) - ((h1[k] - h0[k]) + (l1[k] - l0[k]));
+            let term = |h0: f64, h1: f64, h2: f64, l0: f64, l1: f64, l2: f64| {
+                let d = ((h2 - h1) + (l2 - l1)) - ((h1 - h0) + (l1 - l0));
                 d * d
             };
             let mut lanes = [0.0f64; 8];
-            let whole = count / 8 * 8;
-            for k in (0..whole).step_by(8) {
-                for (l, lane) in lanes.iter_mut().enumerate() {
-                    *lane += term(k + l);
+            let chunks = |v: &'a [f64]| v.chunks_exact(8);
+            let (c0, c1, c2, d0, d1, d2) = (chunks(h0), chunks(h1), chunks(h2), chunks(l0), chunks(l1), chunks(l2));
+            let rest = count / 8 * 8;
+            for (((((a0, a1), a2), b0), b1), b2) in c0.zip(c1).zip(c2).zip(d0).zip(d1).zip(d2) {
+                for l in 0..8 {
+                    lanes[l] += term(a0[l], a1[l], a2[l], b0[l], b1[l], b2[l]);
                 }
             }
             let mut total: f64 = lanes.iter().sum();
-            for k in whole..count {
-                total += term(k);
+            for k in rest..count {
+                total += term(h0[k], h1[k], h2[k], l0[k], l1[k], l2[k]);
             }
             add(&mut sums[j], total);
             counts[j] += count as u64;
@@ -237,6 +277,7 @@ impl OadevAccumulator {
         let keep = tail.len().min(edge);
         tail.drain(..tail.len() - keep);
         self.tail = tail;
+        self.cache = TailPrefix::default();
         self.n += later.n;
         Ok(())
     }
@@ -288,6 +329,33 @@ mod tests {
         c.push(n);
         c.sort_unstable();
         c
+    }
+
+    #[test]
+    fn many_folds_and_pushes_after_a_merge_equal_the_whole_series() {
+        // Many folds with the kept prefix continued, then pushes into a merged accumulator
+        // (whose prefix is rebuilt from its tail).
+        let y = series(120_000, 31);
+        for m_max in [64, 1 << 12, 1 << 15] {
+            let mut whole = OadevAccumulator::new(m_max).unwrap();
+            whole.push(&y);
+            let mut acc = OadevAccumulator::new(m_max).unwrap();
+            for piece in y[..70_000].chunks(1_000) {
+                acc.push(piece);
+            }
+            let mut later = OadevAccumulator::new(m_max).unwrap();
+            later.push(&y[70_000..90_000]);
+            acc.merge(later).unwrap();
+            for piece in y[90_000..].chunks(3_333) {
+                acc.push(piece);
+            }
+            let (got, want) = (acc.result(100.0), whole.result(100.0));
+            assert_eq!(got.len(), want.len());
+            for (g, w) in got.iter().zip(&want) {
+                assert_eq!((g.0, g.2), (w.0, w.2), "m_max {m_max}: tau and count");
+                assert!((g.1 / w.1 - 1.0).abs() < 1e-12, "m_max {m_max}: {} vs {}", g.1, w.1);
+            }
+        }
     }
 
     #[test]
