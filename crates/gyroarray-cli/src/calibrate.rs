@@ -25,6 +25,7 @@ Examples:
   gyroarray simulate --preset paper -o static.csv
   gyroarray calibrate static.csv -o model.json
   gyroarray calibrate static.csv --start 10 --end 400 --sensor-bandwidth 40 -o model.json
+  gyroarray calibrate static.csv -o model.json --plot spectrum.svg
   gyroarray simulate --preset paper --seed 2 --profile sine:20:0.1 -o moving.csv
   gyroarray denoise moving.csv --method kalman --model model.json -o fused.csv"
 )]
@@ -52,6 +53,9 @@ pub struct Args {
     /// Output file (`-` or absent: stdout).
     #[arg(long, short, value_name = "FILE")]
     output: Option<PathBuf>,
+    /// Also draw the noise spectrum and the sensor low-pass fitted to it, as SVG.
+    #[arg(long, value_name = "FILE.svg")]
+    plot: Option<PathBuf>,
 }
 
 /// The samples of `rec` between `start` and `end` seconds (since its first sample): by its
@@ -98,8 +102,12 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
     let refs: Vec<&[f64]> = part.iter().map(|c| &c[a..b]).collect();
     let cal = Calibration::from_data(&refs, rec.rate_hz, args.sensor_bandwidth)
         .map_err(|e| Failure::input(anyhow!("{src}: cannot calibrate: {e}")))?;
+    // Only a bad rest bandwidth is the flag's fault; anything else is about the data.
     let ladder = AdaptiveKalman::new(&cal, args.bandwidth, true)
-        .map_err(|e| crate::denoise::flag("bandwidth", e.why()))?
+        .map_err(|e| match e.field() {
+            "bandwidth" | "bandwidth_hz" => crate::denoise::flag("bandwidth", e.why()),
+            _ => Failure::input(anyhow!("{src}: cannot tune the filters from this calibration: {}", e.why())),
+        })?
         .ladder()
         .clone();
     let paper = KalmanModel::from_calibration(&cal, None, &[]).map_err(Failure::input)?;
@@ -115,9 +123,59 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
     if !global.quiet {
         summary(&cal, &rec.names, &note);
     }
+    let plot = args.plot.as_ref().map(|p| spectrum_svg(&cal, &rec.names, &src).map(|svg| (p, svg))).transpose()?;
     let mut out = Output::open(args.output.as_deref())?;
     out.write_all(text.as_bytes()).map_err(|e| Failure::write(&out.name(), e))?;
-    out.finish()
+    out.finish()?;
+    if let Some((path, svg)) = plot {
+        let mut out = Output::open(Some(path))?;
+        out.write_all(svg.as_bytes()).map_err(|e| Failure::write(&out.name(), e))?;
+        out.finish()?;
+    }
+    Ok(())
+}
+
+/// --plot: each gyro's noise spectrum (bands of 1/24 decade, up to four gyros) and the model
+/// fitted to it, on log axes; the title says the corner or why none was taken.
+fn spectrum_svg(cal: &Calibration, names: &[String], src: &str) -> Result<String, Failure> {
+    use crate::plot::{Line, xy_svg};
+    let Some(fit) = cal.spectrum.as_deref().filter(|f| !f.spectra.is_empty()) else {
+        return Err(crate::denoise::flag(
+            "plot",
+            if cal.sensor_bandwidth_given {
+                "the sensor bandwidth was given (--sensor-bandwidth), so no spectrum was fitted".to_string()
+            } else {
+                format!(
+                    "no spectrum: {}",
+                    cal.sensor_not_seen.map_or("the record is too short".into(), |w| w.to_string())
+                )
+            },
+        ));
+    };
+    let shown = fit.spectra.len().min(4);
+    let model_name = if cal.sensor_bandwidth_hz.is_some() { "fitted model" } else { "best fit, not taken" };
+    let labels: Vec<(String, String)> = (0..shown)
+        .map(|i| {
+            let n = names.get(i).cloned().unwrap_or_else(|| format!("gyro {}", i + 1));
+            (format!("{n}: spectrum"), format!("{n}: {model_name}"))
+        })
+        .collect();
+    let mut lines = Vec::new();
+    for (i, (measured, model)) in labels.iter().enumerate() {
+        let sp = &fit.spectra[i];
+        let pts: Vec<(f64, f64)> = sp.freqs_hz.iter().copied().zip(sp.psd.iter().copied()).collect();
+        let fitted: Vec<(f64, f64)> = sp.freqs_hz.iter().map(|&f| (f, fit.model(i, f))).collect();
+        lines.push(Line { name: measured, points: pts, joined: false, faint: true });
+        lines.push(Line { name: model, points: fitted, joined: true, faint: false });
+    }
+    let verdict = match (cal.sensor_bandwidth_hz, cal.sensor_interval_hz) {
+        (Some(f), Some((lo, hi))) => format!("low-pass {f:.2} Hz ({lo:.2} to {hi:.2})"),
+        (Some(f), None) => format!("low-pass {f:.2} Hz"),
+        (None, _) => "no low-pass seen".to_string(),
+    };
+    let title = format!("{src}: noise spectrum, {verdict}");
+    xy_svg(&lines, &title, "frequency, Hz", "PSD, (deg/s)^2/Hz", true)
+        .map_err(|e| Failure::input(anyhow!("--plot: {e}")))
 }
 
 /// What the calibration found, on stderr.
@@ -147,11 +205,21 @@ fn summary(cal: &Calibration, names: &[String], note: &str) {
         v(cal.fused.bias_instability * S_PER_H),
         v(cal.fused.rrw * S_PER_H * SQRT_S_PER_H)
     );
-    match cal.sensor_bandwidth_hz {
-        Some(f) => eprintln!(
+    match (cal.sensor_bandwidth_hz, cal.sensor_interval_hz) {
+        (Some(f), Some((lo, hi))) => eprintln!(
+            "  sensor bandwidth {f:.2} Hz (estimated from the noise spectrum; one sigma {lo:.2} to {hi:.2} Hz)"
+        ),
+        (Some(f), None) => eprintln!(
             "  sensor bandwidth {f:.2} Hz ({})",
             if cal.sensor_bandwidth_given { "given" } else { "estimated from the noise spectrum" }
         ),
-        None => eprintln!("  no sensor low-pass seen below 0.45 fs (the filters model none)"),
+        (None, _) => {
+            let why = cal.sensor_not_seen.map_or(String::new(), |w| format!(": {w}"));
+            eprintln!("  no sensor low-pass seen{why}");
+            eprintln!(
+                "  the filters model none; if the sensor has one, give it: --sensor-bandwidth HZ (an MPU-6050's \
+                 DLPF_CFG register sets 5, 10, 20, 42, 98 or 188 Hz)"
+            );
+        }
     }
 }

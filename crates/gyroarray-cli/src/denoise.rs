@@ -316,7 +316,14 @@ fn stream(
     source: &str,
     bar: &indicatif::ProgressBar,
 ) -> Result<Vec<f64>, Failure> {
-    over_spans(cols, breaks, source, |part, out| {
+    let starts: Vec<usize> = spans(cols.first().map_or(0, |c| c.len()), breaks).iter().map(|s| s.0).collect();
+    let mut span = 0;
+    let out = over_spans(cols, breaks, source, |part, out| {
+        // The notices of the span before (the filter is reset for each span).
+        if span > 0 {
+            say_notices(f, source, starts[span - 1]);
+        }
+        span += 1;
         f.reset();
         let len = out.len();
         for from in (0..len).step_by(PROGRESS_STEP) {
@@ -328,7 +335,19 @@ fn stream(
             }
         }
         Ok(())
-    })
+    })?;
+    if span > 0 {
+        say_notices(f, source, starts[span - 1]);
+    }
+    Ok(out)
+}
+
+/// What a filter noticed (a sensor model the samples contradict), on stderr, its sample
+/// counted from the start of the recording (`offset` the span's first sample).
+fn say_notices(f: &dyn Denoiser, source: &str, offset: usize) {
+    for n in f.notices() {
+        eprintln!("gyroarray: warning: {source}: from sample {}: {}", offset as u64 + n.sample + 1, n.text);
+    }
 }
 
 /// The flags of the array filters that only some methods take (shared with `stream`).
@@ -518,7 +537,7 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
     };
     bar.finish_and_clear();
     let plot = args.plot.as_ref().map(|p| plot(&args, &rec, &outs, &names).map(|svg| (p, svg))).transpose()?;
-    write(&args, &outs, &names, rec.rate_hz, rec.times.as_deref(), &gaps, global)?;
+    write(&args, &outs, &names, rec.rate_hz, rec.times.as_deref(), rec.origin_s, &gaps, global)?;
     if let Some((path, svg)) = plot {
         let mut out = Output::open(Some(path))?;
         out.write_all(svg.as_bytes()).map_err(|e| Failure::write(&out.name(), e))?;
@@ -562,8 +581,9 @@ fn plot(args: &Args, rec: &gyroarray_io::Recording, outs: &[Vec<f64>], names: &[
     xy_svg(&lines, &title, "time, s", "rate, deg/s", false).map_err(|e| Failure::input(anyhow!("--plot: {e}")))
 }
 
-/// Writes the outputs at the input's time stamps (s since the first) when it has them, else
-/// at k / rate, counting the samples missing in the `gaps` before sample k (--gaps split).
+/// Writes the outputs at the input's time stamps when it has them (`times` s since the first,
+/// `origin` the first: the stamps as the input has them, not rebased), else at k / rate,
+/// counting the samples missing in the `gaps` before sample k (--gaps split).
 #[allow(clippy::too_many_arguments)]
 fn write(
     args: &Args,
@@ -571,9 +591,11 @@ fn write(
     names: &[String],
     rate: f64,
     times: Option<&[f64]>,
+    origin: Option<f64>,
     gaps: &[Break],
     global: &Global,
 ) -> Result<(), Failure> {
+    let origin = origin.filter(|_| times.is_some()).unwrap_or(0.0);
     let times = times.filter(|t| t.len() == outs[0].len());
     let len = outs[0].len();
     let mut out = Output::open(args.output.as_deref())?;
@@ -600,7 +622,7 @@ fn write(
                 buf.extend_from_slice(&o[k].to_le_bytes());
             }
         } else {
-            write_f64(&mut buf, times.map_or((k + skipped) as f64 * dt, |t| t[k]));
+            write_f64(&mut buf, times.map_or((k + skipped) as f64 * dt, |t| origin + t[k]));
             for o in outs {
                 buf.push(b',');
                 write_f64(&mut buf, o[k]);

@@ -235,6 +235,11 @@ pub fn run(args: StreamArgs, global: &Global) -> Result<(), Failure> {
         done += 1;
     }
     out.finish()?;
+    for f in &fs {
+        for n in f.notices() {
+            eprintln!("gyroarray: warning: {name}: from sample {}: {}", n.sample + 1, n.text);
+        }
+    }
     if malformed > 0 {
         return Err(Failure::input(anyhow!("{name}: {malformed} malformed line(s) skipped, {done} filtered")));
     }

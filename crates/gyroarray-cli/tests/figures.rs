@@ -83,7 +83,7 @@ fn every_figure_renders_with_its_legend_outside_the_plot() {
     run(&["simulate", "-q", "--duration", "240", "-o", &p("static.csv")]);
     run(&["simulate", "-q", "--seed", "2", "--duration", "30", "--profile", "sine:20:0.1", "-o", &p("moving.csv")]);
     run(&["allan", &p("static.csv"), "-q", "--plot", &p("allan.svg"), "-o", &p("allan.txt")]);
-    run(&["calibrate", &p("static.csv"), "-q", "-o", &p("model.json")]);
+    run(&["calibrate", &p("static.csv"), "-q", "-o", &p("model.json"), "--plot", &p("spectrum.svg")]);
     run(&["denoise", &p("moving.csv"), "-q", "--method", "kalman", "--model", &p("model.json"), "-o", &p("f.csv")]);
     run(&[
         "denoise",
@@ -111,6 +111,9 @@ fn every_figure_renders_with_its_legend_outside_the_plot() {
         rest = &rest[end..];
     }
     assert_eq!(svgs.len(), 7);
+    let spectrum = std::fs::read_to_string(p("spectrum.svg")).expect("svg");
+    assert!(spectrum.contains("noise spectrum, low-pass"), "the spectrum's title says the corner");
+    svgs.push(("calibrate --plot".into(), spectrum));
     // What the SVGs say, browser or not: overlaps named, the trade-off's log axis labelled
     // below 0.05 where the array points are, every slope guide its own legend entry.
     assert!(svgs.iter().any(|(_, s)| s.contains("(on ")), "no overlap named in any figure");

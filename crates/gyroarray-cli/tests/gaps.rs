@@ -89,3 +89,41 @@ fn gaps_are_named_split_pooled_or_filled() {
     let b_after: f64 = text.lines().nth(1801).unwrap().split(',').nth(2).unwrap().parse().unwrap();
     assert!((v - (a[1800] + b_after) / 2.0).abs() < 1e-12, "{v}");
 }
+
+/// A logger's own stamps (millis(), jittered, starting at 43.281 s, a row dropped now and
+/// then): `--gaps interpolate` keeps every stamp read, as read, and puts the filled samples
+/// between them; nothing is re-gridded or rebased.
+#[test]
+fn interpolation_keeps_every_stamp_as_read() {
+    let mut rng = gyroarray::rng::Stream::new(8, 0, 0);
+    let mut text = String::from("time_s,gyro_z_dps\n");
+    let mut stamps = Vec::new();
+    let mut ms: u64 = 43_281;
+    for k in 0..20_000 {
+        // 10 ms steps jittered by +-1 ms; every 997th row dropped (a 20 ms step), every
+        // 4999th two rows (30 ms).
+        ms += 10 + (rng.uniform() * 3.0).floor() as u64 - 1;
+        if k % 997 == 0 {
+            ms += 10;
+        }
+        if k % 4999 == 0 {
+            ms += 20;
+        }
+        let t = format!("{}.{:03}", ms / 1000, ms % 1000);
+        stamps.push(t.parse::<f64>().expect("number"));
+        text += &format!("{t},{:.2}\n", 0.05 * rng.normal());
+    }
+    let o = gyroarray(&["denoise", "-", "--gaps", "interpolate", "--method", "average", "-q"], Some(text.as_bytes()));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out: Vec<f64> = csv_rows(&o).iter().map(|r| r[0].parse().expect("number")).collect();
+    assert_eq!(out[0], stamps[0], "the first stamp as read, not rebased to 0");
+    let mut j = 0;
+    for s in &stamps {
+        while j < out.len() && out[j] < *s {
+            j += 1;
+        }
+        assert!(j < out.len() && out[j] == *s, "stamp {s} is not in the output (near {:?})", out.get(j));
+    }
+    assert!(out.len() > stamps.len(), "samples filled in the gaps");
+    assert!(out.windows(2).all(|w| w[1] > w[0]), "increasing");
+}

@@ -23,6 +23,7 @@ pub const MODEL_SCHEMA: &str = "gyroarray.model/1";
 
 /// A model file's content.
 #[derive(Debug, Clone, PartialEq)]
+#[allow(clippy::large_enum_variant)] // one per run, read once: its size costs nothing
 pub enum Model {
     /// A calibration (`gyroarray.model/1`), with the gyros' names.
     Calibration(Calibration, Vec<String>),
@@ -96,10 +97,16 @@ struct FusedJson {
 #[derive(Serialize, Deserialize, Debug, Clone)]
 #[serde(deny_unknown_fields)]
 struct SensorJson {
-    /// The sensor's first-order equivalent bandwidth, Hz; null: no low-pass seen below 0.45 fs.
+    /// The sensor's first-order equivalent bandwidth, Hz; null: no low-pass seen (or given).
     bandwidth_hz: Option<f64>,
     /// estimated, given.
     source: String,
+    /// The estimate's one-sigma interval, Hz.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    interval_hz: Option<[f64; 2]>,
+    /// Why the record's spectrum gave no low-pass, in words.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    not_seen: Option<String>,
 }
 
 #[derive(Serialize, Deserialize, Debug, Clone)]
@@ -201,6 +208,8 @@ pub fn calibration_to_json(
         sensor: SensorJson {
             bandwidth_hz: cal.sensor_bandwidth_hz,
             source: if cal.sensor_bandwidth_given { "given" } else { "estimated" }.into(),
+            interval_hz: cal.sensor_interval_hz.map(|(a, b)| [a, b]),
+            not_seen: cal.sensor_not_seen.map(|w| w.to_string()),
         },
         tuning: TuningJson {
             rest_bandwidth_hz: rest_hz,
@@ -271,8 +280,9 @@ pub fn parse_model(text: &str, path: &Path) -> Result<Model, IoError> {
                     return Err(IoError::data(path, format!("sensor.source: `{other}`; one of estimated, given")));
                 }
             };
-            let cal = Calibration::from_parts(j.rate_hz, r, qb, fused, j.sensor.bandwidth_hz, given, j.samples)
+            let mut cal = Calibration::from_parts(j.rate_hz, r, qb, fused, j.sensor.bandwidth_hz, given, j.samples)
                 .map_err(|e| IoError::Config { path: path.to_path_buf(), source: e })?;
+            cal.sensor_interval_hz = j.sensor.interval_hz.map(|[a, b]| (a, b));
             Ok(Model::Calibration(cal, j.gyros))
         }
         Some(other) => Err(IoError::data(

@@ -132,6 +132,10 @@ const TIME_WORDS: &[&str] =
     &["t", "dt", "stamp", "seconds", "secs", "sec", "nsec", "nsecs", "elapsed", "utc", "clock", "tick", "ticks"];
 /// Words that make a column something other than a rate whatever its unit: an angle, an
 /// attitude, a norm, a statistic, a flag.
+/// Words of [`OTHER_WORDS`] that say where or how a value was recorded, not what it is: beside
+/// a gyro's word or a rate unit they leave the column a gyro's.
+const CONTEXT_WORDS: &[&str] =
+    &["frame", "index", "idx", "id", "counter", "count", "packet", "status", "seq", "sequence"];
 const OTHER_WORDS: &[&str] = &[
     "angle",
     "angles",
@@ -330,11 +334,19 @@ pub fn classify(name: &str) -> ColumnKind {
         let word = |w: &str| OTHER_WORDS.contains(&w) && !(angular && ["velocity", "vel", "speed"].contains(&w));
         word(t) || (!bare.is_empty() && word(bare))
     });
+    // A gyro's word or a rate's unit makes a gyro column whatever context the name adds
+    // (`frame_gyro_dps`, `shaft_rate_dps`, `imu2_gz`), unless a word makes it a quantity derived
+    // from the rate (its bias, covariance, integral, an angle).
+    let derived = p.tokens.iter().any(|t| {
+        let bare = t.trim_end_matches(|c: char| c.is_ascii_digit());
+        OTHER_WORDS.contains(&bare) && !CONTEXT_WORDS.contains(&bare)
+    });
+    let rate_named = has(GYRO_WORDS) || unit == Some(Role::Gyro);
     let role = if has(TEMP_WORDS) || unit == Some(Role::Temperature) {
         Role::Temperature
     } else if timeish {
         Role::Time
-    } else if body_rate.is_some() {
+    } else if body_rate.is_some() || (rate_named && !derived && !acc && !mag) {
         Role::Gyro
     } else if other {
         Role::Other
@@ -435,6 +447,31 @@ mod tests {
             ["a", "b", "ch3", "x", "1"].map(kind),
             [(Unknown, None), (Unknown, None), (Unknown, None), (Unknown, Some(X)), (Unknown, None)]
         );
+    }
+
+    /// A gyro's word or a rate unit makes a gyro column whatever context the name adds; a word
+    /// for something derived from the rate does not.
+    #[test]
+    fn context_words_leave_a_gyro_a_gyro() {
+        for name in [
+            "frame_gyro_dps",
+            "body_gyro_z",
+            "shaft_rate_dps",
+            "imu2_gyro",
+            "shaft_gyro (deg/s)",
+            "frame_rate [rad/s]",
+            "board_omega_z",
+            "motor_gyr_x",
+            "frame_gz_dps",
+            "rig_frame_gyro_x_dps",
+            "packet_gyro_y",
+        ] {
+            assert_eq!(classify(name).role, Gyro, "{name}");
+        }
+        for name in ["gyro_bias_dps", "gyro_std", "gyro_angle", "gyro_covariance0", "frame_id", "gyro_integral_deg"] {
+            assert_ne!(classify(name).role, Gyro, "{name}");
+        }
+        assert_eq!(kind("frame_gyro_z_dps"), (Gyro, Some(Z)));
     }
 
     /// Held out: headers of loggers the classifier was not written from, checked after it

@@ -163,8 +163,10 @@ pub struct Break {
 
 /// Applies `mode` to the gaps of `rec`'s time stamps: an error at the first gap; for
 /// [`GapMode::Split`] the breaks after the gaps; for [`GapMode::Interpolate`] the missing
-/// samples filled in by linear interpolation between their neighbours (no breaks then). Either
-/// way the rate becomes that of the steps that are not gaps.
+/// samples filled in by linear interpolation between their neighbours (no breaks then), each
+/// at its own time, evenly between the two stamps around the gap: every stamp read stays as
+/// it was, none is moved to a grid. Either way the rate becomes that of the steps that are
+/// not gaps.
 pub fn apply_gaps(rec: &mut Recording, mode: GapMode) -> Result<Vec<Break>, IoError> {
     let Some(steps) = rec.steps.as_ref().filter(|s| s.gaps > 0) else { return Ok(Vec::new()) };
     let first = steps.gap_list[0];
@@ -195,22 +197,29 @@ pub fn apply_gaps(rec: &mut Recording, mode: GapMode) -> Result<Vec<Break>, IoEr
     if mode == GapMode::Split {
         return Ok(breaks);
     }
-    rec.times = None; // the filled samples have none
     let filled: usize = breaks.iter().map(|b| b.missing).sum();
+    if let Some(t) = rec.times.as_mut() {
+        *t = fill(t, &breaks, filled);
+    }
     for c in &mut rec.channels {
-        let mut out = crate::long_vec(c.len() + filled + 1);
-        let mut from = 0;
-        for b in &breaks {
-            let (s, q) = (b.sample, b.missing);
-            out.extend_from_slice(&c[from..s]);
-            let (a, b) = (c[s - 1], c[s]);
-            out.extend((1..=q).map(|j| a + (b - a) * j as f64 / (q + 1) as f64));
-            from = s;
-        }
-        out.extend_from_slice(&c[from..]);
-        *c = out;
+        *c = fill(c, &breaks, filled);
     }
     Ok(Vec::new())
+}
+
+/// `c` with `missing` values put before each break's sample, linearly between its neighbours.
+fn fill(c: &[f64], breaks: &[Break], filled: usize) -> Vec<f64> {
+    let mut out = crate::long_vec(c.len() + filled + 1);
+    let mut from = 0;
+    for b in breaks {
+        let (s, q) = (b.sample, b.missing);
+        out.extend_from_slice(&c[from..s]);
+        let (a, b) = (c[s - 1], c[s]);
+        out.extend((1..=q).map(|j| a + (b - a) * j as f64 / (q + 1) as f64));
+        from = s;
+    }
+    out.extend_from_slice(&c[from..]);
+    out
 }
 
 /// The sample ranges of a record of `len` samples between `breaks` (indices where stretches

@@ -45,6 +45,7 @@ pub mod noise;
 pub mod rng;
 pub mod sim;
 mod simd;
+pub mod spectrum;
 pub mod units;
 pub mod wavelet;
 

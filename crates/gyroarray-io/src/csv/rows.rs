@@ -148,7 +148,24 @@ impl CsvRows {
         let picked = pick_columns(&names, &kinds, &opts.columns, |i| Some(i) != time_idx)
             .map_err(|why| parse_err(path, ln, 1, why))?;
         if picked.is_empty() {
-            return Err(parse_err(path, ln, 1, "no data columns besides the time column".into()));
+            let read_as: Vec<String> = names
+                .iter()
+                .zip(&kinds)
+                .map(|(n, k)| {
+                    let axis = k.axis.map_or(String::new(), |a| format!(" {a}"));
+                    format!("`{n}`: {}{axis}", k.role)
+                })
+                .collect();
+            let what = if time_idx.is_some() { "besides the time column" } else { "to read as gyro rates" };
+            return Err(parse_err(
+                path,
+                ln,
+                1,
+                format!(
+                    "no gyro columns {what}: the columns were read as {}; name the ones to read with --columns",
+                    read_as.join(", ")
+                ),
+            ));
         }
         let picked_names: Vec<String> = picked.iter().map(|&i| names[i].clone()).collect();
         // With every column read, only those that may be rates are scaled and checked.

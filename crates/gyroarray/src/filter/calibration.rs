@@ -9,14 +9,16 @@
 //!   channel's terms N_f^2 = w' N w, B_f^2 = w' B w, K_f^2 = w' K w, Q_f^2 = sum w_i^2 Q_i^2.
 //!   The adaptive filter's rest statistics are computed from them (the spectrum of the fused
 //!   noise: white, flicker and random walk), so a model carries everything a filter needs.
-//! - The sensor's bandwidth, as a first-order low-pass equivalent: from the lag-1
-//!   autocorrelation of the differenced record (see [`estimate_sensor_bandwidth`]), or given.
+//! - The sensor's bandwidth, as a first-order low-pass equivalent: from the noise spectrum
+//!   (see [`crate::spectrum::lowpass`]: taken only where the spectrum shows a clear roll-off,
+//!   and checked against the Allan curve, [`allan_contradicts`]), or given.
 
 use super::MAX_GYROS;
 use super::linalg::psd_projection;
 use crate::ConfigError;
 use crate::allan::{AllanPlan, Deviation, NoiseFit, TauMax, Taus};
 use crate::fusion::Weights;
+use crate::spectrum::{LowPassFit, NotSeen, estimate_lowpass};
 
 /// One channel's noise terms (a gyro's, or the fused signal's), in the canonical units
 /// (deg/sqrt(s), deg/s, deg/s/sqrt(s), deg), and its per-sample white-noise variance.
@@ -63,7 +65,15 @@ impl ChannelNoise {
 
 /// Whether each curve is a gyro's at rest ([`crate::metrics::curve_too_loud`],
 /// [`crate::metrics::curve_rises`]): calibrating on motion would take the motion for noise.
-fn check_at_rest(curves: &[crate::allan::Curve]) -> Result<(), ConfigError> {
+///
+/// A low-pass at `sensor_hz` makes a resting gyro's deviation rise up to about twice its time
+/// constant T = 1 / (2 pi fc) (the Allan variance of low-passed white noise is N^2 tau / (3 T^2)
+/// for tau << T, peaks near 2 T, and falls as N^2 / tau beyond): the rise is looked for past
+/// 3 T, and at least [`crate::metrics::AT_REST_SHORT_M`] samples.
+fn check_at_rest(curves: &[crate::allan::Curve], rate_hz: f64, sensor_hz: Option<f64>) -> Result<(), ConfigError> {
+    let short = sensor_hz.map_or(crate::metrics::AT_REST_SHORT_M, |fc| {
+        ((3.0 * rate_hz / (2.0 * std::f64::consts::PI * fc)).ceil() as usize).max(crate::metrics::AT_REST_SHORT_M)
+    });
     for (i, c) in curves.iter().enumerate() {
         if let Some(p) = crate::metrics::curve_too_loud(c) {
             return Err(ConfigError::invalid(
@@ -77,7 +87,7 @@ fn check_at_rest(curves: &[crate::allan::Curve]) -> Result<(), ConfigError> {
                 ),
             ));
         }
-        if let Some(r) = crate::metrics::curve_rises(c) {
+        if let Some(r) = crate::metrics::curve_rises_after(c, short) {
             return Err(ConfigError::invalid(
                 format!("column {}", i + 1),
                 format!(
@@ -120,6 +130,13 @@ pub struct Calibration {
     pub sensor_bandwidth_hz: Option<f64>,
     /// Whether `sensor_bandwidth_hz` was given rather than estimated.
     pub sensor_bandwidth_given: bool,
+    /// The estimate's one-sigma interval, Hz (None where given, or none was seen).
+    pub sensor_interval_hz: Option<(f64, f64)>,
+    /// Why no low-pass was taken from the record (None where one was, or it was given).
+    pub sensor_not_seen: Option<NotSeen>,
+    /// The noise spectrum and its fitted model (None where the bandwidth was given or the
+    /// calibration was made from its parts).
+    pub spectrum: Option<Box<LowPassFit>>,
 }
 
 impl Calibration {
@@ -135,45 +152,80 @@ impl Calibration {
         if channels.iter().any(|c| c.len() != len) {
             return Err(ConfigError::invalid("columns", "the channels differ in length"));
         }
+        if let Some((i, _)) = channels.iter().enumerate().find(|(_, c)| c.iter().any(|v| !v.is_finite())) {
+            return Err(ConfigError::invalid(format!("column {}", i + 1), "a sample that is not a finite number"));
+        }
+        if let Some(f) = sensor_bandwidth_hz
+            && !(f.is_finite() && f > 0.0)
+        {
+            return Err(ConfigError::invalid("sensor_bandwidth", format!("must be finite and > 0 Hz, got {f}")));
+        }
+        // The spectrum first: a low-pass shapes the shortest taus, and the test for motion
+        // has to know how far.
+        let spectral = sensor_bandwidth_hz.is_none().then(|| estimate_lowpass(channels, rate_hz));
+        let roll_off = match (sensor_bandwidth_hz, &spectral) {
+            (Some(f), _) => Some(f),
+            (None, Some(s)) if s.lr >= crate::spectrum::lowpass::LR_MIN => s.best_hz,
+            _ => None,
+        };
         let plan = AllanPlan::new(len, rate_hz, &Taus::Octave, Deviation::Oadev, TauMax::Usable)?;
         let cov = plan
             .covariance(channels)
             .map_err(|(c, e)| ConfigError::invalid(format!("column {}", c + 1), e.to_string()))?;
-        check_at_rest(&cov.curves)?;
+        check_at_rest(&cov.curves, rate_hz, roll_off)?;
         let fit = cov.fit().map_err(|e| ConfigError::invalid("data", format!("the Allan fit failed: {e}")))?;
         let dt = 1.0 / rate_hz;
-        let arw = psd_projection(&fit.arw, n, 1e-6);
-        let r: Vec<f64> = arw.iter().map(|v| v / dt).collect();
-        if r.iter().step_by(n + 1).any(|v| v.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)) {
-            return Err(ConfigError::invalid("data", "no white noise (angle random walk) found to set R from"));
-        }
-        let q_bias: Vec<f64> = psd_projection(&fit.rrw, n, 0.0).iter().map(|v| v * dt).collect();
         // Each gyro's own terms, from the taus its noise model describes (NoiseFit::auto skips
         // those the sensor's low-pass shapes).
         let fits: Vec<NoiseFit> =
             cov.curves.iter().zip(&fit.fits).map(|(c, f)| NoiseFit::auto(c).unwrap_or(f.clone())).collect();
         let per_gyro: Vec<ChannelNoise> = fits.iter().map(|f| ChannelNoise::of_fit(f, dt)).collect();
-        // R's diagonal from those fits: the covariance fit spans every tau, and at the shortest
-        // the sensor's low-pass lowers the Allan variance (a 40 Hz sensor at 150 Hz: R half the
-        // white noise's). The correlations stay the covariance fit's.
-        let mut r = r;
-        let s: Vec<f64> = (0..n)
+        // R: each gyro's white variance per sample from its own fit (the covariance fit spans
+        // every tau, and at the shortest the sensor's low-pass lowers the Allan variance: a
+        // 40 Hz sensor at 150 Hz gives R half the white noise's), or, where the fit resolves no
+        // white noise (a record whose short taus are all shaped by the sensor, quantization
+        // or rounding), from the spectrum's white level and floor, (A + C) / 2 = N^2 (white
+        // noise before or after the sensor both count at long taus). The correlations are the
+        // covariance fit's (0 where it resolves none).
+        let white: Vec<f64> = (0..n)
             .map(|i| {
-                let want = per_gyro[i].white_var;
-                if want > 0.0 && !fits[i].arw.upper_bound_only { (want / r[i * n + i]).sqrt() } else { 1.0 }
+                let own = per_gyro[i].white_var;
+                if own > 0.0 && !fits[i].arw.upper_bound_only {
+                    return Ok(own);
+                }
+                if fit.arw[i * n + i] > 0.0 {
+                    return Ok(fit.arw[i * n + i] / dt);
+                }
+                let spec = spectral.as_ref().and_then(|s| s.levels.get(i)).map_or(0.0, |lv| 0.5 * (lv[0] + lv[1]) / dt);
+                if spec > 0.0 {
+                    return Ok(spec);
+                }
+                Err(ConfigError::invalid(
+                    format!("column {}", i + 1),
+                    "shows no white noise at all (every sample the same, or only steps far apart); a gyro at \
+                     rest needs its noise recorded, with enough digits",
+                ))
             })
-            .collect();
+            .collect::<Result<_, _>>()?;
+        let mut r = vec![0.0; n * n];
         for i in 0..n {
             for j in 0..n {
-                r[i * n + j] *= s[i] * s[j];
+                let rho = if i == j { 1.0 } else { fit.arw_correlation[i * n + j] };
+                r[i * n + j] = rho * (white[i] * white[j]).sqrt();
             }
         }
-        let sensor = match sensor_bandwidth_hz {
-            Some(f) if !(f.is_finite() && f > 0.0) => {
-                return Err(ConfigError::invalid("sensor_bandwidth", format!("must be finite and > 0 Hz, got {f}")));
-            }
-            Some(f) => Some(f),
-            None => estimate_sensor_bandwidth(channels, rate_hz, &per_gyro),
+        let r = psd_projection(&r, n, 1e-6);
+        let q_bias: Vec<f64> = psd_projection(&fit.rrw, n, 0.0).iter().map(|v| v * dt).collect();
+        let (sensor, interval, not_seen) = match (sensor_bandwidth_hz, &spectral) {
+            (Some(f), _) => (Some(f), None, None),
+            (None, Some(s)) => match s.result {
+                Ok(est) => match allan_contradicts(&fits, est.hz, rate_hz) {
+                    Some(tau_s) => (None, None, Some(NotSeen::AllanWhite { hz: est.hz, tau_s })),
+                    None => (Some(est.hz), Some((est.lo_hz, est.hi_hz)), None),
+                },
+                Err(why) => (None, None, Some(why)),
+            },
+            (None, None) => (None, None, None),
         };
         let w = Weights::optimal(&r, n)?;
         // The fused signal's own terms, from its own Allan curve.
@@ -184,6 +236,12 @@ impl Calibration {
             .ok()
             .and_then(|c| NoiseFit::auto(&c).ok())
             .ok_or_else(|| ConfigError::invalid("data", "the fused signal's Allan fit failed"))?;
+        let mut fused = ChannelNoise::of_fit(&fused_fit, dt);
+        // Where the fused curve resolves no white noise of its own, it has R's: 1 / (1' R^-1 1).
+        if fused.white_var.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+            fused.white_var = w.output_variance(&r);
+            fused.arw = (fused.white_var * dt).sqrt();
+        }
         Ok(Self {
             rate_hz,
             gyros: n,
@@ -194,9 +252,12 @@ impl Calibration {
             rrw_correlation: fit.rrw_correlation,
             fits: fits.into_iter().map(Some).collect(),
             weights: w.as_slice().to_vec(),
-            fused: ChannelNoise::of_fit(&fused_fit, dt),
+            fused,
             sensor_bandwidth_hz: sensor,
             sensor_bandwidth_given: sensor_bandwidth_hz.is_some(),
+            sensor_interval_hz: interval,
+            sensor_not_seen: not_seen,
+            spectrum: spectral.map(Box::new),
         })
     }
 
@@ -293,6 +354,9 @@ impl Calibration {
             fused: ChannelNoise::new(0.0, 0.0, 0.0, 0.0, 0.0),
             sensor_bandwidth_hz,
             sensor_bandwidth_given: sensor_bandwidth_hz.is_some(),
+            sensor_interval_hz: None,
+            sensor_not_seen: None,
+            spectrum: None,
         };
         cal.fuse(&arw, &vec![0.0; n * n], &rrw, &vec![0.0; n])?;
         Ok(cal)
@@ -350,6 +414,9 @@ impl Calibration {
             fused,
             sensor_bandwidth_hz: self.sensor_bandwidth_hz,
             sensor_bandwidth_given: self.sensor_bandwidth_given,
+            sensor_interval_hz: self.sensor_interval_hz,
+            sensor_not_seen: self.sensor_not_seen,
+            spectrum: None,
         })
     }
 
@@ -364,74 +431,25 @@ impl Calibration {
     }
 }
 
-/// The sensor's bandwidth as a first-order low-pass equivalent, Hz, from a record at rest
-/// (one slice per gyro) and each gyro's noise terms (`noise`, from its Allan fit).
-///
-/// The differenced record d_k = y_k - y_(k-1) has, for noise of spectrum S through the
-/// low-pass y_k = (1 - a) y_(k-1) + a x_k, the lag-1 autocorrelation
-/// rho(a) = int S |L_a|^2 |1 - e^-jw|^2 cos w df / int S |L_a|^2 |1 - e^-jw|^2 df
-/// (-a/2 for white noise alone; the flicker's fast components would bias that closed form,
-/// so the whole spectrum is used). The a whose rho matches the record's is found by bisection;
-/// fc = -ln(1 - a) / (2 pi dt). The median over the gyros; None when no low-pass is seen below
-/// 0.45 fs, or the record is too short.
-pub fn estimate_sensor_bandwidth(channels: &[&[f64]], rate_hz: f64, noise: &[ChannelNoise]) -> Option<f64> {
-    let dt = 1.0 / rate_hz;
-    let mut alphas: Vec<f64> = channels
-        .iter()
-        .zip(noise)
-        .filter_map(|(c, nz)| {
-            let d: Vec<f64> = c.windows(2).map(|w| w[1] - w[0]).filter(|v| v.is_finite()).collect();
-            if d.len() < 100 {
-                return None;
-            }
-            let m = d.iter().sum::<f64>() / d.len() as f64;
-            let (mut c0, mut c1) = (0.0, 0.0);
-            for k in 0..d.len() {
-                c0 += (d[k] - m) * (d[k] - m);
-                if k > 0 {
-                    c1 += (d[k] - m) * (d[k - 1] - m);
-                }
-            }
-            if c0.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
-                return None;
-            }
-            let rho = c1 / c0;
-            let (mut lo, mut hi) = (0.01, 0.9999);
-            if differenced_lag1(hi, nz, dt) > rho {
-                return Some(1.0); // whiter than any low-pass: none seen
-            }
-            for _ in 0..50 {
-                let mid = 0.5 * (lo + hi);
-                if differenced_lag1(mid, nz, dt) > rho { lo = mid } else { hi = mid }
-            }
-            Some(0.5 * (lo + hi))
+/// Whether the Allan fits contradict a low-pass at `fc_hz`: the shortest averaging time tau
+/// (s) at which some gyro's fit describes the curve as white (a good fit, reduced chi-square
+/// below [`crate::allan::AUTO_CHI2`], whose white term is at least half the model there) while
+/// the corner lies inside that white band, fc < 1 / (2 tau). (Low-passed white noise has
+/// sigma^2 = N^2 / tau (1 - T / (2 tau) (3 - 4 e^(-tau/T) + e^(-2 tau/T))), T = 1 / (2 pi fc): at
+/// tau = 1 / (2 fc) the low-pass takes 45% of the variance away, which no good fit of a white
+/// curve hides.) None when no fit says so.
+pub fn allan_contradicts(fits: &[NoiseFit], fc_hz: f64, rate_hz: f64) -> Option<f64> {
+    fits.iter()
+        .filter(|f| f.reduced_chi2 < crate::allan::AUTO_CHI2 && !f.arw.upper_bound_only && f.arw.value > 0.0)
+        .filter_map(|f| {
+            let tau = f.from_m as f64 / rate_hz;
+            let white = f.arw.value * f.arw.value / tau;
+            let q = if f.quantization.upper_bound_only { 0.0 } else { 3.0 * (f.quantization.value / tau).powi(2) };
+            let b = if f.bias_instability.upper_bound_only { 0.0 } else { 0.4412 * f.bias_instability.value.powi(2) };
+            let k = if f.rrw.upper_bound_only { 0.0 } else { f.rrw.value.powi(2) * tau / 3.0 };
+            (white >= 0.5 * (white + q + b + k) && fc_hz < 0.5 / tau).then_some(tau)
         })
-        .collect();
-    if alphas.is_empty() {
-        return None;
-    }
-    alphas.sort_by(f64::total_cmp);
-    let a = alphas[alphas.len() / 2];
-    let fc = -(1.0 - a).ln() * rate_hz / (2.0 * std::f64::consts::PI);
-    (fc.is_finite() && fc <= super::motion::MAX_BANDWIDTH_FRACTION * rate_hz).then_some(fc)
-}
-
-/// The lag-1 autocorrelation of the differenced output of the low-pass `a` on noise `nz`.
-fn differenced_lag1(a: f64, nz: &ChannelNoise, dt: f64) -> f64 {
-    let (lo, hi) = (1e-5f64, 0.5 / dt);
-    let n = 2000;
-    let step = (hi / lo).ln() / n as f64;
-    let (mut num, mut den) = (0.0, 0.0);
-    for i in 0..=n {
-        let f = lo * (step * i as f64).exp();
-        let w = 2.0 * std::f64::consts::PI * f * dt;
-        let l2 = a * a / (1.0 - 2.0 * (1.0 - a) * w.cos() + (1.0 - a) * (1.0 - a));
-        let d2 = 2.0 - 2.0 * w.cos();
-        let g = nz.psd(f, dt) * l2 * d2 * f * if i == 0 || i == n { 0.5 } else { 1.0 };
-        num += g * w.cos();
-        den += g;
-    }
-    num / den
+        .min_by(f64::total_cmp)
 }
 
 #[cfg(test)]
@@ -453,8 +471,9 @@ mod tests {
         }
         let mut s = crate::rng::Stream::new(3, 0, 0);
         let white: Vec<f64> = (0..20_000).map(|_| s.normal()).collect();
-        let nz = ChannelNoise::new(0.1, 0.0, 0.0, 0.0, 1.0);
-        assert_eq!(estimate_sensor_bandwidth(&[&white], 100.0, &[nz]), None);
+        let cal = Calibration::from_data(&[&white], 100.0, None).expect("calibrates");
+        assert_eq!(cal.sensor_bandwidth_hz, None);
+        assert!(cal.sensor_not_seen.is_some());
     }
 
     /// The fused terms of a calibration are those of the weighted average.

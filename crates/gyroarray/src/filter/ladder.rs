@@ -68,7 +68,53 @@ struct Entry {
     inv_sigma2: Vec<f64>,
     /// The rest rung's innovation variance for this noise, (deg/s)^2 (for the R estimate).
     rest_innovation: f64,
+    /// The variance of the top rung's fourth difference at rest for this noise, (deg/s)^2
+    /// (for the guard).
+    top_hf: f64,
 }
+
+/// The guard's bound: the top rung's high-frequency variance (its fourth difference, where
+/// noise lives) may reach this many times what the model predicts for it at rest. A low-pass
+/// the samples do not have multiplies it by 1 / alpha^2: 1e4 for 0.16 Hz read on a 42 Hz
+/// MPU-6050 at 100 Hz (measured 1.3e5 on a shaft at 250 +- 200 deg/s). Real motion puts its
+/// own high frequencies there with a right model: the KTH board's hand-held motion reaches 49
+/// on the paper preset, a 20 deg/s sine at 0.1 Hz 2.3. 1000 sits a factor of 20 or more from each.
+pub const GUARD_VARIANCE_RATIO: f64 = 1000.0;
+/// The guard's averaging time, s (at least [`GUARD_MIN_SAMPLES`] samples).
+pub const GUARD_TIME_S: f64 = 1.0;
+/// The fewest samples the guard averages.
+pub const GUARD_MIN_SAMPLES: f64 = 64.0;
+/// E[ln X] for X chi-square of one degree of freedom: the guard averages ln(d^2 / v), which a
+/// burst of motion moves far less than it moves the mean of d^2.
+const E_LN_CHI2_1: f64 = -1.270_362_845_461_478;
+
+/// The run-time guard of a ladder with the sensor's inverse (see [`Ladder::step`]).
+#[derive(Debug, Clone)]
+struct Guard {
+    /// The last four top-rung outputs.
+    hist: [f64; 4],
+    filled: usize,
+    /// EWMA of ln(d4^2 / predicted) - E ln chi2_1.
+    level: f64,
+    weight: f64,
+    a: f64,
+    /// The ladder without a sensor state to fall back on.
+    fallback: Box<Ladder>,
+    /// Where it tripped (the sample) and by how much (the variance ratio).
+    tripped: Option<(u64, f64)>,
+    /// Steps since the start.
+    steps: u64,
+    /// Fourth differences averaged so far.
+    count: u64,
+    /// The largest mean so far (log).
+    peak: f64,
+    /// Whether the test has accepted the sensor model (until then the output is the
+    /// fallback's, which runs alongside).
+    confirmed: bool,
+}
+
+/// The fewest fourth differences the guard judges on.
+const GUARD_FIRST: u64 = 4;
 
 /// A rung's description, for reports.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -109,6 +155,10 @@ pub struct Ladder {
     last: f64,
     /// The single-gyro Sage-Husa R estimate: its scale and forgetting factor (None: off).
     r_scale: Option<(f64, f64)>,
+    /// The guard on the sensor's inverse (None without a sensor state).
+    guard: Option<Guard>,
+    /// The sensor's bandwidth, Hz (for the guard's notice).
+    sensor_hz: Option<f64>,
 }
 
 impl Ladder {
@@ -169,11 +219,34 @@ impl Ladder {
                     .collect();
                 let rest_innovation =
                     spectral(&noise_here, alpha, dt, |f| chans[0].innovation_response(&gains[0], f).norm_sqr());
-                Entry { gains, inv_sigma2, rest_innovation }
+                let top = chans.len() - 1;
+                let top_hf = spectral(&noise_here, alpha, dt, |f| {
+                    chans[top].noise_response(&gains[top], f).norm_sqr()
+                        * (2.0 * (std::f64::consts::PI * f * dt).sin()).powi(8)
+                });
+                Entry { gains, inv_sigma2, rest_innovation, top_hf }
             })
             .collect();
         let k = chans.len();
         let cur = table[GRID_BELOW as usize].clone();
+        // With the sensor's inverse at the top, a guard and the same ladder without it.
+        let guard = match alpha {
+            Some(_) => Some(Guard {
+                hist: [0.0; 4],
+                filled: 0,
+                level: 0.0,
+                weight: 0.0,
+                a: 1.0 / (GUARD_TIME_S / dt).max(GUARD_MIN_SAMPLES),
+                fallback: Box::new(Self::new(noise, r, r_ref, dt, None, rest_hz)?),
+                tripped: None,
+                steps: 0,
+                count: 0,
+                peak: f64::NEG_INFINITY,
+                confirmed: false,
+            }),
+            None => None,
+        };
+        let sensor_hz = alpha.map(|a| -(1.0 - a).ln() / (2.0 * std::f64::consts::PI * dt));
         Ok(Self {
             f: chans.iter().map(|c| c.f).collect(),
             h: chans[0].h,
@@ -193,6 +266,8 @@ impl Ladder {
             max_coast: (super::dense::MAX_COAST_S / dt).ceil() as usize,
             last: f64::NAN,
             r_scale: None,
+            guard,
+            sensor_hz,
         })
     }
 
@@ -203,7 +278,56 @@ impl Ladder {
     /// s = s (b + (1 - b) e^2 / S) with e the rest filter's innovation and S its variance.
     pub(crate) fn with_r_estimate(mut self, forgetting: f64) -> Self {
         self.r_scale = Some((1.0, forgetting));
+        if let Some(g) = self.guard.as_mut() {
+            let fb = std::mem::replace(&mut *g.fallback, Ladder::placeholder());
+            *g.fallback = fb.with_r_estimate(forgetting);
+        }
         self
+    }
+
+    /// An empty ladder, only to be replaced.
+    fn placeholder() -> Self {
+        let e = Entry { gains: Vec::new(), inv_sigma2: Vec::new(), rest_innovation: 0.0, top_hf: 0.0 };
+        Self {
+            f: Vec::new(),
+            h: V4::zeros(),
+            rungs: Vec::new(),
+            table: Vec::new(),
+            cur: e,
+            cur_scale: 1.0,
+            r_full: 1.0,
+            scale_unit: 1.0,
+            x: Vec::new(),
+            d: Vec::new(),
+            beta: Vec::new(),
+            a: 1.0,
+            started: false,
+            seen: 0,
+            coasting: 0,
+            max_coast: 0,
+            last: f64::NAN,
+            r_scale: None,
+            guard: None,
+            sensor_hz: None,
+        }
+    }
+
+    /// Where the guard found the samples contradicting the sensor model and fell back to the
+    /// ladder without the sensor's inverse: the sample, and the ratio of the top rung's
+    /// high-frequency variance to the model's.
+    pub fn fell_back(&self) -> Option<(u64, f64)> {
+        self.guard.as_ref().and_then(|g| g.tripped)
+    }
+
+    /// The guard's running estimate of the top rung's high-frequency variance over the
+    /// model's (None before it has one, or without a sensor state), and the largest so far.
+    pub fn guard_ratio(&self) -> Option<(f64, f64)> {
+        self.guard.as_ref().filter(|g| g.weight > 0.0).map(|g| ((g.level / g.weight).exp(), g.peak.exp()))
+    }
+
+    /// The sensor bandwidth the ladder inverts, Hz (None: no sensor state).
+    pub fn sensor_hz(&self) -> Option<f64> {
+        self.sensor_hz
     }
 
     /// The same ladder for a first stage whose reported variance over `r_ref` is `unit`, not 1,
@@ -211,6 +335,9 @@ impl Ladder {
     /// differences: see [`differential_unit`]).
     pub(crate) fn with_scale_unit(mut self, unit: f64) -> Self {
         self.scale_unit = unit;
+        if let Some(g) = self.guard.as_mut() {
+            g.fallback.scale_unit = unit;
+        }
         self
     }
 
@@ -253,11 +380,39 @@ impl Ladder {
         if let Some((s, _)) = self.r_scale.as_mut() {
             *s = 1.0;
         }
+        if let Some(g) = self.guard.as_mut() {
+            g.filled = 0;
+            g.level = 0.0;
+            g.weight = 0.0;
+            g.tripped = None;
+            g.steps = 0;
+            g.count = 0;
+            g.confirmed = false;
+            g.fallback.reset();
+        }
     }
 
     /// One fused measurement `z` (deg/s; NaN: none this step) of variance `r`, the rate out.
+    ///
+    /// With the sensor's inverse at the top, a guard watches that rung: the fourth difference
+    /// of its output (where noise lives and smooth motion hardly reaches), averaged over
+    /// [`GUARD_TIME_S`] in log scale, against the variance the model predicts for it at rest.
+    /// A sensor bandwidth the samples do not have (drift read as a low-pass, a register
+    /// misread) makes that rung multiply the noise by up to 1 / alpha^2; past
+    /// [`GUARD_VARIANCE_RATIO`] the ladder falls back, for the rest of the run, to the same
+    /// ladder without the sensor state (whose top rung is the fused rate itself), and
+    /// [`Ladder::fell_back`] says where.
     #[inline]
     pub fn step(&mut self, z: f64, r: f64) -> f64 {
+        if let Some(g) = self.guard.as_mut() {
+            g.steps += 1;
+        }
+        if let Some(g) = self.guard.as_mut()
+            && g.tripped.is_some()
+        {
+            self.seen += u64::from(!z.is_nan());
+            return g.fallback.step(z, r);
+        }
         let k = self.x.len();
         // A long stretch without measurements ends the coast: the next one starts afresh
         // (the narrow filters would otherwise take their own time to find the rate again,
@@ -309,6 +464,54 @@ impl Ladder {
             y += (1.0 - self.beta[p]) * (self.x[p][0] - y);
         }
         self.seen += u64::from(!z.is_nan());
+        if let Some(g) = self.guard.as_mut()
+            && !z.is_nan()
+        {
+            let top = self.x[k - 1][0];
+            if g.filled == 4 {
+                let d4 = top - 4.0 * g.hist[3] + 6.0 * g.hist[2] - 4.0 * g.hist[1] + g.hist[0];
+                let v = entry.top_hf.max(f64::MIN_POSITIVE);
+                let l = (d4 * d4 / v).max(1e-300).ln() - E_LN_CHI2_1;
+                g.level += g.a * (l - g.level);
+                g.weight += g.a * (1.0 - g.weight);
+                g.count += 1;
+                // A sequential test: the mean of n terms (n up to the window's 1 / a) beyond the
+                // bound by four of its standard errors (ln chi2_1 has sd pi / sqrt 2), so a
+                // sensor model off by 1e4 trips within a few samples and one that fits never.
+                let n = (g.count as f64).min(1.0 / g.a);
+                if g.count >= GUARD_FIRST {
+                    g.peak = g.peak.max(g.level / g.weight);
+                }
+                let excess = g.level / g.weight - GUARD_VARIANCE_RATIO.ln();
+                let bar = 4.0 * std::f64::consts::PI / std::f64::consts::SQRT_2 / n.sqrt();
+                if g.count >= GUARD_FIRST && excess > bar {
+                    g.tripped = Some((g.steps - 1, (g.level / g.weight).exp()));
+                    if g.confirmed {
+                        g.fallback.reset();
+                    }
+                    let y = g.fallback.step(z, r);
+                    self.last = y;
+                    return y;
+                }
+                if g.count >= GUARD_FIRST && -excess > bar {
+                    g.confirmed = true;
+                }
+            } else {
+                g.filled += 1;
+            }
+            g.hist.rotate_left(1);
+            g.hist[3] = top;
+            if !g.confirmed {
+                // Until the model is confirmed the output is the fallback's (R learnt after).
+                let y0 = g.fallback.step(z, r);
+                self.last = y0;
+                return y0;
+            }
+        } else if let Some(g) = self.guard.as_mut()
+            && !g.confirmed
+        {
+            return g.fallback.step(z, r);
+        }
         // R is learnt at rest only: the rest filter inside its agreement with the one above
         // (D below 2, short of opening at 3; below 1 the samples kept are the quiet ones, and
         // at a 20 Hz rest bandwidth the estimate came out 30% low), after two test times.
@@ -396,6 +599,21 @@ impl Denoiser for AdaptiveKalman {
     fn reset(&mut self) {
         self.stage1.reset();
         self.ladder.reset();
+    }
+
+    fn notices(&self) -> Vec<super::Notice> {
+        self.ladder.fell_back().map_or_else(Vec::new, |(sample, ratio)| {
+            vec![super::Notice {
+                sample,
+                text: format!(
+                    "the output's high-frequency noise reached {ratio:.0} times what the model predicts for \
+                     a sensor low-pass of {:.3} Hz: the samples do not have that low-pass. From here on the \
+                     filter models none (the fused rate, smoothed only at rest); recalibrate, or give the \
+                     sensor's bandwidth (--sensor-bandwidth) if it is known",
+                    self.ladder.sensor_hz().unwrap_or(f64::NAN)
+                ),
+            }]
+        })
     }
 }
 

@@ -33,13 +33,13 @@ mod sage_husa;
 mod spec;
 mod wavelet;
 
-pub use calibration::{Calibration, ChannelNoise, estimate_sensor_bandwidth};
+pub use calibration::{Calibration, ChannelNoise, allan_contradicts};
 pub use dense::KinematicKalman;
 pub use kalman::{ArrayKalman, DEFAULT_BANDWIDTH_HZ, KalmanModel, NoiseTuning, StepInfo};
 
 /// Largest array the Kalman filters are compiled for.
 pub const MAX_GYROS: usize = 16;
-pub use ladder::{AdaptiveKalman, DEFAULT_REST_BANDWIDTH_HZ, Ladder, RUNG_BANDWIDTHS_HZ, Rung};
+pub use ladder::{AdaptiveKalman, DEFAULT_REST_BANDWIDTH_HZ, GUARD_VARIANCE_RATIO, Ladder, RUNG_BANDWIDTHS_HZ, Rung};
 pub use motion::{MAX_BANDWIDTH_FRACTION, Motion, check_bandwidth, q_w_for_bandwidth, sensor_alpha};
 pub use moving_average::{
     CUTOFF_PER_WINDOW, CenteredMean, MovingAverage, RunningMean, cutoff_hz, window_for_bandwidth,
@@ -140,6 +140,16 @@ pub(crate) fn check_columns(cols: &[&[f64]], width: usize, out: usize) -> Result
 /// recording holds it: [`Denoiser::process_into`], [`Denoiser::process_columns`]. Interleaved
 /// frames (`width()` rates per array sample, sample after sample, as a stream or a raw file
 /// delivers them) go through [`Denoiser::process_frames_into`].
+/// Something a filter noticed at run time (see [`Denoiser::notices`]).
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct Notice {
+    /// The sample (counted from the start or the last reset) where it happened.
+    pub sample: u64,
+    /// What happened and what the filter did, in words.
+    pub text: String,
+}
+
 pub trait Denoiser: Send {
     /// Gyros per array sample.
     fn width(&self) -> usize;
@@ -163,6 +173,12 @@ pub trait Denoiser: Send {
 
     /// Back to the state right after construction.
     fn reset(&mut self);
+
+    /// What the filter noticed about its input and changed because of it (a sensor model the
+    /// samples contradict, and the fallback taken), in the order it happened. Empty for most.
+    fn notices(&self) -> Vec<Notice> {
+        Vec::new()
+    }
 
     /// Filters a series given as columns (one slice per gyro, all of one length) into `out`
     /// (one per sample), without allocating. Calls on consecutive pieces of a series give

@@ -7,7 +7,7 @@ use std::f64::consts::PI;
 mod rest;
 pub use rest::{
     AT_REST_SHORT_M, AT_REST_TAU_MAX_S, MOTION_MEAN_FACTOR, MOTION_STEP_FACTOR, Motion, PLAUSIBLE_NOISE_DPS, Rise,
-    SATURATION_FACTOR, curve_rises, curve_too_loud, find_motion, longest_still,
+    SATURATION_FACTOR, curve_rises, curve_rises_after, curve_too_loud, find_motion, longest_still,
 };
 
 /// Mean.

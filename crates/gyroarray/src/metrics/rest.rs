@@ -14,6 +14,12 @@ use std::ops::Range;
 
 /// The averaging factors [`curve_rises`] takes as the noise's own level, samples.
 pub const AT_REST_SHORT_M: usize = 8;
+/// How far above the noise's own level a deviation must rise to be motion: a vibration line
+/// of a still rig adds an Allan bump of at most 0.725 times its amplitude (a sine's deviation
+/// A sin^2(pi f tau) / (pi f tau)), a few per cent over white noise of the same size; a
+/// motion puts its own amplitude there, many times the noise (a 20 deg/s sine at 0.1 Hz:
+/// 10 deg/s at tau = 2 s over 0.5 deg/s at 0.05 s).
+pub const RISE_FACTOR: f64 = 1.5;
 /// The longest averaging time at which [`curve_rises`] looks, s.
 pub const AT_REST_TAU_MAX_S: f64 = 10.0;
 
@@ -30,17 +36,24 @@ pub struct Rise {
 /// Whether `curve` rises as a gyro at rest cannot: noise averages down, so past the shortest
 /// few taus (up to [`AT_REST_SHORT_M`] samples, where a sensor's low-pass or repeated samples
 /// can make the deviation rise) and up to [`AT_REST_TAU_MAX_S`] a resting gyro's Allan
-/// deviation stays below its highest value there (white noise falls as 1/sqrt(tau), flicker
-/// flattens far below it, a rate random walk rises only over minutes). Motion does the
+/// deviation stays below [`RISE_FACTOR`] times its highest value there (white noise falls as 1/sqrt(tau), flicker
+/// flattens far below it, a rate random walk rises only over minutes; a still rig's vibration adds
+/// a few per cent: see [`RISE_FACTOR`]). Motion does the
 /// opposite: a 20 deg/s sine at 0.1 Hz puts 10 deg/s at tau = 2 s over 0.5 deg/s at 0.05 s.
 pub fn curve_rises(curve: &Curve) -> Option<Rise> {
-    let short = curve.points.iter().filter(|p| p.m <= AT_REST_SHORT_M);
+    curve_rises_after(curve, AT_REST_SHORT_M)
+}
+
+/// [`curve_rises`] with the noise's own level taken up to `short_m` samples (a sensor whose
+/// low-pass is known to shape the deviation that far).
+pub fn curve_rises_after(curve: &Curve, short_m: usize) -> Option<Rise> {
+    let short = curve.points.iter().filter(|p| p.m <= short_m);
     let top = short.max_by(|a, b| a.dev.total_cmp(&b.dev))?;
     let to = curve
         .points
         .iter()
-        .filter(|p| p.m > AT_REST_SHORT_M && p.tau_s <= AT_REST_TAU_MAX_S)
-        .find(|p| p.dev > top.dev)?;
+        .filter(|p| p.m > short_m && p.tau_s <= AT_REST_TAU_MAX_S)
+        .find(|p| p.dev > RISE_FACTOR * top.dev)?;
     Some(Rise { from: *top, to: *to })
 }
 
