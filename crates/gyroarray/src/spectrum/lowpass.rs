@@ -40,6 +40,7 @@
 //!   [`HALVES_TOLERANCE`] for what the model does not describe, whichever is wider.
 
 use super::{Spectrum, segment_length, welch};
+use rayon::prelude::*;
 use statrs::distribution::{ChiSquared, ContinuousCDF};
 
 /// Twice the log-likelihood ratio a roll-off needs over none (5 sigma).
@@ -233,12 +234,16 @@ fn prepare(sp: &Spectrum) -> Prepared {
     let q = ChiSquared::new(nu).map(|c| c.inverse_cdf(1.0 - 1e-3 / n as f64) / nu).unwrap_or(f64::INFINITY);
     let median_ratio = 1.0 - 2.0 / (3.0 * nu);
     let mut line = vec![false; n];
+    // Each bin's neighbourhood: an eighth of its frequency either side, 8 to 64 bins (past
+    // 512 bins, +-64 is +-12% or less in frequency, over which a noise spectrum is smooth).
+    let mut w: Vec<f64> = Vec::with_capacity(129);
     for k in k0..k1 {
-        let h = (k / 8).max(8);
+        let h = (k / 8).clamp(8, 64);
         let (lo, hi) = (k.saturating_sub(h).max(k0), (k + h + 1).min(k1));
-        let mut w: Vec<f64> = sp.psd[lo..hi].to_vec();
-        w.sort_by(f64::total_cmp);
-        let med = w[w.len() / 2] / median_ratio;
+        w.clear();
+        w.extend_from_slice(&sp.psd[lo..hi]);
+        let mid = w.len() / 2;
+        let med = *w.select_nth_unstable_by(mid, f64::total_cmp).1 / median_ratio;
         if sp.psd[k] > q * med {
             line[k.saturating_sub(2)..=(k + 2).min(n - 1)].fill(true);
         }
@@ -305,15 +310,17 @@ fn fit_levels(g: &[Levels], pr: &Prepared, use_floor: bool) -> (Levels, f64) {
     };
     let mut best = ([mean, 0.0, 0.0, 0.0], f64::INFINITY);
     for _ in 0..30 {
-        let w: Vec<f64> = s.iter().zip(&nu).map(|(si, ni)| ni / (si * si)).collect();
-        // Non-negative weighted least squares over the subsets of the four levels.
+        // One Fisher-scoring step: the weighted least squares with weights nu / S^2, the levels
+        // kept >= 0 by trying every subset of them (the quadratic's minimum over the feasible
+        // ones), all from one pass's normal equations.
+        let (ata, atb, btb) = normal_equations(g, &p, &nu, &s);
         let mut round: Option<(Levels, f64)> = None;
         for mask in 1u32..16 {
             if !use_floor && mask & 2 != 0 {
                 continue;
             }
             let idx: Vec<usize> = (0..4).filter(|i| mask & (1 << i) != 0).collect();
-            let Some(sol) = solve_subset(g, &p, &w, &idx) else { continue };
+            let Some(sol) = solve_subset(&ata, &atb, &idx) else { continue };
             if sol.iter().any(|v| *v < 0.0) {
                 continue;
             }
@@ -321,13 +328,22 @@ fn fit_levels(g: &[Levels], pr: &Prepared, use_floor: bool) -> (Levels, f64) {
             for (i, v) in idx.iter().zip(&sol) {
                 lv[*i] = *v;
             }
-            let v = nll(&lv);
-            if round.as_ref().is_none_or(|r| v < r.1) {
-                round = Some((lv, v));
+            // The weighted sum of squares: b'b - 2 x'A'b + x'A'A x.
+            let mut q = btb;
+            for i in 0..4 {
+                q -= 2.0 * lv[i] * atb[i];
+                for j in 0..4 {
+                    q += lv[i] * ata[i][j] * lv[j];
+                }
+            }
+            if round.as_ref().is_none_or(|r| q < r.1) {
+                round = Some((lv, q));
             }
         }
-        let Some((lv, v)) = round else { break };
-        let converged = (best.1 - v).abs() < 1e-9 * v.abs().max(1.0);
+        let Some((lv, _)) = round else { break };
+        let v = nll(&lv);
+        // The profile needs -log L to well under its 1/2 of one sigma.
+        let converged = (best.1 - v).abs() < 1e-4;
         if v < best.1 {
             best = (lv, v);
         }
@@ -341,28 +357,36 @@ fn fit_levels(g: &[Levels], pr: &Prepared, use_floor: bool) -> (Levels, f64) {
     best
 }
 
-/// Weighted least squares on the levels `idx` (normal equations, Cholesky-free Gauss-Jordan
-/// of at most 4 x 4).
-fn solve_subset(g: &[Levels], p: &[f64], w: &[f64], idx: &[usize]) -> Option<Vec<f64>> {
+/// The normal equations of the weighted least squares of `p` on the basis `g` with weights
+/// nu / s^2: A'A (4 x 4), A'b and b'b.
+fn normal_equations(g: &[Levels], p: &[f64], nu: &[f64], s: &[f64]) -> ([[f64; 4]; 4], [f64; 4], f64) {
+    let (mut ata, mut atb, mut btb) = ([[0.0; 4]; 4], [0.0; 4], 0.0);
+    for (((gi, pi), ni), si) in g.iter().zip(p).zip(nu).zip(s) {
+        let w = ni / (si * si);
+        for r in 0..4 {
+            let wr = w * gi[r];
+            for c in 0..4 {
+                ata[r][c] += wr * gi[c];
+            }
+            atb[r] += wr * pi;
+        }
+        btb += w * pi * pi;
+    }
+    (ata, atb, btb)
+}
+
+/// The levels `idx` from the normal equations' sub-block (each column scaled by its size, so
+/// that 1/f^2 at 0.01 Hz and 1 at 500 Hz stay conditioned; Gauss-Jordan with pivoting).
+fn solve_subset(ata: &[[f64; 4]; 4], atb: &[f64; 4], idx: &[usize]) -> Option<Vec<f64>> {
     let m = idx.len();
-    let mut a = vec![vec![0.0; m + 1]; m];
-    // Scale each column by its size so that 1/f^2 at 0.01 Hz and 1 at 500 Hz stay conditioned.
-    let sc: Vec<f64> = idx
-        .iter()
-        .map(|&i| {
-            let s: f64 = g.iter().zip(w).map(|(gi, wi)| wi * gi[i] * gi[i]).sum();
-            if s > 0.0 { s.sqrt() } else { 1.0 }
+    let sc: Vec<f64> = idx.iter().map(|&i| if ata[i][i] > 0.0 { ata[i][i].sqrt() } else { 1.0 }).collect();
+    let mut a: Vec<Vec<f64>> = (0..m)
+        .map(|r| {
+            let mut row: Vec<f64> = (0..m).map(|c| ata[idx[r]][idx[c]] / (sc[r] * sc[c])).collect();
+            row.push(atb[idx[r]] / sc[r]);
+            row
         })
         .collect();
-    for ((gi, pi), wi) in g.iter().zip(p).zip(w) {
-        for r in 0..m {
-            let xr = gi[idx[r]] / sc[r];
-            for c in 0..m {
-                a[r][c] += wi * xr * gi[idx[c]] / sc[c];
-            }
-            a[r][m] += wi * xr * pi;
-        }
-    }
     for c in 0..m {
         let piv = (c..m).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))?;
         a.swap(c, piv);
@@ -391,13 +415,7 @@ struct Profile {
 }
 
 fn profile(prs: &[Prepared], dt: f64, grid: &[f64]) -> Profile {
-    let nll = grid
-        .iter()
-        .map(|&fc| {
-            let a = alpha(fc, dt);
-            prs.iter().map(|pr| fit_levels(&band_basis(pr, a), pr, true).1).sum()
-        })
-        .collect();
+    let nll = grid.par_iter().map(|&fc| nll_at(prs, fc, dt)).collect();
     let none_fits: Vec<(Levels, f64)> = prs.iter().map(|pr| fit_levels(&band_basis(pr, 1.0), pr, false)).collect();
     Profile {
         grid: grid.to_vec(),
@@ -405,6 +423,12 @@ fn profile(prs: &[Prepared], dt: f64, grid: &[f64]) -> Profile {
         none: none_fits.iter().map(|f| f.1).sum(),
         none_levels: none_fits.iter().map(|f| f.0).collect(),
     }
+}
+
+/// -log L at the corner `fc`, summed over the gyros (each its own levels).
+fn nll_at(prs: &[Prepared], fc: f64, dt: f64) -> f64 {
+    let a = alpha(fc, dt);
+    prs.par_iter().map(|pr| fit_levels(&band_basis(pr, a), pr, true).1).sum()
 }
 
 /// The corner grid: 40 per decade from four bins up to 2 fs (a corner far above Nyquist is
@@ -419,10 +443,7 @@ fn corner_grid(df: f64, rate_hz: f64) -> Vec<f64> {
 /// -log L, and its one-sigma interval.
 fn best_corner(prs: &[Prepared], dt: f64, pf: &Profile) -> (f64, f64, f64, f64) {
     let (ib, _) = pf.nll.iter().enumerate().min_by(|a, b| a.1.total_cmp(b.1)).unwrap_or((0, &0.0));
-    let at = |fc: f64| -> f64 {
-        let a = alpha(fc, dt);
-        prs.iter().map(|pr| fit_levels(&band_basis(pr, a), pr, true).1).sum()
-    };
+    let at = |fc: f64| -> f64 { nll_at(prs, fc, dt) };
     let (mut lo, mut hi) = (pf.grid[ib.saturating_sub(1)].ln(), pf.grid[(ib + 1).min(pf.grid.len() - 1)].ln());
     let g = 0.5 * (5f64.sqrt() - 1.0);
     let (mut x1, mut x2) = (hi - g * (hi - lo), lo + g * (hi - lo));
@@ -460,7 +481,7 @@ fn best_corner(prs: &[Prepared], dt: f64, pf: &Profile) -> (f64, f64, f64, f64) 
             }
             inside = out;
         }
-        for _ in 0..20 {
+        for _ in 0..12 {
             let mid = 0.5 * (inside + out);
             if at(mid.exp()) - fb >= 0.5 { out = mid } else { inside = mid }
         }
