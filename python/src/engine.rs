@@ -2,19 +2,17 @@
 //! same code path as its subcommand (the Allan report and the model file are built by
 //! gyroarray-io, as the CLI builds them), so that the results are the CLI's.
 
+use crate::recording::PyRecording;
 use gyroarray::ConfigError;
-use gyroarray::allan::{AllanPlan, Deviation, TauMax, Taus};
-use gyroarray::filter::{
-    AdaptiveKalman, Average, Calibration, DEFAULT_BANDWIDTH_HZ, Filter, FilterSpec, KalmanModel, SampleError, Tuning,
-    hold_first,
-};
-use gyroarray::fusion::Weights;
+use gyroarray::allan::{Deviation, TauMax, Taus};
+use gyroarray::filter::{FilterError, FilterSpec, METHODS};
 use gyroarray::sim::{ArraySim, ProfileSpec, SimConfig};
-use gyroarray_io::{ChannelAnalysis, IoError, Model};
+use gyroarray_io::pipeline::{self, AllanJob, AllanJobError, CalibrateError, Denoise, JobError};
+use gyroarray_io::{ChannelAnalysis, IoError, Recording};
 use numpy::{PyArray1, PyArray2, PyArrayDyn, PyArrayMethods};
 use pyo3::exceptions::{PyOSError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 fn value_error(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
@@ -28,7 +26,7 @@ fn config_error(e: &ConfigError) -> PyErr {
     }
 }
 
-fn io_error(e: IoError) -> PyErr {
+pub(crate) fn io_error(e: IoError) -> PyErr {
     match e {
         IoError::Io { .. } => PyOSError::new_err(e.to_string()),
         _ => PyValueError::new_err(e.to_string()),
@@ -81,39 +79,40 @@ fn tau_max_of(tau_max: &Bound<'_, PyAny>) -> PyResult<TauMax> {
     Ok(TauMax::Seconds(t))
 }
 
-/// The Allan report's channels as JSON text (a list), one per column, named `names`.
+/// The Allan report's channels as JSON text (a list), one per column: of `data`, an array at
+/// `rate` with columns named `names`, or a `Recording` (its stretches between gaps and
+/// missing samples pooled, as `gyroarray allan` does).
 #[pyfunction]
 #[pyo3(signature = (data, rate, taus, deviation, ci, tau_max, fit_tau_min, names))]
 #[allow(clippy::too_many_arguments)]
 pub fn allan_json(
     py: Python<'_>,
     data: &Bound<'_, PyAny>,
-    rate: f64,
+    rate: Option<f64>,
     taus: &Bound<'_, PyAny>,
     deviation: &str,
     ci: f64,
     tau_max: &Bound<'_, PyAny>,
     fit_tau_min: Option<f64>,
-    names: Vec<String>,
+    names: Option<Vec<String>>,
 ) -> PyResult<String> {
-    check_rate(rate)?;
     let dev = Deviation::from_name(deviation).ok_or_else(|| {
         PyValueError::new_err(format!("deviation: one of oadev, adev, mdev, ohdev; got `{deviation}`"))
     })?;
-    let (taus, tau_max) = (taus_of(taus)?, tau_max_of(tau_max)?);
-    let channels = columns(data)?;
-    if names.len() != channels.len() {
-        return Err(PyValueError::new_err(format!("names: {} names for {} channels", names.len(), channels.len())));
-    }
-    let len = channels[0].len();
-    let plan = AllanPlan::new(len, rate, &taus, dev, tau_max)
-        .and_then(|p| p.with_ci_level(ci))
-        .map_err(|e| config_error(&e))?;
-    let curves = py
-        .detach(|| plan.compute_many_owned(channels))
-        .map_err(|(c, e)| PyValueError::new_err(format!("channel {} (`{}`): {e}", c, names[c])))?;
+    let mut job = AllanJob::new(taus_of(taus)?, dev);
+    job.tau_max = tau_max_of(tau_max)?;
+    job.ci_level = ci;
+    let mut rec = recording(data, rate, names)?;
+    let (channels, breaks, rate) = (std::mem::take(&mut rec.channels), rec.breaks(), rec.rate_hz);
+    let curves = py.detach(|| job.run(channels, &breaks, rate, true)).map_err(|e| match e {
+        AllanJobError::Plan(e) => config_error(&e),
+        AllanJobError::Column { column, source } => {
+            PyValueError::new_err(format!("channel {column} (`{}`): {source}", rec.names[column]))
+        }
+        e => value_error(e),
+    })?;
     let an: Vec<ChannelAnalysis> =
-        names.into_iter().zip(curves).map(|(n, c)| ChannelAnalysis::new(n, c, fit_tau_min, rate)).collect();
+        rec.names.into_iter().zip(curves).map(|(n, c)| ChannelAnalysis::new(n, c, fit_tau_min, rate)).collect();
     let json: Vec<_> = an.iter().map(ChannelAnalysis::to_json).collect();
     serde_json::to_string(&json).map_err(value_error)
 }
@@ -187,137 +186,90 @@ pub fn simulate<'py>(
     Ok((PyArray1::from_vec(py, time), gyros, PyArray1::from_vec(py, truth), hz))
 }
 
-/// The `gyroarray.model/1` text of a recording at rest, as `gyroarray calibrate`.
+/// The recording `data` stands for: a `Recording` from `gyroarray.read` as it is, or an array
+/// (1-D: one channel; 2-D: samples x channels) at `rate` Hz, its columns named `names`.
+fn recording(data: &Bound<'_, PyAny>, rate: Option<f64>, names: Option<Vec<String>>) -> PyResult<Recording> {
+    if let Ok(r) = data.cast::<PyRecording>() {
+        return Ok(r.get().inner.clone());
+    }
+    let rate = rate.ok_or_else(|| PyValueError::new_err("rate: an array needs its sample rate, Hz"))?;
+    check_rate(rate)?;
+    let channels = columns(data)?;
+    let names = names.unwrap_or_else(|| (1..=channels.len()).map(|i| format!("gyro_{i}")).collect());
+    if names.len() != channels.len() {
+        return Err(PyValueError::new_err(format!("names: {} names for {} gyros", names.len(), channels.len())));
+    }
+    Ok(Recording::new(PathBuf::from("<array>"), names, channels, rate))
+}
+
+/// Refuses to fuse columns about different axes into one rate (a `Recording` of `gx`, `gy`,
+/// `gz`): they are three rotations, not three gyros of one.
+fn one_axis(rec: &Recording) -> PyResult<()> {
+    let Some(mixed) = rec.mixed_axes() else { return Ok(()) };
+    Err(PyValueError::new_err(format!(
+        "the columns are about different axes ({mixed}), and each axis is a different rotation: pick one axis of \
+         every IMU with axis=\"{}\", or filter each column on its own",
+        mixed.pick
+    )))
+}
+
+/// The `gyroarray.model/1` text of a recording at rest (`data` an array at `rate`, or a
+/// `Recording`), as `gyroarray calibrate`.
 #[pyfunction]
 #[pyo3(signature = (data, rate, names, sensor_bandwidth, bandwidth, source))]
 pub fn calibrate_json(
     py: Python<'_>,
     data: &Bound<'_, PyAny>,
-    rate: f64,
-    names: Vec<String>,
+    rate: Option<f64>,
+    names: Option<Vec<String>>,
     sensor_bandwidth: Option<f64>,
     bandwidth: f64,
-    source: &str,
+    source: Option<&str>,
 ) -> PyResult<String> {
-    check_rate(rate)?;
-    let channels = columns(data)?;
-    if names.len() != channels.len() {
-        return Err(PyValueError::new_err(format!("names: {} names for {} gyros", names.len(), channels.len())));
-    }
-    let (a, b) = gyroarray_io::longest_complete(&channels, &[]);
-    let refs: Vec<&[f64]> = channels.iter().map(|c| &c[a..b]).collect();
-    let cal = py
-        .detach(|| Calibration::from_data(&refs, rate, sensor_bandwidth))
-        .map_err(|e| PyValueError::new_err(format!("cannot calibrate: {}", e)))?;
-    let ladder = AdaptiveKalman::new(&cal, bandwidth, true)
-        .map_err(|e| PyValueError::new_err(format!("bandwidth: {}", e.why())))?
-        .ladder()
-        .clone();
-    let paper = KalmanModel::from_calibration(&cal, None, &[]).map_err(|e| config_error(&e))?;
-    let note = format!("{source}: samples {a}..{b} ({:.3} s to {:.3} s)", a as f64 / rate, b as f64 / rate);
-    gyroarray_io::calibration_to_json(&cal, &names, &note, &ladder, bandwidth, (DEFAULT_BANDWIDTH_HZ, &paper))
-        .map_err(io_error)
-}
-
-fn sample_error(e: SampleError) -> PyErr {
-    match e.source {
-        gyroarray::filter::FilterError::Unfit(c) => config_error(&c),
-        other => PyValueError::new_err(format!("sample {}: {other}", e.index + 1)),
-    }
-}
-
-/// The array's weighted average, a missing gyro (NaN) left out, a sample with none held.
-fn fused(w: Weights, cols: &[&[f64]]) -> PyResult<Vec<f64>> {
-    let mut y = vec![0.0; cols[0].len()];
-    gyroarray::filter::Denoiser::process_into(&mut Average::new(w), cols, &mut y).map_err(sample_error)?;
-    hold_first(&mut y).ok_or_else(|| PyValueError::new_err("every sample is missing (NaN)"))?;
-    Ok(y)
-}
-
-/// Runs what `spec` builds for `tuning` over `cols`.
-fn run(spec: &FilterSpec, tuning: &Tuning, cols: &[&[f64]]) -> PyResult<Vec<f64>> {
-    let mut f = spec.build(tuning).map_err(|e| config_error(&e))?;
-    let mut out = vec![0.0; cols[0].len()];
-    if let Filter::Causal(c) = &mut f {
-        c.reset();
-    }
-    f.process_into(cols, &mut out).map_err(sample_error)?;
-    Ok(out)
-}
-
-/// The one-signal smoother of `spec` over `x` (the fused array, or a column).
-fn offline_one(spec: &FilterSpec, x: &[f64], rate: f64, bandwidth: Option<f64>) -> PyResult<Vec<f64>> {
-    run(spec, &one_gyro(rate, bandwidth)?, &[x])
-}
-
-/// The tuning of one signal at `rate`, its bandwidth when given (the moving average's window
-/// when none is).
-fn one_gyro(rate: f64, bandwidth: Option<f64>) -> PyResult<Tuning> {
-    let mut t = Tuning::new(1).and_then(|t| t.with_rate(rate)).map_err(|e| config_error(&e))?;
-    if let Some(b) = bandwidth {
-        t = t.with_bandwidth(b).map_err(|e| config_error(&e))?;
-    }
-    Ok(t)
-}
-
-/// The tuning of `spec` for the array `cols`: a model's (JSON text, either kind), or one
-/// calibrated on the longest complete stretch of the data; bandwidth and q_omega over it.
-fn tuning(
-    spec: &FilterSpec,
-    cols: &[Vec<f64>],
-    rate: f64,
-    model: Option<&str>,
-    bandwidth: Option<f64>,
-    q_omega: Option<f64>,
-) -> PyResult<Tuning> {
-    let n = cols.len();
-    let mut t = if !spec.needs_model(n) {
-        Tuning::new(n).map_err(|e| config_error(&e))?
-    } else if let Some(text) = model {
-        let m = gyroarray_io::parse_model(text, Path::new("model")).map_err(io_error)?;
-        if m.gyros() != n {
-            return Err(PyValueError::new_err(format!("model: for {} gyros, the data has {n} columns", m.gyros())));
-        }
-        match m {
-            Model::Matrices(m) => Tuning::from_model(m),
-            Model::Calibration(cal, _) => {
-                if (cal.rate_hz / rate - 1.0).abs() > 0.01 {
-                    return Err(PyValueError::new_err(format!(
-                        "model: calibrated at {} Hz, the data is at {rate} Hz",
-                        cal.rate_hz
-                    )));
-                }
-                Tuning::from_calibration(cal).map_err(|e| config_error(&e))?
+    let rec = recording(data, rate, names)?;
+    one_axis(&rec)?;
+    let source = source.map_or_else(|| rec.source.display().to_string(), str::to_string);
+    let done =
+        py.detach(|| pipeline::calibrate(&rec, (0, rec.len()), sensor_bandwidth, bandwidth)).map_err(|e| match e {
+            CalibrateError::Bandwidth(e) | CalibrateError::Tune(e) => {
+                PyValueError::new_err(format!("bandwidth: {}", e.why()))
             }
+            e => PyValueError::new_err(e.to_string()),
+        })?;
+    let (a, b, r) = (done.from, done.to, rec.rate_hz);
+    let note = format!("{source}: samples {a}..{b} ({:.3} s to {:.3} s)", a as f64 / r, b as f64 / r);
+    done.to_json(&rec.names, &note).map_err(io_error)
+}
+
+/// A job's error in the keywords of the Python functions.
+fn job_error(e: JobError) -> PyErr {
+    match e {
+        JobError::Config(c) | JobError::Columns(c) | JobError::Tuning(c) => config_error(&c),
+        JobError::QOmega(c) | JobError::Bandwidth(c) => config_error(&c),
+        JobError::Sample { source: FilterError::Unfit(c), .. } => config_error(&c),
+        JobError::ModelGyros { model, data } => {
+            PyValueError::new_err(format!("model: for {model} gyros, the data has {data} columns"))
         }
-    } else {
-        let (a, b) = gyroarray_io::longest_complete(cols, &[]);
-        let refs: Vec<&[f64]> = cols.iter().map(|c| &c[a..b]).collect();
-        Tuning::from_data(&refs, rate).map_err(|e| {
-            PyValueError::new_err(format!(
-                "cannot tune the filter from the data: {e}; calibrate on a recording at rest and pass its model"
-            ))
-        })?
-    };
-    t = t.with_rate(rate).map_err(|e| config_error(&e))?;
-    if let Some(q) = q_omega {
-        t = t.with_q_omega(q).map_err(|e| config_error(&e))?;
+        JobError::ModelRate { model_hz, data_hz } => {
+            PyValueError::new_err(format!("model: calibrated at {model_hz} Hz, the data is at {data_hz} Hz"))
+        }
+        JobError::Untunable(e) => PyValueError::new_err(format!(
+            "cannot tune the filter from the data: {e}; calibrate on a recording at rest and pass its model"
+        )),
+        e => value_error(e),
     }
-    if let Some(b) = bandwidth {
-        t = t.with_bandwidth(b).map_err(|e| config_error(&e))?;
-    }
-    Ok(t)
 }
 
 /// The fused rate (or with `each` every column filtered on its own, samples x N) of
-/// `method` with `options` (the CLI's flags by name, values as text), as `gyroarray denoise`.
+/// `method` with `options` (the CLI's flags by name, values as text), as `gyroarray denoise`:
+/// `data` an array at `rate`, or a `Recording` (filtered over the stretches between its gaps).
 #[pyfunction]
 #[pyo3(signature = (data, rate, method, model, options, bandwidth, q_omega, each))]
 #[allow(clippy::too_many_arguments)]
 pub fn denoise<'py>(
     py: Python<'py>,
     data: &Bound<'py, PyAny>,
-    rate: f64,
+    rate: Option<f64>,
     method: &str,
     model: Option<&str>,
     options: Vec<(String, String)>,
@@ -325,52 +277,50 @@ pub fn denoise<'py>(
     q_omega: Option<f64>,
     each: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
-    check_rate(rate)?;
-    let mut spec = FilterSpec::named(method).filter(|_| method != "raw").ok_or_else(|| {
-        PyValueError::new_err(format!(
-            "method: one of average, kalman, sage-husa, moving-average, wavelet, kalman-paper, sage-husa-paper; got `{method}`"
-        ))
-    })?;
+    let mut spec = FilterSpec::named(method)
+        .filter(|_| METHODS.contains(&method))
+        .ok_or_else(|| PyValueError::new_err(format!("method: one of {}; got `{method}`", METHODS.join(", "))))?;
     for (k, v) in &options {
         if !spec.has_parameter(k) {
             return Err(PyValueError::new_err(format!("{}: not a parameter of {method}", k.replace('-', "_"))));
         }
         spec.set(k, v).map_err(|e| config_error(&e))?;
     }
-    if each && !matches!(spec.method(), "moving-average" | "wavelet") {
-        return Err(PyValueError::new_err("each: filters each column with moving-average or wavelet only"));
-    }
-    let cols = columns(data)?;
-    if cols[0].is_empty() {
+    pipeline::check_each(&spec, each).map_err(job_error)?;
+    let rec = recording(data, rate, None)?;
+    if rec.is_empty() {
         return Err(PyValueError::new_err("the data: no samples"));
     }
-    if each {
-        let outs = py.detach(|| -> PyResult<Vec<Vec<f64>>> {
-            cols.iter()
-                .map(|c| {
-                    if spec.causal() {
-                        run(&spec, &one_gyro(rate, bandwidth)?, &[c])
-                    } else {
-                        offline_one(&spec, &fused(Weights::equal(1).map_err(value_error)?, &[c])?, rate, bandwidth)
-                    }
-                })
-                .collect()
-        })?;
-        let len = outs[0].len();
-        let flat: Vec<f64> = (0..len).flat_map(|k| outs.iter().map(move |o| o[k])).collect();
-        return Ok(PyArray1::from_vec(py, flat).reshape([len, outs.len()])?.into_any());
+    if !each {
+        one_axis(&rec)?;
     }
-    let tuning = tuning(&spec, &cols, rate, model, bandwidth, q_omega)?;
-    let y = py.detach(|| {
-        let refs: Vec<&[f64]> = cols.iter().map(Vec::as_slice).collect();
-        match spec.weights() {
-            // The smoothers of one signal: the array fused first, then smoothed.
-            Some(w) if !spec.causal() => {
-                let w = tuning.weights(w).map_err(|e| config_error(&e))?;
-                offline_one(&spec, &fused(w, &refs)?, rate, bandwidth)
-            }
-            _ => run(&spec, &tuning, &refs),
-        }
-    })?;
+    let mut job = Denoise::new(spec);
+    job.each = each;
+    job.bandwidth_hz = bandwidth;
+    job.q_omega = q_omega;
+    job.model = model.map(|text| gyroarray_io::parse_model(text, Path::new("model"))).transpose().map_err(io_error)?;
+    let out = py.detach(|| job.run(&rec, &mut |_| ())).map_err(job_error)?;
+    if each {
+        let (len, n) = (rec.len(), out.outputs.len());
+        let flat: Vec<f64> = (0..len).flat_map(|k| out.outputs.iter().map(move |o| o[k])).collect();
+        return Ok(PyArray1::from_vec(py, flat).reshape([len, n])?.into_any());
+    }
+    let Some(y) = out.outputs.into_iter().next() else { unreachable!("a fused job gives one output") };
     Ok(PyArray1::from_vec(py, y).into_any())
+}
+
+/// The engine's table of filter parameters ([`gyroarray::filter::params::PARAMETERS`]):
+/// (key, methods, scope `spec` or `tuning`, default or None, help, an example value).
+#[pyfunction]
+#[allow(clippy::type_complexity)]
+pub fn filter_parameters()
+-> Vec<(&'static str, Vec<&'static str>, &'static str, Option<&'static str>, &'static str, &'static str)> {
+    use gyroarray::filter::params::{PARAMETERS, Scope};
+    PARAMETERS
+        .iter()
+        .map(|p| {
+            let scope = if p.scope == Scope::Spec { "spec" } else { "tuning" };
+            (p.key, p.methods.to_vec(), scope, p.default, p.help, p.example)
+        })
+        .collect()
 }

@@ -11,6 +11,7 @@
 
 mod engine;
 mod kernel;
+mod recording;
 
 use numpy::{AllowTypeChange, PyArray1, PyArrayLike1};
 use pyo3::exceptions::{PyTypeError, PyUserWarning, PyValueError};
@@ -346,5 +347,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(engine::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(engine::calibrate_json, m)?)?;
     m.add_function(wrap_pyfunction!(engine::denoise, m)?)?;
+    m.add_function(wrap_pyfunction!(recording::read, m)?)?;
+    m.add_function(wrap_pyfunction!(engine::filter_parameters, m)?)?;
+    m.add_class::<recording::PyRecording>()?;
     Ok(())
 }

@@ -1,15 +1,17 @@
 //! `gyroarray allan`: Allan-family deviations with confidence intervals and the noise terms.
 
-use crate::input::{CsvArgs, Input};
+use crate::input::CsvArgs;
 use crate::output::Output;
 use crate::{Failure, Global};
 use anyhow::anyhow;
-use gyroarray::allan::{AllanPlan, Curve, Deviation, NoiseFit, ONE_SIGMA, TauMax, Taus, Term};
+use gyroarray::allan::{Curve, Deviation, NoiseFit, ONE_SIGMA, TauMax, Taus, Term};
 use gyroarray::metrics::RunningStats;
+use gyroarray_io::pipeline::AllanJobError;
 use gyroarray_io::{
     B_DEG_H, ChannelAnalysis as Analysis, K_DEG_H_SQRT_H, N_DEG_SQRT_H, Q_DEG, R_DEG_H2, Recording, allan_json,
     kalibr_imu_yaml, kalibr_noise_density, kalibr_random_walk,
 };
+use gyroarray_io::{Format, Source};
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -43,7 +45,7 @@ pub struct Args {
     #[arg(long, default_value = "usable", value_name = "LIMIT")]
     tau_max: String,
     /// Deviation: oadev, adev, mdev, ohdev.
-    #[arg(long, default_value = "oadev", value_parser = ["oadev", "adev", "mdev", "ohdev"])]
+    #[arg(long, default_value = "oadev", value_parser = Deviation::NAMES)]
     deviation: String,
     /// Fit the noise terms from this averaging time up, s. Default: from the first tau from
     /// which the IEEE 952 model describes the curve (reduced chi-square below 3), which skips
@@ -84,7 +86,7 @@ pub struct Args {
     stream: bool,
 }
 
-fn open_input(args: &Args) -> Result<Input, Failure> {
+fn open_input(args: &Args) -> Result<Source, Failure> {
     match args.files.as_slice() {
         [one] => crate::input::open(one),
         _ => Err(Failure::input(anyhow!("--stream reads one input"))),
@@ -108,8 +110,8 @@ fn stream_input(args: &Args) -> Result<(Recording, Vec<Curve>, Vec<RunningStats>
         }
         _ => STREAM_M_MAX,
     };
-    let (kind, (name, reader, _)) = args.raw.kind(open_input(args)?)?;
-    if matches!(kind, crate::input::Kind::Mcap | crate::input::Kind::Bag | crate::input::Kind::Ulog) {
+    let (kind, Source { name, reader, .. }) = args.raw.kind(open_input(args)?)?;
+    if matches!(kind, Format::Mcap | Format::Bag | Format::Ulog) {
         return Err(Failure::input(anyhow!(
             "{}: --stream reads CSV or raw input; MCAP, bag and ULog recordings are read whole (drop --stream)",
             name.display()
@@ -119,13 +121,13 @@ fn stream_input(args: &Args) -> Result<(Recording, Vec<Curve>, Vec<RunningStats>
     let new_acc = || StreamingOadev::new(m_max).and_then(|a| a.with_ci_level(args.ci.unwrap_or(ONE_SIGMA)));
     let mut acc: Vec<StreamingOadev> = Vec::new();
     let mut stats: Vec<RunningStats> = Vec::new();
-    let (names, rate) = if args.raw.is_raw() {
+    let (names, rate) = if let Format::Raw(format) = kind {
         let rate = args.raw.rate(&args.input)?;
         for _ in 0..args.raw.channels {
             acc.push(new_acc().map_err(Failure::input)?);
         }
         stats = vec![RunningStats::default(); args.raw.channels];
-        gyroarray_io::for_each_raw(reader, &name, args.raw.channels, args.raw.format(), |c, v| {
+        gyroarray_io::for_each_raw(reader, &name, args.raw.channels, format, |c, v| {
             acc[c].push(v * scale);
             stats[c].push(v * scale);
         })?;
@@ -182,7 +184,7 @@ fn parse_tau_max(s: &str) -> Result<TauMax, Failure> {
 fn read_input(args: &Args) -> Result<(Recording, Vec<usize>, f64), Failure> {
     let keep_time = args.start.is_some() || args.end.is_some();
     let mut rec = crate::input::read_inputs(&args.files, &args.input, &args.raw, keep_time)?;
-    let breaks: Vec<usize> = crate::input::apply_gaps(&mut rec, &args.input)?.into_iter().map(|b| b.sample).collect();
+    let breaks = rec.breaks();
     if !keep_time {
         return Ok((rec, breaks, 0.0));
     }
@@ -426,39 +428,23 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
         (rec, curves, level, vec![None; saturated.len()], saturated, 0.0)
     } else {
         let (mut rec, breaks, offset) = read_input(&args)?;
-        let len = rec.channels[0].len();
         // Where each column moves (one pass each, before the channels go to the plan).
         let motion: Vec<Option<gyroarray::metrics::Motion>> =
             rec.channels.iter().map(|c| gyroarray::metrics::find_motion(c, rec.rate_hz)).collect();
         let src = rec.source.display().to_string();
         let level = args.ci.unwrap_or(ONE_SIGMA);
-        let planned = |len: usize| {
-            AllanPlan::new(len, rec.rate_hz, &taus, dev, tau_max)
-                .and_then(|p| p.with_ci_level(level))
-                .map_err(|e| Failure::input(anyhow!("{src}: {e}")))
-        };
+        let mut job = gyroarray_io::pipeline::AllanJob::new(taus, dev);
+        job.tau_max = tau_max;
+        job.ci_level = level;
         // Missing samples (NaN) exist only when --missing skip let them in: no scan otherwise.
         let skip = args.input.missing == "skip";
-        let gapped = !breaks.is_empty() || skip && rec.channels.iter().flatten().any(|v| v.is_nan());
-        let curves = if gapped {
-            // Stretches between gaps and missing samples, pooled (Stable32's treatment).
-            let mut curves = Vec::new();
-            for (c, y) in rec.channels.iter().enumerate() {
-                let pieces = gyroarray_io::stretches(y, &breaks);
-                let total: usize = pieces.iter().map(|p| p.len()).sum();
-                let curve = planned(total)?
-                    .compute_pieces(&pieces)
-                    .map_err(|e| Failure::input(anyhow!("{src}: column `{}`: {e}", rec.names[c])))?;
-                curves.push(curve);
+        let channels = std::mem::take(&mut rec.channels);
+        let curves = job.run(channels, &breaks, rec.rate_hz, skip).map_err(|e| match e {
+            AllanJobError::Column { column, source } => {
+                Failure::input(anyhow!("{src}: column `{}`: {source}", rec.names[column]))
             }
-            rec.channels.clear();
-            curves
-        } else {
-            let plan = planned(len)?;
-            let channels = std::mem::take(&mut rec.channels);
-            plan.compute_many_owned(channels)
-                .map_err(|(c, e)| Failure::input(anyhow!("{src}: column `{}`: {e}", rec.names[c])))?
-        };
+            e => Failure::input(anyhow!("{src}: {e}")),
+        })?;
         let saturated = motion.iter().map(|m| m.as_ref().map_or(0, |m| m.saturated)).collect();
         (rec, curves, level, motion, saturated, offset)
     };

@@ -4,9 +4,10 @@
 use crate::output::Output;
 use crate::{Failure, Global};
 use anyhow::anyhow;
-use gyroarray::filter::{AdaptiveKalman, Calibration, DEFAULT_BANDWIDTH_HZ, DEFAULT_REST_BANDWIDTH_HZ, KalmanModel};
+use gyroarray::filter::{Calibration, DEFAULT_REST_BANDWIDTH_HZ};
 use gyroarray::units::{S_PER_H, SQRT_S_PER_H};
-use gyroarray_io::{Recording, calibration_to_json};
+use gyroarray_io::Recording;
+use gyroarray_io::pipeline::CalibrateError;
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -89,41 +90,30 @@ pub(crate) fn stretch(rec: &Recording, start: Option<f64>, end: Option<f64>) -> 
 }
 
 pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
-    let mut rec = crate::input::read_inputs(&args.files, &args.input, &args.raw, true)?;
-    let gaps = crate::input::apply_gaps(&mut rec, &args.input)?;
+    let rec = crate::input::read_inputs(&args.files, &args.input, &args.raw, true)?;
     let src = rec.source.display().to_string();
     crate::input::one_axis(&rec.names, &src, "calibrate")?;
     let (from, to) = stretch(&rec, args.start, args.end)?;
-    // The longest stretch without gaps or missing samples inside the one asked for.
-    let part: Vec<Vec<f64>> = rec.channels.iter().map(|c| c[from..to].to_vec()).collect();
-    let breaks: Vec<usize> =
-        gaps.iter().filter(|g| g.sample > from && g.sample < to).map(|g| g.sample - from).collect();
-    let (a, b) = gyroarray_io::longest_complete(&part, &breaks);
-    let refs: Vec<&[f64]> = part.iter().map(|c| &c[a..b]).collect();
-    let cal = Calibration::from_data(&refs, rec.rate_hz, args.sensor_bandwidth)
-        .map_err(|e| Failure::input(anyhow!("{src}: cannot calibrate: {e}")))?;
-    // Only a bad rest bandwidth is the flag's fault; anything else is about the data.
-    let ladder = AdaptiveKalman::new(&cal, args.bandwidth, true)
-        .map_err(|e| match e.field() {
-            "bandwidth" | "bandwidth_hz" => crate::denoise::flag("bandwidth", e.why()),
-            _ => Failure::input(anyhow!("{src}: cannot tune the filters from this calibration: {}", e.why())),
-        })?
-        .ladder()
-        .clone();
-    let paper = KalmanModel::from_calibration(&cal, None, &[]).map_err(Failure::input)?;
-    let t0 = (from + a) as f64 / rec.rate_hz;
+    let done = gyroarray_io::pipeline::calibrate(&rec, (from, to), args.sensor_bandwidth, args.bandwidth).map_err(
+        |e| match e {
+            CalibrateError::Bandwidth(e) => crate::denoise::flag("bandwidth", e.why()),
+            CalibrateError::Paper(e) => Failure::input(e),
+            e => Failure::input(anyhow!("{src}: {e}")),
+        },
+    )?;
+    let cal = &done.calibration;
     let note = format!(
         "gyroarray calibrate {src}: samples {}..{} ({:.3} s to {:.3} s)",
-        from + a,
-        from + b,
-        t0,
-        (from + b) as f64 / rec.rate_hz
+        done.from,
+        done.to,
+        done.from as f64 / rec.rate_hz,
+        done.to as f64 / rec.rate_hz
     );
-    let text = calibration_to_json(&cal, &rec.names, &note, &ladder, args.bandwidth, (DEFAULT_BANDWIDTH_HZ, &paper))?;
+    let text = done.to_json(&rec.names, &note)?;
     if !global.quiet {
-        summary(&cal, &rec.names, &note);
+        summary(cal, &rec.names, &note);
     }
-    let plot = args.plot.as_ref().map(|p| spectrum_svg(&cal, &rec.names, &src).map(|svg| (p, svg))).transpose()?;
+    let plot = args.plot.as_ref().map(|p| spectrum_svg(cal, &rec.names, &src).map(|svg| (p, svg))).transpose()?;
     let mut out = Output::open(args.output.as_deref())?;
     out.write_all(text.as_bytes()).map_err(|e| Failure::write(&out.name(), e))?;
     out.finish()?;

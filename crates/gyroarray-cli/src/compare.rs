@@ -178,8 +178,8 @@ fn load(args: &Args) -> Result<Loaded, Failure> {
         if args.simulate.is_some() {
             return Err(Failure::input(anyhow!("give a FILE or --simulate, not both")));
         }
-        let mut rec = crate::input::read_recording(crate::input::open(file)?, &args.input, &args.raw)?;
-        if !crate::input::apply_gaps(&mut rec, &args.input)?.is_empty() {
+        let rec = crate::input::read_inputs(std::slice::from_ref(file), &args.input, &args.raw, false)?;
+        if !rec.gaps.is_empty() {
             return Err(Failure::input(anyhow!(
                 "{}: compare needs one stretch without gaps: give --gaps interpolate",
                 file.display()
@@ -315,12 +315,12 @@ fn setup(args: &Args, names: &[String]) -> Result<Setup, Failure> {
 /// The input is read once (it may be stdin) and its columns picked twice from memory.
 fn moving(path: &Path, args: &Args, gyros: usize, rate: f64) -> Result<Test, Failure> {
     use std::io::Read;
-    let (name, mut reader, _) = crate::input::open(path)?;
+    let gyroarray_io::Source { name, mut reader, .. } = crate::input::open(path)?;
     let mut bytes = Vec::new();
     reader.read_to_end(&mut bytes).map_err(|e| Failure::input(anyhow!("{}: {e}", name.display())))?;
     let mut opts = args.input.options();
     let size = Some(bytes.len() as u64);
-    let rec = crate::input::usable(gyroarray_io::read_csv_sized(&bytes[..], &name, &opts, size)?, name.clone())?;
+    let rec = gyroarray_io::usable(gyroarray_io::read_csv_sized(&bytes[..], &name, &opts, size)?, name.clone())?;
     opts.columns = gyroarray_io::Columns::Named(vec!["truth".into()]);
     let truth = gyroarray_io::read_csv(&bytes[..], &name, &opts)?;
     if rec.channels.len() != gyros {

@@ -103,11 +103,11 @@ fn column_json(name: &str, kind: gyroarray_io::ColumnKind, rate: bool, c: &Colum
 }
 
 pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
-    use crate::input::Kind;
+    use gyroarray_io::Format;
     let (kind, input) = args.raw.kind(crate::input::open(&args.file)?)?;
-    let name = input.0.clone();
+    let name = input.name.clone();
     let (names, cols, rate, samples, steps): (Vec<String>, Vec<Column>, f64, u64, Option<TimeSteps>) =
-        if matches!(kind, Kind::Mcap | Kind::Bag | Kind::Ulog) {
+        if matches!(kind, Format::Mcap | Format::Bag | Format::Ulog) {
             // Message logs are assembled whole (aligned across topics), then summarised.
             let rec = crate::input::read_recording(input, &args.input, &args.raw)?;
             let cols: Vec<Column> = rec
@@ -121,8 +121,8 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
                 .collect();
             let n = rec.channels.first().map_or(0, Vec::len) as u64;
             (rec.names, cols, rec.rate_hz, n, rec.steps)
-        } else if let Kind::Raw(format) = kind {
-            let reader = input.1;
+        } else if let Format::Raw(format) = kind {
+            let reader = input.reader;
             let rate = args.raw.rate(&args.input)?;
             let n = args.raw.channels;
             let mut cols = vec![Column::default(); n];
@@ -137,7 +137,7 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
                 opts.columns = gyroarray_io::Columns::Every;
             }
             let info = for_each_csv_row(
-                input.1,
+                input.reader,
                 &name,
                 &opts,
                 |_, _| (),
@@ -172,7 +172,7 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
         columns: {
             // The channels of a message log or a raw file are gyro axes.
             let kind = |n: &str| match kind {
-                Kind::Csv => gyroarray_io::classify(n),
+                Format::Csv => gyroarray_io::classify(n),
                 _ => gyroarray_io::ColumnKind::new(gyroarray_io::Role::Gyro, gyroarray_io::classify(n).axis),
             };
             let kinds: Vec<gyroarray_io::ColumnKind> = names.iter().map(|n| kind(n)).collect();

@@ -11,6 +11,7 @@ mod denoise;
 mod info;
 mod input;
 mod output;
+mod params;
 mod plot;
 mod simulate;
 mod stream;
@@ -101,6 +102,7 @@ fn hint(h: gyroarray_io::Hint) -> &'static str {
         Hint::Gaps => "; --gaps split analyses the stretches apart, --gaps interpolate fills them",
         Hint::Implausible => " (--max-rate raises the limit)",
         Hint::Binary => "; raw samples need --input-format f64|f32|i16 --channels N --rate HZ",
+        Hint::Channels => ": give --channels N",
         _ => "",
     }
 }

@@ -1,12 +1,13 @@
 //! `gyroarray stream`: filter CSV lines as they arrive (stdin, a file, a serial port), one
 //! output line per input line, flushed.
 
-use crate::denoise::{self, causal, flag};
+use crate::denoise::{self, flag, job_error};
 use crate::output::Output;
 use crate::{Failure, Global};
 use anyhow::anyhow;
 use gyroarray::filter::{Denoiser, Tuning};
 use gyroarray::fusion::Weights;
+use gyroarray_io::pipeline::{build_causal, tuning_from_model};
 use gyroarray_io::{CsvStream, IoError, Model, load_model, write_f64};
 use std::io::{Read, Write};
 use std::path::Path;
@@ -98,7 +99,7 @@ fn filters(a: &denoise::Args, name: &str, names: &[String]) -> Result<Vec<Box<dy
     }
     // Optimal weights need the model's R (one gyro needs none).
     let weights = |n: usize| -> Result<(), Failure> {
-        match (&model, a.weights.as_str(), n) {
+        match (&model, a.params.get("weights").unwrap_or_default(), n) {
             (Some(Model::Matrices(m)), "optimal", k) if k > 1 => {
                 Weights::optimal(m.r(), k).map(|_| ()).map_err(|e| Failure::input(anyhow!("R: {e}")))
             }
@@ -109,7 +110,7 @@ fn filters(a: &denoise::Args, name: &str, names: &[String]) -> Result<Vec<Box<dy
             _ => Ok(()),
         }
     };
-    if a.smooth {
+    if a.params.flag("smooth") {
         return Err(flag("smooth", "the RTS smoother looks ahead: stream is causal"));
     }
     match a.method.as_str() {
@@ -122,13 +123,13 @@ fn filters(a: &denoise::Args, name: &str, names: &[String]) -> Result<Vec<Box<dy
         }
         "kalman" | "sage-husa" | "kalman-paper" | "sage-husa-paper" => {}
         _ => {
-            if a.centered {
+            if a.params.flag("centered") {
                 return Err(flag("centered", "a centred moving average looks ahead: stream is causal"));
             }
-            if a.method == "wavelet" && a.causal_window.is_none() {
+            if a.method == "wavelet" && a.params.count("causal_window").is_none() {
                 return Err(flag("causal-window", "stream needs the sliding-window wavelet: give --causal-window W"));
             }
-            if !a.each {
+            if !a.params.flag("each") {
                 weights(n)?;
             }
         }
@@ -139,21 +140,22 @@ fn filters(a: &denoise::Args, name: &str, names: &[String]) -> Result<Vec<Box<dy
             Some(r) => t.with_rate(r).map_err(|e| flag("rate", e.why()))?,
             None => t,
         };
-        match a.bandwidth {
+        match a.params.number("bandwidth") {
             Some(b) => t.with_bandwidth(b).map_err(|e| flag("bandwidth", e.why())),
             None => Ok(t),
         }
     };
-    if a.each {
+    let fail = |e| job_error(e, &spec, name, names, a.model.as_deref());
+    denoise::need_window(a)?;
+    if a.params.flag("each") {
         let one = tuned(Tuning::new(1).map_err(|e| flag("each", e))?)?;
-        return (0..n).map(|_| causal(a, &spec, &one, None, false)).collect();
+        return (0..n).map(|_| build_causal(&spec, &one, None, &mut |_| ()).map_err(fail)).collect();
     }
-    let path = a.model.clone().unwrap_or_default();
     let tuning = tuned(match model {
-        Some(m) => denoise::from_model(m, &path, name, names, a.input.rate)?,
+        Some(m) => tuning_from_model(m, n, a.input.rate).map_err(fail)?,
         None => Tuning::new(n).map_err(|e| flag("columns", e))?,
     })?;
-    Ok(vec![causal(a, &spec, &tuning, None, false)?])
+    Ok(vec![build_causal(&spec, &tuning, None, &mut |_| ()).map_err(fail)?])
 }
 
 pub fn run(args: StreamArgs, global: &Global) -> Result<(), Failure> {
@@ -177,14 +179,14 @@ pub fn run(args: StreamArgs, global: &Global) -> Result<(), Failure> {
         e => Failure::from(e),
     })?;
     let names = rows.columns().to_vec();
-    if !a.each {
+    if !a.params.flag("each") {
         crate::input::one_axis(&names, &name, "stream")?;
     }
     let mut fs = filters(a, &name, &names)?;
     let mut out = Output::open(a.output.as_deref())?;
     let mut buf = Vec::with_capacity(256);
     buf.extend_from_slice(b"time_s");
-    if a.each {
+    if a.params.flag("each") {
         for n in &names {
             buf.push(b',');
             buf.extend_from_slice(n.as_bytes());
@@ -211,7 +213,7 @@ pub fn run(args: StreamArgs, global: &Global) -> Result<(), Failure> {
             }
         };
         let t = t.unwrap_or_else(|| rate.map_or(f64::NAN, |r| done as f64 / r));
-        let stepped: Result<(), String> = if a.each {
+        let stepped: Result<(), String> = if a.params.flag("each") {
             fs.iter_mut().zip(row).zip(&mut ys).try_for_each(|((f, v), y)| {
                 *y = f.step(std::slice::from_ref(v)).map_err(|e| e.to_string())?;
                 Ok(())

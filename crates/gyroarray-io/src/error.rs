@@ -24,6 +24,8 @@ pub enum Hint {
     Binary,
     /// A value beyond the plausible rate limit: a corrupt value, or a limit to raise.
     Implausible,
+    /// A raw file needs its channel count.
+    Channels,
 }
 
 /// What went wrong reading or writing a file.

@@ -147,6 +147,7 @@ pub fn assemble(path: &Path, streams: Vec<ImuStream>, opts: &ImuOptions) -> Resu
         times: Some(reference.t_ns.iter().map(|&t| (t - t0) as f64 * 1e-9).collect()),
         origin_s: Some(t0 as f64 * 1e-9),
         steps,
+        gaps: Vec::new(),
     })
 }
 

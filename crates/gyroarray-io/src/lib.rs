@@ -9,21 +9,19 @@
 //! expected; what a caller could do about it is a [`Hint`], for a tool to word in its own
 //! options.
 //!
-//! Fusing four gyros from a CSV with the improved Sage-Husa filter: read, tune, run.
+//! A recording of any format is [`open`]ed with one set of [`ReadOptions`]; the jobs the
+//! CLI and the Python package run on it are in [`pipeline`]. The z gyros of the KTH
+//! MIMU4444 board (a shipped recording at rest): open, calibrate, fuse with the Kalman filter.
 //!
 //! ```
-//! use gyroarray::filter::{FilterSpec, Tuning};
-//! # let dir = tempfile::tempdir()?;
-//! # let path = dir.path().join("four.csv");
-//! # let sim = gyroarray::sim::ArraySim::new(&gyroarray::sim::presets::paper())?;
-//! # let mut csv = Vec::new();
-//! # gyroarray_io::SimCsvWriter::default().write(&mut sim.run(), &mut csv, |_| ())?;
-//! # std::fs::write(&path, csv)?;
-//! let rec = gyroarray_io::read_csv_file(&path, &gyroarray_io::CsvOptions::default())?;
-//! let tuning = Tuning::from_data(&rec.columns(), rec.rate_hz)?;
-//! let fused = "sage-husa".parse::<FilterSpec>()?.build(&tuning)?.process_columns(&rec.columns())?;
-//! assert_eq!(fused.len(), 72_000);
-//! # assert!(gyroarray::metrics::std(&fused[300..]) < 0.5 * gyroarray::metrics::std(&rec.channels[0][300..]));
+//! use gyroarray_io::{Axis, Columns, ReadOptions, pipeline::{Denoise, calibrate}};
+//! # let path = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/kth_mimu4444_exp1_static_gz.csv"));
+//! let rec = gyroarray_io::open(path, &ReadOptions::default().with_columns(Columns::Axis(Axis::Z)))?;
+//! let model = calibrate(&rec, (0, rec.len()), None, 0.5)?.into_model(&rec.names);
+//! let fused = Denoise::new("kalman".parse()?).with_model(model).run(&rec, &mut |_| ())?;
+//! # assert_eq!((rec.names.len(), fused.outputs[0].len()), (8, rec.len()));
+//! # let (raw, out) = (gyroarray::metrics::std(&rec.channels[0]), gyroarray::metrics::std(&fused.outputs[0]));
+//! # assert!(out < 0.5 * raw, "{out} vs {raw}");
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
@@ -56,6 +54,8 @@ mod kalibr;
 #[cfg(feature = "mcap")]
 mod mcap_in;
 mod model;
+mod open;
+pub mod pipeline;
 mod profile;
 mod raw;
 mod recording;
@@ -86,11 +86,12 @@ pub use mcap_in::read_mcap;
 pub use model::{
     MODEL_SCHEMA, Model, calibration_to_json, load_kalman_model, load_model, parse_kalman_model, parse_model,
 };
+pub use open::{Format, ReadOptions, Source, Units, open, read, usable};
 pub use profile::{ProfileSpecError, parse_profile_csv, parse_profile_spec, read_profile_csv};
 pub use raw::{
     RawFormat, for_each_raw, for_each_raw_f64, for_each_raw_f64_frames, for_each_raw_frames, read_raw, read_raw_f64,
 };
-pub use recording::{Recording, long_vec};
+pub use recording::{MixedAxes, Recording, column_kinds, long_vec, mixed_axes};
 pub use roles::{Axis, ColumnKind, Role, classify, rate_columns};
 pub use steps::{
     Break, Gap, GapMode, MAX_GAPS, TimeSteps, align, apply_gaps, longest_complete, spans, step_to_nearest, stretches,

@@ -37,6 +37,7 @@ pub fn read_raw<R: Read>(
         times: None,
         origin_s: None,
         steps: None,
+        gaps: Vec::new(),
     })
 }
 

@@ -20,12 +20,15 @@ pub struct Recording {
     pub origin_s: Option<f64>,
     /// The time stamps' steps and gaps, when the recording has time stamps.
     pub steps: Option<crate::TimeSteps>,
+    /// Where the recording splits at gaps in its time stamps (read with
+    /// [`crate::GapMode::Split`]): the stretches between them are analysed apart.
+    pub gaps: Vec<crate::Break>,
 }
 
 impl Recording {
     /// Channels `channels` named `names`, sampled at `rate_hz`, from `source`; no time stamps.
     pub fn new(source: PathBuf, names: Vec<String>, channels: Vec<Vec<f64>>, rate_hz: f64) -> Self {
-        Self { source, names, channels, rate_hz, times: None, origin_s: None, steps: None }
+        Self { source, names, channels, rate_hz, times: None, origin_s: None, steps: None, gaps: Vec::new() }
     }
 
     /// The channels as slices, one per channel: the layout every batch filter and analysis
@@ -37,6 +40,34 @@ impl Recording {
     /// Samples per channel.
     pub fn len(&self) -> usize {
         self.channels.first().map_or(0, Vec::len)
+    }
+
+    /// The samples after each gap ([`Recording::gaps`]), where the filters start again.
+    pub fn breaks(&self) -> Vec<usize> {
+        self.gaps.iter().map(|g| g.sample).collect()
+    }
+
+    /// What each column holds, by its name ([`crate::classify`]); a channel `TOPIC:x` of an
+    /// IMU log is a gyro about that axis.
+    pub fn column_kinds(&self) -> Vec<crate::ColumnKind> {
+        column_kinds(&self.names)
+    }
+
+    /// The columns `columns` picks (by name or 1-based index, by axis, or all), as a new
+    /// recording with the same stamps and gaps.
+    pub fn select(&self, columns: &crate::Columns) -> Result<Recording, crate::IoError> {
+        let kinds = self.column_kinds();
+        let picked = crate::csv::pick_columns(&self.names, &kinds, columns, |_| true)
+            .map_err(|why| crate::IoError::data(&self.source, why))?;
+        let mut out = self.clone();
+        out.names = picked.iter().map(|&i| self.names[i].clone()).collect();
+        out.channels = picked.iter().map(|&i| self.channels[i].clone()).collect();
+        Ok(out)
+    }
+
+    /// See [`mixed_axes`].
+    pub fn mixed_axes(&self) -> Option<MixedAxes> {
+        mixed_axes(&self.names)
     }
 
     /// True when there are no samples.
@@ -66,4 +97,64 @@ pub fn long_vec(capacity: usize) -> Vec<f64> {
         }
     }
     v
+}
+
+/// Columns about different axes where one rate was asked for (see [`Recording::mixed_axes`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+#[non_exhaustive]
+pub struct MixedAxes {
+    /// The columns about each axis, by axis.
+    pub by_axis: Vec<(crate::Axis, Vec<String>)>,
+    /// The axis most columns are about (the last of a tie): the one to pick.
+    pub pick: crate::Axis,
+}
+
+impl MixedAxes {
+    /// The columns about the axis to pick.
+    pub fn pick_columns(&self) -> &[String] {
+        self.by_axis.iter().find(|(a, _)| *a == self.pick).map_or(&[], |(_, c)| c.as_slice())
+    }
+
+    /// The other axes.
+    pub fn others(&self) -> impl Iterator<Item = crate::Axis> + '_ {
+        self.by_axis.iter().map(|(a, _)| *a).filter(|a| *a != self.pick)
+    }
+}
+
+impl std::fmt::Display for MixedAxes {
+    /// `x: gx; y: gy; z: gz`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let listing: Vec<String> = self.by_axis.iter().map(|(a, ns)| format!("{a}: {}", ns.join(", "))).collect();
+        f.write_str(&listing.join("; "))
+    }
+}
+
+/// What each column holds, by its name ([`crate::classify`]); a channel `TOPIC:x` of an IMU
+/// log is a gyro about that axis.
+pub fn column_kinds(names: &[String]) -> Vec<crate::ColumnKind> {
+    names
+        .iter()
+        .map(|n| match n.rsplit_once(':').map(|(_, a)| a.parse::<crate::Axis>()) {
+            Some(Ok(a)) => crate::ColumnKind::new(crate::Role::Gyro, Some(a)),
+            _ => crate::classify(n),
+        })
+        .collect()
+}
+
+/// The columns `names` would be fused into one rate though they are about different axes
+/// (`gx`, `gy`, `gz` of one IMU are three rotations, not three gyros of one): what there is,
+/// and the axis to pick. Columns whose names give no axis are taken as one axis.
+pub fn mixed_axes(names: &[String]) -> Option<MixedAxes> {
+    use std::collections::BTreeMap;
+    let mut by_axis: BTreeMap<crate::Axis, Vec<String>> = BTreeMap::new();
+    for (n, k) in names.iter().zip(column_kinds(names)) {
+        if let Some(a) = k.axis {
+            by_axis.entry(a).or_default().push(n.clone());
+        }
+    }
+    if by_axis.len() < 2 {
+        return None;
+    }
+    let (axis, _) = by_axis.iter().max_by_key(|(a, ns)| (ns.len(), **a))?;
+    Some(MixedAxes { pick: *axis, by_axis: by_axis.into_iter().collect() })
 }

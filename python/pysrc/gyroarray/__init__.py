@@ -5,10 +5,11 @@ defaults, tau grids and return values as allantools 2024.6), computed in Rust wi
 released; and ``OadevAccumulator``, an overlapping Allan deviation of a series in chunks that
 merges exactly (picklable); ``gyroarray.dask`` spreads both over a Dask cluster.
 
-The engine in the CLI's vocabulary, each the same code path as its subcommand: ``allan``
+The engine in the CLI's vocabulary, each the same code path as its subcommand: ``read`` (a
+``Recording`` of any file the CLI reads: CSV, ROS 2 MCAP, ROS 1 bag, PX4 ULog, raw), ``allan``
 (``gyroarray allan --format json``), ``simulate`` (``gyroarray simulate``), ``calibrate``
-(``gyroarray calibrate``: a ``gyroarray.model/1`` dict) and ``denoise`` (``gyroarray denoise``).
-Rates are in deg/s throughout.
+(``gyroarray calibrate``: a ``gyroarray.model/1`` dict) and ``denoise`` (``gyroarray denoise``);
+the last three take a ``Recording`` or an array. Rates are in deg/s throughout.
 """
 
 import json
@@ -17,11 +18,13 @@ import os
 import numpy as np
 
 from . import _native
-from ._native import ONE_SIGMA, OadevAccumulator, __version__, adev, mdev, oadev, ohdev
+from ._native import ONE_SIGMA, OadevAccumulator, Recording, __version__, adev, mdev, oadev, ohdev
 
 __all__ = [
+    "FILTER_PARAMETERS",
     "ONE_SIGMA",
     "OadevAccumulator",
+    "Recording",
     "__version__",
     "adev",
     "allan",
@@ -30,6 +33,7 @@ __all__ = [
     "mdev",
     "oadev",
     "ohdev",
+    "read",
     "simulate",
 ]
 
@@ -38,7 +42,12 @@ REST_BANDWIDTH_HZ = 0.5
 
 
 def _names(data, names):
-    """The channel names: given, or gyro_1..gyro_N as ``gyroarray simulate`` writes them."""
+    """The channel names: given, a recording's own, or gyro_1..gyro_N as ``gyroarray simulate``
+    writes them."""
+    if isinstance(data, Recording):
+        if names is not None:
+            raise ValueError("names: a Recording has its own names")
+        return None
     width = 1 if np.ndim(data) == 1 else np.shape(data)[1]
     if names is None:
         return [f"gyro_{i + 1}" for i in range(width)]
@@ -46,19 +55,93 @@ def _names(data, names):
     return names
 
 
+def _rate(data, rate):
+    """The sample rate an array needs (a Recording has its own)."""
+    if isinstance(data, Recording):
+        if rate is not None and float(rate) != data.rate_hz:
+            raise ValueError(f"rate: the recording is at {data.rate_hz} Hz, not {rate}")
+        return None
+    if rate is None:
+        raise ValueError("rate: an array needs its sample rate, Hz")
+    return float(rate)
+
+
+def read(
+    path,
+    *,
+    columns=None,
+    axis=None,
+    rate=None,
+    time_column="time_s",
+    units="auto",
+    scale=1.0,
+    delimiter="auto",
+    time_unit="auto",
+    missing="error",
+    gaps="error",
+    max_rate=1e5,
+    input_format="auto",
+    channels=1,
+    topic=None,
+):
+    """A recording, read as the CLI's subcommands read it (the keywords are their flags).
+
+    ``path``: a CSV (any common dialect: EuRoC, loggers, phones; gzip or zstd too), a ROS 2
+    MCAP, a ROS 1 bag, a PX4 ULog, or raw samples with ``input_format="f64"|"f32"|"i16"``
+    (``channels``, ``rate``). ``columns``: names or 1-based indices (default: every gyro column,
+    known by name or unit); ``axis``: ``"x"``, ``"y"`` or ``"z"``, that axis of every IMU;
+    ``units``: ``"auto"`` (deg/s unless a header names rad/s), ``"dps"``, ``"rads"``; ``scale``:
+    a factor after the units (raw LSB to deg/s); ``missing``: ``"error"`` or ``"skip"`` (a
+    missing sample, NaN); ``gaps``: ``"error"``, ``"split"`` (the stretches analysed and
+    filtered apart) or ``"interpolate"``; ``topic``: the IMU topics of a log, in order.
+
+    Returns a ``Recording``: ``rates`` (samples x columns, deg/s), ``time_s``, ``names``,
+    ``roles``, ``axes``, ``rate_hz``, ``gaps``, ``source``; ``allan``, ``calibrate`` and
+    ``denoise`` take it in place of an array and its rate.
+    """
+    if isinstance(columns, str):
+        columns = [c.strip() for c in columns.split(",")]
+    elif columns is not None:
+        columns = [str(c) for c in columns]
+    if isinstance(topic, str):
+        topic = [topic]
+    return _native.read(
+        os.fspath(path),
+        columns,
+        axis,
+        None if rate is None else float(rate),
+        time_column,
+        units,
+        float(scale),
+        delimiter,
+        time_unit,
+        missing,
+        gaps,
+        float(max_rate),
+        input_format,
+        int(channels),
+        list(topic or []),
+    )
+
+
 def allan(
     rates,
-    rate,
+    rate=None,
     taus="octave",
     deviation="oadev",
     ci=ONE_SIGMA,
     tau_max="usable",
     fit_tau_min=None,
     names=None,
+    *,
+    columns=None,
+    axis=None,
 ):
     """The Allan analysis of rates in deg/s, as ``gyroarray allan --format json``.
 
-    ``rates``: a 1-D array (one gyro) or a 2-D array (samples x channels); ``rate`` in Hz.
+    ``rates``: a 1-D array (one gyro) or a 2-D array (samples x channels), ``rate`` in Hz; or
+    a ``Recording`` from ``read`` (its stretches between gaps and missing samples pooled;
+    ``columns`` or ``axis`` pick its columns).
     ``taus``: ``"octave"``, ``"decade"``, ``"all"``, ``"per-decade:N"`` or seconds;
     ``deviation``: ``"oadev"``, ``"adev"``, ``"mdev"``, ``"ohdev"``; ``ci``: the intervals'
     confidence level (one sigma, 0.683, by default); ``tau_max``: ``"usable"`` (Stable32's stop
@@ -72,10 +155,11 @@ def allan(
     ``rate_ramp_deg_h2``, each ``value``, ``ci_low``, ``ci_high``, ``upper_bound_only``; None
     without a fit), ``read_off`` and ``kalibr``; for a 2-D array a list of them.
     """
+    rates = _select(rates, columns, axis)
     names = _names(rates, names)
-    text = _native.allan_json(rates, float(rate), taus, deviation, float(ci), tau_max, fit_tau_min, names)
+    text = _native.allan_json(rates, _rate(rates, rate), taus, deviation, float(ci), tau_max, fit_tau_min, names)
     channels = json.loads(text)
-    return channels[0] if np.ndim(rates) == 1 else channels
+    return channels[0] if not isinstance(rates, Recording) and np.ndim(rates) == 1 else channels
 
 
 def simulate(
@@ -111,18 +195,33 @@ def simulate(
     return {"time_s": time_s, "gyros": rates, "truth": truth, "rate_hz": rate_hz}
 
 
-def calibrate(static, rate, names=None, sensor_bandwidth=None, bandwidth=REST_BANDWIDTH_HZ, source="gyroarray.calibrate"):
+def calibrate(
+    static,
+    rate=None,
+    names=None,
+    sensor_bandwidth=None,
+    bandwidth=REST_BANDWIDTH_HZ,
+    source=None,
+    *,
+    columns=None,
+    axis=None,
+):
     """The array's noise model from a recording at rest, as ``gyroarray calibrate``.
 
-    ``static``: samples x gyros in deg/s (the board still); ``rate`` in Hz; ``names`` of the
+    ``static``: samples x gyros in deg/s (the board still) and ``rate`` in Hz, or a
+    ``Recording`` from ``read`` (``columns`` or ``axis`` pick its columns); ``source``: the
+    name its note gives; ``names`` of the
     gyros (default gyro_1..gyro_N); ``sensor_bandwidth`` in Hz (default: estimated from the
     noise's spectrum); ``bandwidth``: the adaptive filters' rest bandwidth the tuning section
     reports. Returns the ``gyroarray.model/1`` dict (R, the bias random walk, each gyro's
     IEEE 952 terms, the correlations, the fused terms, the sensor, the tuning) that
     ``denoise(..., model=)`` takes and ``json.dump`` writes as the CLI's model file.
     """
+    static = _select(static, columns, axis)
     names = _names(static, names)
-    text = _native.calibrate_json(static, float(rate), names, sensor_bandwidth, float(bandwidth), source)
+    if source is None and not isinstance(static, Recording):
+        source = "gyroarray.calibrate"
+    text = _native.calibrate_json(static, _rate(static, rate), names, sensor_bandwidth, float(bandwidth), source)
     return json.loads(text)
 
 
@@ -136,20 +235,43 @@ def _option(value):
     return str(value)
 
 
-def denoise(data, rate, method="sage-husa", model=None, *, bandwidth=None, q_omega=None, each=False, **options):
+def _select(data, columns, axis):
+    """A Recording's columns picked by name or axis (an array takes neither)."""
+    if columns is None and axis is None:
+        return data
+    if not isinstance(data, Recording):
+        raise ValueError("columns, axis: pick an array's columns by indexing it")
+    if isinstance(columns, str):
+        columns = [c.strip() for c in columns.split(",")]
+    return data.select(None if columns is None else [str(c) for c in columns], axis)
+
+
+def denoise(
+    data,
+    rate=None,
+    method="sage-husa",
+    model=None,
+    *,
+    columns=None,
+    axis=None,
+    bandwidth=None,
+    q_omega=None,
+    each=False,
+    **options,
+):
     """The fused, filtered rate of an array recording, as ``gyroarray denoise``.
 
-    ``data``: samples x gyros (or one gyro, 1-D) in deg/s; ``rate`` in Hz; ``method``:
+    ``data``: samples x gyros (or one gyro, 1-D) in deg/s and ``rate`` in Hz, or a
+    ``Recording`` from ``read`` (the filters start again after each of its gaps; ``columns`` or
+    ``axis`` pick its columns, as the CLI's flags); ``method``:
     ``average``, ``kalman``, ``sage-husa``, ``moving-average``, ``wavelet``, ``kalman-paper``,
     ``sage-husa-paper``; ``model``: a ``gyroarray.model/1`` dict from ``calibrate`` (or the
     paper filter's explicit matrices ``{"dt", "q", "r", "x0", "p0"}``), or a model file's path;
     without it the Kalman filters and the optimal weights are tuned from the data, which must
     then be at rest. ``bandwidth`` (Hz) and ``q_omega`` as the CLI's flags; ``each``: filter
     each column on its own (moving-average, wavelet). The other keywords are the method's
-    parameters by the CLI's flag names, ``-`` written ``_``: ``motion``, ``sensor``,
-    ``forgetting``, ``adapt``, ``r_update``, ``weights``, ``smooth``, ``window``, ``centered``,
-    ``wavelet``, ``level``, ``mode``, ``threshold``, ``thresholding``, ``transform``,
-    ``noise``, ``shifts``, ``causal_window``, ``causal_delay``.
+    parameters by the CLI's flag names, ``-`` written ``_`` (``FILTER_PARAMETERS`` lists each
+    with its methods, default and help): {keywords}.
 
     Returns the fused rate (1-D), or with ``each`` samples x gyros.
     """
@@ -159,4 +281,19 @@ def denoise(data, rate, method="sage-husa", model=None, *, bandwidth=None, q_ome
     elif model is not None:
         model = json.dumps(model)
     opts = [(k, _option(v)) for k, v in options.items()]
-    return _native.denoise(data, float(rate), method, model, opts, bandwidth, q_omega, bool(each))
+    data = _select(data, columns, axis)
+    return _native.denoise(data, _rate(data, rate), method, model, opts, bandwidth, q_omega, bool(each))
+
+
+#: The filters' parameters, from the engine's table: key -> dict of ``methods``, ``scope``
+#: (``"spec"``: a keyword of ``denoise``'s ``**options``; ``"tuning"``: one of its named
+#: keywords), ``default`` (None: the method's own), ``help``.
+FILTER_PARAMETERS = {
+    key: {"methods": list(methods), "scope": scope, "default": default, "help": help_text}
+    for key, methods, scope, default, help_text, _example in _native.filter_parameters()
+}
+
+denoise.__doc__ = denoise.__doc__.replace(
+    "{keywords}",
+    ", ".join(f"``{k}``" for k, p in FILTER_PARAMETERS.items() if p["scope"] == "spec"),
+)

@@ -94,6 +94,7 @@ pub fn read_csv_sized<R: Read>(
         times: (opts.keep_time && info.steps.is_some()).then_some(times),
         origin_s: info.origin_s,
         steps: info.steps,
+        gaps: Vec::new(),
     })
 }
 

@@ -68,8 +68,14 @@ impl Deviation {
 
     /// Parses a name (`oadev`, `adev`, `mdev`, `ohdev`).
     pub fn from_name(s: &str) -> Option<Self> {
-        [Self::Oadev, Self::Adev, Self::Mdev, Self::Ohdev].into_iter().find(|d| d.name() == s)
+        Self::ALL.into_iter().find(|d| d.name() == s)
     }
+
+    /// Every deviation.
+    pub const ALL: [Deviation; 4] = [Self::Oadev, Self::Adev, Self::Mdev, Self::Ohdev];
+
+    /// Their names, in the order of [`Deviation::ALL`] (what `--deviation` takes).
+    pub const NAMES: [&'static str; 4] = ["oadev", "adev", "mdev", "ohdev"];
 }
 
 /// A failure to compute a curve from data.
@@ -526,6 +532,13 @@ fn pairwise_sum(x: &[f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_deviation_has_its_name() {
+        let names: Vec<&str> = Deviation::ALL.iter().map(|d| d.name()).collect();
+        assert_eq!(names, Deviation::NAMES);
+        assert!(Deviation::NAMES.iter().all(|n| Deviation::from_name(n).is_some()));
+    }
 
     /// The curve without intervals is the curve's deviations and counts, bit for bit, for
     /// every deviation.

@@ -7,7 +7,7 @@
 //! (N + 1 .. N + 4 states), so the step works on buffers allocated once at construction.
 
 use super::kalman::KalmanModel;
-use super::motion::{Channel, Motion};
+use super::motion::{Channel, Motion, kinematic_order};
 use super::{Denoiser, FilterError, check_sample};
 use crate::ConfigError;
 use crate::fusion::Weights;
@@ -58,8 +58,7 @@ impl KinematicKalman {
         bandwidth_hz: f64,
         alpha: Option<f64>,
     ) -> Result<Self, ConfigError> {
-        let order =
-            motion.order().ok_or_else(|| ConfigError::invalid("motion", "the kinematic filter takes rw, ca or cj"))?;
+        let order = kinematic_order(motion)?;
         let n = model.gyros();
         let r_eq = Weights::optimal(model.r(), n)?.output_variance(model.r());
         let chan = Channel::for_bandwidth(motion, bandwidth_hz, r_eq, model.dt(), alpha)?;
@@ -75,8 +74,7 @@ impl KinematicKalman {
         q: f64,
         alpha: Option<f64>,
     ) -> Result<Self, ConfigError> {
-        let order =
-            motion.order().ok_or_else(|| ConfigError::invalid("motion", "the kinematic filter takes rw, ca or cj"))?;
+        let order = kinematic_order(motion)?;
         if !(q.is_finite() && q > 0.0) {
             return Err(ConfigError::invalid("q", format!("must be finite and > 0, got {q}")));
         }
@@ -85,7 +83,7 @@ impl KinematicKalman {
         {
             return Err(ConfigError::invalid("alpha", format!("must be in (0, 1], got {a}")));
         }
-        Self::with_channel(model, &Channel::new(motion, q, model.dt(), alpha), order)
+        Self::with_channel(model, &Channel::new(order, q, model.dt(), alpha), order)
     }
 
     /// The filter of `model` with the motion part `chan` of `order` derivatives.

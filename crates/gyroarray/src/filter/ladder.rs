@@ -194,7 +194,7 @@ impl Ladder {
         }
         // The top: the sensor's inverse (a random walk with no smoothing), or the samples
         // themselves without a sensor state.
-        chans.push(Channel::new(Motion::Rw, 1e8 * r / dt, dt, alpha));
+        chans.push(Channel::new(1, 1e8 * r / dt, dt, alpha));
         rungs.push(Rung { motion: Motion::Rw, bandwidth_hz: None });
         let table: Vec<Entry> = (-GRID_BELOW..=GRID_ABOVE)
             .map(|i| {

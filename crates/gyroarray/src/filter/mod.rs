@@ -20,7 +20,6 @@
 //! A series is given as columns, `&[&[f64]]`, one slice per gyro (as a recording holds it);
 //! interleaved frames only where a stream delivers them ([`Denoiser::process_frames_into`]).
 
-mod adaptive;
 mod calibration;
 mod dense;
 mod kalman;
@@ -28,8 +27,10 @@ mod ladder;
 mod linalg;
 mod motion;
 mod moving_average;
+pub mod params;
 mod rts;
 mod sage_husa;
+mod sage_husa_adaptation;
 mod spec;
 mod wavelet;
 
@@ -46,7 +47,7 @@ pub use moving_average::{
 };
 pub use rts::RtsSmoother;
 pub use sage_husa::{Adapt, DEFAULT_FORGETTING, RUpdate, SageHusa, SageHusaBuilder};
-pub use spec::{Filter, FilterSpec, Sensor, Tuning, WeightsSpec};
+pub use spec::{Filter, FilterSpec, METHODS, Sensor, Tuning, WeightsSpec};
 pub use wavelet::{CausalWavelet, WaveletSmoother};
 
 use crate::fusion::Weights;

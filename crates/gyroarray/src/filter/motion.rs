@@ -55,6 +55,11 @@ impl Motion {
     }
 }
 
+/// The derivatives of a kinematic motion model; the adaptive bank is none.
+pub(crate) fn kinematic_order(motion: Motion) -> Result<usize, ConfigError> {
+    motion.order().ok_or_else(|| ConfigError::invalid("motion", "the kinematic filter takes rw, ca or cj"))
+}
+
 /// Index of the sensor state in the channel state.
 pub(crate) const S: usize = 3;
 
@@ -76,11 +81,12 @@ pub(crate) struct Channel {
 }
 
 impl Channel {
-    /// `motion` of order 1..3 with white-noise PSD `q` on its highest derivative
-    /// ((deg/s)^2/s for the random walk, (deg/s^2)^2/s for CA, (deg/s^3)^2/s for CJ), sampled
-    /// at `dt`, seen through a sensor of coefficient `alpha` (None: no sensor state).
-    pub(crate) fn new(motion: Motion, q: f64, dt: f64, alpha: Option<f64>) -> Self {
-        let order = motion.order().unwrap_or(3);
+    /// The kinematic model of `order` derivatives ([`Motion::order`]: 1 the random walk, 2
+    /// CA, 3 CJ) with white-noise PSD `q` on its highest derivative ((deg/s)^2/s for the
+    /// random walk, (deg/s^2)^2/s for CA, (deg/s^3)^2/s for CJ), sampled at `dt`, seen through
+    /// a sensor of coefficient `alpha` (None: no sensor state).
+    pub(crate) fn new(order: usize, q: f64, dt: f64, alpha: Option<f64>) -> Self {
+        debug_assert!((1..=3).contains(&order), "a kinematic model of order {order}");
         let (mut f, mut qm) = (M4::zeros(), M4::zeros());
         let (d2, d3, d4, d5) = (dt * dt, dt * dt * dt, dt.powi(4), dt.powi(5));
         match order {
@@ -151,7 +157,8 @@ impl Channel {
         alpha: Option<f64>,
     ) -> Result<Self, ConfigError> {
         check_bandwidth(bandwidth_hz, dt)?;
-        let bw = |lq: f64| Self::new(motion, 10f64.powf(lq), dt, alpha).bandwidth(r);
+        let order = kinematic_order(motion)?;
+        let bw = |lq: f64| Self::new(order, 10f64.powf(lq), dt, alpha).bandwidth(r);
         let (mut lo, mut hi) = (-14.0, 16.0);
         if bw(hi).is_some_and(|b| b < bandwidth_hz) || bw(lo).is_none_or(|b| b > bandwidth_hz) {
             return Err(ConfigError::invalid("bandwidth", format!("{bandwidth_hz} Hz is out of this model's reach")));
@@ -163,7 +170,7 @@ impl Channel {
                 _ => hi = mid,
             }
         }
-        Ok(Self::new(motion, 10f64.powf(0.5 * (lo + hi)), dt, alpha))
+        Ok(Self::new(order, 10f64.powf(0.5 * (lo + hi)), dt, alpha))
     }
 
     /// The steady-state prior covariance P- of the filter (the DARE's solution), by the
@@ -300,8 +307,8 @@ mod tests {
     fn discrete_models_are_exact() {
         let dt = 0.01;
         for motion in [Motion::Rw, Motion::Ca, Motion::Cj] {
-            let n = motion.order().unwrap_or(3);
-            let c = Channel::new(motion, 2.5, dt, None);
+            let n = kinematic_order(motion).expect("kinematic");
+            let c = Channel::new(n, 2.5, dt, None);
             let mut a = M4::zeros();
             for i in 0..n - 1 {
                 a[(i, i + 1)] = 1.0;
@@ -331,7 +338,7 @@ mod tests {
         let (dt, r) = (1.0 / 150.0, 0.004);
         for f in [0.5, 2.0, 5.0, 20.0] {
             let q = q_w_for_bandwidth(r, f, dt);
-            let rw = Channel::new(Motion::Rw, q / dt, dt, None);
+            let rw = Channel::new(1, q / dt, dt, None);
             let b = rw.bandwidth(r).expect("a low-pass");
             assert!((b / f - 1.0).abs() < 1e-6, "rw {f}: {b}");
             for m in [Motion::Ca, Motion::Cj] {
@@ -349,7 +356,7 @@ mod tests {
     #[test]
     fn the_steady_state_solves_the_riccati_equation() {
         let dt = 1.0 / 150.0;
-        let c = Channel::new(Motion::Cj, 30.0, dt, Some(sensor_alpha(40.0, dt)));
+        let c = Channel::new(3, 30.0, dt, Some(sensor_alpha(40.0, dt)));
         let r = 0.004;
         let p = c.steady_prior(r);
         let ph = p * c.h;

@@ -37,9 +37,9 @@
 //! The default forgetting factor is 0.99, by measurement (see the tests and BENCHMARKS.md: on
 //! a 4-gyro array b = 0.97 costs a few per cent of RMSE against the oracle filter, 0.99 about 1%).
 
-use super::adaptive::SageHusaParams;
-pub use super::adaptive::{Adapt, DEFAULT_FORGETTING, RUpdate};
 use super::kalman::{KalmanModel, Running, StepInfo, engine};
+use super::sage_husa_adaptation::SageHusaParams;
+pub use super::sage_husa_adaptation::{Adapt, DEFAULT_FORGETTING, RUpdate};
 use super::{Denoiser, FilterError};
 use crate::error::ConfigError;
 

@@ -179,6 +179,12 @@ pub enum FilterSpec {
     },
 }
 
+/// The methods a user picks to denoise a recording (`gyroarray denoise --method`, the Python
+/// `denoise(method=)`), each a name of [`FilterSpec::named`]; `raw` and `wavelet-swt` are
+/// the report's names for an average and a wavelet form.
+pub const METHODS: [&str; 7] =
+    ["average", "kalman", "sage-husa", "moving-average", "wavelet", "kalman-paper", "sage-husa-paper"];
+
 /// The named methods, in report order, each with its defaults.
 const NAMES: [&str; 9] = [
     "raw",
@@ -415,6 +421,12 @@ impl FilterSpec {
     pub fn has_parameter(&self, key: &str) -> bool {
         let key = key.replace('-', "_");
         key != "method" && self.to_json().contains_key(&key)
+    }
+
+    /// This method's parameters' keys (`snake_case`), as [`super::params::PARAMETERS`] lists
+    /// them.
+    pub fn parameter_keys(&self) -> Vec<String> {
+        self.to_json().keys().filter(|k| *k != "method").cloned().collect()
     }
 
     fn to_json(&self) -> Map<String, Value> {

@@ -1,8 +1,8 @@
 //! The general step of the array Kalman filter (any gyros missing, the Sage-Husa hooks), the
 //! engine trait every fixed-size filter is used through, and what a step reports.
 
-use super::super::adaptive::{Adaptive, SageHusaParams};
 use super::super::linalg::{cholesky, cholesky_solve, jacobi_eigen, mul_ab, mul_abt, rebuild, well_conditioned};
+use super::super::sage_husa_adaptation::{Adaptive, SageHusaParams};
 use super::model::KalmanModel;
 use nalgebra::{SMatrix, SVector};
 

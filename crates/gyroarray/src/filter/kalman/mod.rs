@@ -33,7 +33,7 @@ pub use core::StepInfo;
 pub(crate) use core::{Core, Engine};
 pub use model::{DEFAULT_BANDWIDTH_HZ, KalmanModel, NoiseTuning};
 
-use super::adaptive::SageHusaParams;
+use super::sage_husa_adaptation::SageHusaParams;
 use super::{Denoiser, FilterError, check_sample};
 
 /// `$f::<N, N + 1>(args)` for N = `$n` in 1..=[`MAX_GYROS`] (the sizes every fixed-size

@@ -1,0 +1,372 @@
+//! Opening a recording of any format: [`open`] a path, or [`read`] opened [`Source`]s, with one
+//! set of [`ReadOptions`] for every reader (CSV dialects, EuRoC, ROS 2 MCAP, ROS 1 bags, PX4
+//! ULog, raw binary); the format detected from the extension or the first bytes; several files
+//! aligned by time on the first; values checked against the plausible rate; gaps handled.
+//!
+//! ```
+//! # let dir = tempfile::tempdir()?;
+//! # let path = dir.path().join("log.csv");
+//! # std::fs::write(&path, "time_s,imu1_gx,imu1_gz,imu2_gx,imu2_gz\n0,0.1,0.3,0.1,0.31\n0.01,0.1,0.3,0.1,0.29\n0.02,0.1,0.3,0.1,0.3\n")?;
+//! let mut opts = gyroarray_io::ReadOptions::default();
+//! opts.columns = gyroarray_io::Columns::Axis(gyroarray_io::Axis::Z);
+//! let rec = gyroarray_io::open(&path, &opts)?;
+//! assert_eq!(rec.names, ["imu1_gz", "imu2_gz"]);
+//! assert_eq!(rec.rate_hz, 100.0);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+use crate::{
+    Columns, CsvOptions, Delimiter, GapMode, Hint, ImuOptions, IoError, Missing, PLAUSIBLE_RATE_DPS, RawFormat,
+    Recording,
+};
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+
+/// What a file holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub enum Format {
+    /// From the extension (`.mcap`, `.bag`, `.ulg`), else the first bytes, else CSV. Raw
+    /// binary is never detected.
+    #[default]
+    Auto,
+    /// Text: CSV of any common dialect (EuRoC, loggers, phones).
+    Csv,
+    /// ROS 2 MCAP, `sensor_msgs/msg/Imu`.
+    Mcap,
+    /// ROS 1 bag, `sensor_msgs/Imu`.
+    Bag,
+    /// PX4 ULog, `sensor_gyro` or `sensor_combined`.
+    Ulog,
+    /// Raw little-endian samples, channels interleaved.
+    Raw(RawFormat),
+}
+
+impl Format {
+    /// Every format's name, as [`Format::from_str`] reads them (what `--input-format` takes).
+    pub const NAMES: [&'static str; 8] = ["auto", "csv", "mcap", "bag", "ulog", "f64", "f32", "i16"];
+}
+
+impl FromStr for Format {
+    type Err = String;
+
+    /// `auto`, `csv`, `mcap`, `bag`, `ulog`, `f64`, `f32` or `i16`.
+    fn from_str(s: &str) -> Result<Self, String> {
+        Ok(match s {
+            "auto" => Format::Auto,
+            "csv" => Format::Csv,
+            "mcap" => Format::Mcap,
+            "bag" => Format::Bag,
+            "ulog" => Format::Ulog,
+            "f64" => Format::Raw(RawFormat::F64),
+            "f32" => Format::Raw(RawFormat::F32),
+            "i16" => Format::Raw(RawFormat::I16),
+            _ => return Err(format!("unknown input format `{s}`; one of {}", Format::NAMES.join(", "))),
+        })
+    }
+}
+
+/// The units of the input rates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Units {
+    /// deg/s, unless a column's header names rad/s (EuRoC's `w_RS_S_x [rad s^-1]`).
+    #[default]
+    Auto,
+    /// deg/s.
+    Dps,
+    /// rad/s.
+    Rads,
+}
+
+/// How to read a recording, for every format (a field a format has no use for is ignored).
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct ReadOptions {
+    /// The format.
+    pub format: Format,
+    /// The rate columns (CSV headers; `TOPIC:x` channels of MCAP, bag and ULog).
+    pub columns: Columns,
+    /// The time column of a CSV; None with `rate_hz`: no time column.
+    pub time_column: Option<String>,
+    /// The sample rate, Hz, where the file has no time stamps (needed for raw files).
+    pub rate_hz: Option<f64>,
+    /// The units of the rates; results are in deg/s.
+    pub units: Units,
+    /// Multiply every rate by this after the units (raw LSB to deg/s: 1/131 for an MPU-6050
+    /// at +-250 deg/s).
+    pub scale: f64,
+    /// A CSV's field separator; None: detected.
+    pub delimiter: Option<Delimiter>,
+    /// Seconds per unit of a CSV's time column; None: from its name, else seconds.
+    pub time_unit_s: Option<f64>,
+    /// What a missing value is.
+    pub missing: Missing,
+    /// The largest plausible rate, deg/s: beyond it a value is a corrupt cell or sample.
+    pub max_rate_dps: f64,
+    /// Channels of a raw file.
+    pub channels: usize,
+    /// IMU topics of an MCAP, bag or ULog, in this order (empty: every IMU topic).
+    pub topics: Vec<String>,
+    /// Gaps in the time stamps: an error, stretches apart ([`Recording::gaps`]), or filled;
+    /// None: left as read (in [`Recording::steps`]).
+    pub gaps: Option<GapMode>,
+    /// Keep the time stamps ([`Recording::times`]).
+    pub keep_time: bool,
+}
+
+impl Default for ReadOptions {
+    fn default() -> Self {
+        Self {
+            format: Format::Auto,
+            columns: Columns::All,
+            time_column: Some("time_s".into()),
+            rate_hz: None,
+            units: Units::Auto,
+            scale: 1.0,
+            delimiter: None,
+            time_unit_s: None,
+            missing: Missing::Error,
+            max_rate_dps: PLAUSIBLE_RATE_DPS,
+            channels: 1,
+            topics: Vec::new(),
+            gaps: Some(GapMode::Error),
+            keep_time: false,
+        }
+    }
+}
+
+impl ReadOptions {
+    /// The same options picking `columns`.
+    pub fn with_columns(mut self, columns: Columns) -> Self {
+        self.columns = columns;
+        self
+    }
+
+    /// The factor that takes input rates to deg/s (with [`Units::Auto`], the columns whose
+    /// header names rad/s are converted besides).
+    pub fn total_scale(&self) -> f64 {
+        self.scale * if self.units == Units::Rads { gyroarray::units::DEG_PER_RAD } else { 1.0 }
+    }
+
+    /// The CSV reader's options.
+    pub fn csv(&self) -> CsvOptions {
+        CsvOptions {
+            columns: self.columns.clone(),
+            time_column: self.time_column.clone(),
+            rate_hz: self.rate_hz,
+            scale: self.total_scale(),
+            auto_units: self.units == Units::Auto,
+            delimiter: self.delimiter,
+            time_unit_s: self.time_unit_s,
+            missing: self.missing,
+            keep_time: self.keep_time,
+            max_abs: self.max_rate_dps,
+        }
+    }
+
+    /// The IMU-log readers' options (their rates are rad/s: `scale` applies after deg/s).
+    pub fn imu(&self) -> ImuOptions {
+        ImuOptions {
+            topics: self.topics.clone(),
+            columns: self.columns.clone(),
+            scale: self.scale,
+            missing: self.missing,
+        }
+    }
+}
+
+/// An input opened for reading: its name for messages, a reader, its length in bytes when it
+/// is a regular file read as it is (not decompressed).
+pub struct Source {
+    /// The name errors give.
+    pub name: PathBuf,
+    /// The bytes, decompressed.
+    pub reader: Box<dyn Read>,
+    /// The length of a regular, uncompressed file.
+    pub size: Option<u64>,
+}
+
+impl Source {
+    /// Opens `path` (`-`: stdin), decompressed when it is gzip or zstd (by its first bytes).
+    pub fn open(path: &Path) -> Result<Self, IoError> {
+        Self::open_with(path, |r, _| r)
+    }
+
+    /// [`Source::open`], the raw bytes passed through `wrap` (given the file's length when
+    /// known) before decompression: a progress meter of the bytes read, say.
+    pub fn open_with(
+        path: &Path,
+        wrap: impl FnOnce(Box<dyn Read>, Option<u64>) -> Box<dyn Read>,
+    ) -> Result<Self, IoError> {
+        let (name, reader, size): (PathBuf, Box<dyn Read>, Option<u64>) = if path == Path::new("-") {
+            (PathBuf::from("<stdin>"), wrap(Box::new(std::io::stdin().lock()), None), None)
+        } else {
+            let f = std::fs::File::open(path).map_err(|e| IoError::io(path, e))?;
+            let size = f.metadata().ok().filter(|m| m.is_file()).map(|m| m.len());
+            (path.to_path_buf(), wrap(Box::new(f), size), size)
+        };
+        let (reader, kind) = crate::decompressed(reader).map_err(|e| IoError::io(&name, e))?;
+        Ok(Self { name, reader, size: if kind.is_some() { None } else { size } })
+    }
+
+    /// A source of bytes already in hand (a pipe, memory), named `name`.
+    pub fn from_reader(name: impl Into<PathBuf>, reader: Box<dyn Read>, size: Option<u64>) -> Self {
+        Self { name: name.into(), reader, size }
+    }
+
+    /// What the source holds, by `format`, its extension or its first bytes (the source comes
+    /// back whole: the bytes looked at are read again).
+    pub fn detect(self, format: Format) -> Result<(Format, Source), IoError> {
+        if format != Format::Auto {
+            return Ok((format, self));
+        }
+        let ext = self.name.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+        match ext.as_deref() {
+            Some("mcap") => return Ok((Format::Mcap, self)),
+            Some("bag") => return Ok((Format::Bag, self)),
+            Some("ulg" | "ulog") => return Ok((Format::Ulog, self)),
+            _ => {}
+        }
+        let Source { name, mut reader, size } = self;
+        let mut head = Vec::with_capacity(16);
+        (&mut reader).take(16).read_to_end(&mut head).map_err(|e| IoError::io(&name, e))?;
+        let kind = if head.starts_with(b"\x89MCAP") {
+            Format::Mcap
+        } else if head.starts_with(b"#ROSBAG") {
+            Format::Bag
+        } else if head.starts_with(b"ULog\x01\x12\x35") {
+            Format::Ulog
+        } else {
+            Format::Csv
+        };
+        Ok((kind, Source { name, reader: Box::new(std::io::Cursor::new(head).chain(reader)), size }))
+    }
+}
+
+/// Reads the recording at `path` (`-`: stdin) with `opts`: see [`read`].
+pub fn open(path: &Path, opts: &ReadOptions) -> Result<Recording, IoError> {
+    read(vec![Source::open(path)?], opts)
+}
+
+/// Reads one recording from `sources`, in deg/s: one source as it is; several (one per IMU,
+/// say), each read with its time stamps and aligned on the first's: every other source gives,
+/// at each of its stamps, its sample nearest in time within half a sample period (else the
+/// sample is missing: an error, or NaN with [`Missing::Skip`]); column names that repeat
+/// across files are prefixed with the file's stem. Then `opts.gaps` applied: the breaks it
+/// leaves are in [`Recording::gaps`].
+pub fn read(sources: Vec<Source>, opts: &ReadOptions) -> Result<Recording, IoError> {
+    let mut rec = if sources.len() == 1 {
+        let Some(one) = sources.into_iter().next() else { unreachable!("one source") };
+        read_one(one, opts, opts.keep_time)?
+    } else {
+        if sources.is_empty() {
+            return Err(IoError::data(Path::new("<none>"), "no input file"));
+        }
+        let mut recs = Vec::with_capacity(sources.len());
+        for s in sources {
+            recs.push(read_one(s, opts, true)?);
+        }
+        let mut out = crate::align(recs, opts.missing)?;
+        if !opts.keep_time {
+            out.times = None;
+        }
+        out
+    };
+    if let Some(mode) = opts.gaps {
+        rec.gaps = crate::apply_gaps(&mut rec, mode)?;
+    }
+    Ok(rec)
+}
+
+/// Reads one source, its stamps kept when `keep_time`; the rates checked against the
+/// plausible limit and the sample rate checked usable.
+fn read_one(source: Source, opts: &ReadOptions, keep_time: bool) -> Result<Recording, IoError> {
+    let (format, source) = source.detect(opts.format)?;
+    let Source { name, reader, size } = source;
+    let rec = match format {
+        Format::Auto | Format::Csv => {
+            let mut o = opts.csv();
+            o.keep_time = keep_time;
+            return usable(crate::read_csv_sized(reader, &name, &o, size)?, name);
+        }
+        Format::Raw(raw) => {
+            if opts.channels == 0 {
+                return Err(IoError::parse(&name, 1, 1, "a raw file needs at least one channel")
+                    .with_hint(Some(Hint::Channels)));
+            }
+            let Some(rate) = opts.rate_hz else {
+                return Err(IoError::data(&name, format!("raw {} samples carry no time stamps", raw.name()))
+                    .with_hint(Some(Hint::NoRate)));
+            };
+            let mut rec = crate::read_raw(reader, &name, opts.channels, raw, rate, size)?;
+            let scale = opts.total_scale();
+            if scale != 1.0 {
+                rec.channels.iter_mut().flatten().for_each(|v| *v *= scale);
+            }
+            rec
+        }
+        #[cfg(feature = "mcap")]
+        Format::Mcap => crate::read_mcap(reader, &name, &opts.imu())?,
+        #[cfg(feature = "ulog")]
+        Format::Ulog => crate::read_ulog(reader, &name, &opts.imu())?,
+        #[cfg(feature = "rosbag")]
+        Format::Bag => {
+            if size.is_none() {
+                return Err(IoError::data(
+                    &name,
+                    "a ROS 1 bag is read from a file (the reader maps it), not from a pipe",
+                ));
+            }
+            drop(reader);
+            crate::read_bag(&name, &opts.imu())?
+        }
+        #[allow(unreachable_patterns)]
+        other => {
+            return Err(IoError::data(&name, format!("this gyroarray-io was built without the {other:?} reader")));
+        }
+    };
+    // A value beyond the plausible rate, named where the user can find it: by byte offset in
+    // a raw file, by sample and column in a log.
+    if let Some((c, k, v)) = implausible(&rec, opts.max_rate_dps) {
+        let at = match format {
+            Format::Raw(raw) => {
+                format!("at byte offset {} (sample {k}, channel {})", (k * rec.channels.len() + c) * raw.bytes(), c + 1)
+            }
+            _ => format!("at sample {k} of {}", rec.names.get(c).map_or("?", String::as_str)),
+        };
+        return Err(IoError::data(
+            &name,
+            format!("value {v:e} {at} is beyond the plausible rate of {} deg/s (a corrupt value?)", opts.max_rate_dps),
+        )
+        .with_hint(Some(Hint::Implausible)));
+    }
+    usable(rec, name)
+}
+
+/// The first value of `rec` beyond `max` in magnitude: (channel, sample, value).
+fn implausible(rec: &Recording, max: f64) -> Option<(usize, usize, f64)> {
+    rec.channels.iter().enumerate().find_map(|(c, ch)| ch.iter().position(|v| v.abs() > max).map(|k| (c, k, ch[k])))
+}
+
+/// `rec` named `name`, if its sample rate is usable.
+pub fn usable(mut rec: Recording, name: PathBuf) -> Result<Recording, IoError> {
+    if !(rec.rate_hz.is_finite() && rec.rate_hz > 0.0) {
+        return Err(IoError::data(&name, format!("the sample rate {} Hz is not usable", rec.rate_hz)));
+    }
+    rec.source = name;
+    Ok(rec)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_format_name_reads() {
+        for n in Format::NAMES {
+            assert!(n.parse::<Format>().is_ok(), "{n}");
+        }
+        assert!("hdf5".parse::<Format>().unwrap_err().contains("one of auto, csv"));
+    }
+}

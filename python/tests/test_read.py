@@ -1,0 +1,119 @@
+"""gyroarray.read: every format the CLI reads, as one Recording that allan, calibrate and
+denoise take; the results the CLI's on the same file. And the filter keywords: the engine's
+parameter table, nothing more, nothing less."""
+
+import json
+import subprocess
+
+import numpy as np
+import pytest
+
+import gyroarray
+from gyroarray import _native
+
+from conftest import ROOT
+from test_cli import close
+
+FORMATS = ROOT / "crates" / "gyroarray-cli" / "tests" / "data" / "formats"
+KTH = ROOT / "tests" / "data" / "kth_mimu4444_exp1_static_gz.csv"
+
+
+def cli_csv(cli, *args):
+    done = subprocess.run([cli, "-q", *map(str, args)], capture_output=True, text=True)
+    assert done.returncode == 0, f"gyroarray {' '.join(map(str, args))}: {done.stderr}"
+    lines = done.stdout.strip().split("\n")
+    return lines[0].split(","), np.array([[float(v) for v in line.split(",")] for line in lines[1:]])
+
+
+def test_one_recording_in_every_format_reads_the_same():
+    csv = gyroarray.read(FORMATS / "imu3.csv", units="rads")
+    assert csv.names == [f"/imu{i}:{a}" for i in range(3) for a in "xyz"]
+    assert csv.roles == ["gyro"] * 9 and csv.axes == list("xyz") * 3
+    for name in ["imu3.mcap", "imu3.bag"]:
+        rec = gyroarray.read(FORMATS / name)
+        assert rec.names == csv.names, name
+        assert rec.rate_hz == csv.rate_hz, name
+        np.testing.assert_array_equal(rec.rates, csv.rates, err_msg=name)
+        np.testing.assert_allclose(rec.time_s, csv.time_s, rtol=0, atol=1e-6, err_msg=name)
+    # The ULog holds the same rates as float32 (and its own names and clock).
+    ulg = gyroarray.read(FORMATS / "imu3.ulg")
+    np.testing.assert_array_equal(ulg.rates, gyroarray.read(FORMATS / "imu3_ulg.csv", units="rads").rates)
+    np.testing.assert_allclose(ulg.rates, csv.rates, rtol=1e-6, atol=1e-9)
+    assert ulg.rates.shape == csv.rates.shape == (len(csv), 9)
+    z = gyroarray.read(FORMATS / "imu3.bag", axis="z")
+    assert z.names == ["/imu0:z", "/imu1:z", "/imu2:z"]
+    assert gyroarray.read(FORMATS / "imu3.bag").select(axis="z").names == z.names
+
+
+def test_denoise_of_a_recording_is_the_clis(cli):
+    bag = FORMATS / "imu3.bag"
+    got = gyroarray.denoise(gyroarray.read(bag), method="average", axis="z")
+    names, want = cli_csv(cli, "denoise", bag, "--axis", "z", "--method", "average")
+    assert names == ["time_s", "rate"]
+    np.testing.assert_allclose(got, want[:, 1], rtol=1e-12, atol=0)
+    # The KTH board's z gyros, tuned from the data, the default filter.
+    rec = gyroarray.read(KTH, axis="z")
+    got = gyroarray.denoise(rec)
+    _, want = cli_csv(cli, "denoise", KTH, "--axis", "z")
+    np.testing.assert_allclose(got, want[:, 1], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(rec.time_s, want[:, 0], rtol=1e-15)
+
+
+def test_calibrate_and_allan_of_a_recording_are_the_clis(cli, tmp_path):
+    rec = gyroarray.read(KTH, axis="z")
+    model = gyroarray.calibrate(rec)
+    subprocess.run([cli, "-q", "calibrate", KTH, "--axis", "z", "-o", tmp_path / "m.json"], check=True)
+    want = json.loads((tmp_path / "m.json").read_text())
+    assert want.pop("source").endswith(model.pop("source").split(":", 1)[1])
+    close(model, want, "model")
+    got = gyroarray.allan(rec)
+    done = subprocess.run([cli, "-q", "allan", KTH, "--axis", "z", "--format", "json"], capture_output=True, text=True)
+    channels = json.loads(done.stdout)["channels"]
+    assert [c["name"] for c in got] == [c["name"] for c in channels]
+    for g, w in zip(got, channels):
+        assert [p["dev"] for p in g["points"]] == pytest.approx([p["dev"] for p in w["points"]], rel=1e-12)
+
+
+def test_read_errors_name_the_file_and_the_keyword(tmp_path):
+    with pytest.raises(OSError, match="nothing.csv"):
+        gyroarray.read(tmp_path / "nothing.csv")
+    with pytest.raises(ValueError, match="gaps: one of error, split, interpolate"):
+        gyroarray.read(KTH, gaps="fill")
+    with pytest.raises(ValueError, match="no gyro column about axis"):
+        gyroarray.read(FORMATS / "imu3.csv", columns=["/imu0:x"]).select(axis="z")
+    raw = tmp_path / "one.f64"
+    np.arange(10, dtype="<f8").tofile(raw)
+    with pytest.raises(ValueError, match="carry no time stamps"):
+        gyroarray.read(raw, input_format="f64")
+    assert gyroarray.read(raw, input_format="f64", rate=10).rates[:, 0].tolist() == list(range(10))
+    with pytest.raises(ValueError, match="different axes"):
+        gyroarray.denoise(gyroarray.read(FORMATS / "imu3.csv"))
+
+
+def test_the_filter_keywords_are_the_engines_table():
+    table = _native.filter_parameters()
+    spec_keys = [k for k, _, scope, *_ in table if scope == "spec"]
+    tuning_keys = {k for k, _, scope, *_ in table if scope == "tuning"}
+    # The named keywords of denoise are the table's tuning settings (and the data's).
+    import inspect
+
+    named = set(inspect.signature(gyroarray.denoise).parameters) - {"data", "rate", "method", "model", "options"}
+    assert named - {"columns", "axis"} == tuning_keys
+    assert ", ".join(f"``{k}``" for k in spec_keys) in gyroarray.denoise.__doc__
+    assert set(gyroarray.FILTER_PARAMETERS) == {k for k, *_ in table}
+    data = np.random.default_rng(7).normal(0.0, 0.1, (3000, 2))
+    for key, methods, scope, default, _help, example in table:
+        if scope != "spec":
+            continue
+        for method in methods:
+            value = {"true": True}.get(example, example)
+            extra = {"window": 9} if method == "moving-average" and key != "window" else {}
+            if key == "causal_delay":
+                extra["causal_window"] = 128
+            if method == "sage-husa" and key in ("adapt", "r_update"):
+                extra["motion"] = "rw"  # the adaptive form estimates R one way only
+            out = gyroarray.denoise(data, 100.0, method, **{key: value}, **extra)
+            assert np.all(np.isfinite(out)), (method, key)
+        if "average" not in methods:
+            with pytest.raises(ValueError, match=f"{key}: not a parameter of average"):
+                gyroarray.denoise(data, 100.0, "average", **{key: example})
