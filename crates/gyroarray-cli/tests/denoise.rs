@@ -40,6 +40,13 @@ fn kalman_with_a_model_file_equals_filterpy() {
         let m = model.to_str().expect("utf-8 path");
         let o = gyroarray(&["denoise", "-", "--method", "kalman", "--model", m], Some(csv.as_bytes()));
         assert!(o.status.success(), "{}", stderr(&o));
+        // `kalman` on explicit matrices is the paper's filter of them, and says so.
+        assert!(
+            stderr(&o)
+                .contains("kalman on explicit matrices: the paper's array Kalman filter with exactly those matrices"),
+            "{}",
+            stderr(&o)
+        );
         let got = column(&o.stdout, "rate");
         let want: Vec<f64> = c["w"].as_array().expect("w").iter().map(|v| v.as_f64().expect("number")).collect();
         assert_eq!(got.len(), want.len());

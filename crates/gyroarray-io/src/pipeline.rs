@@ -214,6 +214,9 @@ pub fn build_causal(
     {
         return Err(JobError::CausalWindowTooLong { window: *win, len });
     }
+    if let Some(text) = explicit_form(spec, tuning) {
+        events(Event::Filter(&text));
+    }
     let f = match spec.build(tuning).map_err(JobError::Config)? {
         Filter::Causal(f) => f,
         Filter::Offline(_) => return Err(JobError::Config(ConfigError::invalid("method", "not a causal filter"))),
@@ -242,6 +245,25 @@ pub fn build_causal(
         }
     }
     Ok(f)
+}
+
+/// What an adaptive method becomes on explicit matrices, said rather than swapped silently:
+/// `kalman` and `sage-husa` are the adaptive filters on a calibration, and on the paper
+/// filter's explicit matrices exactly the paper's filters of those matrices.
+fn explicit_form(spec: &FilterSpec, tuning: &Tuning) -> Option<String> {
+    use gyroarray::filter::Motion;
+    if tuning.calibration().is_some() || tuning.model().is_none() {
+        return None;
+    }
+    let (name, filter) = match spec {
+        FilterSpec::Kalman { smooth: false, motion: Motion::Adaptive, .. } => ("kalman", "array Kalman filter"),
+        FilterSpec::SageHusa { motion: Motion::Adaptive, .. } => ("sage-husa", "Sage-Husa filter"),
+        _ => return None,
+    };
+    Some(format!(
+        "{name} on explicit matrices: the paper's {filter} with exactly those matrices (no motion model, no sensor \
+         state); a calibration at rest gives the adaptive filter"
+    ))
 }
 
 /// Array samples a streaming filter takes between two progress events.
