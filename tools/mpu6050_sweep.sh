@@ -9,7 +9,7 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 G=${G:-$root/target/release/gyroarray}
-BROAD=$root/crates/gyroarray-cli/data/kth_random_motion.csv
+BROAD=$root/crates/gyroarray-io/data/kth_random_motion.csv
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cd "$work"

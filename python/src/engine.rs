@@ -7,6 +7,7 @@ use gyroarray::ConfigError;
 use gyroarray::allan::{Deviation, TauMax, Taus};
 use gyroarray::filter::{FilterError, FilterSpec, METHODS};
 use gyroarray::sim::{ArraySim, ProfileSpec, SimConfig};
+use gyroarray_io::compare::CompareJobError;
 use gyroarray_io::pipeline::{self, AllanJob, AllanJobError, CalibrateError, Denoise, JobError};
 use gyroarray_io::{ChannelAnalysis, IoError, Recording};
 use numpy::{PyArray1, PyArray2, PyArrayDyn, PyArrayMethods};
@@ -323,4 +324,67 @@ pub fn filter_parameters()
             (p.key, p.methods.to_vec(), scope, p.default, p.help, p.example)
         })
         .collect()
+}
+
+/// The `gyroarray.compare/2` report (JSON text) of the paper's experiment, as `gyroarray
+/// compare --format json`: on `data` (an array at `rate`, or a `Recording`) at rest, else on
+/// the simulation `simulate` (a preset or a config file) with `seed`.
+#[pyfunction]
+#[pyo3(signature = (data, rate, simulate, seed, methods, single, sine, broadband, moving, model, bandwidth))]
+#[allow(clippy::too_many_arguments)]
+pub fn compare_json(
+    py: Python<'_>,
+    data: Option<&Bound<'_, PyAny>>,
+    rate: Option<f64>,
+    simulate: Option<&str>,
+    seed: u64,
+    methods: Option<Vec<String>>,
+    single: Option<String>,
+    sine: (f64, f64),
+    broadband: &str,
+    moving: Option<&str>,
+    model: Option<&str>,
+    bandwidth: Option<f64>,
+) -> PyResult<String> {
+    use gyroarray_io::compare::{Broadband, CompareJob, MovingRecording, Static};
+    let failed = |e: CompareJobError| match e {
+        CompareJobError::Io(e) => io_error(e),
+        e => value_error(e),
+    };
+    let statics = match (data, simulate) {
+        (Some(_), Some(_)) => return Err(PyValueError::new_err("simulate: give data or simulate, not both")),
+        (Some(d), None) => {
+            let rec = recording(d, rate, None)?;
+            one_axis(&rec)?;
+            Static::Recording(Box::new(rec))
+        }
+        (None, s) => Static::simulation(s.unwrap_or("paper"), seed).map_err(failed)?,
+    };
+    let mut job = CompareJob::new(statics);
+    if !(sine.0.is_finite() && sine.1.is_finite() && sine.1 > 0.0) {
+        return Err(PyValueError::new_err(format!("sine: (amplitude deg/s, frequency Hz > 0) expected, got {sine:?}")));
+    }
+    job.sine = sine;
+    job.broadband = Broadband::parse(broadband).map_err(io_error)?;
+    job.model = model.map(|text| gyroarray_io::parse_model(text, Path::new("model"))).transpose().map_err(io_error)?;
+    job.moving = moving
+        .map(|p| {
+            gyroarray_io::Source::open(Path::new(p))
+                .and_then(|s| MovingRecording::read(s, &gyroarray_io::ReadOptions::default()))
+        })
+        .transpose()
+        .map_err(io_error)?;
+    job.single = single;
+    if bandwidth.is_some_and(|b| !(b.is_finite() && b > 0.0)) {
+        return Err(PyValueError::new_err("bandwidth: a frequency > 0 Hz expected"));
+    }
+    job.setup.bandwidth_hz = bandwidth;
+    if let Some(list) = methods {
+        job.setup.methods = list
+            .iter()
+            .map(|m| m.parse::<FilterSpec>().map_err(|e| PyValueError::new_err(format!("methods: {}", e.why()))))
+            .collect::<PyResult<_>>()?;
+    }
+    let done = py.detach(|| job.run(|_, _| ())).map_err(failed)?;
+    done.to_json_text().map_err(value_error)
 }

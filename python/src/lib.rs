@@ -349,6 +349,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(engine::denoise, m)?)?;
     m.add_function(wrap_pyfunction!(recording::read, m)?)?;
     m.add_function(wrap_pyfunction!(engine::filter_parameters, m)?)?;
+    m.add_function(wrap_pyfunction!(engine::compare_json, m)?)?;
     m.add_class::<recording::PyRecording>()?;
     Ok(())
 }

@@ -117,3 +117,23 @@ def test_the_filter_keywords_are_the_engines_table():
         if "average" not in methods:
             with pytest.raises(ValueError, match=f"{key}: not a parameter of average"):
                 gyroarray.denoise(data, 100.0, "average", **{key: example})
+
+
+def test_compare_is_the_clis(cli):
+    """gyroarray.compare gives the CLI's gyroarray.compare/2 report: on the paper's
+    simulation, and on a recording at rest."""
+
+    def cli_json(*args):
+        done = subprocess.run([cli, "-q", "compare", *map(str, args), "--format", "json"], capture_output=True, text=True)
+        assert done.returncode == 0, done.stderr
+        return json.loads(done.stdout)
+
+    got = gyroarray.compare(methods=["raw", "kalman", "moving-average:window=15"], broadband="none")
+    close(got, cli_json("--methods", "raw,kalman,moving-average:window=15", "--broadband", "none"), "paper")
+    assert got["schema"] == "gyroarray.compare/2" and len(got["moving"]) == 1
+    rec = gyroarray.read(KTH, axis="z")
+    got = gyroarray.compare(rec, methods="raw,average,sage-husa", single=3)
+    want = cli_json(KTH, "--axis", "z", "--methods", "raw,average,sage-husa", "--single", 3)
+    close(got, want, "kth")
+    with pytest.raises(ValueError, match="no column `imu9_gz_dps` for the single gyro"):
+        gyroarray.compare(rec, methods=["raw"], single="imu9_gz_dps")

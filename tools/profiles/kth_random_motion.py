@@ -10,7 +10,7 @@ experimental_data/calibration/exp_1/data.bin (MIT licence, Copyright (c) its aut
 Carlsson, Skog, Jalden, "Self-Calibration of Inertial Sensor Arrays", IEEE Sensors Journal
 21(6), 2021; exported as a CSV of deg/s with the IMUs rotated into one board frame.
 
-    python3 tools/profiles/kth_random_motion.py EXP_1_GYRO.csv > crates/gyroarray-cli/data/kth_random_motion.csv
+    python3 tools/profiles/kth_random_motion.py EXP_1_GYRO.csv > crates/gyroarray-io/data/kth_random_motion.csv
 
 numpy 1.26+ and scipy 1.11+.
 """

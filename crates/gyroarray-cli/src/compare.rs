@@ -9,19 +9,15 @@ use crate::{Failure, Global};
 use anyhow::anyhow;
 use clap::Args as ClapArgs;
 use gyroarray::allan::Term;
-use gyroarray::experiment::{Data, MovingData, Row, Setup, Signal, Traces, compare, ma_window, paper};
-use gyroarray::filter::{Calibration, FilterSpec};
+use gyroarray::experiment::{Row, Setup, Signal, Traces, ma_window, paper};
+use gyroarray::filter::FilterSpec;
 use gyroarray::metrics::PROBE_TOP;
-use gyroarray::sim::{ArraySim, Profile, ProfileSpec, SimConfig, presets};
-use gyroarray_io::Model;
-use serde::Serialize;
+use gyroarray_io::compare::{
+    Broadband, CompareJob, CompareJobError, MovingRecording, Source, Static, parse_sine, rmse_ratio, std_ratio,
+};
 use std::fmt::Write as _;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-
-/// The built-in broadband motion (see `data/README.md`): the KTH MIMU4444 array's random
-/// motion, its z gyros averaged, smoothed at 8 Hz, scaled to a std of 40 deg/s.
-const KTH_MOTION: &str = include_str!("../data/kth_random_motion.csv");
 
 #[derive(ClapArgs)]
 #[command(
@@ -91,256 +87,6 @@ pub struct Args {
     output: Option<PathBuf>,
 }
 
-/// What was compared, for the report's header.
-struct Source {
-    title: String,
-    names: Vec<String>,
-    rate_hz: f64,
-    paper: bool,
-    simulated: bool,
-    /// The moving tests: name, description, whether it is the paper's sine.
-    tests: Vec<(String, String, bool)>,
-    /// Each gyro's sensor low-pass, Hz (0: none; one value: all gyros'), the probes' path.
-    sensor_hz: Vec<f64>,
-}
-
-/// One moving test's data.
-struct Test {
-    channels: Vec<Vec<f64>>,
-    truth: Vec<f64>,
-}
-
-fn sine(args: &Args) -> Result<(f64, f64), Failure> {
-    let bad =
-        || Failure::input(anyhow!("--sine: expected AMPLITUDE_DPS:FREQUENCY_HZ, e.g. 20:0.1, got `{}`", args.sine));
-    let (a, f) = args.sine.split_once(':').ok_or_else(bad)?;
-    let (a, f): (f64, f64) = (a.trim().parse().map_err(|_| bad())?, f.trim().parse().map_err(|_| bad())?);
-    if !(a.is_finite() && f.is_finite() && f > 0.0) {
-        return Err(bad());
-    }
-    Ok((a, f))
-}
-
-/// The broadband test's true rate as a table profile (None: no broadband test), and its
-/// description.
-fn broadband(args: &Args) -> Result<Option<(Profile, f64, String)>, Failure> {
-    let (points, what) = match args.broadband.as_str() {
-        "none" => return Ok(None),
-        "kth" => (
-            gyroarray_io::parse_profile_csv(KTH_MOTION, Path::new("<built-in kth_random_motion.csv>"))?,
-            "broadband: a hand-held motion (the KTH MIMU4444 array's random motion, 8 Hz, std 40 deg/s)".to_string(),
-        ),
-        path => {
-            let p = Path::new(path);
-            (gyroarray_io::read_profile_csv(p)?, format!("broadband: the true rate of {path}"))
-        }
-    };
-    let end = points.last().map_or(0.0, |p| p[0]);
-    let profile =
-        Profile::Table { times: points.iter().map(|p| p[0]).collect(), rates: points.iter().map(|p| p[1]).collect() };
-    Ok(Some((profile, end, what)))
-}
-
-fn sim_config(name: &str) -> Result<SimConfig, Failure> {
-    if name.ends_with(".toml") {
-        return Ok(gyroarray_io::load_sim_config(Path::new(name))?);
-    }
-    presets::preset(name).map_err(|e| Failure::input(anyhow!("--simulate: {}", e.why())))
-}
-
-type Loaded = (Source, Vec<Vec<f64>>, Vec<Test>, Option<Calibration>);
-
-/// The calibration of --model, for `gyros` gyros named `names`.
-fn model(args: &Args, names: &[String], rate: f64, src: &str) -> Result<Option<Calibration>, Failure> {
-    let Some(path) = &args.model else { return Ok(None) };
-    match gyroarray_io::load_model(path)? {
-        Model::Calibration(cal, _) if cal.gyros == names.len() && (cal.rate_hz / rate - 1.0).abs() <= 0.01 => {
-            Ok(Some(cal))
-        }
-        Model::Calibration(cal, _) => Err(Failure::input(anyhow!(
-            "--model {}: for {} gyros at {} Hz, {src} has {} at {rate} Hz",
-            path.display(),
-            cal.gyros,
-            cal.rate_hz,
-            names.len()
-        ))),
-        Model::Matrices(_) => Err(Failure::input(anyhow!(
-            "--model {}: compare tunes every method from a calibration (gyroarray calibrate), not explicit matrices",
-            path.display()
-        ))),
-    }
-}
-
-fn load(args: &Args) -> Result<Loaded, Failure> {
-    let (amp, freq) = sine(args)?;
-    let bb = broadband(args)?;
-    if let Some(file) = &args.file {
-        if args.simulate.is_some() {
-            return Err(Failure::input(anyhow!("give a FILE or --simulate, not both")));
-        }
-        let rec = crate::input::read_inputs(std::slice::from_ref(file), &args.input, &args.raw, false)?;
-        if !rec.gaps.is_empty() {
-            return Err(Failure::input(anyhow!(
-                "{}: compare needs one stretch without gaps: give --gaps interpolate",
-                file.display()
-            )));
-        }
-        let src = rec.source.display().to_string();
-        crate::input::one_axis(&rec.names, &src, "compare")?;
-        let cal = match model(args, &rec.names, rec.rate_hz, &src)? {
-            Some(c) => c,
-            None => {
-                let refs = rec.columns();
-                Calibration::from_data(&refs, rec.rate_hz, None)
-                    .map_err(|e| Failure::input(anyhow!("{src}: cannot calibrate from it: {e}")))?
-            }
-        };
-        let (len, rate) = (rec.len(), rec.rate_hz);
-        // A motion through the sensor's low-pass, added to each gyro's own noise (mean removed).
-        let synth = |truth: Vec<f64>| -> Test {
-            let seen = gyroarray::experiment::through_sensor(&truth, cal.sensor_bandwidth_hz.unwrap_or(0.0), rate);
-            let channels = rec
-                .channels
-                .iter()
-                .map(|c| {
-                    let m = gyroarray::metrics::mean(c);
-                    c.iter().zip(&seen).map(|(v, t)| v - m + t).collect()
-                })
-                .collect();
-            Test { channels, truth }
-        };
-        let mut tests = Vec::new();
-        let mut info = Vec::new();
-        let w: Vec<f64> = (0..len).map(|k| amp * (2.0 * std::f64::consts::PI * freq * k as f64 / rate).sin()).collect();
-        tests.push(synth(w));
-        info.push(("sine".to_string(), format!("the sine {amp} sin(2 pi {freq} t) deg/s"), false));
-        if let Some((profile, end, what)) = bb {
-            let k_end = ((end * rate) as usize).min(len);
-            let mut t = synth((0..k_end).map(|k| profile.rate(k as f64 / rate)).collect());
-            t.channels.iter_mut().for_each(|c| c.truncate(k_end));
-            tests.push(t);
-            info.push(("broadband".to_string(), what, false));
-        }
-        let source = Source {
-            title: src,
-            names: rec.names.clone(),
-            rate_hz: rec.rate_hz,
-            paper: false,
-            simulated: false,
-            tests: info,
-            sensor_hz: cal.sensor_bandwidth_hz.into_iter().collect(),
-        };
-        return Ok((source, rec.channels, tests, Some(cal)));
-    }
-    let name = args.simulate.clone().unwrap_or_else(|| "paper".into());
-    let cfg = sim_config(&name)?;
-    let sim = ArraySim::new(&cfg).map_err(|e| Failure::input(anyhow!("--simulate {name}: {e}")))?;
-    let st = sim.generate(args.seed);
-    let n = st.gyros;
-    let names: Vec<String> = (1..=n).map(|i| format!("gyro_{i}")).collect();
-    let run = |profile: ProfileSpec, samples: Option<u64>, seed: u64| -> Result<Test, Failure> {
-        let mut moving = cfg.clone();
-        moving.profile = Some(profile);
-        if let Some(s) = samples {
-            (moving.samples, moving.duration_s) = (Some(s), None);
-        }
-        let d = ArraySim::new(&moving).map_err(|e| Failure::input(anyhow!("--simulate {name}: {e}")))?.generate(seed);
-        Ok(Test { channels: d.columns(), truth: d.truth })
-    };
-    let mut tests = vec![run(
-        ProfileSpec::Sine { amplitude_dps: amp, frequency_hz: freq, phase_deg: 0.0, offset_dps: 0.0 },
-        None,
-        args.seed + 1,
-    )?];
-    let paper_sine = name == "paper" && (amp, freq) == (20.0, 0.1);
-    let mut info = vec![(
-        "sine".to_string(),
-        if paper_sine {
-            "the paper's sine 20 sin(0.628 t) deg/s".to_string()
-        } else {
-            format!("the sine {amp} sin(2 pi {freq} t) deg/s")
-        },
-        paper_sine,
-    )];
-    if let Some((Profile::Table { times, rates }, end, what)) = bb {
-        let points = times.iter().zip(&rates).map(|(t, r)| [*t, *r]).collect();
-        let samples = (end * sim.rate_hz()).floor() as u64;
-        tests.push(run(ProfileSpec::Table { points }, Some(samples), args.seed + 2)?);
-        info.push(("broadband".to_string(), what, false));
-    }
-    let source = Source {
-        title: format!("simulation `{name}` (seed {})", args.seed),
-        names: names.clone(),
-        rate_hz: st.rate_hz,
-        paper: name == "paper",
-        simulated: true,
-        tests: info,
-        sensor_hz: sim.gyros().iter().map(|g| g.bandwidth_hz).collect(),
-    };
-    let cal = model(args, &names, st.rate_hz, &source.title)?;
-    Ok((source, st.columns(), tests, cal))
-}
-
-fn setup(args: &Args, names: &[String]) -> Result<Setup, Failure> {
-    let mut s = Setup::default();
-    s.bandwidth_hz = args.bandwidth;
-    if args.bandwidth.is_some_and(|b| !(b.is_finite() && b > 0.0)) {
-        return Err(Failure::input(anyhow!("--bandwidth: a frequency > 0 Hz expected")));
-    }
-    if let Some(list) = &args.methods {
-        s.methods = list
-            .split(',')
-            .map(|m| m.trim().parse::<FilterSpec>().map_err(|e| Failure::input(anyhow!("--methods: {}", e.why()))))
-            .collect::<Result<_, _>>()?;
-    }
-    if let Some(col) = &args.single {
-        s.single = match names.iter().position(|n| n == col) {
-            Some(i) => i,
-            None => match col.parse::<usize>() {
-                Ok(i) if (1..=names.len()).contains(&i) => i - 1,
-                _ => {
-                    return Err(Failure::input(anyhow!(
-                        "--single: no column `{col}`; one of {} or 1..={}",
-                        names.join(", "),
-                        names.len()
-                    )));
-                }
-            },
-        };
-    }
-    Ok(s)
-}
-
-/// The moving recording of --moving: its gyro columns (as the static ones) and its truth.
-/// The input is read once (it may be stdin) and its columns picked twice from memory.
-fn moving(path: &Path, args: &Args, gyros: usize, rate: f64) -> Result<Test, Failure> {
-    use std::io::Read;
-    let gyroarray_io::Source { name, mut reader, .. } = crate::input::open(path)?;
-    let mut bytes = Vec::new();
-    reader.read_to_end(&mut bytes).map_err(|e| Failure::input(anyhow!("{}: {e}", name.display())))?;
-    let mut opts = args.input.options();
-    let size = Some(bytes.len() as u64);
-    let rec = gyroarray_io::usable(gyroarray_io::read_csv_sized(&bytes[..], &name, &opts, size)?, name.clone())?;
-    opts.columns = gyroarray_io::Columns::Named(vec!["truth".into()]);
-    let truth = gyroarray_io::read_csv(&bytes[..], &name, &opts)?;
-    if rec.channels.len() != gyros {
-        return Err(Failure::input(anyhow!(
-            "--moving {}: {} gyro columns, the static data has {gyros}",
-            name.display(),
-            rec.channels.len()
-        )));
-    }
-    if (rec.rate_hz - rate).abs() > 1e-6 * rate {
-        return Err(Failure::input(anyhow!(
-            "--moving {}: {} Hz, the static data is at {rate} Hz",
-            name.display(),
-            rec.rate_hz
-        )));
-    }
-    let truth = truth.channels.into_iter().next().unwrap_or_default();
-    Ok(Test { channels: rec.channels, truth })
-}
-
 /// The output format: --format, else the output's extension, else markdown.
 fn format(args: &Args) -> &str {
     if let Some(f) = &args.format {
@@ -353,159 +99,102 @@ fn format(args: &Args) -> &str {
     }
 }
 
-pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
-    let (mut source, st, mut tests, cal) = load(&args)?;
-    if let Some(path) = &args.moving {
-        tests = vec![moving(path, &args, st.len(), source.rate_hz)?];
-        source.tests = vec![if path.as_os_str() == "-" {
-            ("stdin".into(), "the recording on stdin".into(), false)
-        } else {
-            let stem = path.file_stem().map_or("moving".into(), |s| s.to_string_lossy().into_owned());
-            (stem, format!("the recording {}", path.display()), false)
-        }];
-    }
-    let mut setup = setup(&args, &source.names)?;
-    setup.calibration = cal;
-    let s: Vec<&[f64]> = st.iter().map(Vec::as_slice).collect();
-    let test_cols: Vec<Vec<&[f64]>> = tests.iter().map(|t| t.channels.iter().map(Vec::as_slice).collect()).collect();
-    let moving_data: Vec<MovingData<'_>> = tests
-        .iter()
-        .zip(&test_cols)
-        .zip(&source.tests)
-        .map(|((t, c), (name, _, _))| MovingData::new(name, c, &t.truth))
-        .collect();
-    let data = Data::new(source.rate_hz, &s, moving_data).with_sensor(source.sensor_hz.clone());
-    let bar = progress(1, "filter runs", global.quiet);
-    let (rows, traces) = compare(&setup, &data, |done, total| {
-        bar.set_length(total as u64);
-        bar.set_position(done as u64);
-    })
-    .map_err(|e| Failure::input(anyhow::Error::new(e).context(source.title.clone())))?;
-    bar.finish_and_clear();
-    let truths: Vec<&[f64]> = tests.iter().map(|t| t.truth.as_slice()).collect();
-    let text = match format(&args) {
-        "json" => {
-            let mut t = serde_json::to_string_pretty(&json(&source, &rows)).map_err(Failure::internal)?;
-            t.push('\n');
-            t
+/// The experiment's error in this tool's flags.
+fn compare_error(e: CompareJobError, args: &Args) -> Failure {
+    let model = args.model.as_ref().map_or(String::new(), |p| p.display().to_string());
+    match e {
+        CompareJobError::Io(e) => Failure::from(e),
+        CompareJobError::Preset(e) => Failure::input(anyhow!("--simulate: {}", e.why())),
+        CompareJobError::Simulation(e) => {
+            Failure::input(anyhow!("--simulate {}: {e}", args.simulate.as_deref().unwrap_or("paper")))
         }
-        "html" => html(&source, &setup, &rows, &traces, &truths, st[0].len())?,
-        _ => markdown(&source, &setup, &rows, st[0].len()),
+        CompareJobError::Gaps { file } => {
+            Failure::input(anyhow!("{file}: compare needs one stretch without gaps: give --gaps interpolate"))
+        }
+        CompareJobError::ModelArray { gyros, rate_hz, file, data_gyros, data_hz } => Failure::input(anyhow!(
+            "--model {model}: for {gyros} gyros at {rate_hz} Hz, {file} has {data_gyros} at {data_hz} Hz"
+        )),
+        CompareJobError::ModelMatrices => Failure::input(anyhow!(
+            "--model {model}: compare tunes every method from a calibration (gyroarray calibrate), not explicit matrices"
+        )),
+        e @ (CompareJobError::MovingGyros { .. } | CompareJobError::MovingRate { .. }) => {
+            Failure::input(anyhow!("--moving {e}"))
+        }
+        CompareJobError::Single { column, names } => Failure::input(anyhow!(
+            "--single: no column `{column}`; one of {} or 1..={}",
+            names.join(", "),
+            names.len()
+        )),
+        CompareJobError::Experiment { title, source } => Failure::input(anyhow::Error::new(source).context(title)),
+        e => Failure::input(e),
+    }
+}
+
+/// The experiment the flags describe.
+fn job(args: &Args) -> Result<CompareJob, Failure> {
+    let sine = parse_sine(&args.sine).ok_or_else(|| {
+        Failure::input(anyhow!("--sine: expected AMPLITUDE_DPS:FREQUENCY_HZ, e.g. 20:0.1, got `{}`", args.sine))
+    })?;
+    let broadband = Broadband::parse(&args.broadband)?;
+    let statics = match &args.file {
+        Some(_) if args.simulate.is_some() => {
+            return Err(Failure::input(anyhow!("give a FILE or --simulate, not both")));
+        }
+        Some(file) => {
+            let rec = crate::input::read_inputs(std::slice::from_ref(file), &args.input, &args.raw, false)?;
+            if !rec.gaps.is_empty() {
+                return Err(compare_error(CompareJobError::Gaps { file: file.display().to_string() }, args));
+            }
+            crate::input::one_axis(&rec.names, &rec.source.display().to_string(), "compare")?;
+            Static::Recording(Box::new(rec))
+        }
+        None => Static::simulation(args.simulate.as_deref().unwrap_or("paper"), args.seed)
+            .map_err(|e| compare_error(e, args))?,
+    };
+    let mut job = CompareJob::new(statics);
+    job.sine = sine;
+    job.broadband = broadband;
+    job.model = args.model.as_deref().map(gyroarray_io::load_model).transpose()?;
+    job.moving = args
+        .moving
+        .as_deref()
+        .map(|p| MovingRecording::read(crate::input::open(p)?, &args.input.read_options()).map_err(Failure::from))
+        .transpose()?;
+    job.single = args.single.clone();
+    job.setup.bandwidth_hz = args.bandwidth;
+    if args.bandwidth.is_some_and(|b| !(b.is_finite() && b > 0.0)) {
+        return Err(Failure::input(anyhow!("--bandwidth: a frequency > 0 Hz expected")));
+    }
+    if let Some(list) = &args.methods {
+        job.setup.methods = list
+            .split(',')
+            .map(|m| m.trim().parse::<FilterSpec>().map_err(|e| Failure::input(anyhow!("--methods: {}", e.why()))))
+            .collect::<Result<_, _>>()?;
+    }
+    Ok(job)
+}
+
+pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
+    let job = job(&args)?;
+    let bar = progress(1, "filter runs", global.quiet);
+    let done = job
+        .run(|done, total| {
+            bar.set_length(total as u64);
+            bar.set_position(done as u64);
+        })
+        .map_err(|e| compare_error(e, &args))?;
+    bar.finish_and_clear();
+    let truths: Vec<&[f64]> = done.tests.iter().map(|t| t.truth.as_slice()).collect();
+    let len = done.statics[0].len();
+    let (source, setup, rows) = (&done.source, &done.setup, &done.rows);
+    let text = match format(&args) {
+        "json" => done.to_json_text().map_err(Failure::internal)?,
+        "html" => html(source, setup, rows, &done.traces, &truths, len)?,
+        _ => markdown(source, setup, rows, len),
     };
     let mut out = Output::open(args.output.as_deref())?;
     out.write_all(text.as_bytes()).map_err(|e| Failure::write(&out.name(), e))?;
     out.finish()
-}
-
-#[derive(Serialize)]
-struct JsonStatic {
-    signal: &'static str,
-    method: String,
-    causal: bool,
-    std_dps: f64,
-    std_ratio_to_raw: Option<f64>,
-    bias_dps: f64,
-    arw_deg_sqrt_h: Option<f64>,
-    arw_ci_deg_sqrt_h: Option<[f64; 2]>,
-    arw_upper_bound_only: Option<bool>,
-    bias_instability_deg_h: Option<f64>,
-    bias_instability_ci_deg_h: Option<[f64; 2]>,
-    allan_below_filter: bool,
-    /// At rest (the small probe); null: above the probe's top tone.
-    bandwidth_hz: Option<f64>,
-    delay_s: f64,
-    /// In motion (the large probe).
-    bandwidth_motion_hz: Option<f64>,
-    delay_motion_s: f64,
-}
-
-#[derive(Serialize)]
-struct JsonMoving {
-    signal: &'static str,
-    method: String,
-    rmse_dps: f64,
-    rmse_ratio_to_raw: Option<f64>,
-    error_std_dps: f64,
-    lag_s: f64,
-}
-
-#[derive(Serialize)]
-struct JsonTest {
-    test: String,
-    description: String,
-    rows: Vec<JsonMoving>,
-}
-
-#[derive(Serialize)]
-struct Json {
-    schema: &'static str,
-    rate_hz: f64,
-    #[serde(rename = "static")]
-    static_rows: Vec<JsonStatic>,
-    moving: Vec<JsonTest>,
-}
-
-/// The raw row of `r`'s signal.
-fn raw_of(rows: &[Row], signal: Signal) -> Option<&Row> {
-    rows.iter().find(|x| x.signal == signal && x.method.to_string() == "raw")
-}
-
-/// `r`'s std over its signal's raw one.
-fn std_ratio(rows: &[Row], r: &Row) -> Option<f64> {
-    raw_of(rows, r.signal).map(|raw| r.std_dps / raw.std_dps)
-}
-
-/// `r`'s RMSE on test `t` over its signal's raw one.
-fn rmse_ratio(rows: &[Row], r: &Row, t: usize) -> Option<f64> {
-    raw_of(rows, r.signal).map(|raw| r.moving[t].rmse_dps / raw.moving[t].rmse_dps)
-}
-
-fn json(source: &Source, rows: &[Row]) -> Json {
-    Json {
-        schema: "gyroarray.compare/2",
-        rate_hz: source.rate_hz,
-        static_rows: rows
-            .iter()
-            .map(|r| JsonStatic {
-                signal: r.signal.name(),
-                method: r.method.to_string(),
-                causal: r.causal,
-                std_dps: r.std_dps,
-                std_ratio_to_raw: std_ratio(rows, r),
-                bias_dps: r.bias_dps,
-                arw_deg_sqrt_h: r.arw_deg_sqrt_h.map(|t| t.value),
-                arw_ci_deg_sqrt_h: r.arw_deg_sqrt_h.map(|t| [t.ci_low, t.ci_high]),
-                arw_upper_bound_only: r.arw_deg_sqrt_h.map(|t| t.upper_bound_only),
-                bias_instability_deg_h: r.bias_instability_deg_h.map(|t| t.value),
-                bias_instability_ci_deg_h: r.bias_instability_deg_h.map(|t| [t.ci_low, t.ci_high]),
-                allan_below_filter: r.allan_below_filter,
-                bandwidth_hz: r.bandwidth_hz,
-                delay_s: r.delay_s,
-                bandwidth_motion_hz: r.bandwidth_motion_hz,
-                delay_motion_s: r.delay_motion_s,
-            })
-            .collect(),
-        moving: source
-            .tests
-            .iter()
-            .enumerate()
-            .map(|(t, (name, what, _))| JsonTest {
-                test: name.clone(),
-                description: what.clone(),
-                rows: rows
-                    .iter()
-                    .map(|r| JsonMoving {
-                        signal: r.signal.name(),
-                        method: r.method.to_string(),
-                        rmse_dps: r.moving[t].rmse_dps,
-                        rmse_ratio_to_raw: rmse_ratio(rows, r, t),
-                        error_std_dps: r.moving[t].error_std_dps,
-                        lag_s: r.moving[t].lag_s,
-                    })
-                    .collect(),
-            })
-            .collect(),
-    }
 }
 
 fn term(t: Option<Term>) -> String {

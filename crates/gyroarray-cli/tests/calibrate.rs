@@ -15,7 +15,7 @@ fn column(csv: &[u8], name: &str) -> Vec<f64> {
     lines.map(|l| l.split(',').nth(i).expect("field").parse().expect("number")).collect()
 }
 
-const BROADBAND: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/kth_random_motion.csv");
+const BROADBAND: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../gyroarray-io/data/kth_random_motion.csv");
 
 fn simulate(args: &[&str]) -> Vec<u8> {
     let mut all = vec!["simulate", "--preset", "paper", "-q"];

@@ -44,6 +44,7 @@ mod allan_json;
 mod atomic;
 #[cfg(feature = "rosbag")]
 mod bag_in;
+pub mod compare;
 mod compressed;
 mod config;
 mod csv;

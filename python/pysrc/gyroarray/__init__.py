@@ -29,6 +29,7 @@ __all__ = [
     "adev",
     "allan",
     "calibrate",
+    "compare",
     "denoise",
     "mdev",
     "oadev",
@@ -222,6 +223,62 @@ def calibrate(
     if source is None and not isinstance(static, Recording):
         source = "gyroarray.calibrate"
     text = _native.calibrate_json(static, _rate(static, rate), names, sensor_bandwidth, float(bandwidth), source)
+    return json.loads(text)
+
+
+def compare(
+    data=None,
+    rate=None,
+    *,
+    simulate=None,
+    seed=1,
+    methods=None,
+    single=None,
+    sine=(20.0, 0.1),
+    broadband="kth",
+    moving=None,
+    model=None,
+    bandwidth=None,
+):
+    """The paper's experiment, as ``gyroarray compare --format json``: every method on the
+    single gyro and on the array, at rest and in motion, with the bandwidth and delay each
+    costs.
+
+    ``data``: a recording at rest (a ``Recording``, or samples x gyros in deg/s at ``rate``
+    Hz); without it the simulation ``simulate`` (``"paper"``, the default, ``"mpu6050"`` or a
+    config file) with ``seed``. ``methods``: a list as ``--methods`` (``"raw"``, ``"kalman"``,
+    ``"kalman:motion=cj"``, ...; default all); ``single``: the single gyro's column name or
+    1-based index; ``sine``: (amplitude deg/s, frequency Hz); ``broadband``: ``"kth"`` (the
+    built-in hand-held motion), ``"none"`` or a CSV of ``time_s,rate_dps``; ``moving``: a CSV
+    recording with the same gyros and a ``truth`` column, in place of both tests; ``model``:
+    ``calibrate``'s dict or a model file's path; ``bandwidth`` in Hz for every filter without
+    its own.
+
+    Returns the ``gyroarray.compare/2`` dict: ``static`` (a row per method and signal: std,
+    its ratio to raw, ARW, bias instability, bandwidth and delay at rest and in motion) and
+    ``moving`` (per test, a row per method: RMSE against the truth, its ratio to raw, lag).
+    """
+    if isinstance(model, (str, os.PathLike)):
+        with open(model, encoding="utf-8") as f:
+            model = f.read()
+    elif model is not None:
+        model = json.dumps(model)
+    if isinstance(methods, str):
+        methods = [m.strip() for m in methods.split(",")]
+    data_rate = None if data is None else _rate(data, rate)
+    text = _native.compare_json(
+        data,
+        data_rate,
+        simulate,
+        int(seed),
+        None if methods is None else [str(m) for m in methods],
+        None if single is None else str(single),
+        (float(sine[0]), float(sine[1])),
+        os.fspath(broadband),
+        None if moving is None else os.fspath(moving),
+        model,
+        None if bandwidth is None else float(bandwidth),
+    )
     return json.loads(text)
 
 
