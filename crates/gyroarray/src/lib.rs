@@ -39,6 +39,7 @@ pub mod error;
 pub mod experiment;
 pub mod filter;
 pub mod fusion;
+pub mod memory;
 pub mod metrics;
 mod named;
 pub mod noise;
@@ -50,4 +51,5 @@ pub mod units;
 pub mod wavelet;
 
 pub use error::ConfigError;
+pub use memory::long_vec;
 pub use noise::NoiseParams;

@@ -270,3 +270,34 @@ fn streaming_equals_batch() {
         }
     }
 }
+
+/// The allantools-shaped deviations (`allan::allantools`, what the Python package's
+/// `gyroarray.oadev` and siblings return) equal allantools on its own golden outputs: the same
+/// taus, the same n, the deviations to 1e-10.
+#[test]
+fn allantools_conventions_agree_with_allantools() {
+    use gyroarray::allan::allantools::{DataType, TauSpec, deviation};
+    let g = golden();
+    let mut checked = 0;
+    for set in g["datasets"].as_array().expect("datasets") {
+        let rate = set["rate_hz"].as_f64().expect("rate");
+        let data = floats(&set["data"]);
+        for (dev_name, res) in set["results"].as_object().expect("results") {
+            let dev = Deviation::from_name(dev_name).expect("known deviation");
+            let ms = ints(&res["m"]);
+            let taus = TauSpec::Seconds(ms.iter().map(|&m| m as f64 / rate).collect());
+            let p = deviation(dev, &data, rate, DataType::Freq, &taus).expect("points");
+            let (want, want_n) = (floats(&res["dev"]), ints(&res["n"]));
+            // allantools drops the points of one term or none; the golden file keeps what it returned.
+            assert_eq!(p.devs.len(), want.len(), "{dev_name}");
+            for k in 0..want.len() {
+                assert_eq!(p.taus[k], ms[k] as f64 / rate);
+                assert_eq!(p.ns[k], want_n[k] as f64, "{dev_name} m={}", ms[k]);
+                assert!((p.devs[k] - want[k]).abs() <= 1e-10 * want[k].abs(), "{dev_name} m={}", ms[k]);
+                assert_eq!(p.errs[k], p.devs[k] / p.ns[k].sqrt());
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 500, "{checked}");
+}

@@ -24,6 +24,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod allantools;
 mod confidence;
 mod covariance;
 mod fit;
