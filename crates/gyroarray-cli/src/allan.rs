@@ -6,12 +6,12 @@ use crate::{Failure, Global};
 use anyhow::anyhow;
 use gyroarray::allan::{Curve, Deviation, NoiseFit, ONE_SIGMA, TauMax, Taus, Term};
 use gyroarray::metrics::RunningStats;
+use gyroarray_io::Source;
 use gyroarray_io::pipeline::AllanJobError;
 use gyroarray_io::{
     B_DEG_H, ChannelAnalysis as Analysis, K_DEG_H_SQRT_H, N_DEG_SQRT_H, Q_DEG, R_DEG_H2, Recording, allan_json,
     kalibr_imu_yaml, kalibr_noise_density, kalibr_random_walk,
 };
-use gyroarray_io::{Format, Source};
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -111,7 +111,7 @@ fn stream_input(args: &Args) -> Result<(Recording, Vec<Curve>, Vec<RunningStats>
         _ => STREAM_M_MAX,
     };
     let (kind, Source { name, reader, .. }) = args.raw.kind(open_input(args)?)?;
-    if matches!(kind, Format::Mcap | Format::Bag | Format::Ulog) {
+    if kind.is_message_log() {
         return Err(Failure::input(anyhow!(
             "{}: --stream reads CSV or raw input; MCAP, bag and ULog recordings are read whole (drop --stream)",
             name.display()
@@ -121,7 +121,7 @@ fn stream_input(args: &Args) -> Result<(Recording, Vec<Curve>, Vec<RunningStats>
     let new_acc = || StreamingOadev::new(m_max).and_then(|a| a.with_ci_level(args.ci.unwrap_or(ONE_SIGMA)));
     let mut acc: Vec<StreamingOadev> = Vec::new();
     let mut stats: Vec<RunningStats> = Vec::new();
-    let (names, rate) = if let Format::Raw(format) = kind {
+    let (names, rate) = if let Some(format) = kind.raw() {
         let rate = args.raw.rate(&args.input)?;
         for _ in 0..args.raw.channels {
             acc.push(new_acc().map_err(Failure::input)?);

@@ -103,11 +103,10 @@ fn column_json(name: &str, kind: gyroarray_io::ColumnKind, rate: bool, c: &Colum
 }
 
 pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
-    use gyroarray_io::Format;
     let (kind, input) = args.raw.kind(crate::input::open(&args.file)?)?;
     let name = input.name.clone();
     let (names, cols, rate, samples, steps): (Vec<String>, Vec<Column>, f64, u64, Option<TimeSteps>) =
-        if matches!(kind, Format::Mcap | Format::Bag | Format::Ulog) {
+        if kind.is_message_log() {
             // Message logs are assembled whole (aligned across topics), then summarised.
             let rec = crate::input::read_recording(input, &args.input, &args.raw)?;
             let cols: Vec<Column> = rec
@@ -121,7 +120,7 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
                 .collect();
             let n = rec.channels.first().map_or(0, Vec::len) as u64;
             (rec.names, cols, rec.rate_hz, n, rec.steps)
-        } else if let Format::Raw(format) = kind {
+        } else if let Some(format) = kind.raw() {
             let reader = input.reader;
             let rate = args.raw.rate(&args.input)?;
             let n = args.raw.channels;
@@ -171,9 +170,12 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
         }),
         columns: {
             // The channels of a message log or a raw file are gyro axes.
-            let kind = |n: &str| match kind {
-                Format::Csv => gyroarray_io::classify(n),
-                _ => gyroarray_io::ColumnKind::new(gyroarray_io::Role::Gyro, gyroarray_io::classify(n).axis),
+            let kind = |n: &str| {
+                if kind.is_text() {
+                    gyroarray_io::classify(n)
+                } else {
+                    gyroarray_io::ColumnKind::new(gyroarray_io::Role::Gyro, gyroarray_io::classify(n).axis)
+                }
             };
             let kinds: Vec<gyroarray_io::ColumnKind> = names.iter().map(|n| kind(n)).collect();
             let read = gyroarray_io::rate_columns(&kinds, |_| true);

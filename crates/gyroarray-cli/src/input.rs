@@ -119,7 +119,7 @@ pub struct RawArgs {
     /// CSV), csv, mcap (ROS 2, sensor_msgs/msg/Imu), bag (ROS 1, sensor_msgs/Imu), ulog (PX4
     /// sensor_gyro or sensor_combined), or raw little-endian f64, f32 or i16 (channels
     /// interleaved; needs --rate; i16 is raw LSB: give --scale).
-    #[arg(long, default_value = "auto", value_parser = Format::NAMES)]
+    #[arg(long, default_value = "auto", value_parser = clap::builder::PossibleValuesParser::new(gyroarray_io::format_names()))]
     pub input_format: String,
     /// Channels in a raw file.
     #[arg(long, default_value_t = 1, value_name = "N")]
@@ -144,7 +144,7 @@ impl RawArgs {
 
     /// What `input` holds, by flag, extension or first bytes; the input comes back whole.
     pub fn kind(&self, input: Source) -> Result<(Format, Source), Failure> {
-        if matches!(self.format(), Format::Raw(_)) && self.channels == 0 {
+        if self.format().raw().is_some() && self.channels == 0 {
             return Err(Failure::input(anyhow!("{}:1:1: --channels must be >= 1", input.name.display())));
         }
         input.detect(self.format()).map_err(|e| Failure::input(anyhow!("{e}")))
@@ -171,7 +171,7 @@ pub fn read_recording(input: Source, csv: &CsvArgs, raw: &RawArgs) -> Result<Rec
 
 /// [`gyroarray_io::read`], the flags checked that the library's messages would not name.
 fn read(sources: Vec<Source>, o: &ReadOptions, raw: &RawArgs, csv: &CsvArgs) -> Result<Recording, Failure> {
-    if let Format::Raw(_) = o.format {
+    if o.format.raw().is_some() {
         if let Some(s) = sources.first().filter(|_| raw.channels == 0) {
             return Err(Failure::input(anyhow!("{}:1:1: --channels must be >= 1", s.name.display())));
         }

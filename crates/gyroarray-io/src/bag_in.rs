@@ -92,3 +92,36 @@ fn check_header(path: &Path) -> Result<(), IoError> {
         Some(_) => Ok(()),
     }
 }
+
+/// ROS 1 bags (`sensor_msgs/Imu`), read from a file (the reader maps it).
+pub(crate) struct BagReader;
+
+impl crate::Reader for BagReader {
+    fn name(&self) -> &'static str {
+        "bag"
+    }
+
+    fn extensions(&self) -> &'static [&'static str] {
+        &["bag"]
+    }
+
+    fn magic(&self) -> Option<&'static [u8]> {
+        Some(b"#ROSBAG")
+    }
+
+    fn read(&self, source: crate::Source, opts: &crate::ReadOptions) -> Result<Recording, IoError> {
+        if source.size.is_none() {
+            return Err(data_err(
+                &source.name,
+                "a ROS 1 bag is read from a file (the reader maps it), not from a pipe".into(),
+            ));
+        }
+        let name = source.name.clone();
+        drop(source);
+        read_bag(&name, &opts.imu())
+    }
+
+    fn is_message_log(&self) -> bool {
+        true
+    }
+}

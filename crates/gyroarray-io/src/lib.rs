@@ -87,7 +87,7 @@ pub use mcap_in::read_mcap;
 pub use model::{
     MODEL_SCHEMA, Model, calibration_to_json, load_kalman_model, load_model, parse_kalman_model, parse_model,
 };
-pub use open::{Format, ReadOptions, Source, Units, open, read, usable};
+pub use open::{Format, READERS, ReadOptions, Reader, Source, Units, format_names, open, read, usable};
 pub use profile::{ProfileSpecError, parse_profile_csv, parse_profile_spec, read_profile_csv};
 pub use raw::{
     RawFormat, for_each_raw, for_each_raw_f64, for_each_raw_f64_frames, for_each_raw_frames, read_raw, read_raw_f64,

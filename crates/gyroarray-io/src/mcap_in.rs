@@ -192,6 +192,31 @@ pub fn read_mcap<R: Read>(input: R, path: &Path, opts: &ImuOptions) -> Result<Re
     assemble(path, state.streams.list, opts)
 }
 
+/// ROS 2 MCAP (`sensor_msgs/msg/Imu`).
+pub(crate) struct McapReader;
+
+impl crate::Reader for McapReader {
+    fn name(&self) -> &'static str {
+        "mcap"
+    }
+
+    fn extensions(&self) -> &'static [&'static str] {
+        &["mcap"]
+    }
+
+    fn magic(&self) -> Option<&'static [u8]> {
+        Some(b"\x89MCAP")
+    }
+
+    fn read(&self, source: crate::Source, opts: &crate::ReadOptions) -> Result<Recording, IoError> {
+        read_mcap(source.reader, &source.name, &opts.imu())
+    }
+
+    fn is_message_log(&self) -> bool {
+        true
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

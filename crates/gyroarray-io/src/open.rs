@@ -23,47 +23,136 @@ use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
-/// What a file holds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[non_exhaustive]
-pub enum Format {
-    /// From the extension (`.mcap`, `.bag`, `.ulg`), else the first bytes, else CSV. Raw
-    /// binary is never detected.
-    #[default]
-    Auto,
-    /// Text: CSV of any common dialect (EuRoC, loggers, phones).
-    Csv,
-    /// ROS 2 MCAP, `sensor_msgs/msg/Imu`.
-    Mcap,
-    /// ROS 1 bag, `sensor_msgs/Imu`.
-    Bag,
-    /// PX4 ULog, `sensor_gyro` or `sensor_combined`.
-    Ulog,
-    /// Raw little-endian samples, channels interleaved.
-    Raw(RawFormat),
+/// A file format: its name, how a file of it is recognised, how one is read. Every format is
+/// one row of [`READERS`]; adding a reader is its module (implementing this trait) and that
+/// row.
+pub trait Reader: Sync {
+    /// Its name (`--input-format`, the Python `input_format`).
+    fn name(&self) -> &'static str;
+
+    /// The lowercase file extensions that say a file is of this format.
+    fn extensions(&self) -> &'static [&'static str] {
+        &[]
+    }
+
+    /// The first bytes of every file of this format (None: not recognised by content).
+    fn magic(&self) -> Option<&'static [u8]> {
+        None
+    }
+
+    /// Reads the whole recording in `source`, in deg/s, as `opts` ask (its time stamps kept
+    /// when `opts.keep_time`).
+    fn read(&self, source: Source, opts: &ReadOptions) -> Result<Recording, IoError>;
+
+    /// Whether the reader checks every value against `opts.max_rate_dps` itself (else
+    /// [`read`] does, after it).
+    fn checks_values(&self) -> bool {
+        false
+    }
+
+    /// Where sample `k` of channel `c` is, for a message naming a bad value.
+    fn locate(&self, rec: &Recording, c: usize, k: usize) -> String {
+        format!("at sample {k} of {}", rec.names.get(c).map_or("?", String::as_str))
+    }
+
+    /// A message log (a stream per topic, assembled whole by time stamp), which no
+    /// single-pass analysis can stream.
+    fn is_message_log(&self) -> bool {
+        false
+    }
+
+    /// The sample type of raw binary samples (None for every other format).
+    fn raw(&self) -> Option<RawFormat> {
+        None
+    }
+
+    /// Text whose header names the columns (their roles are read from their names).
+    fn is_text(&self) -> bool {
+        false
+    }
 }
 
+/// Every reader. The first, CSV, also reads whatever no other recognises.
+pub static READERS: &[&dyn Reader] = &[
+    &crate::csv::CsvReader,
+    #[cfg(feature = "mcap")]
+    &crate::mcap_in::McapReader,
+    #[cfg(feature = "rosbag")]
+    &crate::bag_in::BagReader,
+    #[cfg(feature = "ulog")]
+    &crate::ulog_in::UlogReader,
+    &crate::raw::RawReader(RawFormat::F64),
+    &crate::raw::RawReader(RawFormat::F32),
+    &crate::raw::RawReader(RawFormat::I16),
+];
+
+/// What a file holds: one of [`READERS`], or [`Format::AUTO`] (from the extension, else the
+/// first bytes, else CSV; raw binary is never detected).
+#[derive(Clone, Copy, Default)]
+pub struct Format(Option<&'static dyn Reader>);
+
 impl Format {
-    /// Every format's name, as [`Format::from_str`] reads them (what `--input-format` takes).
-    pub const NAMES: [&'static str; 8] = ["auto", "csv", "mcap", "bag", "ulog", "f64", "f32", "i16"];
+    /// Detected from the file.
+    pub const AUTO: Format = Format(None);
+
+    /// The reader (None for [`Format::AUTO`]).
+    pub fn reader(self) -> Option<&'static dyn Reader> {
+        self.0
+    }
+
+    /// Its name (`auto` for [`Format::AUTO`]).
+    pub fn name(self) -> &'static str {
+        self.0.map_or("auto", |r| r.name())
+    }
+
+    /// The sample type of raw binary samples.
+    pub fn raw(self) -> Option<RawFormat> {
+        self.0.and_then(|r| r.raw())
+    }
+
+    /// A message log (MCAP, bag, ULog): read whole.
+    pub fn is_message_log(self) -> bool {
+        self.0.is_some_and(|r| r.is_message_log())
+    }
+
+    /// Text with a header (CSV).
+    pub fn is_text(self) -> bool {
+        self.0.is_some_and(|r| r.is_text())
+    }
+}
+
+/// Every format's name, `auto` first (what `--input-format` takes).
+pub fn format_names() -> Vec<&'static str> {
+    std::iter::once("auto").chain(READERS.iter().map(|r| r.name())).collect()
+}
+
+impl PartialEq for Format {
+    fn eq(&self, other: &Self) -> bool {
+        self.name() == other.name()
+    }
+}
+
+impl Eq for Format {}
+
+impl std::fmt::Debug for Format {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Format({})", self.name())
+    }
 }
 
 impl FromStr for Format {
     type Err = String;
 
-    /// `auto`, `csv`, `mcap`, `bag`, `ulog`, `f64`, `f32` or `i16`.
+    /// `auto`, or a reader's name.
     fn from_str(s: &str) -> Result<Self, String> {
-        Ok(match s {
-            "auto" => Format::Auto,
-            "csv" => Format::Csv,
-            "mcap" => Format::Mcap,
-            "bag" => Format::Bag,
-            "ulog" => Format::Ulog,
-            "f64" => Format::Raw(RawFormat::F64),
-            "f32" => Format::Raw(RawFormat::F32),
-            "i16" => Format::Raw(RawFormat::I16),
-            _ => return Err(format!("unknown input format `{s}`; one of {}", Format::NAMES.join(", "))),
-        })
+        if s == "auto" {
+            return Ok(Format::AUTO);
+        }
+        READERS
+            .iter()
+            .find(|r| r.name() == s)
+            .map(|r| Format(Some(*r)))
+            .ok_or_else(|| format!("unknown input format `{s}`; one of {}", format_names().join(", ")))
     }
 }
 
@@ -118,7 +207,7 @@ pub struct ReadOptions {
 impl Default for ReadOptions {
     fn default() -> Self {
         Self {
-            format: Format::Auto,
+            format: Format::AUTO,
             columns: Columns::All,
             time_column: Some("time_s".into()),
             rate_hz: None,
@@ -218,29 +307,18 @@ impl Source {
     /// What the source holds, by `format`, its extension or its first bytes (the source comes
     /// back whole: the bytes looked at are read again).
     pub fn detect(self, format: Format) -> Result<(Format, Source), IoError> {
-        if format != Format::Auto {
+        if format != Format::AUTO {
             return Ok((format, self));
         }
         let ext = self.name.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-        match ext.as_deref() {
-            Some("mcap") => return Ok((Format::Mcap, self)),
-            Some("bag") => return Ok((Format::Bag, self)),
-            Some("ulg" | "ulog") => return Ok((Format::Ulog, self)),
-            _ => {}
+        if let Some(r) = READERS.iter().find(|r| ext.as_deref().is_some_and(|e| r.extensions().contains(&e))) {
+            return Ok((Format(Some(*r)), self));
         }
         let Source { name, mut reader, size } = self;
         let mut head = Vec::with_capacity(16);
         (&mut reader).take(16).read_to_end(&mut head).map_err(|e| IoError::io(&name, e))?;
-        let kind = if head.starts_with(b"\x89MCAP") {
-            Format::Mcap
-        } else if head.starts_with(b"#ROSBAG") {
-            Format::Bag
-        } else if head.starts_with(b"ULog\x01\x12\x35") {
-            Format::Ulog
-        } else {
-            Format::Csv
-        };
-        Ok((kind, Source { name, reader: Box::new(std::io::Cursor::new(head).chain(reader)), size }))
+        let found = READERS.iter().find(|r| r.magic().is_some_and(|m| head.starts_with(m))).unwrap_or(&READERS[0]);
+        Ok((Format(Some(*found)), Source { name, reader: Box::new(std::io::Cursor::new(head).chain(reader)), size }))
     }
 }
 
@@ -283,61 +361,23 @@ pub fn read(sources: Vec<Source>, opts: &ReadOptions) -> Result<Recording, IoErr
 /// plausible limit and the sample rate checked usable.
 fn read_one(source: Source, opts: &ReadOptions, keep_time: bool) -> Result<Recording, IoError> {
     let (format, source) = source.detect(opts.format)?;
-    let Source { name, reader, size } = source;
-    let rec = match format {
-        Format::Auto | Format::Csv => {
-            let mut o = opts.csv();
-            o.keep_time = keep_time;
-            return usable(crate::read_csv_sized(reader, &name, &o, size)?, name);
-        }
-        Format::Raw(raw) => {
-            if opts.channels == 0 {
-                return Err(IoError::parse(&name, 1, 1, "a raw file needs at least one channel")
-                    .with_hint(Some(Hint::Channels)));
-            }
-            let Some(rate) = opts.rate_hz else {
-                return Err(IoError::data(&name, format!("raw {} samples carry no time stamps", raw.name()))
-                    .with_hint(Some(Hint::NoRate)));
-            };
-            let mut rec = crate::read_raw(reader, &name, opts.channels, raw, rate, size)?;
-            let scale = opts.total_scale();
-            if scale != 1.0 {
-                rec.channels.iter_mut().flatten().for_each(|v| *v *= scale);
-            }
-            rec
-        }
-        #[cfg(feature = "mcap")]
-        Format::Mcap => crate::read_mcap(reader, &name, &opts.imu())?,
-        #[cfg(feature = "ulog")]
-        Format::Ulog => crate::read_ulog(reader, &name, &opts.imu())?,
-        #[cfg(feature = "rosbag")]
-        Format::Bag => {
-            if size.is_none() {
-                return Err(IoError::data(
-                    &name,
-                    "a ROS 1 bag is read from a file (the reader maps it), not from a pipe",
-                ));
-            }
-            drop(reader);
-            crate::read_bag(&name, &opts.imu())?
-        }
-        #[allow(unreachable_patterns)]
-        other => {
-            return Err(IoError::data(&name, format!("this gyroarray-io was built without the {other:?} reader")));
-        }
-    };
+    let reader = format.reader().unwrap_or(READERS[0]);
+    let name = source.name.clone();
+    let mut o = opts.clone();
+    o.keep_time = keep_time;
+    let rec = reader.read(source, &o)?;
     // A value beyond the plausible rate, named where the user can find it: by byte offset in
     // a raw file, by sample and column in a log.
-    if let Some((c, k, v)) = implausible(&rec, opts.max_rate_dps) {
-        let at = match format {
-            Format::Raw(raw) => {
-                format!("at byte offset {} (sample {k}, channel {})", (k * rec.channels.len() + c) * raw.bytes(), c + 1)
-            }
-            _ => format!("at sample {k} of {}", rec.names.get(c).map_or("?", String::as_str)),
-        };
+    if !reader.checks_values()
+        && let Some((c, k, v)) = implausible(&rec, opts.max_rate_dps)
+    {
         return Err(IoError::data(
             &name,
-            format!("value {v:e} {at} is beyond the plausible rate of {} deg/s (a corrupt value?)", opts.max_rate_dps),
+            format!(
+                "value {v:e} {} is beyond the plausible rate of {} deg/s (a corrupt value?)",
+                reader.locate(&rec, c, k),
+                opts.max_rate_dps
+            ),
         )
         .with_hint(Some(Hint::Implausible)));
     }
@@ -364,9 +404,10 @@ mod tests {
 
     #[test]
     fn every_format_name_reads() {
-        for n in Format::NAMES {
-            assert!(n.parse::<Format>().is_ok(), "{n}");
+        for n in format_names() {
+            assert_eq!(n.parse::<Format>().map(Format::name), Ok(n));
         }
         assert!("hdf5".parse::<Format>().unwrap_err().contains("one of auto, csv"));
+        assert_eq!(format_names()[..2], ["auto", "csv"]);
     }
 }

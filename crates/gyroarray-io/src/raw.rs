@@ -272,6 +272,41 @@ pub fn for_each_raw_frames<R: Read>(
     Ok(total / frame as u64)
 }
 
+/// Raw little-endian samples of one type, channels interleaved (never detected: named).
+pub(crate) struct RawReader(pub(crate) RawFormat);
+
+impl crate::Reader for RawReader {
+    fn name(&self) -> &'static str {
+        self.0.name()
+    }
+
+    fn read(&self, source: crate::Source, opts: &crate::ReadOptions) -> Result<Recording, IoError> {
+        let name = &source.name;
+        if opts.channels == 0 {
+            return Err(IoError::parse(name, 1, 1, "a raw file needs at least one channel")
+                .with_hint(Some(crate::Hint::Channels)));
+        }
+        let Some(rate) = opts.rate_hz else {
+            return Err(IoError::data(name, format!("raw {} samples carry no time stamps", self.0.name()))
+                .with_hint(Some(crate::Hint::NoRate)));
+        };
+        let mut rec = read_raw(source.reader, name, opts.channels, self.0, rate, source.size)?;
+        let scale = opts.total_scale();
+        if scale != 1.0 {
+            rec.channels.iter_mut().flatten().for_each(|v| *v *= scale);
+        }
+        Ok(rec)
+    }
+
+    fn locate(&self, rec: &Recording, c: usize, k: usize) -> String {
+        format!("at byte offset {} (sample {k}, channel {})", (k * rec.channels.len() + c) * self.0.bytes(), c + 1)
+    }
+
+    fn raw(&self) -> Option<RawFormat> {
+        Some(self.0)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -201,6 +201,31 @@ pub fn read_ulog<R: Read>(input: R, path: &Path, opts: &ImuOptions) -> Result<Re
     assemble(path, list, opts)
 }
 
+/// PX4 ULog (`sensor_gyro`, `sensor_combined`).
+pub(crate) struct UlogReader;
+
+impl crate::Reader for UlogReader {
+    fn name(&self) -> &'static str {
+        "ulog"
+    }
+
+    fn extensions(&self) -> &'static [&'static str] {
+        &["ulg", "ulog"]
+    }
+
+    fn magic(&self) -> Option<&'static [u8]> {
+        Some(b"ULog\x01\x12\x35")
+    }
+
+    fn read(&self, source: crate::Source, opts: &crate::ReadOptions) -> Result<Recording, IoError> {
+        read_ulog(source.reader, &source.name, &opts.imu())
+    }
+
+    fn is_message_log(&self) -> bool {
+        true
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

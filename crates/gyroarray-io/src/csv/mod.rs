@@ -205,6 +205,28 @@ pub fn for_each_csv_row<R: Read>(
     Ok(CsvInfo { names: picked_names, rate_hz, rows, steps, origin_s })
 }
 
+/// CSV of every common dialect: the first of [`crate::READERS`], which also reads whatever no
+/// other reader recognises.
+pub(crate) struct CsvReader;
+
+impl crate::Reader for CsvReader {
+    fn name(&self) -> &'static str {
+        "csv"
+    }
+
+    fn read(&self, source: crate::Source, opts: &crate::ReadOptions) -> Result<Recording, IoError> {
+        read_csv_sized(source.reader, &source.name, &opts.csv(), source.size)
+    }
+
+    fn checks_values(&self) -> bool {
+        true
+    }
+
+    fn is_text(&self) -> bool {
+        true
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::number::{parse_i64, parse_i64_prefix};
