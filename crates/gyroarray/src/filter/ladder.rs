@@ -277,38 +277,15 @@ impl Ladder {
     /// well with the one above it, and in motion the adaptation moves the bandwidth, not R):
     /// s = s (b + (1 - b) e^2 / S) with e the rest filter's innovation and S its variance.
     pub(crate) fn with_r_estimate(mut self, forgetting: f64) -> Self {
-        self.r_scale = Some((1.0, forgetting));
-        if let Some(g) = self.guard.as_mut() {
-            let fb = std::mem::replace(&mut *g.fallback, Ladder::placeholder());
-            *g.fallback = fb.with_r_estimate(forgetting);
-        }
+        self.set_r_estimate(forgetting);
         self
     }
 
-    /// An empty ladder, only to be replaced.
-    fn placeholder() -> Self {
-        let e = Entry { gains: Vec::new(), inv_sigma2: Vec::new(), rest_innovation: 0.0, top_hf: 0.0 };
-        Self {
-            f: Vec::new(),
-            h: V4::zeros(),
-            rungs: Vec::new(),
-            table: Vec::new(),
-            cur: e,
-            cur_scale: 1.0,
-            r_full: 1.0,
-            scale_unit: 1.0,
-            x: Vec::new(),
-            d: Vec::new(),
-            beta: Vec::new(),
-            a: 1.0,
-            started: false,
-            seen: 0,
-            coasting: 0,
-            max_coast: 0,
-            last: f64::NAN,
-            r_scale: None,
-            guard: None,
-            sensor_hz: None,
+    /// [`Ladder::with_r_estimate`] in place, the guard's fallback ladder included.
+    fn set_r_estimate(&mut self, forgetting: f64) {
+        self.r_scale = Some((1.0, forgetting));
+        if let Some(g) = self.guard.as_mut() {
+            g.fallback.set_r_estimate(forgetting);
         }
     }
 
@@ -406,12 +383,10 @@ impl Ladder {
     pub fn step(&mut self, z: f64, r: f64) -> f64 {
         if let Some(g) = self.guard.as_mut() {
             g.steps += 1;
-        }
-        if let Some(g) = self.guard.as_mut()
-            && g.tripped.is_some()
-        {
-            self.seen += u64::from(!z.is_nan());
-            return g.fallback.step(z, r);
+            if g.tripped.is_some() {
+                self.seen += u64::from(!z.is_nan());
+                return g.fallback.step(z, r);
+            }
         }
         let k = self.x.len();
         // A long stretch without measurements ends the coast: the next one starts afresh
