@@ -13,6 +13,7 @@ use gyroarray_io::{ChannelAnalysis, IoError, Recording};
 use numpy::{PyArray1, PyArray2, PyArrayDyn, PyArrayMethods};
 use pyo3::exceptions::{PyOSError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
 fn value_error(e: impl std::fmt::Display) -> PyErr {
@@ -103,7 +104,8 @@ pub fn allan_json(
     let mut job = AllanJob::new(taus_of(taus)?, dev);
     job.tau_max = tau_max_of(tau_max)?;
     job.ci_level = ci;
-    let mut rec = recording(data, rate, names)?;
+    // The kernel integrates the channels in place: they are the job's own copy.
+    let mut rec = recording(data, rate, names)?.into_owned();
     let (channels, breaks, rate) = (std::mem::take(&mut rec.channels), rec.breaks(), rec.rate_hz);
     let curves = py.detach(|| job.run(channels, &breaks, rate, true)).map_err(|e| match e {
         AllanJobError::Plan(e) => config_error(&e),
@@ -187,11 +189,16 @@ pub fn simulate<'py>(
     Ok((PyArray1::from_vec(py, time), gyros, PyArray1::from_vec(py, truth), hz))
 }
 
-/// The recording `data` stands for: a `Recording` from `gyroarray.read` as it is, or an array
-/// (1-D: one channel; 2-D: samples x channels) at `rate` Hz, its columns named `names`.
-fn recording(data: &Bound<'_, PyAny>, rate: Option<f64>, names: Option<Vec<String>>) -> PyResult<Recording> {
+/// The recording `data` stands for: a `Recording` from `gyroarray.read` as it is (borrowed,
+/// not copied), or an array (1-D: one channel; 2-D: samples x channels) at `rate` Hz, its
+/// columns named `names`.
+fn recording<'a>(
+    data: &'a Bound<'_, PyAny>,
+    rate: Option<f64>,
+    names: Option<Vec<String>>,
+) -> PyResult<Cow<'a, Recording>> {
     if let Ok(r) = data.cast::<PyRecording>() {
-        return Ok(r.get().inner.clone());
+        return Ok(Cow::Borrowed(&r.get().inner));
     }
     let rate = rate.ok_or_else(|| PyValueError::new_err("rate: an array needs its sample rate, Hz"))?;
     check_rate(rate)?;
@@ -200,7 +207,7 @@ fn recording(data: &Bound<'_, PyAny>, rate: Option<f64>, names: Option<Vec<Strin
     if names.len() != channels.len() {
         return Err(PyValueError::new_err(format!("names: {} names for {} gyros", names.len(), channels.len())));
     }
-    Ok(Recording::new(PathBuf::from("<array>"), names, channels, rate))
+    Ok(Cow::Owned(Recording::new(PathBuf::from("<array>"), names, channels, rate)))
 }
 
 /// Refuses to fuse columns about different axes into one rate (a `Recording` of `gx`, `gy`,
@@ -356,7 +363,7 @@ pub fn compare_json(
         (Some(d), None) => {
             let rec = recording(d, rate, None)?;
             one_axis(&rec)?;
-            Static::Recording(Box::new(rec))
+            Static::Recording(Box::new(rec.into_owned()))
         }
         (None, s) => Static::simulation(s.unwrap_or("paper"), seed).map_err(failed)?,
     };

@@ -355,7 +355,6 @@ impl CompareJob {
         let data = Data::new(source.rate_hz, &s, moving_data).with_sensor(source.sensor_hz.clone());
         let (rows, traces) = gyroarray::experiment::compare(&setup, &data, progress)
             .map_err(|source_| CompareJobError::Experiment { title: source.title.clone(), source: source_ })?;
-        drop(data);
         Ok(Compared { source, statics, tests, setup, rows, traces })
     }
 }

@@ -334,22 +334,20 @@ pub fn open(path: &Path, opts: &ReadOptions) -> Result<Recording, IoError> {
 /// across files are prefixed with the file's stem. Then `opts.gaps` applied: the breaks it
 /// leaves are in [`Recording::gaps`].
 pub fn read(sources: Vec<Source>, opts: &ReadOptions) -> Result<Recording, IoError> {
-    let mut rec = if sources.len() == 1 {
-        let Some(one) = sources.into_iter().next() else { unreachable!("one source") };
-        read_one(one, opts, opts.keep_time)?
-    } else {
-        if sources.is_empty() {
-            return Err(IoError::data(Path::new("<none>"), "no input file"));
+    let mut rec = match <[Source; 1]>::try_from(sources) {
+        Ok([one]) => read_one(one, opts, opts.keep_time)?,
+        Err(sources) if sources.is_empty() => return Err(IoError::data(Path::new("<none>"), "no input file")),
+        Err(sources) => {
+            let mut recs = Vec::with_capacity(sources.len());
+            for s in sources {
+                recs.push(read_one(s, opts, true)?);
+            }
+            let mut out = crate::align(recs, opts.missing)?;
+            if !opts.keep_time {
+                out.times = None;
+            }
+            out
         }
-        let mut recs = Vec::with_capacity(sources.len());
-        for s in sources {
-            recs.push(read_one(s, opts, true)?);
-        }
-        let mut out = crate::align(recs, opts.missing)?;
-        if !opts.keep_time {
-            out.times = None;
-        }
-        out
     };
     if let Some(mode) = opts.gaps {
         rec.gaps = crate::apply_gaps(&mut rec, mode)?;

@@ -125,7 +125,7 @@ pub enum JobError {
 }
 
 impl JobError {
-    /// A filter's sample error, at `offset` + its sample: a parameter's fault as [`JobError::Config`].
+    /// A filter's sample error, its sample counted from `offset`.
     fn sample(e: SampleError, offset: usize) -> Self {
         JobError::Sample { sample: offset + e.index, source: e.source }
     }
@@ -511,7 +511,7 @@ pub fn calibrate(
     sensor_bandwidth_hz: Option<f64>,
     rest_bandwidth_hz: f64,
 ) -> Result<Calibrated, CalibrateError> {
-    let part: Vec<Vec<f64>> = rec.channels.iter().map(|c| c[from..to].to_vec()).collect();
+    let part: Vec<&[f64]> = rec.channels.iter().map(|c| &c[from..to]).collect();
     let breaks: Vec<usize> =
         rec.gaps.iter().filter(|g| g.sample > from && g.sample < to).map(|g| g.sample - from).collect();
     let (a, b) = longest_complete(&part, &breaks);

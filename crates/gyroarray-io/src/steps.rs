@@ -242,8 +242,9 @@ pub fn stretches<'a>(y: &'a [f64], breaks: &[usize]) -> Vec<&'a [f64]> {
 }
 
 /// The longest sample range with no break and no missing value in any channel.
-pub fn longest_complete(channels: &[Vec<f64>], breaks: &[usize]) -> (usize, usize) {
-    let len = channels.first().map_or(0, Vec::len);
+pub fn longest_complete<C: AsRef<[f64]>>(channels: &[C], breaks: &[usize]) -> (usize, usize) {
+    let channels: Vec<&[f64]> = channels.iter().map(AsRef::as_ref).collect();
+    let len = channels.first().map_or(0, |c| c.len());
     let (mut best, mut start) = ((0, 0), 0);
     let mut b = breaks.iter().peekable();
     for k in 0..=len {
