@@ -272,7 +272,7 @@ fn job_error(e: JobError) -> PyErr {
 /// `method` with `options` (the CLI's flags by name, values as text), as `gyroarray denoise`:
 /// `data` an array at `rate`, or a `Recording` (filtered over the stretches between its gaps).
 #[pyfunction]
-#[pyo3(signature = (data, rate, method, model, options, bandwidth, q_omega, each))]
+#[pyo3(signature = (data, rate, method, model, options, bandwidth, q_omega, each, screen))]
 #[allow(clippy::too_many_arguments)]
 pub fn denoise<'py>(
     py: Python<'py>,
@@ -284,7 +284,8 @@ pub fn denoise<'py>(
     bandwidth: Option<f64>,
     q_omega: Option<f64>,
     each: bool,
-) -> PyResult<Bound<'py, PyAny>> {
+    screen: bool,
+) -> PyResult<(Bound<'py, PyAny>, String)> {
     let mut spec = FilterSpec::named(method)
         .filter(|_| METHODS.contains(&method))
         .ok_or_else(|| PyValueError::new_err(format!("method: one of {}; got `{method}`", METHODS.join(", "))))?;
@@ -307,14 +308,25 @@ pub fn denoise<'py>(
     job.bandwidth_hz = bandwidth;
     job.q_omega = q_omega;
     job.model = model.map(|text| gyroarray_io::parse_model(text, Path::new("model"))).transpose().map_err(io_error)?;
-    let out = py.detach(|| job.run(&rec, &mut |_| ())).map_err(job_error)?;
+    job.screen = screen;
+    let mut faults = Vec::new();
+    let out = py
+        .detach(|| {
+            job.run(&rec, &mut |e| {
+                if let pipeline::Event::Fault(f) = e {
+                    faults.push(*f)
+                }
+            })
+        })
+        .map_err(job_error)?;
+    let faults = pipeline::faults_json(&faults, &rec).to_string();
     if each {
         let (len, n) = (rec.len(), out.outputs.len());
         let flat: Vec<f64> = (0..len).flat_map(|k| out.outputs.iter().map(move |o| o[k])).collect();
-        return Ok(PyArray1::from_vec(py, flat).reshape([len, n])?.into_any());
+        return Ok((PyArray1::from_vec(py, flat).reshape([len, n])?.into_any(), faults));
     }
     let Some(y) = out.outputs.into_iter().next() else { unreachable!("a fused job gives one output") };
-    Ok(PyArray1::from_vec(py, y).into_any())
+    Ok((PyArray1::from_vec(py, y).into_any(), faults))
 }
 
 /// The engine's table of filter parameters ([`gyroarray::filter::params::PARAMETERS`]):

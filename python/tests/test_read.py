@@ -98,7 +98,7 @@ def test_the_filter_keywords_are_the_engines_table():
     import inspect
 
     named = set(inspect.signature(gyroarray.denoise).parameters) - {"data", "rate", "method", "model", "options"}
-    assert named - {"columns", "axis"} == tuning_keys
+    assert named - {"columns", "axis", "screen", "faults"} == tuning_keys
     assert ", ".join(f"``{k}``" for k in spec_keys) in gyroarray.denoise.__doc__
     assert set(gyroarray.FILTER_PARAMETERS) == {k for k, *_ in table}
     data = np.random.default_rng(7).normal(0.0, 0.1, (3000, 2))
@@ -130,10 +130,27 @@ def test_compare_is_the_clis(cli):
 
     got = gyroarray.compare(methods=["raw", "kalman", "moving-average:window=15"], broadband="none")
     close(got, cli_json("--methods", "raw,kalman,moving-average:window=15", "--broadband", "none"), "paper")
-    assert got["schema"] == "gyroarray.compare/2" and len(got["moving"]) == 1
+    # The sine and the same with one gyro stuck.
+    assert got["schema"] == "gyroarray.compare/2" and len(got["moving"]) == 2
     rec = gyroarray.read(KTH, axis="z")
     got = gyroarray.compare(rec, methods="raw,average,sage-husa", single=3)
     want = cli_json(KTH, "--axis", "z", "--methods", "raw,average,sage-husa", "--single", 3)
     close(got, want, "kth")
     with pytest.raises(ValueError, match="no column `imu9_gz_dps` for the single gyro"):
         gyroarray.compare(rec, methods=["raw"], single="imu9_gz_dps")
+
+
+def test_denoise_names_a_stuck_gyro():
+    # Four gyros in a sine; the second sticks at 30%: set aside, named, and the output keeps
+    # following the motion.
+    rng = np.random.default_rng(11)
+    t = np.arange(6000) / 150.0
+    truth = 40.0 * np.sin(2 * np.pi * 0.5 * t)
+    data = truth[:, None] + rng.normal(0.0, 0.1, (6000, 4))
+    data[1800:, 1] = data[1799, 1]
+    out, faults = gyroarray.denoise(data, 150.0, "average", weights="equal", faults=True)
+    assert [(f["gyro"], f["kind"], f["set_aside"]) for f in faults] == [(1, "stuck", True)]
+    assert abs(faults[0]["from_s"] - 1800 / 150.0) < 0.1
+    assert np.sqrt(np.mean((out[100:] - truth[100:]) ** 2)) < 0.1
+    kept = gyroarray.denoise(data, 150.0, "average", weights="equal", screen=False)
+    assert np.sqrt(np.mean((kept[100:] - truth[100:]) ** 2)) > 5.0

@@ -77,6 +77,14 @@ pub struct Args {
     /// its envelope of 2,000 points, so hours of data stay a small file with every spike).
     #[arg(long, value_name = "FILE.svg")]
     pub(crate) plot: Option<PathBuf>,
+    /// Also write the gyros the fault screen found wrong (stuck, dead, saturated, spikes, a
+    /// bias jump, much noisier, dropped out; each with its column, from and to, s) as JSON.
+    /// Each is also said on stderr.
+    #[arg(long, value_name = "FILE.json")]
+    pub(crate) faults: Option<PathBuf>,
+    /// Keep every gyro in the fusion: no fault screen (a faulty gyro then spoils the output).
+    #[arg(long)]
+    pub(crate) no_screen: bool,
 }
 
 /// A bad flag value (exit 2), named as the user typed it.
@@ -201,6 +209,7 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
     job.each = args.params.flag("each");
     job.bandwidth_hz = args.params.number("bandwidth");
     job.q_omega = args.params.number("q_omega");
+    job.screen = !args.no_screen;
     if spec.needs_model(rec.channels.len()) && !args.params.flag("each") {
         job.model = args.model.as_deref().map(load_model).transpose()?;
     }
@@ -210,6 +219,7 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
         "samples",
         global.quiet,
     );
+    let mut faults = Vec::new();
     let out = job
         .run(&rec, &mut |e| match e {
             Event::Progress(n) => bar.inc(n),
@@ -217,10 +227,23 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
             Event::Notice { sample, text } => {
                 eprintln!("gyroarray: warning: {src}: from sample {}: {text}", sample + 1)
             }
+            Event::Fault(f) => {
+                bar.suspend(|| eprintln!("gyroarray: warning: {src}: {}", pipeline::fault_text(f, &rec)));
+                faults.push(*f);
+            }
             _ => {}
         })
         .map_err(|e| job_error(e, &spec, &src, &rec.names, args.model.as_deref()))?;
     bar.finish_and_clear();
+    if let Some(path) = &args.faults {
+        let text = serde_json::to_string_pretty(&pipeline::faults_json(&faults, &rec))
+            .map_err(|e| Failure::input(anyhow!("--faults: {e}")))?;
+        let mut out = Output::open(Some(path))?;
+        out.write_all(text.as_bytes())
+            .and_then(|_| out.write_all(b"\n"))
+            .map_err(|e| Failure::write(&out.name(), e))?;
+        out.finish()?;
+    }
     let plot =
         args.plot.as_ref().map(|p| plot(&args, &rec, &out.outputs, &out.names).map(|svg| (p, svg))).transpose()?;
     write(&args, &out.outputs, &out.names, rec.rate_hz, rec.times.as_deref(), rec.origin_s, &rec.gaps, global)?;

@@ -139,7 +139,8 @@ fn filters(a: &denoise::Args, name: &str, names: &[String]) -> Result<Vec<Box<dy
         let t = match a.input.rate {
             Some(r) => t.with_rate(r).map_err(|e| flag("rate", e.why()))?,
             None => t,
-        };
+        }
+        .with_screen(!a.no_screen);
         match a.params.number("bandwidth") {
             Some(b) => t.with_bandwidth(b).map_err(|e| flag("bandwidth", e.why())),
             None => Ok(t),
@@ -241,6 +242,21 @@ pub fn run(args: StreamArgs, global: &Global) -> Result<(), Failure> {
         for n in f.notices() {
             eprintln!("gyroarray: warning: {name}: from sample {}: {}", n.sample + 1, n.text);
         }
+        let time = |k: u64| rate.map_or(k as f64, |r| k as f64 / r);
+        for e in f.faults() {
+            eprintln!("gyroarray: warning: {name}: {}", gyroarray_io::pipeline::fault_words(e, &names, &time));
+        }
+    }
+    if let Some(path) = &a.faults {
+        let time = |k: u64| rate.map_or(k as f64, |r| k as f64 / r);
+        let all: Vec<_> = fs.iter().flat_map(|f| f.faults().iter().copied()).collect();
+        let json = gyroarray_io::pipeline::faults_json_of(&all, &names, &name, &time);
+        let text = serde_json::to_string_pretty(&json).map_err(|e| Failure::input(anyhow!("--faults: {e}")))?;
+        let mut out = Output::open(Some(path))?;
+        out.write_all(text.as_bytes())
+            .and_then(|_| out.write_all(b"\n"))
+            .map_err(|e| Failure::write(&out.name(), e))?;
+        out.finish()?;
     }
     if malformed > 0 {
         return Err(Failure::input(anyhow!("{name}: {malformed} malformed line(s) skipped, {done} filtered")));

@@ -123,7 +123,11 @@ fn the_html_report_is_self_contained_and_renders_in_chromium() {
     assert!(o.status.success(), "{}", stderr(&o));
     let text = std::fs::read_to_string(&html).expect("report");
     assert!(text.starts_with("<!DOCTYPE html>"));
-    assert_eq!(text.matches("<svg").count(), 5, "two Allan plots, the two moving tests, the trade-off");
+    assert_eq!(
+        text.matches("<svg").count(),
+        6,
+        "two Allan plots, the three moving tests (sine, broadband, one bad gyro), the trade-off"
+    );
     for external in ["<script", "<link", "src=", "url("] {
         assert!(!text.contains(external), "the report must need no network: found {external}");
     }
@@ -134,7 +138,7 @@ fn the_html_report_is_self_contained_and_renders_in_chromium() {
     // It opens with its verdict, and every figure has a caption.
     let first_table = text.find("<table").expect("a table");
     assert!(text[..first_table].contains("<h2>Verdict</h2>"), "the report opens with its verdict");
-    assert_eq!(text.matches("<figcaption>").count(), 5);
+    assert_eq!(text.matches("<figcaption>").count(), 6);
 }
 
 /// --moving takes the moving test from a recording with a truth column: the lag of a filter

@@ -12,7 +12,7 @@
 //! let done = job.run(|_, _| ())?;
 //! let json = done.to_json();
 //! // raw and kalman, each on the single gyro and on the array; the sine test.
-//! assert_eq!((json.schema, json.static_rows.len(), json.moving.len()), ("gyroarray.compare/2", 4, 1));
+//! assert_eq!((json.schema, json.static_rows.len(), json.moving.len()), ("gyroarray.compare/2", 4, 2));
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
@@ -273,6 +273,9 @@ pub struct CompareJob {
     pub broadband: Broadband,
     /// A moving recording in place of the sine and broadband tests.
     pub moving: Option<MovingRecording>,
+    /// Also run the last moving test with one gyro stuck from 1.5 s after the burn-in (arrays
+    /// of 4 or more; on by default).
+    pub one_bad_gyro: bool,
     /// The noise model (a calibration); None: calibrated from the static data (a
     /// simulation's filters are tuned from its own static run).
     pub model: Option<Model>,
@@ -309,6 +312,7 @@ impl CompareJob {
             statics,
             sine: (20.0, 0.1),
             broadband: Broadband::Kth,
+            one_bad_gyro: true,
             moving: None,
             model: None,
             setup: Setup::default(),
@@ -341,6 +345,32 @@ impl CompareJob {
         if let Some(col) = &self.single {
             setup.single = column_index(&source.names, col)
                 .ok_or_else(|| CompareJobError::Single { column: col.clone(), names: source.names.clone() })?;
+        }
+        // One bad gyro: the last moving test again, a gyro other than the single one stuck at
+        // its value from 1.5 s after the burn-in on (an array of 4 or more: one of them may
+        // fail; the report's 3 s window after the burn-in shows it happen).
+        let n = statics.len();
+        if self.one_bad_gyro
+            && n >= 4
+            && let Some(last) = tests.last()
+        {
+            let bad = (setup.single + 1) % n;
+            let mut t = last.clone();
+            let from = (((setup.burn_in_s + 1.5) * source.rate_hz) as usize).min(t.truth.len() / 2);
+            if let Some(&held) = t.channels[bad].get(from.saturating_sub(1)) {
+                t.channels[bad][from..].iter_mut().for_each(|v| *v = held);
+                let (name, _, _) = source.tests.last().cloned().unwrap_or_default();
+                source.tests.push((
+                    "one bad gyro".into(),
+                    format!(
+                        "the {name} test with {} stuck from {:.1} s on",
+                        source.names[bad],
+                        from as f64 / source.rate_hz
+                    ),
+                    false,
+                ));
+                tests.push(t);
+            }
         }
         setup.calibration = cal;
         let s: Vec<&[f64]> = statics.iter().map(Vec::as_slice).collect();

@@ -22,8 +22,9 @@ use crate::{Model, Recording, longest_complete, spans};
 use gyroarray::ConfigError;
 use gyroarray::allan::{AllanError, AllanPlan, Curve, Deviation, ONE_SIGMA, TauMax, Taus};
 use gyroarray::filter::{
-    AdaptiveKalman, Average, Calibration, CenteredMean, DEFAULT_BANDWIDTH_HZ, Denoiser, Filter, FilterError,
-    FilterSpec, KalmanModel, Ladder, SampleError, Smoother, Tuning, WaveletSmoother, cutoff_hz, hold_first,
+    AdaptiveKalman, Average, Calibration, CenteredMean, DEFAULT_BANDWIDTH_HZ, Denoiser, FaultEvent, Filter,
+    FilterError, FilterSpec, KalmanModel, Ladder, SampleError, Screened, Smoother, Tuning, WaveletSmoother, cutoff_hz,
+    hold_first,
 };
 use gyroarray::fusion::Weights;
 
@@ -36,6 +37,9 @@ pub enum Event<'a> {
     /// What the filter is and costs (its delay, its cut-off), once built; for an offline
     /// smoother, once it has run over the first stretch.
     Filter(&'a str),
+    /// A gyro the fault screen found wrong (its samples 0-based, of the whole recording),
+    /// once its stretch has been filtered.
+    Fault(&'a FaultEvent),
     /// Something the filter noticed in the data (a sensor model the samples contradict),
     /// from `sample` on (0-based, of the whole recording).
     Notice {
@@ -292,8 +296,72 @@ fn stream(
         for n in f.notices() {
             events(Event::Notice { sample: from as u64 + n.sample, text: &n.text });
         }
+        for e in f.faults() {
+            events(Event::Fault(&shifted(e, from)));
+        }
     }
     Ok(out)
+}
+
+/// A fault found in a stretch starting at sample `from`, in samples of the whole recording.
+fn shifted(e: &FaultEvent, from: usize) -> FaultEvent {
+    let mut e = *e;
+    e.from += from as u64;
+    e.to = e.to.map(|t| t + from as u64);
+    e
+}
+
+/// The time of sample `k` of `rec`, s since its first sample.
+fn time_of(rec: &Recording, k: u64) -> f64 {
+    rec.times.as_deref().and_then(|t| t.get(k as usize).copied()).unwrap_or(k as f64 / rec.rate_hz)
+}
+
+/// A fault as the front ends say it: `gyro_2 set aside from 39.100 s: stuck at 12.3 deg/s`
+/// (`, taken back at 45.000 s` when it was).
+pub fn fault_text(e: &FaultEvent, rec: &Recording) -> String {
+    fault_words(e, &rec.names, &|k| time_of(rec, k))
+}
+
+/// [`fault_text`] for columns `names`, sample k at `time(k)` s.
+pub fn fault_words(e: &FaultEvent, names: &[String], time: &dyn Fn(u64) -> f64) -> String {
+    let name = names.get(e.gyro).map_or_else(|| format!("gyro {}", e.gyro + 1), Clone::clone);
+    let what = e.kind.describe(names);
+    let from = time(e.from);
+    let back = e.to.map_or_else(String::new, |t| format!(", taken back at {:.3} s", time(t)));
+    if e.set_aside {
+        format!("{name} set aside from {from:.3} s: {what}{back}")
+    } else {
+        format!("{name} from {from:.3} s: {what}; not set aside (nothing to replace it){back}")
+    }
+}
+
+/// The faults as JSON (`gyroarray.faults/1`): each with its column, kind and size, from and
+/// to as samples (0-based) and seconds since the first sample.
+pub fn faults_json(events: &[FaultEvent], rec: &Recording) -> serde_json::Value {
+    faults_json_of(events, &rec.names, &rec.source.display().to_string(), &|k| time_of(rec, k))
+}
+
+/// [`faults_json`] for columns `names` of `source`, sample k at `time(k)` s.
+pub fn faults_json_of(
+    events: &[FaultEvent],
+    names: &[String],
+    source: &str,
+    time: &dyn Fn(u64) -> f64,
+) -> serde_json::Value {
+    let list: Vec<serde_json::Value> = events
+        .iter()
+        .map(|e| {
+            let mut v = serde_json::to_value(e).unwrap_or_default();
+            if let Some(m) = v.as_object_mut() {
+                m.insert("column".into(), names.get(e.gyro).cloned().unwrap_or_default().into());
+                m.insert("from_s".into(), time(e.from).into());
+                m.insert("to_s".into(), e.to.map(time).into());
+                m.insert("text".into(), fault_words(e, names, time).into());
+            }
+            v
+        })
+        .collect();
+    serde_json::json!({ "schema": "gyroarray.faults/1", "source": source, "faults": list })
 }
 
 /// The array's weighted average, a gyro missing (NaN) left out; a sample with every gyro
@@ -319,6 +387,8 @@ pub struct Denoise {
     pub bandwidth_hz: Option<f64>,
     /// The paper model's rate random walk, (deg/s)^2/s.
     pub q_omega: Option<f64>,
+    /// Whether the fault screen sets faulty gyros aside (on by default).
+    pub screen: bool,
 }
 
 /// What a denoising job gives: the fused rate (`rate`), or with `each` every column filtered.
@@ -334,7 +404,7 @@ pub struct Denoised {
 impl Denoise {
     /// The job of `spec`, tuned from the data, the array fused.
     pub fn new(spec: FilterSpec) -> Self {
-        Self { spec, each: false, model: None, bandwidth_hz: None, q_omega: None }
+        Self { spec, each: false, model: None, bandwidth_hz: None, q_omega: None, screen: true }
     }
 
     /// The same job tuned to `model` (a calibration, or explicit matrices).
@@ -370,12 +440,19 @@ impl Denoise {
             }
             return Ok(Denoised { names: rec.names.clone(), outputs });
         }
-        let tuning = tune(spec, rec, self.model.clone(), self.bandwidth_hz, self.q_omega)?;
+        let tuning = tune(spec, rec, self.model.clone(), self.bandwidth_hz, self.q_omega)?.with_screen(self.screen);
         let y = match spec.weights() {
-            // The smoothers of one signal: the array fused first, then smoothed.
+            // The smoothers of one signal: the array fused first (through the screen), then
+            // smoothed.
             Some(w) if !spec.causal() => {
                 let w = tuning.weights(w).map_err(JobError::Config)?;
-                self.offline(fuse(&w, &cols)?, &breaks, &self.one_signal(rec.rate_hz)?, events)?
+                let mut avg: Box<dyn Denoiser> = Box::new(Average::new(w));
+                if let Some(s) = tuning.screen().map_err(JobError::Config)? {
+                    avg = Box::new(Screened::new(s, avg).map_err(JobError::Config)?);
+                }
+                let mut x = stream(avg.as_mut(), &cols, &[], events)?;
+                hold_first(&mut x).ok_or(JobError::AllMissing)?;
+                self.offline(x, &breaks, &self.one_signal(rec.rate_hz)?, events)?
             }
             _ if !spec.causal() => {
                 let Filter::Offline(mut f) = spec.build(&tuning).map_err(JobError::Config)? else {
@@ -391,6 +468,9 @@ impl Denoise {
                         events(Event::Progress(PROGRESS_STEP as u64))
                     })
                     .map_err(|e| JobError::sample(e, from))?;
+                    for e in f.faults() {
+                        events(Event::Fault(&shifted(e, from)));
+                    }
                 }
                 out
             }

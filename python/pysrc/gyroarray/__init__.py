@@ -314,6 +314,8 @@ def denoise(
     bandwidth=None,
     q_omega=None,
     each=False,
+    screen=True,
+    faults=False,
     **options,
 ):
     """The fused, filtered rate of an array recording, as ``gyroarray denoise``.
@@ -330,7 +332,12 @@ def denoise(
     parameters by the CLI's flag names, ``-`` written ``_`` (``FILTER_PARAMETERS`` lists each
     with its methods, default and help): {keywords}.
 
-    Returns the fused rate (1-D), or with ``each`` samples x gyros.
+    ``screen``: set faulty gyros aside (the fault screen; ``False`` as ``--no-screen``).
+    ``faults``: also return the faults it found, as ``--faults`` writes them: a list of dicts
+    (``column``, ``kind``, ``from_s``, ``to_s``, ``set_aside``, ``text``, ...).
+
+    Returns the fused rate (1-D), or with ``each`` samples x gyros; with ``faults``, the pair
+    (rate, faults).
     """
     if isinstance(model, (str, os.PathLike)):
         with open(model, encoding="utf-8") as f:
@@ -339,7 +346,10 @@ def denoise(
         model = json.dumps(model)
     opts = [(k, _option(v)) for k, v in options.items()]
     data = _select(data, columns, axis)
-    return _native.denoise(data, _rate(data, rate), method, model, opts, bandwidth, q_omega, bool(each))
+    out, found = _native.denoise(
+        data, _rate(data, rate), method, model, opts, bandwidth, q_omega, bool(each), bool(screen)
+    )
+    return (out, json.loads(found)["faults"]) if faults else out
 
 
 #: The filters' parameters, from the engine's table: key -> dict of ``methods``, ``scope``

@@ -31,6 +31,7 @@ pub mod params;
 mod rts;
 mod sage_husa;
 mod sage_husa_adaptation;
+pub mod screen;
 mod spec;
 mod wavelet;
 
@@ -47,6 +48,7 @@ pub use moving_average::{
 };
 pub use rts::RtsSmoother;
 pub use sage_husa::{Adapt, DEFAULT_FORGETTING, RUpdate, SageHusa, SageHusaBuilder};
+pub use screen::{FaultEvent, FaultKind, Screen, Screened, ScreenedSmoother};
 pub use spec::{Filter, FilterSpec, METHODS, Sensor, Tuning, WeightsSpec};
 pub use wavelet::{CausalWavelet, WaveletSmoother};
 
@@ -181,6 +183,12 @@ pub trait Denoiser: Send {
         Vec::new()
     }
 
+    /// The gyros found faulty and set aside (or, where nothing could replace them, only
+    /// reported), in the order found (see [`Screen`]). Empty for a filter without a screen.
+    fn faults(&self) -> &[FaultEvent] {
+        &[]
+    }
+
     /// Filters a series given as columns (one slice per gyro, all of one length) into `out`
     /// (one per sample), without allocating. Calls on consecutive pieces of a series give
     /// what one call on the whole gives. A sample the filter refuses stops the run.
@@ -264,6 +272,11 @@ pub trait Smoother: Send {
     /// seen at once).
     fn delay(&self) -> usize {
         0
+    }
+
+    /// The gyros its screen set aside over the last series (see [`Denoiser::faults`]).
+    fn faults(&self) -> &[FaultEvent] {
+        &[]
     }
 
     /// The smoother as [`std::any::Any`], to reach what a concrete type reports (the

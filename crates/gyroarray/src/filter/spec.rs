@@ -23,6 +23,7 @@
 
 use super::dense::KinematicKalman;
 use super::moving_average::{CenteredMean, window_for_bandwidth};
+use super::screen::{Screen, Screened, ScreenedSmoother};
 use super::wavelet::WaveletSmoother;
 use super::{
     Adapt, AdaptiveKalman, ArrayKalman, Average, Calibration, CausalWavelet, DEFAULT_BANDWIDTH_HZ, DEFAULT_FORGETTING,
@@ -313,6 +314,15 @@ impl FilterSpec {
     /// The filter for `tuning`'s array. Errors name the parameter (by its key here, which is
     /// also its CLI flag).
     pub fn build(&self, tuning: &Tuning) -> Result<Filter, ConfigError> {
+        Ok(match (self.build_bare(tuning)?, tuning.screen()?) {
+            (Filter::Causal(f), Some(s)) => Filter::Causal(Box::new(Screened::new(s, f)?)),
+            (Filter::Offline(f), Some(s)) => Filter::Offline(Box::new(ScreenedSmoother::new(s, f)?)),
+            (f, None) => f,
+        })
+    }
+
+    /// [`FilterSpec::build`] without the fault screen.
+    fn build_bare(&self, tuning: &Tuning) -> Result<Filter, ConfigError> {
         Ok(match self {
             FilterSpec::Average { weights } => Filter::Causal(Box::new(Average::new(tuning.weights(*weights)?))),
             FilterSpec::Kalman { smooth: true, motion, .. } => {
@@ -545,6 +555,7 @@ pub struct Tuning {
     calibration: Option<Calibration>,
     explicit: bool,
     bandwidth_hz: Option<f64>,
+    screen: bool,
 }
 
 impl Tuning {
@@ -554,7 +565,15 @@ impl Tuning {
         if gyros == 0 {
             return Err(ConfigError::invalid("gyros", "an array needs at least one gyro"));
         }
-        Ok(Self { rate_hz: None, gyros, model: None, calibration: None, explicit: false, bandwidth_hz: None })
+        Ok(Self {
+            rate_hz: None,
+            gyros,
+            model: None,
+            calibration: None,
+            explicit: false,
+            bandwidth_hz: None,
+            screen: true,
+        })
     }
 
     /// The explicit matrices of the paper's filter (its sample rate unknown until
@@ -567,6 +586,7 @@ impl Tuning {
             calibration: None,
             explicit: true,
             bandwidth_hz: None,
+            screen: true,
         }
     }
 
@@ -585,6 +605,7 @@ impl Tuning {
             calibration: Some(cal),
             explicit: false,
             bandwidth_hz: None,
+            screen: true,
         })
     }
 
@@ -636,6 +657,21 @@ impl Tuning {
         }
         self.bandwidth_hz = Some(bandwidth_hz);
         Ok(self)
+    }
+
+    /// The same tuning with the fault screen on (the default) or off: on, every filter built
+    /// from it sees the array through a [`Screen`], which sets a faulty gyro aside.
+    pub fn with_screen(mut self, on: bool) -> Self {
+        self.screen = on;
+        self
+    }
+
+    /// The fault screen the filters are built behind (None: off).
+    pub fn screen(&self) -> Result<Option<Screen>, ConfigError> {
+        if !self.screen {
+            return Ok(None);
+        }
+        Screen::new(self.gyros, self.rate_hz.or(self.model.as_ref().map(|m| 1.0 / m.dt()))).map(Some)
     }
 
     /// Sample rate, Hz, when known.

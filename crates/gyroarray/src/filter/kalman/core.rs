@@ -95,13 +95,17 @@ impl<const N: usize, const S: usize> Core<N, S> {
         Self { x, p, q, r, init: (x, p, q, r), adapt, info, steps: 0, isa }
     }
 
-    /// H P H' for H = [I | 1] from P H' (S x N).
+    /// H P H' for H = [I | 1] from P H' (S x N), the rows of missing gyros zeroed as
+    /// their columns are in P H' (their measurement is not there: S is symmetric, and their
+    /// pivot is the unit put in R's place).
     #[inline]
-    pub(crate) fn hph(pht: &SMatrix<f64, S, N>) -> SMatrix<f64, N, N> {
+    pub(crate) fn hph(pht: &SMatrix<f64, S, N>, present: &[bool; N]) -> SMatrix<f64, N, N> {
         let mut out = SMatrix::<f64, N, N>::zeros();
         for j in 0..N {
             for i in 0..N {
-                out[(i, j)] = pht[(i, j)] + pht[(N, j)];
+                if present[i] {
+                    out[(i, j)] = pht[(i, j)] + pht[(N, j)];
+                }
             }
         }
         out
@@ -205,7 +209,7 @@ impl<const N: usize, const S: usize> Core<N, S> {
             e -= rm;
         }
         let mut pht = Self::pht(&self.p, present);
-        let mut hph = Self::hph(&pht);
+        let mut hph = Self::hph(&pht, present);
         // Sage-Husa: the R estimate before the gain, and the innovation test.
         if adaptive && let Some(a) = self.adapt.as_mut() {
             if let Some((clipped, r)) = a.update_r_before(&e, &hph) {
@@ -219,7 +223,7 @@ impl<const N: usize, const S: usize> Core<N, S> {
                 self.p += self.q * (f - 1.0);
                 info.p_inflation = f;
                 pht = Self::pht(&self.p, present);
-                hph = Self::hph(&pht);
+                hph = Self::hph(&pht, present);
             }
         }
         let mut r_eff = self.r;
