@@ -506,7 +506,7 @@ fn html(
     // the raw signal's (more than 10x its RMS) would flatten every other line to zero: it is
     // left out and named in the title (its figures are in the tables).
     let names: Vec<String> = traces.moving_out.iter().map(|(_, m, _, _)| m.to_string()).collect();
-    for (t, ((test, _, _), truth)) in source.tests.iter().zip(truths).enumerate() {
+    for (t, ((test, what, _), truth)) in source.tests.iter().zip(truths).enumerate() {
         let secs = if test == "sine" { 20.0 } else { 3.0 };
         let span = burn..(burn + (secs * rate) as usize).min(truth.len());
         let rms = |y: &[f64]| {
@@ -546,6 +546,14 @@ fn html(
              in the tables); a method whose line lies on another's is drawn dashed and named (on ...).",
             setup.burn_in_s
         );
+        let caption = if test == "one bad gyro" {
+            format!(
+                "{caption} The test: {what}. Every method, the raw line too, sees the array through the fault screen, \
+                 which sets that gyro aside from the sample it sticks: the lines go on as before it."
+            )
+        } else {
+            caption
+        };
         figures.push((xy_svg(&lines, &title, "time, s", "error, deg/s", false).map_err(plot_err)?, caption));
     }
     // The trade-off at rest: static std against the bandwidth at rest.
