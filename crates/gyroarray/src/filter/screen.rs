@@ -936,10 +936,12 @@ impl Screen {
             }
             if g.missing == self.dropout {
                 self.open(i, FaultKind::Dropout, k + 1 - self.dropout, n >= 2);
-            } else if g.run == g.stuck_after {
-                // Set aside while a gyro that is not stuck remains.
+            } else if g.run >= g.stuck_after {
+                // Set aside while a gyro that is not stuck remains (from the first repeat; the
+                // bound may have fallen under a run already going, as the repeat rate is
+                // learnt).
                 let kind = self.held_kind(i);
-                self.open(i, kind, k + 1 - g.stuck_after, n >= 2 && stuck_now < n);
+                self.open(i, kind, k + 1 - g.run, n >= 2 && stuck_now < n);
             }
         }
     }
