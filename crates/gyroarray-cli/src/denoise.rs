@@ -180,6 +180,14 @@ pub(crate) fn check_each(args: &Args) -> Result<(), Failure> {
     }
 }
 
+/// --faults: the faults' JSON (`gyroarray.faults/1`) to `path`, whole or not at all.
+pub(crate) fn write_faults(path: &Path, json: &serde_json::Value) -> Result<(), Failure> {
+    let text = serde_json::to_string_pretty(json).map_err(|e| Failure::input(anyhow!("--faults: {e}")))?;
+    let mut out = Output::open(Some(path))?;
+    out.write_all(text.as_bytes()).and_then(|_| out.write_all(b"\n")).map_err(|e| Failure::write(&out.name(), e))?;
+    out.finish()
+}
+
 /// This tool asks for the moving average's window (the library would take the window of the
 /// bandwidth).
 pub(crate) fn need_window(args: &Args) -> Result<(), Failure> {
@@ -236,13 +244,7 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
         .map_err(|e| job_error(e, &spec, &src, &rec.names, args.model.as_deref()))?;
     bar.finish_and_clear();
     if let Some(path) = &args.faults {
-        let text = serde_json::to_string_pretty(&pipeline::faults_json(&faults, &rec))
-            .map_err(|e| Failure::input(anyhow!("--faults: {e}")))?;
-        let mut out = Output::open(Some(path))?;
-        out.write_all(text.as_bytes())
-            .and_then(|_| out.write_all(b"\n"))
-            .map_err(|e| Failure::write(&out.name(), e))?;
-        out.finish()?;
+        write_faults(path, &pipeline::faults_json(&faults, &rec))?;
     }
     let plot =
         args.plot.as_ref().map(|p| plot(&args, &rec, &out.outputs, &out.names).map(|svg| (p, svg))).transpose()?;

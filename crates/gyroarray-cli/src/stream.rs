@@ -238,25 +238,21 @@ pub fn run(args: StreamArgs, global: &Global) -> Result<(), Failure> {
         done += 1;
     }
     out.finish()?;
-    for f in &fs {
+    // One filter over the array, or one per column (--each: its faults are of that column).
+    let time = |k: u64| rate.map_or(k as f64, |r| k as f64 / r);
+    let mut faults = Vec::new();
+    for (i, f) in fs.iter().enumerate() {
         for n in f.notices() {
             eprintln!("gyroarray: warning: {name}: from sample {}: {}", n.sample + 1, n.text);
         }
-        let time = |k: u64| rate.map_or(k as f64, |r| k as f64 / r);
         for e in f.faults() {
-            eprintln!("gyroarray: warning: {name}: {}", gyroarray_io::pipeline::fault_words(e, &names, &time));
+            let e = if fs.len() > 1 { e.of_gyro(i) } else { *e };
+            eprintln!("gyroarray: warning: {name}: {}", gyroarray_io::pipeline::fault_words(&e, &names, &time));
+            faults.push(e);
         }
     }
     if let Some(path) = &a.faults {
-        let time = |k: u64| rate.map_or(k as f64, |r| k as f64 / r);
-        let all: Vec<_> = fs.iter().flat_map(|f| f.faults().iter().copied()).collect();
-        let json = gyroarray_io::pipeline::faults_json_of(&all, &names, &name, &time);
-        let text = serde_json::to_string_pretty(&json).map_err(|e| Failure::input(anyhow!("--faults: {e}")))?;
-        let mut out = Output::open(Some(path))?;
-        out.write_all(text.as_bytes())
-            .and_then(|_| out.write_all(b"\n"))
-            .map_err(|e| Failure::write(&out.name(), e))?;
-        out.finish()?;
+        denoise::write_faults(path, &gyroarray_io::pipeline::faults_json_of(&faults, &names, &name, &time))?;
     }
     if malformed > 0 {
         return Err(Failure::input(anyhow!("{name}: {malformed} malformed line(s) skipped, {done} filtered")));

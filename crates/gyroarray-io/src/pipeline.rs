@@ -424,10 +424,14 @@ impl Denoise {
         if self.each {
             let one = self.one_signal(rec.rate_hz)?;
             let mut outputs = Vec::with_capacity(cols.len());
-            for c in &cols {
+            for (i, c) in cols.iter().enumerate() {
                 outputs.push(if spec.causal() {
                     let mut f = build_causal(spec, &one, Some(len), events)?;
-                    stream(f.as_mut(), &[c], &breaks, events)?
+                    // Each column's filter sees one gyro: its faults are of column i.
+                    stream(f.as_mut(), &[c], &breaks, &mut |e| match e {
+                        Event::Fault(f) => events(Event::Fault(&f.of_gyro(i))),
+                        e => events(e),
+                    })?
                 } else {
                     let first = outputs.is_empty();
                     let x = fuse(&Weights::equal(1).map_err(JobError::Columns)?, &[c])?;

@@ -36,9 +36,8 @@ use super::{Denoiser, FilterError, SampleError, Smoother, check_columns, check_s
 use crate::ConfigError;
 use serde::Serialize;
 
-/// The windowed test's averaging, samples (an EWMA of weight 1 / WINDOW: the mean of about
-/// 2 WINDOW - 1 independent squared residuals, chi-square's degrees of freedom for its
-/// thresholds).
+/// The windowed tests' averaging, samples (an EWMA of weight 1 / WINDOW; its thresholds are
+/// the quantiles of the level it gives white noise, see `level_quantile`).
 pub const WINDOW: f64 = 16.0;
 /// The false-alarm probability per gyro and sample of the high-frequency test (Gaussian
 /// noise).
@@ -158,6 +157,15 @@ pub struct FaultEvent {
     /// Whether the gyro was left out of the output meanwhile (not when nothing could
     /// replace it: one gyro, two that disagree, every gyro stuck at once).
     pub set_aside: bool,
+}
+
+impl FaultEvent {
+    /// The same fault, of gyro `gyro` (a filter of one column among several: its gyro 0 is
+    /// that column).
+    pub fn of_gyro(mut self, gyro: usize) -> Self {
+        self.gyro = gyro;
+        self
+    }
 }
 
 /// A filter behind the screen: every array sample screened, then filtered (a gyro set
