@@ -1,4 +1,4 @@
-//! Filter throughput: array samples per second, 4-gyro array, one core (no I/O).
+//! Filter throughput: array samples per second, 4-gyro and 32-gyro arrays, one core (no I/O).
 //!
 //! `cargo bench -p gyroarray --bench filters`
 
@@ -16,6 +16,14 @@ const SAMPLES: usize = 100_000;
 
 fn model() -> KalmanModel {
     KalmanModel::from_noise(&NoiseTuning::uniform(GYROS, 100.0, 0.7, 200.0, 0.1)).expect("valid")
+}
+
+/// The calibration of a static run of `cfg` (seed 3).
+fn calibrated(cfg: &gyroarray::sim::SimConfig) -> Calibration {
+    let data = ArraySim::new(cfg).expect("valid").generate(3);
+    let cols = data.columns();
+    let refs: Vec<&[f64]> = cols.iter().map(Vec::as_slice).collect();
+    Calibration::from_data(&refs, data.rate_hz, None).expect("calibrates")
 }
 
 fn bench(c: &mut Criterion) {
@@ -36,10 +44,7 @@ fn bench(c: &mut Criterion) {
     // The adaptive defaults, calibrated on the paper preset (4 gyros, 150 Hz, 40 Hz sensor).
     let mut cfg = presets::paper();
     cfg.samples = Some(150 * 120);
-    let cal_data = ArraySim::new(&cfg).expect("valid").generate(3);
-    let cols = cal_data.columns();
-    let crefs: Vec<&[f64]> = cols.iter().map(Vec::as_slice).collect();
-    let cal = Calibration::from_data(&crefs, cal_data.rate_hz, None).expect("calibrates");
+    let cal = calibrated(&cfg);
     let mut ak = AdaptiveKalman::new(&cal, 0.5, true).expect("valid");
     g.bench_function("kalman adaptive (default)", |b| {
         b.iter(|| ak.process_frames_into(black_box(&zs), &mut out).expect("runs"))
@@ -60,5 +65,38 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+/// 32 gyros (a 200 Hz MPU-6050 board, calibrated on its own static run): the adaptive
+/// defaults (the first stage in its O(N^2) form) and the paper's filter (dense, O(N^3)).
+fn bench32(c: &mut Criterion) {
+    const N: usize = 32;
+    let mut cfg = presets::mpu6050();
+    cfg.gyros = Some(N as u64);
+    cfg.samples = Some(200 * 120);
+    cfg.duration_s = None;
+    let cal = calibrated(&cfg);
+    let mut s = Stream::new(2, 0, 0);
+    let samples = SAMPLES / 2;
+    let zs: Vec<f64> = (0..samples * N).map(|_| 0.3 * s.normal()).collect();
+    let mut out = vec![0.0; samples];
+    let mut g = c.benchmark_group("filters, 32 gyros");
+    g.throughput(Throughput::Elements(samples as u64));
+    let mut ak = AdaptiveKalman::new(&cal, 0.5, true).expect("valid");
+    g.bench_function("kalman adaptive (default)", |b| {
+        b.iter(|| ak.process_frames_into(black_box(&zs), &mut out).expect("runs"))
+    });
+    let mut ash = AdaptiveKalman::sage_husa(&cal, 0.5, true, 0.99).expect("valid");
+    g.bench_function("sage-husa adaptive (default)", |b| {
+        b.iter(|| ash.process_frames_into(black_box(&zs), &mut out).expect("runs"))
+    });
+    let km = KalmanModel::from_calibration(&cal, None, &[]).expect("valid");
+    let mut kf = ArrayKalman::new(&km);
+    let few = &zs[..samples / 10 * N];
+    g.throughput(Throughput::Elements((samples / 10) as u64));
+    g.bench_function("kalman-paper (dense)", |b| {
+        b.iter(|| kf.process_frames_into(black_box(few), &mut out[..samples / 10]).expect("runs"))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench, bench32);
 criterion_main!(benches);

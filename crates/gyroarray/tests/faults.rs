@@ -108,6 +108,15 @@ fn rmse(y: &[f64], truth: &[f64], from: usize) -> f64 {
     (s / n as f64).sqrt()
 }
 
+fn mean_of(cols: &[Vec<f64>]) -> Vec<f64> {
+    (0..cols[0].len()).map(|k| cols.iter().map(|c| c[k]).sum::<f64>() / cols.len() as f64).collect()
+}
+
+fn std_dev(x: &[f64]) -> f64 {
+    let m = x.iter().sum::<f64>() / x.len() as f64;
+    (x.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / x.len() as f64).sqrt()
+}
+
 fn filter(method: &str, tuning: &Tuning, cols: &[Vec<f64>]) -> (Vec<f64>, Vec<FaultEvent>) {
     let spec: FilterSpec = method.parse().expect("a method");
     let view: Vec<&[f64]> = cols.iter().map(Vec::as_slice).collect();
@@ -176,7 +185,7 @@ fn one_bad_gyro_of_four_is_set_aside_and_named() {
     }
 }
 
-/// Other arrays: rates from 50 Hz to 1 kHz, 3 to 16 gyros, with and without a sensor
+/// Other arrays: rates from 50 Hz to 1 kHz, 3 to 64 gyros, with and without a sensor
 /// low-pass. No false alarm at rest or in motion; a stuck gyro and a bias jump are set aside,
 /// and the output stays within 1.5x of the run without the fault.
 #[test]
@@ -186,6 +195,8 @@ fn other_arrays_rest_and_motion() {
         (1000.0, 3, None, 32),
         (200.0, 8, Some(50.0), 33),
         (1000.0, 16, Some(100.0), 34),
+        (200.0, 32, Some(50.0), 35),
+        (500.0, 64, None, 36),
     ] {
         let cfg = board(n, rate, sensor);
         let samples = (60.0 * rate) as u64;
@@ -193,13 +204,18 @@ fn other_arrays_rest_and_motion() {
         let view: Vec<&[f64]> = still.iter().map(Vec::as_slice).collect();
         let tuning =
             Tuning::from_calibration(Calibration::from_data(&view, rate, None).expect("calibrates")).expect("tunes");
-        let (_, faults) = filter("kalman", &tuning, &still);
+        let (ys, faults) = filter("kalman", &tuning, &still);
         assert!(faults.is_empty(), "{rate} Hz, {n} gyros at rest: {faults:?}");
+        let skip = (2.0 * rate) as usize;
+        let rest_ratio = std_dev(&ys[skip..]) / std_dev(&mean_of(&still)[skip..]);
         let (cols, truth) = run(&cfg, Some(motion(rate, samples as usize, seed)), samples, seed);
         let (y, faults) = filter("kalman", &tuning, &cols);
         assert!(faults.is_empty(), "{rate} Hz, {n} gyros in motion: {faults:?}");
-        let skip = (2.0 * rate) as usize;
         let clean = rmse(&y, &truth, skip);
+        let moving_ratio = clean / rmse(&mean_of(&cols), &truth, skip);
+        eprintln!(
+            "{rate} Hz, {n} gyros: at rest {rest_ratio:.3}x the mean's std, in motion {moving_ratio:.3}x its RMSE"
+        );
         for kind in [Inject::Stuck, Inject::BiasJump, Inject::Spikes] {
             let mut bad = cols.clone();
             let from = inject(&mut bad[n as usize - 1], kind, samples as usize / 3, seed);

@@ -7,6 +7,7 @@
 //! (N + 1 .. N + 4 states), so the step works on buffers allocated once at construction.
 
 use super::kalman::KalmanModel;
+use super::linalg::{cholesky_in_place, solve_column};
 use super::motion::{Channel, Motion, kinematic_order};
 use super::{Denoiser, FilterError, check_sample};
 use crate::ConfigError;
@@ -320,48 +321,6 @@ impl KinematicKalman {
             }
         }
         true
-    }
-}
-
-/// Lower Cholesky factor of the n x n matrix `m`, in place (the upper triangle left as it
-/// is); false unless positive definite.
-fn cholesky_in_place(m: &mut [f64], n: usize) -> bool {
-    for j in 0..n {
-        let mut d = m[j * n + j];
-        for k in 0..j {
-            d -= m[j * n + k] * m[j * n + k];
-        }
-        if !(d > 0.0 && d.is_finite()) {
-            return false;
-        }
-        let d = d.sqrt();
-        m[j * n + j] = d;
-        for i in j + 1..n {
-            let mut v = m[i * n + j];
-            for k in 0..j {
-                v -= m[i * n + k] * m[j * n + k];
-            }
-            m[i * n + j] = v / d;
-        }
-    }
-    true
-}
-
-/// Solves L L' y = b in place for column `c` of `b` (n rows of `cols` values).
-fn solve_column(l: &[f64], n: usize, b: &mut [f64], cols: usize, c: usize) {
-    for i in 0..n {
-        let mut v = b[i * cols + c];
-        for k in 0..i {
-            v -= l[i * n + k] * b[k * cols + c];
-        }
-        b[i * cols + c] = v / l[i * n + i];
-    }
-    for i in (0..n).rev() {
-        let mut v = b[i * cols + c];
-        for k in i + 1..n {
-            v -= l[k * n + i] * b[k * cols + c];
-        }
-        b[i * cols + c] = v / l[i * n + i];
     }
 }
 

@@ -37,7 +37,7 @@
 //! estimate), so a step allocates nothing and costs a few dozen operations per rung.
 
 use super::calibration::{Calibration, ChannelNoise};
-use super::kalman::{ArrayKalman, KalmanModel, Running};
+use super::kalman::{KalmanModel, Running, wide_stage};
 use super::motion::{Channel, M4, Motion, V4};
 use super::{Denoiser, FilterError, RUpdate, SageHusa, check_sample};
 use crate::ConfigError;
@@ -516,7 +516,7 @@ impl AdaptiveKalman {
     /// low-pass as a state when `sensor` (and the calibration knows its bandwidth).
     pub fn new(cal: &Calibration, rest_hz: f64, sensor: bool) -> Result<Self, ConfigError> {
         let wide = KalmanModel::from_calibration(cal, None, &[])?.widened()?;
-        Self::with_stage1(cal, ArrayKalman::new(&wide).0, rest_hz, sensor)
+        Self::with_stage1(cal, wide_stage(&wide, None), rest_hz, sensor)
     }
 
     /// The improved Sage-Husa form: for an array the first stage estimates R's scale from the
@@ -528,12 +528,12 @@ impl AdaptiveKalman {
             if !(b > 0.0 && b < 1.0) {
                 return Err(ConfigError::invalid("forgetting", format!("must be in (0, 1), got {b}")));
             }
-            let mut f = Self::with_stage1(cal, ArrayKalman::new(&wide).0, rest_hz, sensor)?;
+            let mut f = Self::with_stage1(cal, wide_stage(&wide, None), rest_hz, sensor)?;
             f.ladder = f.ladder.with_r_estimate(b);
             return Ok(f);
         }
-        let sh = SageHusa::builder(wide).forgetting(b).r_update(RUpdate::DifferentialScale).check()?;
-        let mut f = Self::with_stage1(cal, sh.0, rest_hz, sensor)?;
+        let (wide, params) = SageHusa::builder(wide).forgetting(b).r_update(RUpdate::DifferentialScale).checked()?;
+        let mut f = Self::with_stage1(cal, wide_stage(&wide, Some(params)), rest_hz, sensor)?;
         let alpha = if sensor { cal.sensor_alpha() } else { None };
         f.ladder = f.ladder.with_scale_unit(differential_unit(cal, alpha)?);
         Ok(f)

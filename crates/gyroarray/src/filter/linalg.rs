@@ -171,6 +171,98 @@ pub(crate) fn rebuild<const M: usize>(l: &SVector<f64, M>, v: &SMatrix<f64, M, M
     (out + out.transpose()) * 0.5
 }
 
+/// Lower Cholesky factor of the n x n matrix `m`, in place (the upper triangle left as it
+/// is); false unless positive definite.
+pub(crate) fn cholesky_in_place(m: &mut [f64], n: usize) -> bool {
+    cholesky_in_place_above(m, n, 0.0)
+}
+
+/// [`cholesky_in_place`], false unless every pivot exceeds `floor`.
+pub(crate) fn cholesky_in_place_above(m: &mut [f64], n: usize, floor: f64) -> bool {
+    for j in 0..n {
+        let mut d = m[j * n + j];
+        for k in 0..j {
+            d -= m[j * n + k] * m[j * n + k];
+        }
+        if !(d > floor && d.is_finite()) {
+            return false;
+        }
+        let d = d.sqrt();
+        m[j * n + j] = d;
+        for i in j + 1..n {
+            let mut v = m[i * n + j];
+            for k in 0..j {
+                v -= m[i * n + k] * m[j * n + k];
+            }
+            m[i * n + j] = v / d;
+        }
+    }
+    true
+}
+
+/// Solves L L' y = b in place for column `c` of `b` (n rows of `cols` values).
+pub(crate) fn solve_column(l: &[f64], n: usize, b: &mut [f64], cols: usize, c: usize) {
+    for i in 0..n {
+        let mut v = b[i * cols + c];
+        for k in 0..i {
+            v -= l[i * n + k] * b[k * cols + c];
+        }
+        b[i * cols + c] = v / l[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let mut v = b[i * cols + c];
+        for k in i + 1..n {
+            v -= l[k * n + i] * b[k * cols + c];
+        }
+        b[i * cols + c] = v / l[i * n + i];
+    }
+}
+
+/// Solves L L' X = B in place for every column of B at once (B: n rows of `cols` values,
+/// row-major; L from [`cholesky_in_place`]): the rows are combined whole, so the `cols`
+/// substitutions run side by side in vector lanes.
+pub(crate) fn solve_rows(l: &[f64], n: usize, b: &mut [f64], cols: usize) {
+    for i in 0..n {
+        let (done, rest) = b.split_at_mut(i * cols);
+        let row = &mut rest[..cols];
+        for k in 0..i {
+            let lik = l[i * n + k];
+            for (v, w) in row.iter_mut().zip(&done[k * cols..(k + 1) * cols]) {
+                *v -= lik * w;
+            }
+        }
+        let inv = 1.0 / l[i * n + i];
+        row.iter_mut().for_each(|v| *v *= inv);
+    }
+    for i in (0..n).rev() {
+        let (head, tail) = b.split_at_mut((i + 1) * cols);
+        let row = &mut head[i * cols..];
+        for k in i + 1..n {
+            let lki = l[k * n + i];
+            for (v, w) in row.iter_mut().zip(&tail[(k - i - 1) * cols..(k - i) * cols]) {
+                *v -= lki * w;
+            }
+        }
+        let inv = 1.0 / l[i * n + i];
+        row.iter_mut().for_each(|v| *v *= inv);
+    }
+}
+
+/// |L^-1 e|^2 = e' (L L')^-1 e (L from [`cholesky_in_place`]), `tmp` n values of scratch.
+pub(crate) fn quadratic_form(l: &[f64], n: usize, e: &[f64], tmp: &mut [f64]) -> f64 {
+    let mut q = 0.0;
+    for i in 0..n {
+        let mut v = e[i];
+        for k in 0..i {
+            v -= l[i * n + k] * tmp[k];
+        }
+        v /= l[i * n + i];
+        tmp[i] = v;
+        q += v * v;
+    }
+    q
+}
+
 /// `m` (row-major n x n) made symmetric: (M + M') / 2.
 pub(crate) fn symmetrise(m: &[f64], n: usize) -> Vec<f64> {
     let mut out = m.to_vec();

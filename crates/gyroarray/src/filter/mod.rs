@@ -39,8 +39,9 @@ pub use calibration::{Calibration, ChannelNoise, allan_contradicts};
 pub use dense::KinematicKalman;
 pub use kalman::{ArrayKalman, DEFAULT_BANDWIDTH_HZ, KalmanModel, NoiseTuning, StepInfo};
 
-/// Largest array the Kalman filters are compiled for.
-pub const MAX_GYROS: usize = 16;
+/// Largest array the filters take (the Kalman filters run fixed-size matrices up to 16 gyros
+/// and run-time-size ones above).
+pub const MAX_GYROS: usize = 64;
 pub use ladder::{AdaptiveKalman, DEFAULT_REST_BANDWIDTH_HZ, GUARD_VARIANCE_RATIO, Ladder, RUNG_BANDWIDTHS_HZ, Rung};
 pub use motion::{MAX_BANDWIDTH_FRACTION, Motion, check_bandwidth, q_w_for_bandwidth, sensor_alpha};
 pub use moving_average::{

@@ -12,7 +12,7 @@
 //! Memory: (N + 1)(N + 4) / 2 values per sample for the stored states (160 bytes for 4
 //! gyros: 1.6 GB for 1e7 samples); an allocation that fails is an error, not an abort.
 
-use super::kalman::{Core, Engine, KalmanModel, by_size};
+use super::kalman::{Core, Engine, KalmanModel, MAX_FIXED, by_size};
 use super::linalg::{cholesky, cholesky_solve};
 use super::{FilterError, SampleError, Smoother, check_columns, check_sample, for_each_sample};
 use nalgebra::{SMatrix, SVector};
@@ -53,6 +53,9 @@ impl Smoother for RtsSmoother {
         progress: &mut dyn FnMut(usize),
     ) -> Result<(), SampleError> {
         let len = check_columns(cols, self.model.gyros(), out.len())?;
+        if let Err(e) = check_size(self.model.gyros()) {
+            return Err(SampleError::shape(FilterError::Unfit(e)));
+        }
         let (model, xs, ps) = (&self.model, &mut self.xs, &mut self.ps);
         by_size!(model.gyros(), smooth(model, cols, len, xs, ps, out, progress))
     }
@@ -60,6 +63,21 @@ impl Smoother for RtsSmoother {
     fn as_any(&self) -> &dyn std::any::Any {
         self
     }
+}
+
+/// The smoother runs up to [`MAX_FIXED`] gyros: it keeps (N + 1)(N + 4) / 2 values a sample,
+/// 4.7 kB at 32 gyros (4.7 GB for a record of 1e6 samples).
+pub(crate) fn check_size(gyros: usize) -> Result<(), crate::ConfigError> {
+    if gyros > MAX_FIXED {
+        return Err(crate::ConfigError::invalid(
+            "smooth",
+            format!(
+                "the RTS smoother takes up to {MAX_FIXED} gyros ({gyros} here): it keeps every covariance, \
+                 (N + 1)(N + 4) / 2 values a sample; use the causal kalman"
+            ),
+        ));
+    }
+    Ok(())
 }
 
 #[allow(clippy::too_many_arguments)]

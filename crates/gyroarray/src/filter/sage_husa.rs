@@ -37,7 +37,7 @@
 //! The default forgetting factor is 0.99, by measurement (see the tests and BENCHMARKS.md: on
 //! a 4-gyro array b = 0.97 costs a few per cent of RMSE against the oracle filter, 0.99 about 1%).
 
-use super::kalman::{KalmanModel, Running, StepInfo, engine};
+use super::kalman::{KalmanModel, MAX_FIXED, Running, StepInfo, dynamic_supports, engine};
 use super::sage_husa_adaptation::SageHusaParams;
 pub use super::sage_husa_adaptation::{Adapt, DEFAULT_FORGETTING, RUpdate};
 use super::{Denoiser, FilterError};
@@ -94,6 +94,12 @@ impl SageHusaBuilder {
 
     /// Checks the parameters and builds the filter.
     pub fn check(self) -> Result<SageHusa, ConfigError> {
+        let (model, p) = self.checked()?;
+        Ok(SageHusa(Running::new(engine(&model, Some(p)))))
+    }
+
+    /// The checked model and parameters.
+    pub(crate) fn checked(self) -> Result<(KalmanModel, SageHusaParams), ConfigError> {
         let p = &self.p;
         if !(p.b > 0.0 && p.b < 1.0) {
             return Err(ConfigError::invalid("forgetting", format!("must be in (0, 1), got {}", p.b)));
@@ -110,7 +116,17 @@ impl SageHusaBuilder {
         {
             return Err(ConfigError::invalid("innovation_test", format!("gamma must be finite and > 0, got {g}")));
         }
-        Ok(SageHusa(Running::new(engine(&self.model, Some(self.p.clone())))))
+        if self.model.gyros() > MAX_FIXED && !dynamic_supports(Some(p)) {
+            return Err(ConfigError::invalid(
+                "r_update",
+                format!(
+                    "for more than {MAX_FIXED} gyros ({} here) the Sage-Husa filter adapts R's scale only \
+                     (r_update=differential, adapt=r, no innovation test, no noise means)",
+                    self.model.gyros()
+                ),
+            ));
+        }
+        Ok((self.model, self.p))
     }
 }
 

@@ -329,6 +329,7 @@ impl FilterSpec {
                 if !matches!(motion, Motion::Rw | Motion::Adaptive) {
                     return Err(ConfigError::invalid("smooth", "the RTS smoother is of the paper's model (motion rw)"));
                 }
+                super::rts::check_size(tuning.gyros())?;
                 Filter::Offline(Box::new(RtsSmoother::new(&paper_model(tuning)?)))
             }
             FilterSpec::Kalman { smooth: false, motion, sensor } => {

@@ -20,23 +20,32 @@
 //! product multiplied out so it is symmetric to the bit); otherwise the general form (Cholesky
 //! L L', missing gyros, the Sage-Husa hooks). They are the same filter to round-off (tested).
 //!
-//! Sizes: N = 1..=16 gyros, each compiled with fixed-size matrices (no allocation per step).
+//! Sizes: N = 1..=16 gyros, each compiled with fixed-size matrices (no allocation per step);
+//! N = 17..=64 on buffers of run-time size allocated once, with the gain frozen once it has
+//! settled (`dynamic.rs`: the same filter to round-off, O(N^2) a step instead of O(N^3)).
 //! A NaN in an array sample means that gyro is missing: its row is left out of the update
 //! (exactly: its innovation and gain are zero and its noise is decoupled); when every gyro is
 //! missing only the prediction is made.
 
 mod core;
+mod diffuse;
+mod dynamic;
 mod fast;
 mod model;
 
 pub use core::StepInfo;
 pub(crate) use core::{Core, Engine};
+pub(crate) use dynamic::supports as dynamic_supports;
 pub use model::{DEFAULT_BANDWIDTH_HZ, KalmanModel, NoiseTuning};
 
 use super::sage_husa_adaptation::SageHusaParams;
 use super::{Denoiser, FilterError, check_sample};
 
-/// `$f::<N, N + 1>(args)` for N = `$n` in 1..=[`MAX_GYROS`] (the sizes every fixed-size
+/// The largest array the fixed-size engine is compiled for; larger arrays (up to
+/// [`super::MAX_GYROS`]) run the run-time-size engine of `dynamic.rs`.
+pub(crate) const MAX_FIXED: usize = 16;
+
+/// `$f::<N, N + 1>(args)` for N = `$n` in 1..=[`MAX_FIXED`] (the sizes every fixed-size
 /// filter is compiled for).
 macro_rules! by_size {
     ($n:expr, $f:ident($($a:expr),*)) => {
@@ -47,18 +56,33 @@ macro_rules! by_size {
             10 => $f::<10, 11>($($a),*), 11 => $f::<11, 12>($($a),*), 12 => $f::<12, 13>($($a),*),
             13 => $f::<13, 14>($($a),*), 14 => $f::<14, 15>($($a),*), 15 => $f::<15, 16>($($a),*),
             16 => $f::<16, 17>($($a),*),
-            _ => unreachable!("KalmanModel::new allows 1..=MAX_GYROS gyros"),
+            _ => unreachable!("callers pass 1..=MAX_FIXED gyros"),
         }
     };
 }
 pub(crate) use by_size;
 
-/// Builds the fixed-size engine for the model's N.
+/// Builds the engine for the model's N: fixed-size up to [`MAX_FIXED`] gyros, run-time size
+/// above (where `adapt` must be one [`dynamic_supports`] accepts: [`super::SageHusaBuilder`]
+/// checks).
 pub(crate) fn engine(m: &KalmanModel, adapt: Option<SageHusaParams>) -> Box<dyn Engine> {
     fn boxed<const N: usize, const S: usize>(m: &KalmanModel, adapt: Option<SageHusaParams>) -> Box<dyn Engine> {
         Box::new(Core::<N, S>::new(m, adapt))
     }
+    if m.gyros() > MAX_FIXED {
+        return Box::new(dynamic::Dyn::new(m, adapt.as_ref()));
+    }
     by_size!(m.gyros(), boxed(m, adapt))
+}
+
+/// The adaptive filters' first stage for the widened model `m`: the fixed-size filter up to
+/// [`MAX_FIXED`] gyros, above it the same filter in the limit of its rate random walk,
+/// O(N^2) a step (`diffuse.rs`). `adapt`: the differential R scale's parameters, or None.
+pub(crate) fn wide_stage(m: &KalmanModel, adapt: Option<SageHusaParams>) -> Running {
+    if m.gyros() > MAX_FIXED {
+        return Running::new(Box::new(diffuse::Diffuse::new(m, adapt.as_ref())));
+    }
+    Running::new(engine(m, adapt))
 }
 
 /// A fixed-size engine behind the [`Denoiser`] interface: checks each sample, and outputs
