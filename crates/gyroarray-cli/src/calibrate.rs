@@ -195,6 +195,14 @@ fn summary(cal: &Calibration, names: &[String], note: &str) {
         v(cal.fused.bias_instability * S_PER_H),
         v(cal.fused.rrw * S_PER_H * SQRT_S_PER_H)
     );
+    for &(i, step) in &cal.under_resolution {
+        let name = names.get(i).cloned().unwrap_or_else(|| format!("gyro {}", i + 1));
+        eprintln!(
+            "  {name}: its noise at rest lies under the recording's resolution (values {step:.6} deg/s apart): \
+             R is that step's quantization noise, step^2/12 = ({:.6} deg/s)^2, what a moving rate gets",
+            step / 12f64.sqrt()
+        );
+    }
     match (cal.sensor_bandwidth_hz, cal.sensor_interval_hz) {
         (Some(f), Some((lo, hi))) => eprintln!(
             "  sensor bandwidth {f:.2} Hz (estimated from the noise spectrum; one sigma {lo:.2} to {hi:.2} Hz)"

@@ -102,6 +102,83 @@ fn check_at_rest(curves: &[crate::allan::Curve], rate_hz: f64, sensor_hz: Option
     Ok(())
 }
 
+/// The covariance fit when some gyro's Allan curve resolves nothing (every fit failed or
+/// some did): each gyro's own fit where it has one; for the others, whose readings sit on a
+/// lattice coarser than their noise (a wide range read with few bits, or a logger that
+/// rounds), white noise of the lattice's quantization, step^2 / 12 per sample: what the
+/// readings carry once the rate moves (at rest they flip between neighbouring values, or
+/// hold one). No correlations are fitted. A gyro that reads one value throughout is refused:
+/// nothing in it says how noisy it is.
+#[allow(clippy::type_complexity)]
+fn under_resolution(
+    cov: &crate::allan::AllanCovariance,
+    channels: &[&[f64]],
+    dt: f64,
+    why: &crate::allan::FitError,
+) -> Result<(crate::allan::NoiseCovariance, Vec<(usize, f64)>), ConfigError> {
+    let n = channels.len();
+    let sq = |t: &crate::allan::Term| if t.upper_bound_only { 0.0 } else { t.value * t.value };
+    let (mut arw, mut bi, mut rrw) = (vec![0.0; n * n], vec![0.0; n * n], vec![0.0; n * n]);
+    let mut fits = Vec::with_capacity(n);
+    let mut coarse = Vec::new();
+    for (i, (curve, c)) in cov.curves.iter().zip(channels).enumerate() {
+        let d = i * n + i;
+        if let Ok(f) = NoiseFit::weighted(curve) {
+            (arw[d], bi[d], rrw[d]) = (sq(&f.arw), sq(&f.bias_instability), sq(&f.rrw));
+            fits.push(f);
+            continue;
+        }
+        let (lo, hi) = c.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
+        if lo == hi {
+            return Err(ConfigError::invalid(
+                format!("column {}", i + 1),
+                format!(
+                    "reads {lo} in every sample: whatever noise the gyro has lies under the recording's \
+                     resolution, so nothing says how noisy it is (the Allan fit: {why}); record it with more \
+                     digits or bits (a finer range)"
+                ),
+            ));
+        }
+        let step = crate::spectrum::lowpass::lattice_step(c).unwrap_or_else(|| smallest_gap(c));
+        let white = step * step / 12.0;
+        arw[d] = white * dt;
+        let bound =
+            crate::allan::Term { value: arw[d].sqrt(), ci_low: 0.0, ci_high: arw[d].sqrt(), upper_bound_only: true };
+        let none = crate::allan::Term { value: 0.0, ci_low: 0.0, ci_high: 0.0, upper_bound_only: true };
+        fits.push(NoiseFit {
+            quantization: none,
+            arw: bound,
+            bias_instability: none,
+            rrw: none,
+            rate_ramp: none,
+            ci_level: curve.ci_level,
+            points: 0,
+            from_m: 1,
+            reduced_chi2: f64::NAN,
+        });
+        coarse.push((i, step));
+    }
+    let identity: Vec<f64> = (0..n * n).map(|k| if k / n == k % n { 1.0 } else { 0.0 }).collect();
+    let cov = crate::allan::NoiseCovariance {
+        channels: n,
+        arw,
+        bias_instability: bi,
+        rrw,
+        arw_correlation: identity.clone(),
+        rrw_correlation: identity,
+        fits,
+    };
+    Ok((cov, coarse))
+}
+
+/// The smallest gap between distinct values of `x` (0 when it has one value).
+fn smallest_gap(x: &[f64]) -> f64 {
+    let mut v: Vec<f64> = x.iter().copied().filter(|v| v.is_finite()).collect();
+    v.sort_by(f64::total_cmp);
+    v.dedup();
+    v.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min).min(f64::MAX)
+}
+
 /// An array's noise model from a recording at rest (see the module docs).
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
@@ -137,6 +214,10 @@ pub struct Calibration {
     /// The noise spectrum and its fitted model (None where the bandwidth was given or the
     /// calibration was made from its parts).
     pub spectrum: Option<Box<LowPassFit>>,
+    /// Gyros (0-based) whose noise lies under the recording's resolution, with the step their
+    /// values lie on, deg/s: their Allan curve resolves nothing, and their R is the
+    /// quantization noise a moving rate gets from that step, step^2 / 12.
+    pub under_resolution: Vec<(usize, f64)>,
 }
 
 impl Calibration {
@@ -173,8 +254,11 @@ impl Calibration {
             .covariance(channels)
             .map_err(|(c, e)| ConfigError::invalid(format!("column {}", c + 1), e.to_string()))?;
         check_at_rest(&cov.curves, rate_hz, roll_off)?;
-        let fit = cov.fit().map_err(|e| ConfigError::invalid("data", format!("the Allan fit failed: {e}")))?;
         let dt = 1.0 / rate_hz;
+        let (fit, under_resolution) = match cov.fit() {
+            Ok(f) => (f, Vec::new()),
+            Err(e) => under_resolution(&cov, channels, dt, &e)?,
+        };
         // Each gyro's own terms, from the taus its noise model describes (NoiseFit::auto skips
         // those the sensor's low-pass shapes).
         let fits: Vec<NoiseFit> =
@@ -207,6 +291,25 @@ impl Calibration {
                 ))
             })
             .collect::<Result<_, _>>()?;
+        // A record on a lattice coarser than its noise shows the Allan fit only the rare flips
+        // between values at rest (0.04 deg/sqrt(h) fitted for 0.3 injected, at a 0.5 deg/s
+        // step), while a moving rate gets the full quantization noise, step^2 / 12: R is at
+        // least that.
+        let mut under_resolution = under_resolution;
+        let white: Vec<f64> = white
+            .into_iter()
+            .enumerate()
+            .map(|(i, w)| match crate::spectrum::lowpass::lattice_step(channels[i]) {
+                Some(step) if step * step / 12.0 > w => {
+                    if !under_resolution.iter().any(|(g, _)| *g == i) {
+                        under_resolution.push((i, step));
+                    }
+                    step * step / 12.0
+                }
+                _ => w,
+            })
+            .collect();
+        under_resolution.sort_by_key(|(g, _)| *g);
         let mut r = vec![0.0; n * n];
         for i in 0..n {
             for j in 0..n {
@@ -258,6 +361,7 @@ impl Calibration {
             sensor_interval_hz: interval,
             sensor_not_seen: not_seen,
             spectrum: spectral.map(Box::new),
+            under_resolution,
         })
     }
 
@@ -357,6 +461,7 @@ impl Calibration {
             sensor_interval_hz: None,
             sensor_not_seen: None,
             spectrum: None,
+            under_resolution: Vec::new(),
         };
         cal.fuse(&arw, &vec![0.0; n * n], &rrw, &vec![0.0; n])?;
         Ok(cal)
@@ -417,6 +522,7 @@ impl Calibration {
             sensor_interval_hz: self.sensor_interval_hz,
             sensor_not_seen: self.sensor_not_seen,
             spectrum: None,
+            under_resolution: Vec::new(),
         })
     }
 

@@ -608,7 +608,7 @@ pub fn lattice_step(x: &[f64]) -> Option<f64> {
     v.sort_by(f64::total_cmp);
     v.dedup();
     let n = x.len().div_ceil(stride);
-    if v.len() < 3 || v.len() * 10 > n {
+    if v.len() < 2 || v.len() * 10 > n {
         return None;
     }
     let mut gaps: Vec<f64> = v.windows(2).map(|w| w[1] - w[0]).collect();
