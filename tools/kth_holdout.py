@@ -82,7 +82,8 @@ def main():
 
     ref_noise = rest_std(ref)
     offset = np.mean(raw[rest] - ref[rest])
-    alpha = 1 - math.exp(-2 * math.pi * fc / RATE)
+    # No low-pass in the model (calibrate saw none): the ladder does not undo one either.
+    alpha = 1.0 if fc is None else 1 - math.exp(-2 * math.pi * fc / RATE)
 
     def lowpass(x):
         y = np.empty_like(x)
@@ -97,7 +98,7 @@ def main():
         return rest_std(y), math.sqrt(max(np.mean(e**2) - ref_noise**2, 0.0))
 
     print(f"# KTH MIMU4444 exp. 1, z gyros: IMUs 1-4 filtered, IMUs 5-8 the reference")
-    print(f"calibrated on samples {a0}..{b0}; sensor bandwidth {fc:.2f} Hz; turns: {turns.sum() / RATE:.0f} s, "
+    print(f"calibrated on samples {a0}..{b0}; sensor bandwidth {'none seen' if fc is None else f'{fc:.2f} Hz'}; turns: {turns.sum() / RATE:.0f} s, "
           f"rate up to {np.abs(ref[turns]).max():.0f} deg/s (RMS {math.sqrt(np.mean(ref[turns] ** 2)):.1f}); "
           f"reference noise at rest {ref_noise:.4f} deg/s\n")
     print("| method | std at rest, deg/s | vs raw | RMS error in the turns, deg/s | vs raw |")

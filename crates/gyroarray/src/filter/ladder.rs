@@ -37,7 +37,7 @@
 //! estimate), so a step allocates nothing and costs a few dozen operations per rung.
 
 use super::calibration::{Calibration, ChannelNoise};
-use super::kalman::{KalmanModel, Running, wide_stage};
+use super::kalman::{KalmanModel, NoiseScale, Running, wide_stage};
 use super::motion::{Channel, M4, Motion, V4};
 use super::{Denoiser, FilterError, RUpdate, SageHusa, check_sample};
 use crate::ConfigError;
@@ -509,6 +509,9 @@ pub struct AdaptiveKalman {
     stage1: Running,
     ladder: Ladder,
     width: usize,
+    /// `kalman` on an array: the noise scale the ladder judges by, estimated from the gyros'
+    /// differences (the first stage keeps the calibrated R).
+    noise: Option<NoiseScale>,
 }
 
 impl AdaptiveKalman {
@@ -516,7 +519,14 @@ impl AdaptiveKalman {
     /// low-pass as a state when `sensor` (and the calibration knows its bandwidth).
     pub fn new(cal: &Calibration, rest_hz: f64, sensor: bool) -> Result<Self, ConfigError> {
         let wide = KalmanModel::from_calibration(cal, None, &[])?.widened()?;
-        Self::with_stage1(cal, wide_stage(&wide, None), rest_hz, sensor)
+        let mut f = Self::with_stage1(cal, wide_stage(&wide, None), rest_hz, sensor)?;
+        if cal.gyros >= 2 {
+            let (wide, params) = SageHusa::builder(wide).checked()?;
+            f.noise = Some(NoiseScale::new(&params, wide.r(), cal.gyros));
+            let alpha = if sensor { cal.sensor_alpha() } else { None };
+            f.ladder = f.ladder.with_scale_unit(differential_unit(cal, alpha)?);
+        }
+        Ok(f)
     }
 
     /// The improved Sage-Husa form: for an array the first stage estimates R's scale from the
@@ -544,7 +554,7 @@ impl AdaptiveKalman {
         // The first stage's rate variance with every gyro present: 1 / (1' R^-1 1).
         let r_ref = crate::fusion::Weights::optimal(&cal.r, cal.gyros)?.output_variance(&cal.r);
         let ladder = Ladder::new(&cal.fused, cal.fused.white_var, r_ref, cal.dt(), alpha, rest_hz)?;
-        Ok(Self { width: stage1.width(), stage1, ladder })
+        Ok(Self { width: stage1.width(), stage1, ladder, noise: None })
     }
 
     /// The ladder (its rungs, how far it is open).
@@ -567,13 +577,16 @@ impl Denoiser for AdaptiveKalman {
         check_sample(z, self.width)?;
         let fused = self.stage1.step(z)?;
         let present = z.iter().any(|v| !v.is_nan());
-        let r = self.stage1.engine.rate_variance();
+        let r = self.stage1.engine.rate_variance() * self.noise.as_mut().map_or(1.0, |n| n.step(z));
         Ok(self.ladder.step(if present { fused } else { f64::NAN }, r))
     }
 
     fn reset(&mut self) {
         self.stage1.reset();
         self.ladder.reset();
+        if let Some(n) = self.noise.as_mut() {
+            n.reset();
+        }
     }
 
     fn notices(&self) -> Vec<super::Notice> {

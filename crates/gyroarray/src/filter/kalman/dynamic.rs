@@ -49,7 +49,7 @@ pub(crate) fn supports(adapt: Option<&SageHusaParams>) -> bool {
 
 /// The differential R scale (the default Sage-Husa form) for run-time N.
 #[derive(Clone)]
-pub(super) struct Scale {
+pub(crate) struct Scale {
     b: f64,
     bpow: f64,
     pub(super) d: f64,
@@ -66,7 +66,7 @@ pub(super) struct Scale {
 }
 
 impl Scale {
-    pub(super) fn new(p: &SageHusaParams, r0: &[f64], n: usize) -> Self {
+    pub(crate) fn new(p: &SageHusaParams, r0: &[f64], n: usize) -> Self {
         let r0_diff = (0..n).map(|i| r0[i * n + i]).sum::<f64>() - r0.iter().sum::<f64>() / n as f64;
         let mut s = Self {
             b: p.b,
@@ -85,7 +85,7 @@ impl Scale {
         s
     }
 
-    pub(super) fn reset(&mut self) {
+    pub(crate) fn reset(&mut self) {
         self.bpow = self.b.powf(self.start_offset as f64);
         self.d = 1.0;
         self.scale = 1.0;
@@ -100,6 +100,16 @@ impl Scale {
 
     /// The scale from this sample's differential change; R set to s R0. Whether s was clipped.
     pub(super) fn update(&mut self, z: &[f64], r: &mut [f64]) -> bool {
+        let clipped = self.observe(z);
+        for (o, v) in r.iter_mut().zip(&self.r0) {
+            *o = v * self.scale;
+        }
+        clipped
+    }
+
+    /// The scale from this sample's differential change (every gyro present). Whether it was
+    /// clipped.
+    fn observe(&mut self, z: &[f64]) -> bool {
         let n = z.len();
         if n < 2 || self.r0_diff <= 0.0 {
             return false;
@@ -118,10 +128,19 @@ impl Scale {
             *p = v - mean;
         }
         self.have_prev = true;
-        for (o, v) in r.iter_mut().zip(&self.r0) {
-            *o = v * self.scale;
-        }
         clipped
+    }
+
+    /// One array sample: the scale updated when every gyro is present (the fading weight
+    /// advanced), the chain of differences broken when one is missing. The scale.
+    pub(crate) fn step(&mut self, z: &[f64]) -> f64 {
+        if z.iter().any(|v| v.is_nan()) {
+            self.have_prev = false;
+        } else {
+            self.advance();
+            self.observe(z);
+        }
+        self.scale
     }
 }
 

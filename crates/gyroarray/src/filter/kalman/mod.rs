@@ -35,7 +35,7 @@ mod model;
 
 pub use core::StepInfo;
 pub(crate) use core::{Core, Engine};
-pub(crate) use dynamic::supports as dynamic_supports;
+pub(crate) use dynamic::{Scale as NoiseScale, supports as dynamic_supports};
 pub use model::{DEFAULT_BANDWIDTH_HZ, KalmanModel, NoiseTuning};
 
 use super::sage_husa_adaptation::SageHusaParams;
