@@ -92,7 +92,7 @@ pub(crate) fn stretch(rec: &Recording, start: Option<f64>, end: Option<f64>) -> 
 pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
     let rec = crate::input::read_inputs(&args.files, &args.input, &args.raw, true)?;
     let src = rec.source.display().to_string();
-    crate::input::one_axis(&rec.names, &src, "calibrate")?;
+    crate::input::one_axis(&rec.names, args.input.map(), &src, "calibrate")?;
     let (from, to) = stretch(&rec, args.start, args.end)?;
     let done = gyroarray_io::pipeline::calibrate(&rec, (from, to), args.sensor_bandwidth, args.bandwidth).map_err(
         |e| match e {

@@ -145,7 +145,7 @@ fn job(args: &Args) -> Result<CompareJob, Failure> {
             if !rec.gaps.is_empty() {
                 return Err(compare_error(CompareJobError::Gaps { file: file.display().to_string() }, args));
             }
-            crate::input::one_axis(&rec.names, &rec.source.display().to_string(), "compare")?;
+            crate::input::one_axis(&rec.names, args.input.map(), &rec.source.display().to_string(), "compare")?;
             Static::Recording(Box::new(rec))
         }
         None => Static::simulation(args.simulate.as_deref().unwrap_or("paper"), args.seed)

@@ -201,7 +201,7 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
     let rec = crate::input::read_inputs(&args.files, &args.input, &args.raw, true)?;
     let src = rec.source.display().to_string();
     if !args.params.flag("each") {
-        crate::input::one_axis(&rec.names, &src, "denoise")?;
+        crate::input::one_axis(&rec.names, args.input.map(), &src, "denoise")?;
     }
     let len = rec.len();
     let verbose = !global.quiet;

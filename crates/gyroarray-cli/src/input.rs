@@ -19,6 +19,12 @@ pub struct CsvArgs {
     /// `gz`, `imu2_gz_dps`, `Gyroscope Z`, `TOPIC:z`).
     #[arg(long, value_name = "AXIS", conflicts_with = "columns", value_parser = clap::value_parser!(gyroarray_io::Axis))]
     pub axis: Option<gyroarray_io::Axis>,
+    /// Rotated sensors: COLUMN=AXIS pairs, comma-separated, saying which board axis a column
+    /// reads and with which sign (`imu2_gy=-x,imu2_gx=y`: IMU 2 mounted turned 90 degrees
+    /// about z). A mapped column is a gyro about its board axis, its values negated for `-`;
+    /// `--axis x` then picks it with the columns named about x.
+    #[arg(long, value_name = "COLUMN=AXIS,...", value_delimiter = ',', value_parser = clap::value_parser!(gyroarray_io::AxisMap))]
+    pub map: Vec<gyroarray_io::AxisMap>,
     /// Sample rate, Hz (needed when there is no time column).
     #[arg(long, value_name = "HZ")]
     pub rate: Option<f64>,
@@ -57,6 +63,11 @@ pub struct CsvArgs {
 }
 
 impl CsvArgs {
+    /// The --map entries (none without the flag).
+    pub fn map(&self) -> &[gyroarray_io::AxisMap] {
+        &self.map
+    }
+
     /// The factor that takes input rates to deg/s (with --units auto, the columns whose
     /// header names rad/s are converted besides).
     pub fn scale(&self) -> f64 {
@@ -96,6 +107,7 @@ impl CsvArgs {
             _ => Units::Auto,
         };
         o.scale = self.scale;
+        o.map = self.map().to_vec();
         o.missing = if self.missing == "skip" { Missing::Skip } else { Missing::Error };
         o.max_rate_dps = self.max_rate;
         o.gaps = Some(match self.gaps.as_str() {
@@ -205,16 +217,16 @@ pub fn read_inputs(files: &[PathBuf], csv: &CsvArgs, raw: &RawArgs, keep_time: b
 /// Refuses to fuse columns about different axes (`gx`, `gy`, `gz` of one IMU are three
 /// rotations, not three gyros of one): exit 2, naming the axes and the flags that pick one
 /// axis of every IMU. Columns without an axis in their names are taken as one axis.
-pub fn one_axis(names: &[String], src: &str, what: &str) -> Result<(), Failure> {
+pub fn one_axis(names: &[String], map: &[gyroarray_io::AxisMap], src: &str, what: &str) -> Result<(), Failure> {
     for n in names {
         let role = gyroarray_io::classify(n).role;
-        if !role.may_be_rate() {
+        if !role.may_be_rate() && !map.iter().any(|m| m.column == *n) {
             crate::output::warn(&format!(
                 "{src}: `{n}` is named like a {role} column; read as a rate, as --columns asks"
             ));
         }
     }
-    let Some(mixed) = gyroarray_io::mixed_axes(names) else { return Ok(()) };
+    let Some(mixed) = gyroarray_io::mixed_axes_mapped(names, map) else { return Ok(()) };
     let others: Vec<String> = mixed.others().map(|a| format!("--axis {a}")).collect();
     Err(Failure::input(anyhow!(
         "{src}: {what} would fuse columns about different axes into one rate ({mixed}), and each axis is a different \

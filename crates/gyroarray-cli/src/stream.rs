@@ -181,7 +181,7 @@ pub fn run(args: StreamArgs, global: &Global) -> Result<(), Failure> {
     })?;
     let names = rows.columns().to_vec();
     if !a.params.flag("each") {
-        crate::input::one_axis(&names, &name, "stream")?;
+        crate::input::one_axis(&names, a.input.map(), &name, "stream")?;
     }
     let mut fs = filters(a, &name, &names)?;
     let mut out = Output::open(a.output.as_deref())?;

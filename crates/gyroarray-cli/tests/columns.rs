@@ -253,3 +253,59 @@ fn info_and_allan_agree_on_the_rate() {
     assert!((info["rate_hz"].as_f64().unwrap() - 100.0).abs() < 1e-9, "{}", info["rate_hz"]);
     assert!((info["duration_s"].as_f64().unwrap() - 50.49).abs() < 1e-9, "{}", info["duration_s"]);
 }
+
+/// Rotated sensors (issue 25, item 7): IMU 2 mounted turned 90 degrees about z reads the
+/// board's x rate on its -y axis and y on its x. With `--map imu2_gy=-x,imu2_gx=y`, `--axis x`
+/// fuses imu1_gx with -imu2_gy: the same bytes as the board with both IMUs aligned. Without the
+/// map the columns are taken by their names; a map naming a column the file lacks, or the same
+/// column twice, or a bad axis: exit 2, naming it, nothing written.
+#[test]
+fn a_map_fuses_rotated_imus() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let header = "time_s,imu1_gx,imu1_gy,imu2_gx,imu2_gy";
+    let wx = |k: usize| 30.0 * (0.02 * k as f64).sin();
+    let wy = |k: usize| 10.0 * (0.05 * k as f64).cos();
+    // The noise of the aligned board, then the rotated board made of the same numbers.
+    let aligned = table(header, 3000, |k, c| match c {
+        1 | 3 => wx(k),
+        _ => wy(k),
+    });
+    let mut rotated = format!("{header}\n");
+    for line in aligned.lines().skip(1) {
+        let v: Vec<&str> = line.split(',').collect();
+        let neg = |s: &str| if let Some(rest) = s.strip_prefix('-') { rest.to_string() } else { format!("-{s}") };
+        // imu2_gx reads the board's y, imu2_gy the board's -x.
+        rotated += &format!("{},{},{},{},{}\n", v[0], v[1], v[2], v[4], neg(v[3]));
+    }
+    let a = write(dir.path(), "aligned.csv", &aligned);
+    let r = write(dir.path(), "rotated.csv", &rotated);
+    let out = |name: &str| dir.path().join(name).to_str().expect("utf-8").to_string();
+    let (code, _, err) =
+        run(&["denoise", &a, "--axis", "x", "--method", "average", "--weights", "equal", "-o", &out("a.csv"), "-q"]);
+    assert_eq!(code, Some(0), "{err}");
+    for axis in ["x", "y"] {
+        let (oa, or) = (out(&format!("a_{axis}.csv")), out(&format!("r_{axis}.csv")));
+        let base = ["denoise", "--axis", axis, "--method", "average", "--weights", "equal", "-q"];
+        let (code, _, err) = run(&[&base[..], &[&a, "-o", &oa]].concat());
+        assert_eq!(code, Some(0), "{err}");
+        let (code, _, err) = run(&[&base[..], &[&r, "--map", "imu2_gy=-x,imu2_gx=y", "-o", &or]].concat());
+        assert_eq!(code, Some(0), "{err}");
+        assert_eq!(std::fs::read(&oa).expect("a"), std::fs::read(&or).expect("r"), "axis {axis}");
+    }
+    // Without the map the rotated board's x is imu1_gx with imu2_gx (the board's y): not equal.
+    let (code, _, err) =
+        run(&["denoise", &r, "--axis", "x", "--method", "average", "--weights", "equal", "-o", &out("u.csv"), "-q"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert_ne!(std::fs::read(out("u.csv")).expect("u"), std::fs::read(out("a_x.csv")).expect("a"));
+    for (map, says) in [
+        ("imu9_gy=-x", "`imu9_gy`, which is not a column"),
+        ("imu2_gy=-x,imu2_gy=y", "maps `imu2_gy` twice"),
+        ("imu2_gy=w", "is not an axis"),
+    ] {
+        let o = out("bad.csv");
+        let (code, _, err) = run(&["denoise", &r, "--axis", "x", "--map", map, "-o", &o, "-q"]);
+        assert_eq!(code, Some(2), "{map}: {err}");
+        assert!(err.contains(says), "{map}: {err}");
+        assert!(!Path::new(&o).exists(), "{map}: wrote {o}");
+    }
+}

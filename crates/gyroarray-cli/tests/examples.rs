@@ -92,6 +92,10 @@ fn fixtures(dir: &Path) {
     gyroarray(dir, "simulate -q --preset mpu6050 --gyros 24 --rate 62.5 --duration 40 --seed 5 -o kth.csv");
     let names: Vec<String> = (1..=8).flat_map(|i| ["x", "y", "z"].map(|a| format!("imu{i}_g{a}_dps"))).collect();
     std::fs::write(dir.join("exp_1_gyro.csv"), renamed(dir, "kth.csv", &names)).expect("write");
+    // A board of two IMUs, the second turned about z (for --map).
+    gyroarray(dir, "simulate -q --gyros 4 --rate 100 --duration 60 --seed 6 -o two.csv");
+    let names = ["imu1_gx", "imu1_gy", "imu2_gx", "imu2_gy"].map(String::from);
+    std::fs::write(dir.join("board.csv"), renamed(dir, "two.csv", &names)).expect("write");
 }
 
 /// A command as written, made to end: `tail -f` of a file that does not grow is `cat`, the

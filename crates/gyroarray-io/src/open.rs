@@ -202,6 +202,8 @@ pub struct ReadOptions {
     pub gaps: Option<GapMode>,
     /// Keep the time stamps ([`Recording::times`]).
     pub keep_time: bool,
+    /// Rotated sensors' columns and the board axes they read (CSV; see [`crate::AxisMap`]).
+    pub map: Vec<crate::AxisMap>,
 }
 
 impl Default for ReadOptions {
@@ -221,6 +223,7 @@ impl Default for ReadOptions {
             topics: Vec::new(),
             gaps: Some(GapMode::Error),
             keep_time: false,
+            map: Vec::new(),
         }
     }
 }
@@ -251,6 +254,7 @@ impl ReadOptions {
             missing: self.missing,
             keep_time: self.keep_time,
             max_abs: self.max_rate_dps,
+            map: self.map.clone(),
         }
     }
 
@@ -361,6 +365,16 @@ fn read_one(source: Source, opts: &ReadOptions, keep_time: bool) -> Result<Recor
     let (format, source) = source.detect(opts.format)?;
     let reader = format.reader().unwrap_or(READERS[0]);
     let name = source.name.clone();
+    if !opts.map.is_empty() && reader.name() != "csv" {
+        return Err(IoError::data(
+            &name,
+            format!(
+                "--map applies to CSV columns; this is a {} file (its channels are about the axes the log \
+                 names)",
+                reader.name()
+            ),
+        ));
+    }
     let mut o = opts.clone();
     o.keep_time = keep_time;
     let rec = reader.read(source, &o)?;

@@ -124,9 +124,22 @@ pub fn column_kinds(names: &[String]) -> Vec<crate::ColumnKind> {
 /// (`gx`, `gy`, `gz` of one IMU are three rotations, not three gyros of one): what there is,
 /// and the axis to pick. Columns whose names give no axis are taken as one axis.
 pub fn mixed_axes(names: &[String]) -> Option<MixedAxes> {
+    mixed_axes_mapped(names, &[])
+}
+
+/// [`mixed_axes`] with the mapped columns about their mapped axes.
+pub fn mixed_axes_mapped(names: &[String], map: &[crate::AxisMap]) -> Option<MixedAxes> {
     use std::collections::BTreeMap;
+    let mut kinds = column_kinds(names);
+    // (A mapped column the file does not hold was refused when it was read; one not picked
+    // is not here.)
+    for m in map {
+        if let Some(i) = names.iter().position(|n| *n == m.column) {
+            kinds[i] = crate::ColumnKind::new(crate::Role::Gyro, Some(m.axis));
+        }
+    }
     let mut by_axis: BTreeMap<crate::Axis, Vec<String>> = BTreeMap::new();
-    for (n, k) in names.iter().zip(column_kinds(names)) {
+    for (n, k) in names.iter().zip(kinds) {
         if let Some(a) = k.axis {
             by_axis.entry(a).or_default().push(n.clone());
         }

@@ -103,6 +103,79 @@ impl std::str::FromStr for Axis {
     }
 }
 
+/// Where a rotated sensor's column points on the board: `imu2_gy=-x` says that column reads
+/// the board's x rate with its sign turned (an IMU mounted turned 90 degrees about z). The
+/// column is read as a gyro about that axis, its values multiplied by the sign.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct AxisMap {
+    /// The column's name, as the file has it.
+    pub column: String,
+    /// The board axis it reads.
+    pub axis: Axis,
+    /// Whether it reads that axis negated.
+    pub negated: bool,
+}
+
+impl AxisMap {
+    /// +1 or -1.
+    pub fn sign(&self) -> f64 {
+        if self.negated { -1.0 } else { 1.0 }
+    }
+
+    /// A list `NAME=[+|-]AXIS,...` (`imu2_gy=-x,imu2_gx=y`); a column mapped twice is an error.
+    pub fn parse_list(s: &str) -> Result<Vec<AxisMap>, String> {
+        let mut out: Vec<AxisMap> = Vec::new();
+        for part in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+            let m: AxisMap = part.parse()?;
+            if out.iter().any(|o| o.column == m.column) {
+                return Err(format!("`{}` is mapped twice", m.column));
+            }
+            out.push(m);
+        }
+        Ok(out)
+    }
+}
+
+impl std::str::FromStr for AxisMap {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let Some((column, to)) = s.rsplit_once('=') else {
+            return Err(format!("`{s}` is not a map entry: expected COLUMN=AXIS, with AXIS x, y or z, -x for negated"));
+        };
+        let (column, to) = (column.trim(), to.trim());
+        if column.is_empty() {
+            return Err(format!("`{s}` names no column: expected COLUMN=AXIS"));
+        }
+        let (negated, axis) = match to.strip_prefix('-') {
+            Some(rest) => (true, rest),
+            None => (false, to.strip_prefix('+').unwrap_or(to)),
+        };
+        let axis = axis.parse::<Axis>().map_err(|e| format!("in `{s}`: {e} (or -x, -y, -z for negated)"))?;
+        Ok(AxisMap { column: column.to_string(), axis, negated })
+    }
+}
+
+impl fmt::Display for AxisMap {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}={}{}", self.column, if self.negated { "-" } else { "" }, self.axis)
+    }
+}
+
+/// `kinds` with each mapped column a gyro about its mapped axis; the index of a mapped column
+/// `names` does not hold, as an error naming it and what is there.
+pub fn apply_map(names: &[String], kinds: &mut [ColumnKind], map: &[AxisMap]) -> Result<(), String> {
+    for (k, m) in map.iter().enumerate() {
+        if map[..k].iter().any(|o| o.column == m.column) {
+            return Err(format!("--map maps `{}` twice", m.column));
+        }
+        let Some(i) = names.iter().position(|n| *n == m.column) else {
+            return Err(format!("--map names `{}`, which is not a column: the columns are {names:?}", m.column));
+        };
+        kinds[i] = ColumnKind::new(Role::Gyro, Some(m.axis));
+    }
+    Ok(())
+}
+
 /// A column's role and, for a sensor's column, its axis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[non_exhaustive]
@@ -393,6 +466,18 @@ pub fn rate_columns(kinds: &[ColumnKind], keep: impl Fn(usize) -> bool) -> Vec<u
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn axis_maps_read_and_print_back() {
+        let m = AxisMap::parse_list("imu2_gy=-x, imu2_gx=+y,Gyroscope Z (rad/s)=z").expect("valid");
+        let shown: Vec<String> = m.iter().map(ToString::to_string).collect();
+        assert_eq!(shown, ["imu2_gy=-x", "imu2_gx=y", "Gyroscope Z (rad/s)=z"]);
+        assert_eq!(m[0].sign(), -1.0);
+        assert!(AxisMap::parse_list("a=x,a=y").unwrap_err().contains("twice"));
+        for bad in ["imu2_gy", "=x", "imu2_gy=-w", "imu2_gy=xy"] {
+            assert!(bad.parse::<AxisMap>().is_err(), "{bad}");
+        }
+    }
 
     fn kind(name: &str) -> (Role, Option<Axis>) {
         let k = classify(name);

@@ -49,6 +49,9 @@ pub struct CsvOptions {
     /// The largest magnitude a value may have after `scale`, deg/s: beyond it a value is bad
     /// input (a corrupt cell), not a rate ([`PLAUSIBLE_RATE_DPS`] by default).
     pub max_abs: f64,
+    /// Rotated sensors: each mapped column read as a gyro about its board axis, its sign
+    /// applied (see [`crate::AxisMap`]).
+    pub map: Vec<crate::AxisMap>,
 }
 
 /// The default limit of a plausible rate, deg/s: fifty times the widest MEMS gyro range
@@ -68,6 +71,7 @@ impl Default for CsvOptions {
             missing: Missing::Error,
             keep_time: false,
             max_abs: PLAUSIBLE_RATE_DPS,
+            map: Vec::new(),
         }
     }
 }

@@ -136,7 +136,7 @@ impl CsvRows {
         if time_idx.is_none() && opts.rate_hz.is_none() {
             return Err(parse_err(path, ln, 1, "no time column".into()).with_hint(Some(Hint::NoRate)));
         }
-        let kinds: Vec<crate::ColumnKind> = names
+        let mut kinds: Vec<crate::ColumnKind> = names
             .iter()
             .enumerate()
             .map(
@@ -145,6 +145,7 @@ impl CsvRows {
                 },
             )
             .collect();
+        crate::roles::apply_map(&names, &mut kinds, &opts.map).map_err(|why| parse_err(path, ln, 1, why))?;
         let picked = pick_columns(&names, &kinds, &opts.columns, |i| Some(i) != time_idx)
             .map_err(|why| parse_err(path, ln, 1, why))?;
         if picked.is_empty() {
@@ -175,7 +176,8 @@ impl CsvRows {
             .map(|&i| {
                 let unit =
                     if opts.auto_units && names_rad_per_s(&names[i]) { gyroarray::units::DEG_PER_RAD } else { 1.0 };
-                if rate(i) { unit * opts.scale } else { 1.0 }
+                let sign = opts.map.iter().find(|m| m.column == names[i]).map_or(1.0, crate::AxisMap::sign);
+                if rate(i) { sign * unit * opts.scale } else { 1.0 }
             })
             .collect();
         let limits: Vec<f64> = picked.iter().map(|&i| if rate(i) { opts.max_abs } else { f64::INFINITY }).collect();
