@@ -109,7 +109,7 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
         done.from as f64 / rec.rate_hz,
         done.to as f64 / rec.rate_hz
     );
-    let text = done.to_json(&rec.names, &note)?;
+    let text = done.to_json_mapped(&rec.names, &note, args.input.map())?;
     if !global.quiet {
         summary(cal, &rec.names, &note);
     }

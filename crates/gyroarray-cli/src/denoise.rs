@@ -198,10 +198,11 @@ pub(crate) fn need_window(args: &Args) -> Result<(), Failure> {
 }
 
 pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
-    let rec = crate::input::read_inputs(&args.files, &args.input, &args.raw, true)?;
+    let map = crate::input::map_with_model(&args.input, args.model.as_deref())?;
+    let rec = crate::input::read_inputs_mapped(&args.files, &args.input, &args.raw, true, Some(&map))?;
     let src = rec.source.display().to_string();
     if !args.params.flag("each") {
-        crate::input::one_axis(&rec.names, args.input.map(), &src, "denoise")?;
+        crate::input::one_axis(&rec.names, &map, &src, "denoise")?;
     }
     let len = rec.len();
     let verbose = !global.quiet;

@@ -207,11 +207,51 @@ pub fn open(path: &Path) -> Result<Source, Failure> {
 /// Reads one recording from `files` (see [`gyroarray_io::read`]: several are aligned by time
 /// on the first), `--gaps` applied (the breaks it leaves in [`Recording::gaps`]).
 pub fn read_inputs(files: &[PathBuf], csv: &CsvArgs, raw: &RawArgs, keep_time: bool) -> Result<Recording, Failure> {
+    read_inputs_mapped(files, csv, raw, keep_time, None)
+}
+
+/// [`read_inputs`] with the rotated sensors' map `map` in place of `--map`'s (Some: a model
+/// file's).
+pub fn read_inputs_mapped(
+    files: &[PathBuf],
+    csv: &CsvArgs,
+    raw: &RawArgs,
+    keep_time: bool,
+    map: Option<&[gyroarray_io::AxisMap]>,
+) -> Result<Recording, Failure> {
     let mut sources = Vec::with_capacity(files.len());
     for f in files {
         sources.push(open(f)?);
     }
-    read(sources, &read_options(csv, raw, keep_time), raw, csv)
+    let mut o = read_options(csv, raw, keep_time);
+    if let Some(m) = map {
+        o.map = m.to_vec();
+    }
+    read(sources, &o, raw, csv)
+}
+
+/// The map to read a recording with when a model file is given: the model's when `--map` is
+/// absent; `--map`'s when the model has none; an error naming both when they differ.
+pub fn map_with_model(csv: &CsvArgs, model: Option<&Path>) -> Result<Vec<gyroarray_io::AxisMap>, Failure> {
+    let given = csv.map();
+    let Some(path) = model else { return Ok(given.to_vec()) };
+    let from_model = gyroarray_io::model_map(path)?;
+    let key = |m: &[gyroarray_io::AxisMap]| {
+        let mut v: Vec<String> = m.iter().map(ToString::to_string).collect();
+        v.sort();
+        v
+    };
+    match (given.is_empty(), from_model.is_empty()) {
+        (true, _) => Ok(from_model),
+        (false, true) => Ok(given.to_vec()),
+        (false, false) if key(given) == key(&from_model) => Ok(given.to_vec()),
+        _ => Err(Failure::input(anyhow!(
+            "--map {} differs from the map {} was calibrated with ({}): give the model's map, or none to use it",
+            key(given).join(","),
+            path.display(),
+            key(&from_model).join(",")
+        ))),
+    }
 }
 
 /// Refuses to fuse columns about different axes (`gx`, `gy`, `gz` of one IMU are three

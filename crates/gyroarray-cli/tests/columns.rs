@@ -297,6 +297,26 @@ fn a_map_fuses_rotated_imus() {
         run(&["denoise", &r, "--axis", "x", "--method", "average", "--weights", "equal", "-o", &out("u.csv"), "-q"]);
     assert_eq!(code, Some(0), "{err}");
     assert_ne!(std::fs::read(out("u.csv")).expect("u"), std::fs::read(out("a_x.csv")).expect("a"));
+    // The model file keeps the map: a run with the model and no --map reads the columns as the
+    // calibration did; another map is refused, naming both.
+    let still = write(dir.path(), "still.csv", &table(header, 6000, |_, _| 0.0));
+    let model = out("m.json");
+    let (code, _, err) =
+        run(&["calibrate", &still, "--axis", "x", "--map", "imu2_gy=-x,imu2_gx=y", "-o", &model, "-q"]);
+    assert_eq!(code, Some(0), "{err}");
+    let text = std::fs::read_to_string(&model).expect("model");
+    assert!(text.contains("\"imu2_gy=-x\""), "{text}");
+    let (with, without) = (out("with.csv"), out("without.csv"));
+    let (code, _, err) =
+        run(&["denoise", &r, "--axis", "x", "--map", "imu2_gy=-x,imu2_gx=y", "--model", &model, "-o", &with, "-q"]);
+    assert_eq!(code, Some(0), "{err}");
+    let (code, _, err) = run(&["denoise", &r, "--axis", "x", "--model", &model, "-o", &without, "-q"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(std::fs::read(&with).expect("with"), std::fs::read(&without).expect("without"));
+    let (code, _, err) =
+        run(&["denoise", &r, "--axis", "x", "--map", "imu2_gy=x", "--model", &model, "-o", &out("d.csv")]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("differs from the map") && err.contains("imu2_gy=-x"), "{err}");
     for (map, says) in [
         ("imu9_gy=-x", "`imu9_gy`, which is not a column"),
         ("imu2_gy=-x,imu2_gy=y", "maps `imu2_gy` twice"),

@@ -156,6 +156,10 @@ struct CalibrationJson {
     /// Where the calibration came from (free text for people).
     #[serde(default)]
     source: String,
+    /// The rotated sensors' map the calibration was read with (`COLUMN=AXIS` entries; absent:
+    /// none), which a run filtered with this model must read its columns with too.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    map: Vec<String>,
 }
 
 fn rows(m: &[f64], n: usize) -> Vec<Vec<f64>> {
@@ -173,6 +177,21 @@ pub fn calibration_to_json(
     ladder: &Ladder,
     rest_hz: f64,
     paper: (f64, &KalmanModel),
+) -> Result<String, IoError> {
+    calibration_to_json_mapped(cal, names, source, ladder, rest_hz, paper, &[])
+}
+
+/// [`calibration_to_json`] of a calibration read with the rotated sensors' `map`, which the
+/// file keeps (see [`model_map`]).
+#[allow(clippy::too_many_arguments)]
+pub fn calibration_to_json_mapped(
+    cal: &Calibration,
+    names: &[String],
+    source: &str,
+    ladder: &Ladder,
+    rest_hz: f64,
+    paper: (f64, &KalmanModel),
+    map: &[crate::AxisMap],
 ) -> Result<String, IoError> {
     let n = cal.gyros;
     let term =
@@ -222,6 +241,7 @@ pub fn calibration_to_json(
             paper_q_w_dps2: q[n * s + n],
         },
         source: source.into(),
+        map: map.iter().map(ToString::to_string).collect(),
     };
     serde_json::to_string_pretty(&j)
         .map(|t| t + "\n")
@@ -303,6 +323,26 @@ pub fn parse_model(text: &str, path: &Path) -> Result<Model, IoError> {
 pub fn load_model(path: &Path) -> Result<Model, IoError> {
     let text = std::fs::read_to_string(path).map_err(|e| IoError::io(path, e))?;
     parse_model(&text, path)
+}
+
+/// The rotated sensors' map a model file was calibrated with (empty: none, or a file of
+/// explicit matrices); an entry that does not read is an error naming the file.
+pub fn model_map(path: &Path) -> Result<Vec<crate::AxisMap>, IoError> {
+    let text = std::fs::read_to_string(path).map_err(|e| IoError::io(path, e))?;
+    let v: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| IoError::data(path, format!("not JSON: {e}")))?;
+    let Some(list) = v.get("map") else { return Ok(Vec::new()) };
+    let entries =
+        list.as_array().ok_or_else(|| IoError::data(path, "`map`: a list of COLUMN=AXIS strings expected"))?;
+    entries
+        .iter()
+        .map(|e| {
+            e.as_str()
+                .ok_or_else(|| "a string expected".to_string())
+                .and_then(str::parse::<crate::AxisMap>)
+                .map_err(|why| IoError::data(path, format!("`map`: {why}")))
+        })
+        .collect()
 }
 
 /// Parses an explicit-matrices model file's text; errors name the line and column, or the

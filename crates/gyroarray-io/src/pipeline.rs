@@ -622,13 +622,25 @@ impl Calibrated {
     /// The model file (`gyroarray.model/1`) of this calibration, the gyros named `names`, its
     /// origin said in `note`.
     pub fn to_json(&self, names: &[String], note: &str) -> Result<String, crate::IoError> {
-        crate::calibration_to_json(
+        self.to_json_mapped(names, note, &[])
+    }
+
+    /// [`Calibrated::to_json`] of a recording read with the rotated sensors' `map`, which the
+    /// file keeps.
+    pub fn to_json_mapped(
+        &self,
+        names: &[String],
+        note: &str,
+        map: &[crate::AxisMap],
+    ) -> Result<String, crate::IoError> {
+        crate::calibration_to_json_mapped(
             &self.calibration,
             names,
             note,
             &self.ladder,
             self.rest_bandwidth_hz,
             (DEFAULT_BANDWIDTH_HZ, &self.paper),
+            map,
         )
     }
 }
