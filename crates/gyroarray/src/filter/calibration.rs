@@ -171,6 +171,56 @@ fn under_resolution(
     Ok((cov, coarse))
 }
 
+/// The Ledoit-Wolf shrinkage intensity (Ledoit & Wolf 2004, "A well-conditioned estimator
+/// for large-dimensional covariance matrices") of the correlation matrix of the channels'
+/// step-to-step changes toward the identity: the share of the sample correlations that is
+/// sampling error, in [0, 1]. 0 for one channel. Read on at most 2e7 / N^2 rows (evenly
+/// spaced).
+fn ledoit_wolf_intensity(channels: &[&[f64]]) -> f64 {
+    let n = channels.len();
+    let len = channels.first().map_or(0, |c| c.len());
+    if n < 2 || len < 3 {
+        return 0.0;
+    }
+    let stride = (((len - 1) * n * n) as f64 / 2e7).ceil().max(1.0) as usize;
+    let rows: Vec<usize> = (1..len).step_by(stride).collect();
+    let m = rows.len() as f64;
+    // Standardised changes.
+    let mut x = vec![0.0; rows.len() * n];
+    for (c, ch) in channels.iter().enumerate() {
+        let d: Vec<f64> = rows.iter().map(|&k| ch[k] - ch[k - 1]).collect();
+        let mean = d.iter().sum::<f64>() / m;
+        let sd = (d.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / m).sqrt();
+        for (r, v) in d.iter().enumerate() {
+            x[r * n + c] = if sd > 0.0 { (v - mean) / sd } else { 0.0 };
+        }
+    }
+    let mut s = vec![0.0; n * n];
+    for row in x.chunks_exact(n) {
+        for i in 0..n {
+            for j in 0..n {
+                s[i * n + j] += row[i] * row[j];
+            }
+        }
+    }
+    s.iter_mut().for_each(|v| *v /= m);
+    // d^2 = ||S - I||^2 off the diagonal (the target is I); b^2 = the mean of ||x x' - S||^2 / m.
+    let d2: f64 = (0..n * n).filter(|k| k / n != k % n).map(|k| s[k] * s[k]).sum();
+    let mut b2 = 0.0;
+    for row in x.chunks_exact(n) {
+        for i in 0..n {
+            for j in 0..n {
+                if i != j {
+                    let e = row[i] * row[j] - s[i * n + j];
+                    b2 += e * e;
+                }
+            }
+        }
+    }
+    b2 /= m * m;
+    if d2 > 0.0 { (b2.min(d2) / d2).clamp(0.0, 1.0) } else { 1.0 }
+}
+
 /// The smallest gap between distinct values of `x` (0 when it has one value).
 fn smallest_gap(x: &[f64]) -> f64 {
     let mut v: Vec<f64> = x.iter().copied().filter(|v| v.is_finite()).collect();
@@ -310,10 +360,18 @@ impl Calibration {
             })
             .collect();
         under_resolution.sort_by_key(|(g, _)| *g);
+        // The correlations shrunk toward none by the Ledoit-Wolf intensity of the record's
+        // step-to-step changes (white noise's view): a large array on a short record otherwise
+        // gets correlations whose sampling error the optimal weights exploit (64 gyros on 1500
+        // samples: the fused variance came out 1/1300 of one gyro's where 1/64 is the most an
+        // average can give, and the output 8x the plain mean's noise).
+        let keep = 1.0 - ledoit_wolf_intensity(channels);
+        let arw_correlation: Vec<f64> =
+            fit.arw_correlation.iter().enumerate().map(|(k, v)| if k / n == k % n { *v } else { keep * v }).collect();
         let mut r = vec![0.0; n * n];
         for i in 0..n {
             for j in 0..n {
-                let rho = if i == j { 1.0 } else { fit.arw_correlation[i * n + j] };
+                let rho = if i == j { 1.0 } else { keep * fit.arw_correlation[i * n + j] };
                 r[i * n + j] = rho * (white[i] * white[j]).sqrt();
             }
         }
@@ -351,7 +409,7 @@ impl Calibration {
             samples: len,
             r,
             q_bias,
-            arw_correlation: fit.arw_correlation,
+            arw_correlation,
             rrw_correlation: fit.rrw_correlation,
             fits: fits.into_iter().map(Some).collect(),
             weights: w.as_slice().to_vec(),
