@@ -4,28 +4,12 @@
 //! without the fault, and the screen names the gyro and the kind. On the run without a fault
 //! it names nothing.
 
+mod boards;
+
+use boards::motion;
 use gyroarray::filter::{Calibration, FaultEvent, FaultKind, FilterSpec, Tuning};
 use gyroarray::rng::Stream;
 use gyroarray::sim::{ArraySim, ProfileSpec, presets};
-
-/// A hand-held-like motion: twelve sines, log-uniform in 0.05-4 Hz, random phases, 40 deg/s
-/// rms together, as a table at the sample rate.
-fn motion(rate_hz: f64, samples: usize, seed: u64) -> ProfileSpec {
-    let mut s = Stream::new(seed, 7, 0);
-    let parts: Vec<(f64, f64, f64)> = (0..12)
-        .map(|_| {
-            let f = 0.05 * (80f64.ln() * s.uniform()).exp();
-            (f, 2.0 * std::f64::consts::PI * s.uniform(), 40.0 * (2.0f64 / 12.0).sqrt() * (0.5 + s.uniform()))
-        })
-        .collect();
-    let points = (0..samples)
-        .map(|k| {
-            let t = k as f64 / rate_hz;
-            [t, parts.iter().map(|(f, p, a)| a * (2.0 * std::f64::consts::PI * f * t + p).sin()).sum()]
-        })
-        .collect();
-    ProfileSpec::Table { points }
-}
 
 fn board(gyros: u64, rate_hz: f64, sensor_hz: Option<f64>) -> gyroarray::sim::SimConfig {
     let mut c = presets::paper();

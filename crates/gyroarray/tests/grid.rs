@@ -11,7 +11,9 @@
 //! motion: issue 26, item 6) and are not run.
 
 use gyroarray::filter::{Calibration, FilterSpec, Tuning};
-use gyroarray::rng::Stream;
+mod boards;
+
+use boards::{error, motion};
 use gyroarray::sim::{ArraySim, ProfileSpec, SimConfig, presets};
 
 /// (rate, gyros, sensor as a share of fs, today's std at rest over the raw mean's).
@@ -45,23 +47,6 @@ fn board(gyros: u64, rate_hz: f64, sensor_hz: Option<f64>) -> SimConfig {
     c
 }
 
-fn motion(rate_hz: f64, samples: usize, seed: u64) -> ProfileSpec {
-    let mut s = Stream::new(seed, 7, 0);
-    let parts: Vec<(f64, f64, f64)> = (0..12)
-        .map(|_| {
-            let f = 0.05 * (80f64.ln() * s.uniform()).exp();
-            (f, 2.0 * std::f64::consts::PI * s.uniform(), 40.0 * (2.0f64 / 12.0).sqrt() * (0.5 + s.uniform()))
-        })
-        .collect();
-    let points = (0..samples)
-        .map(|k| {
-            let t = k as f64 / rate_hz;
-            [t, parts.iter().map(|(f, p, a)| a * (2.0 * std::f64::consts::PI * f * t + p).sin()).sum()]
-        })
-        .collect();
-    ProfileSpec::Table { points }
-}
-
 fn run(cfg: &SimConfig, profile: Option<ProfileSpec>, samples: u64, seed: u64) -> (Vec<Vec<f64>>, Vec<f64>) {
     let mut c = cfg.clone();
     c.samples = Some(samples);
@@ -73,13 +58,6 @@ fn run(cfg: &SimConfig, profile: Option<ProfileSpec>, samples: u64, seed: u64) -
 
 fn mean_of(cols: &[Vec<f64>]) -> Vec<f64> {
     (0..cols[0].len()).map(|k| cols.iter().map(|c| c[k]).sum::<f64>() / cols.len() as f64).collect()
-}
-
-/// RMS of y - truth with its constant part removed (the common bias no filter can see).
-fn error(y: &[f64], truth: &[f64], skip: usize) -> f64 {
-    let e: Vec<f64> = y[skip..].iter().zip(&truth[skip..]).map(|(a, b)| a - b).collect();
-    let m = e.iter().sum::<f64>() / e.len() as f64;
-    (e.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / e.len() as f64).sqrt()
 }
 
 #[test]

@@ -3,6 +3,9 @@
 //! the raw mean's error. Paper preset, calibrated on a static run; docs/filters.md, "Noise
 //! that differs from the calibration", states the figures the bounds are within 20% of.
 
+mod boards;
+
+use boards::error;
 use gyroarray::filter::{Calibration, FilterSpec, Tuning};
 use gyroarray::sim::{ArraySim, ProfileSpec, SimConfig, presets};
 
@@ -11,13 +14,6 @@ fn run(cfg: &SimConfig, samples: u64, seed: u64) -> (Vec<Vec<f64>>, Vec<f64>) {
     c.samples = Some(samples);
     let d = ArraySim::new(&c).expect("valid").generate(seed);
     (d.columns(), d.truth)
-}
-
-/// The RMS of (y - truth) with its constant part removed (the common bias no filter sees).
-fn error(y: &[f64], truth: &[f64], skip: usize) -> f64 {
-    let e: Vec<f64> = y[skip..].iter().zip(&truth[skip..]).map(|(a, b)| a - b).collect();
-    let m = e.iter().sum::<f64>() / e.len() as f64;
-    (e.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / e.len() as f64).sqrt()
 }
 
 #[test]
