@@ -18,6 +18,23 @@ fn model() -> KalmanModel {
     KalmanModel::from_noise(&NoiseTuning::uniform(GYROS, 100.0, 0.7, 200.0, 0.1)).expect("valid")
 }
 
+/// The adaptive defaults of `cal` on the frames `zs`.
+fn adaptive(
+    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    cal: &Calibration,
+    zs: &[f64],
+    out: &mut [f64],
+) {
+    let mut ak = AdaptiveKalman::new(cal, 0.5, true).expect("valid");
+    g.bench_function("kalman adaptive (default)", |b| {
+        b.iter(|| ak.process_frames_into(black_box(zs), out).expect("runs"))
+    });
+    let mut ash = AdaptiveKalman::sage_husa(cal, 0.5, true, 0.99).expect("valid");
+    g.bench_function("sage-husa adaptive (default)", |b| {
+        b.iter(|| ash.process_frames_into(black_box(zs), out).expect("runs"))
+    });
+}
+
 /// The calibration of a static run of `cfg` (seed 3).
 fn calibrated(cfg: &gyroarray::sim::SimConfig) -> Calibration {
     let data = ArraySim::new(cfg).expect("valid").generate(3);
@@ -45,14 +62,7 @@ fn bench(c: &mut Criterion) {
     let mut cfg = presets::paper();
     cfg.samples = Some(150 * 120);
     let cal = calibrated(&cfg);
-    let mut ak = AdaptiveKalman::new(&cal, 0.5, true).expect("valid");
-    g.bench_function("kalman adaptive (default)", |b| {
-        b.iter(|| ak.process_frames_into(black_box(&zs), &mut out).expect("runs"))
-    });
-    let mut ash = AdaptiveKalman::sage_husa(&cal, 0.5, true, 0.99).expect("valid");
-    g.bench_function("sage-husa adaptive (default)", |b| {
-        b.iter(|| ash.process_frames_into(black_box(&zs), &mut out).expect("runs"))
-    });
+    adaptive(&mut g, &cal, &zs, &mut out);
     let km = KalmanModel::from_calibration(&cal, None, &[]).expect("valid");
     let mut kcj = KinematicKalman::new(&km, Motion::Cj, 2.0, Some(sensor_alpha(40.0, 1.0 / 150.0))).expect("valid");
     g.bench_function("kalman cj + sensor (textbook)", |b| {
@@ -80,14 +90,7 @@ fn bench32(c: &mut Criterion) {
     let mut out = vec![0.0; samples];
     let mut g = c.benchmark_group("filters, 32 gyros");
     g.throughput(Throughput::Elements(samples as u64));
-    let mut ak = AdaptiveKalman::new(&cal, 0.5, true).expect("valid");
-    g.bench_function("kalman adaptive (default)", |b| {
-        b.iter(|| ak.process_frames_into(black_box(&zs), &mut out).expect("runs"))
-    });
-    let mut ash = AdaptiveKalman::sage_husa(&cal, 0.5, true, 0.99).expect("valid");
-    g.bench_function("sage-husa adaptive (default)", |b| {
-        b.iter(|| ash.process_frames_into(black_box(&zs), &mut out).expect("runs"))
-    });
+    adaptive(&mut g, &cal, &zs, &mut out);
     let km = KalmanModel::from_calibration(&cal, None, &[]).expect("valid");
     let mut kf = ArrayKalman::new(&km);
     let few = &zs[..samples / 10 * N];

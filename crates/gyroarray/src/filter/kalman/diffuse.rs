@@ -30,7 +30,7 @@
 //! out what the present gyros would tell about the biases for that stretch, so that its
 //! covariance stays diagonal; the estimate of the biases goes on from where it was.
 
-use super::super::linalg::cholesky_in_place;
+use super::super::linalg::{cholesky_in_place, solve_column};
 use super::super::sage_husa_adaptation::SageHusaParams;
 use super::core::{Engine, StepInfo};
 use super::dynamic::Scale;
@@ -178,22 +178,9 @@ impl Diffuse {
         if !cholesky_in_place(l, k) {
             return None;
         }
-        // R_PP^-1 1 by two substitutions.
+        // R_PP^-1 1.
         let mut y = vec![1.0; k];
-        for i in 0..k {
-            let mut v = y[i];
-            for j in 0..i {
-                v -= l[i * k + j] * y[j];
-            }
-            y[i] = v / l[i * k + i];
-        }
-        for i in (0..k).rev() {
-            let mut v = y[i];
-            for j in i + 1..k {
-                v -= l[j * k + i] * y[j];
-            }
-            y[i] = v / l[i * k + i];
-        }
+        solve_column(l, k, &mut y, 1, 0);
         let c: f64 = y.iter().sum();
         let mut a = vec![0.0; n];
         for (&i, v) in idx.iter().zip(&y) {
