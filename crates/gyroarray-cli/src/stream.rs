@@ -175,13 +175,17 @@ pub fn run(args: StreamArgs, global: &Global) -> Result<(), Failure> {
     let path = Path::new(&name).to_path_buf();
     // A read error ends the run, named by the input (its message once).
     let read_failed = |e: IoError| Failure::input(anyhow!("{e}"));
-    let mut rows = CsvStream::new(reader, &path, &a.input.options()).map_err(|e| match e {
+    // The columns read as the model's map says when --map is absent (as denoise reads them).
+    let map = crate::input::map_with_model(&a.input, a.model.as_deref())?;
+    let mut options = a.input.options();
+    options.map.clone_from(&map);
+    let mut rows = CsvStream::new(reader, &path, &options).map_err(|e| match e {
         IoError::Io { .. } => read_failed(e),
         e => Failure::from(e),
     })?;
     let names = rows.columns().to_vec();
     if !a.params.flag("each") {
-        crate::input::one_axis(&names, a.input.map(), &name, "stream")?;
+        crate::input::one_axis(&names, &map, &name, "stream")?;
     }
     let mut fs = filters(a, &name, &names)?;
     let mut out = Output::open(a.output.as_deref())?;

@@ -306,17 +306,21 @@ fn a_map_fuses_rotated_imus() {
     assert_eq!(code, Some(0), "{err}");
     let text = std::fs::read_to_string(&model).expect("model");
     assert!(text.contains("\"imu2_gy=-x\""), "{text}");
-    let (with, without) = (out("with.csv"), out("without.csv"));
-    let (code, _, err) =
-        run(&["denoise", &r, "--axis", "x", "--map", "imu2_gy=-x,imu2_gx=y", "--model", &model, "-o", &with, "-q"]);
-    assert_eq!(code, Some(0), "{err}");
-    let (code, _, err) = run(&["denoise", &r, "--axis", "x", "--model", &model, "-o", &without, "-q"]);
-    assert_eq!(code, Some(0), "{err}");
-    assert_eq!(std::fs::read(&with).expect("with"), std::fs::read(&without).expect("without"));
-    let (code, _, err) =
-        run(&["denoise", &r, "--axis", "x", "--map", "imu2_gy=x", "--model", &model, "-o", &out("d.csv")]);
-    assert_eq!(code, Some(2), "{err}");
-    assert!(err.contains("differs from the map") && err.contains("imu2_gy=-x"), "{err}");
+    // denoise and stream alike.
+    for cmd in ["denoise", "stream"] {
+        let (with, without) = (out(&format!("{cmd}_with.csv")), out(&format!("{cmd}_without.csv")));
+        let (code, _, err) =
+            run(&[cmd, &r, "--axis", "x", "--map", "imu2_gy=-x,imu2_gx=y", "--model", &model, "-o", &with, "-q"]);
+        assert_eq!(code, Some(0), "{cmd}: {err}");
+        let (code, _, err) = run(&[cmd, &r, "--axis", "x", "--model", &model, "-o", &without, "-q"]);
+        assert_eq!(code, Some(0), "{cmd}: {err}");
+        assert_eq!(std::fs::read(&with).expect("with"), std::fs::read(&without).expect("without"), "{cmd}");
+        let refused = out(&format!("{cmd}_refused.csv"));
+        let (code, _, err) = run(&[cmd, &r, "--axis", "x", "--map", "imu2_gy=x", "--model", &model, "-o", &refused]);
+        assert_eq!(code, Some(2), "{cmd}: {err}");
+        assert!(err.contains("differs from the map") && err.contains("imu2_gy=-x"), "{cmd}: {err}");
+        assert!(!std::path::Path::new(&refused).exists(), "{cmd}");
+    }
     for (map, says) in [
         ("imu9_gy=-x", "`imu9_gy`, which is not a column"),
         ("imu2_gy=-x,imu2_gy=y", "maps `imu2_gy` twice"),

@@ -595,13 +595,28 @@ impl Calibration {
     }
 }
 
+/// The share of white noise's Allan variance a low-pass must take away at an averaging time for
+/// a good white fit there to contradict it (what the continuous form takes at tau = 1 / (2 fc)).
+pub const ALLAN_WHITE_DROP: f64 = 0.45;
+
+/// The share of white noise's Allan variance at `m` samples that the sampled first-order
+/// low-pass at `fc_hz` takes away: 1 - m avar(m) for the autoregression x_k = (1 - a) x_(k-1) +
+/// a w_k of unit white w (stationary variance a / (2 - a)).
+fn lowpass_drop(fc_hz: f64, rate_hz: f64, m: f64) -> f64 {
+    let a = super::motion::sensor_alpha(fc_hz, 1.0 / rate_hz);
+    1.0 - m * crate::sim::flicker::ar1_avar(m, a / (2.0 - a), 1.0 - a)
+}
+
 /// Whether the Allan fits contradict a low-pass at `fc_hz`: the shortest averaging time tau
 /// (s) at which some gyro's fit describes the curve as white (a good fit, reduced chi-square
 /// below [`crate::allan::AUTO_CHI2`], whose white term is at least half the model there) while
-/// the corner lies inside that white band, fc < 1 / (2 tau). (Low-passed white noise has
-/// sigma^2 = N^2 / tau (1 - T / (2 tau) (3 - 4 e^(-tau/T) + e^(-2 tau/T))), T = 1 / (2 pi fc): at
-/// tau = 1 / (2 fc) the low-pass takes 45% of the variance away, which no good fit of a white
-/// curve hides.) None when no fit says so.
+/// the low-pass would take [`ALLAN_WHITE_DROP`] (45%) or more of the white noise's Allan
+/// variance away there. (In continuous time low-passed white noise has sigma^2 = N^2 / tau
+/// (1 - T / (2 tau) (3 - 4 e^(-tau/T) + e^(-2 tau/T))), T = 1 / (2 pi fc), and at tau = 1 / (2 fc)
+/// the low-pass takes 45% away, which no good fit of a white curve hides. Sampled, the low-passed
+/// noise is a first-order autoregression, whose Allan variance at m samples is exact (the
+/// simulator's `ar1_avar`): near Nyquist it takes less away than the continuous form says, 22%
+/// at one sample for a corner at 0.4 fs, and a fit may call that white.) None when no fit says so.
 pub fn allan_contradicts(fits: &[NoiseFit], fc_hz: f64, rate_hz: f64) -> Option<f64> {
     fits.iter()
         .filter(|f| f.reduced_chi2 < crate::allan::AUTO_CHI2 && !f.arw.upper_bound_only && f.arw.value > 0.0)
@@ -611,7 +626,8 @@ pub fn allan_contradicts(fits: &[NoiseFit], fc_hz: f64, rate_hz: f64) -> Option<
             let q = if f.quantization.upper_bound_only { 0.0 } else { 3.0 * (f.quantization.value / tau).powi(2) };
             let b = if f.bias_instability.upper_bound_only { 0.0 } else { 0.4412 * f.bias_instability.value.powi(2) };
             let k = if f.rrw.upper_bound_only { 0.0 } else { f.rrw.value.powi(2) * tau / 3.0 };
-            (white >= 0.5 * (white + q + b + k) && fc_hz < 0.5 / tau).then_some(tau)
+            (white >= 0.5 * (white + q + b + k) && lowpass_drop(fc_hz, rate_hz, f.from_m as f64) >= ALLAN_WHITE_DROP)
+                .then_some(tau)
         })
         .min_by(f64::total_cmp)
 }
@@ -620,6 +636,19 @@ pub fn allan_contradicts(fits: &[NoiseFit], fc_hz: f64, rate_hz: f64) -> Option<
 mod tests {
     use super::*;
     use crate::sim::{ArraySim, presets};
+    use std::f64::consts::PI;
+
+    /// The sampled low-pass's Allan drop: the continuous form's 45% at tau = 1 / (2 fc) far
+    /// below Nyquist, 22% at one sample for a corner at 0.4 fs.
+    #[test]
+    fn the_low_pass_drop_is_the_autoregression_s() {
+        let cont = 1.0 - (1.0 - (3.0 - 4.0 * (-PI).exp() + (-2.0 * PI).exp()) / (2.0 * PI));
+        assert!((lowpass_drop(1.0, 1000.0, 500.0) - cont).abs() < 2e-3, "{}", lowpass_drop(1.0, 1000.0, 500.0));
+        assert!((cont - 0.450).abs() < 1e-3, "{cont}");
+        let a = 1.0 - (-2.0 * PI * 0.4).exp();
+        assert!((lowpass_drop(20.0, 50.0, 1.0) - (1.0 - a * a / (2.0 - a))).abs() < 1e-12);
+        assert!((lowpass_drop(20.0, 50.0, 1.0) - 0.219).abs() < 1e-3);
+    }
 
     /// On the paper preset (40 Hz sensor at 150 Hz) the bandwidth comes back within a few
     /// per cent, and a sensor with none is said to have none.

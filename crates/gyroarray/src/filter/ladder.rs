@@ -9,8 +9,9 @@
 //!
 //! The second runs a ladder of steady-state Kalman filters on that fused channel, each with
 //! the sensor's low-pass as a state: at the bottom a random walk at the rest bandwidth (0.5
-//! Hz by default), then constant-jerk models at 3, 12 and 40 Hz (those below 0.45 fs and above
-//! 1.5 times the rest bandwidth), and at the top the sensor's inverse (a random walk with no
+//! Hz by default), then constant-jerk models from 6 times that (3 Hz) up, half a decade apart, as
+//! far as 0.45 fs ([`rung_bandwidths`]: 3, 9.5 and 30 Hz at 150 Hz, up to 300 Hz at 1 kHz), and
+//! at the top the sensor's inverse (a random walk with no
 //! smoothing: the rate the low-passed samples imply). Each neighbouring pair is tested for
 //! agreement: D = EWMA over 0.13 s of (x_i - x_(i+1))^2 / sigma_i^2, where sigma_i is the
 //! standard deviation of their difference at rest, computed from the calibrated noise
@@ -43,8 +44,24 @@ use super::{Denoiser, FilterError, RUpdate, SageHusa, check_sample};
 use crate::ConfigError;
 use nalgebra::Complex;
 
-/// The constant-jerk rungs above the rest rung, Hz (those that fit under 0.45 fs).
-pub const RUNG_BANDWIDTHS_HZ: [f64; 3] = [3.0, 12.0, 40.0];
+/// The first constant-jerk rung's bandwidth over the rest bandwidth (3 Hz at the default
+/// 0.5 Hz). Measured on the paper board against sqrt(10): 0.44x raw at rest there instead of
+/// 0.46x, the rest pair's difference holding a wider band.
+pub const FIRST_RUNG_RATIO: f64 = 6.0;
+/// The ratio between neighbouring rungs: half a decade. Motion between two rungs is followed
+/// by the wider, at most sqrt(10) = 3.2 times the bandwidth it needs, so with at most
+/// 10^(1/4) = 1.8 times the noise; an octave apart (more pairs to open falsely at rest) gave
+/// 0.49x raw at rest on the paper board instead of 0.44x for no gain in motion.
+pub const RUNG_RATIO: f64 = 3.162_277_660_168_379_5;
+
+/// The constant-jerk rungs of a ladder resting at `rest_hz` and sampled at `dt`, Hz: from
+/// [`FIRST_RUNG_RATIO`] times the rest bandwidth, [`RUNG_RATIO`] apart, up to
+/// [`super::MAX_BANDWIDTH_FRACTION`] (0.45) of the sample rate: 3, 9.5 and 30 Hz at 150 Hz;
+/// 3, 9.5, 30, 95 and 300 Hz at 1 kHz; 3 and 9.5 Hz at 50 Hz.
+pub fn rung_bandwidths(rest_hz: f64, dt: f64) -> Vec<f64> {
+    let top = super::motion::MAX_BANDWIDTH_FRACTION / dt;
+    (0..64).map(|k| rest_hz * FIRST_RUNG_RATIO * RUNG_RATIO.powi(k)).take_while(|&b| b <= top).collect()
+}
 /// The default rest bandwidth of the adaptive filters, Hz.
 pub const DEFAULT_REST_BANDWIDTH_HZ: f64 = 0.5;
 /// The agreement test's averaging time, s.
@@ -185,10 +202,10 @@ impl Ladder {
             return Err(ConfigError::invalid("r", format!("the fused noise variance must be finite and > 0, got {r}")));
         }
         super::motion::check_bandwidth(rest_hz, dt)?;
-        let top_hz = super::motion::MAX_BANDWIDTH_FRACTION / dt;
         let mut chans = vec![Channel::for_bandwidth(Motion::Rw, rest_hz, r, dt, alpha)?];
         let mut rungs = vec![Rung { motion: Motion::Rw, bandwidth_hz: Some(rest_hz) }];
-        for &b in RUNG_BANDWIDTHS_HZ.iter().filter(|&&b| b > 1.5 * rest_hz && b <= top_hz) {
+        let bands = rung_bandwidths(rest_hz, dt);
+        for &b in &bands {
             chans.push(Channel::for_bandwidth(Motion::Cj, b, r, dt, alpha)?);
             rungs.push(Rung { motion: Motion::Cj, bandwidth_hz: Some(b) });
         }
@@ -671,7 +688,16 @@ mod tests {
     fn rungs_run_from_rest_to_the_sensor_inverse() {
         let (l, _) = ladder();
         let b: Vec<Option<f64>> = l.rungs().iter().map(|r| r.bandwidth_hz).collect();
-        assert_eq!(b, vec![Some(0.5), Some(3.0), Some(12.0), Some(40.0), None]);
+        let want = [Some(0.5), Some(3.0), Some(9.486_832_980_505_138), Some(30.0), None];
+        assert_eq!(b.len(), want.len());
+        for (got, want) in b.iter().zip(want) {
+            assert_eq!(got.is_some(), want.is_some());
+            assert!((got.unwrap_or(0.0) - want.unwrap_or(0.0)).abs() < 1e-9, "{b:?}");
+        }
+        // At 1 kHz two more, up to 300 Hz.
+        let r = rung_bandwidths(0.5, 1e-3);
+        assert_eq!(r.len(), 5);
+        assert!((r[4] - 300.0).abs() < 1e-9, "{r:?}");
         // At 62.5 Hz the 40 Hz rung is above 0.45 fs.
         let noise = ChannelNoise::new(0.01, 0.0, 0.0, 0.0, 0.01);
         let l = Ladder::new(&noise, 0.01, 0.01, 1.0 / 62.5, None, 0.5).expect("valid");

@@ -42,7 +42,10 @@ pub use kalman::{ArrayKalman, DEFAULT_BANDWIDTH_HZ, KalmanModel, NoiseTuning, St
 /// Largest array the filters take (the Kalman filters run fixed-size matrices up to 16 gyros
 /// and run-time-size ones above).
 pub const MAX_GYROS: usize = 64;
-pub use ladder::{AdaptiveKalman, DEFAULT_REST_BANDWIDTH_HZ, GUARD_VARIANCE_RATIO, Ladder, RUNG_BANDWIDTHS_HZ, Rung};
+pub use ladder::{
+    AdaptiveKalman, DEFAULT_REST_BANDWIDTH_HZ, FIRST_RUNG_RATIO, GUARD_VARIANCE_RATIO, Ladder, RUNG_RATIO, Rung,
+    rung_bandwidths,
+};
 pub use motion::{MAX_BANDWIDTH_FRACTION, Motion, check_bandwidth, q_w_for_bandwidth, sensor_alpha};
 pub use moving_average::{
     CUTOFF_PER_WINDOW, CenteredMean, MovingAverage, RunningMean, cutoff_hz, window_for_bandwidth,

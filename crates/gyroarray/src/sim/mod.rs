@@ -30,7 +30,7 @@
 
 mod config;
 mod correlation;
-mod flicker;
+pub(crate) mod flicker;
 pub mod presets;
 mod profile;
 mod resolve;

@@ -27,8 +27,13 @@
 //! - a clear roll-off: twice the log-likelihood ratio over the model without one (a = 1) is at
 //!   least [`LR_MIN`] (a five-sigma test);
 //! - the knee inside the band: fc at most 0.45 fs, where a filter can still follow it;
-//! - the white level resolved below it: the white part dominates flicker and drift from
-//!   `white_from` up, and at least [`WHITE_BINS_MIN`] bins lie between there and fc / 2;
+//! - the corner resolved: its one-sigma interval within [`CORNER_TOLERANCE`] (25%) either
+//!   side. The sensor's inverse then leaves at most about a quarter of the sensor's lag, which
+//!   for a rate well under the corner is proportional to 1 / fc. (An earlier rule asked the
+//!   white part to dominate flicker over 8 bins below fc / 2; on a flicker-heavy board at
+//!   50-200 Hz, the paper preset's noise, it refused corners the fit had within 2-18%, and it
+//!   kept no wrong corner out that another rule here does not: the 5 Hz DLPF at 1 kHz read as
+//!   54 Hz is quantized);
 //! - the knee above the floor: the white part at fc is at least the floor C;
 //! - the noise dithers the quantizer: the white noise through the sensor has a standard
 //!   deviation of at least half the record's step (the lattice of its values, where it has one:
@@ -45,8 +50,9 @@ use statrs::distribution::{ChiSquared, ContinuousCDF};
 
 /// Twice the log-likelihood ratio a roll-off needs over none (5 sigma).
 pub const LR_MIN: f64 = 25.0;
-/// Spectral bins the white level needs between where it dominates and half the corner.
-pub const WHITE_BINS_MIN: usize = 8;
+/// How far the corner may be uncertain: its one-sigma interval within this factor either side
+/// (hi / lo at most its square).
+pub const CORNER_TOLERANCE: f64 = 1.25;
 /// How far the halves' corners may differ, as a ratio, beyond their statistical scatter: a
 /// real sensor's filter is not exactly first order, and the two halves' misfits differ.
 pub const HALVES_TOLERANCE: f64 = 1.3;
@@ -88,12 +94,16 @@ pub enum NotSeen {
         /// The corner, Hz.
         hz: f64,
     },
-    /// Below the corner, flicker or drift dominate: the white level is not resolved.
-    WhiteNotResolved {
+    /// The corner is too uncertain: its one-sigma interval reaches beyond
+    /// [`CORNER_TOLERANCE`] either side of it (a short record, or flicker and drift that
+    /// dominate the noise around it).
+    Unresolved {
         /// The corner, Hz.
         hz: f64,
-        /// Where the white part starts to dominate, Hz.
-        white_from_hz: f64,
+        /// The lower end of its one-sigma interval, Hz.
+        lo_hz: f64,
+        /// The upper end, Hz.
+        hi_hz: f64,
     },
     /// The noise through the sensor is smaller than half the record's quantization step.
     Quantized {
@@ -134,10 +144,11 @@ impl std::fmt::Display for NotSeen {
                 write!(f, "the noise spectrum shows no roll-off (likelihood ratio {lr:.1}, {LR_MIN} needed)")
             }
             NotSeen::AboveBand { hz } => write!(f, "the best corner, {hz:.3} Hz, is above 0.45 fs"),
-            NotSeen::WhiteNotResolved { hz, white_from_hz } => write!(
+            NotSeen::Unresolved { hz, lo_hz, hi_hz } => write!(
                 f,
-                "a roll-off near {hz:.3} Hz, but below it drift or flicker dominate (white only above \
-                 {white_from_hz:.3} Hz): that is not a sensor's low-pass"
+                "a roll-off near {hz:.3} Hz, but only known to {lo_hz:.3}-{hi_hz:.3} Hz (one sigma; +-{:.0}% \
+                 needed): a longer record at rest resolves it",
+                (CORNER_TOLERANCE - 1.0) * 100.0
             ),
             NotSeen::Quantized { hz, step, noise } => write!(
                 f,
@@ -559,22 +570,15 @@ fn single(channels: &[&[f64]], rate_hz: f64, seg: usize) -> Option<Single> {
         out.fit = Err(NotSeen::AboveBand { hz: fc });
         return Some(out);
     }
-    // The white part must dominate flicker and drift over bins below the corner, and stand
-    // above the floor at the corner, in every gyro.
-    for (pr, lv) in out.prs.iter().zip(&levels) {
-        let white_from =
-            pr.f.iter()
-                .zip(&pr.cw)
-                .find(|(f, cw)| {
-                    let b = basis(**f, cw, a);
-                    lv[0] * b[0] >= 2.0 * (lv[2] * b[2] + lv[3] * b[3])
-                })
-                .map_or(f64::INFINITY, |(f, _)| *f);
-        let bins = pr.f.iter().filter(|&&f| f >= white_from && f <= fc / 2.0).count();
-        if bins < WHITE_BINS_MIN {
-            out.fit = Err(NotSeen::WhiteNotResolved { hz: fc, white_from_hz: white_from });
-            return Some(out);
-        }
+    // The corner resolved: its one-sigma interval within a factor CORNER_TOLERANCE either
+    // side of it (the sensor's inverse then leaves at most about a quarter of the sensor's
+    // lag: the lag of a rate well under the corner is proportional to 1 / fc).
+    if (hi / lo).sqrt() > CORNER_TOLERANCE {
+        out.fit = Err(NotSeen::Unresolved { hz: fc, lo_hz: lo, hi_hz: hi });
+        return Some(out);
+    }
+    // The white part must stand above the floor at the corner, in every gyro.
+    for lv in &levels {
         if lv[0] * 0.5 < lv[1] {
             out.fit = Err(NotSeen::BelowFloor { hz: fc });
             return Some(out);
