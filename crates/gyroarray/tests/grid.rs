@@ -6,8 +6,8 @@
 //! (the grid)", gives the figures, and [`TODAY`] holds them: each board is held to them + 20%
 //! (in motion never above the raw mean's error by more than 5%). The issue's acceptance (at
 //! rest 0.6x the raw mean's, 0.75x for one gyro; in motion 0.8x) is met by the boards the docs
-//! say, not yet by all: 18 boards at 50-200 Hz rest above it (flicker-heavy noise behind a
-//! sensor at 0.1 fs, where the white noise calibrated from the spectrum comes out low), and
+//! say, not yet by all: 17 boards at 50-200 Hz rest above it (flicker-heavy noise behind a
+//! sensor at 0.1 fs, where the white noise `calibrate` fits comes out low), and
 //! at 50-200 Hz without a low-pass the sensor's inverse has no lag to undo and a causal filter
 //! no room to smooth a 4 Hz motion.
 

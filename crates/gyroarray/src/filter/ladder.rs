@@ -45,13 +45,15 @@ use crate::ConfigError;
 use nalgebra::Complex;
 
 /// The first constant-jerk rung's bandwidth over the rest bandwidth (3 Hz at the default
-/// 0.5 Hz). Measured on the paper board against sqrt(10): 0.44x raw at rest there instead of
-/// 0.46x, the rest pair's difference holding a wider band.
+/// 0.5 Hz). Measured on a paper board at rest (std over the raw mean's), the rungs half a
+/// decade apart: 0.46x from sqrt(10) x the rest bandwidth, 0.45x from 5.6x, 0.43x from 10x;
+/// `compare` gives 0.43x from 6x, with its motion figures as with the rungs 3, 12, 40 Hz.
 pub const FIRST_RUNG_RATIO: f64 = 6.0;
 /// The ratio between neighbouring rungs: half a decade. Motion between two rungs is followed
 /// by the wider, at most sqrt(10) = 3.2 times the bandwidth it needs, so with at most
-/// 10^(1/4) = 1.8 times the noise; an octave apart (more pairs to open falsely at rest) gave
-/// 0.49x raw at rest on the paper board instead of 0.44x for no gain in motion.
+/// 10^(1/4) = 1.8 times the noise; an octave apart (rungs from 1 Hz: more pairs to open
+/// falsely at rest) gave 0.49x raw at rest on a paper board where 3, 12 and 40 Hz gave 0.44x,
+/// for no gain in motion.
 pub const RUNG_RATIO: f64 = 3.162_277_660_168_379_5;
 
 /// The constant-jerk rungs of a ladder resting at `rest_hz` and sampled at `dt`, Hz: from
