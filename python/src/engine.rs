@@ -197,8 +197,18 @@ fn recording<'a>(
     rate: Option<f64>,
     names: Option<Vec<String>>,
 ) -> PyResult<Cow<'a, Recording>> {
+    Ok(mapped_recording(data, rate, names)?.0)
+}
+
+/// [`recording`] and the rotated sensors' map it was read with (none for an array).
+fn mapped_recording<'a>(
+    data: &'a Bound<'_, PyAny>,
+    rate: Option<f64>,
+    names: Option<Vec<String>>,
+) -> PyResult<(Cow<'a, Recording>, &'a [gyroarray_io::AxisMap])> {
     if let Ok(r) = data.cast::<PyRecording>() {
-        return Ok(Cow::Borrowed(&r.get().inner));
+        let r = r.get();
+        return Ok((Cow::Borrowed(&r.inner), &r.map));
     }
     let rate = rate.ok_or_else(|| PyValueError::new_err("rate: an array needs its sample rate, Hz"))?;
     check_rate(rate)?;
@@ -207,13 +217,13 @@ fn recording<'a>(
     if names.len() != channels.len() {
         return Err(PyValueError::new_err(format!("names: {} names for {} gyros", names.len(), channels.len())));
     }
-    Ok(Cow::Owned(Recording::new(PathBuf::from("<array>"), names, channels, rate)))
+    Ok((Cow::Owned(Recording::new(PathBuf::from("<array>"), names, channels, rate)), &[]))
 }
 
 /// Refuses to fuse columns about different axes into one rate (a `Recording` of `gx`, `gy`,
 /// `gz`): they are three rotations, not three gyros of one.
-fn one_axis(rec: &Recording) -> PyResult<()> {
-    let Some(mixed) = rec.mixed_axes() else { return Ok(()) };
+fn one_axis(rec: &Recording, map: &[gyroarray_io::AxisMap]) -> PyResult<()> {
+    let Some(mixed) = gyroarray_io::mixed_axes_mapped(&rec.names, map) else { return Ok(()) };
     Err(PyValueError::new_err(format!(
         "the columns are about different axes ({mixed}), and each axis is a different rotation: pick one axis of \
          every IMU with axis=\"{}\", or filter each column on its own",
@@ -234,8 +244,8 @@ pub fn calibrate_json(
     bandwidth: f64,
     source: Option<&str>,
 ) -> PyResult<String> {
-    let rec = recording(data, rate, names)?;
-    one_axis(&rec)?;
+    let (rec, map) = mapped_recording(data, rate, names)?;
+    one_axis(&rec, map)?;
     let source = source.map_or_else(|| rec.source.display().to_string(), str::to_string);
     let done =
         py.detach(|| pipeline::calibrate(&rec, (0, rec.len()), sensor_bandwidth, bandwidth)).map_err(|e| match e {
@@ -246,7 +256,27 @@ pub fn calibrate_json(
         })?;
     let (a, b, r) = (done.from, done.to, rec.rate_hz);
     let note = format!("{source}: samples {a}..{b} ({:.3} s to {:.3} s)", a as f64 / r, b as f64 / r);
-    done.to_json(&rec.names, &note).map_err(io_error)
+    done.to_json_mapped(&rec.names, &note, map).map_err(io_error)
+}
+
+/// Refuses a model calibrated with a rotated sensors' map other than the one the recording
+/// was read with (its columns would be turned otherwise than the model's were).
+fn check_model_map(model: &str, map: &[gyroarray_io::AxisMap]) -> PyResult<()> {
+    let from_model = gyroarray_io::parse_model_map(model, Path::new("model")).map_err(io_error)?;
+    let key = |m: &[gyroarray_io::AxisMap]| {
+        let mut v: Vec<String> = m.iter().map(ToString::to_string).collect();
+        v.sort();
+        v
+    };
+    if key(&from_model) == key(map) {
+        return Ok(());
+    }
+    Err(PyValueError::new_err(format!(
+        "model: calibrated with the map [{}], the recording was read with [{}]: read it with map=\"{}\"",
+        key(&from_model).join(","),
+        key(map).join(","),
+        key(&from_model).join(",")
+    )))
 }
 
 /// A job's error in the keywords of the Python functions.
@@ -296,12 +326,15 @@ pub fn denoise<'py>(
         spec.set(k, v).map_err(|e| config_error(&e))?;
     }
     pipeline::check_each(&spec, each).map_err(job_error)?;
-    let rec = recording(data, rate, None)?;
+    let (rec, map) = mapped_recording(data, rate, None)?;
     if rec.is_empty() {
         return Err(PyValueError::new_err("the data: no samples"));
     }
     if !each {
-        one_axis(&rec)?;
+        one_axis(&rec, map)?;
+    }
+    if let Some(text) = model {
+        check_model_map(text, map)?;
     }
     let mut job = Denoise::new(spec);
     job.each = each;
@@ -373,8 +406,8 @@ pub fn compare_json(
     let statics = match (data, simulate) {
         (Some(_), Some(_)) => return Err(PyValueError::new_err("simulate: give data or simulate, not both")),
         (Some(d), None) => {
-            let rec = recording(d, rate, None)?;
-            one_axis(&rec)?;
+            let (rec, map) = mapped_recording(d, rate, None)?;
+            one_axis(&rec, map)?;
             Static::Recording(Box::new(rec.into_owned()))
         }
         (None, s) => Static::simulation(s.unwrap_or("paper"), seed).map_err(failed)?,

@@ -1,7 +1,7 @@
 //! `gyroarray.read`: a recording of any format the CLI reads, as a `Recording` object that
 //! `allan`, `calibrate` and `denoise` take directly.
 
-use gyroarray_io::{Axis, Columns, Delimiter, GapMode, Missing, ReadOptions, Recording, Units};
+use gyroarray_io::{Axis, AxisMap, Columns, Delimiter, GapMode, Missing, ReadOptions, Recording, Units};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -12,6 +12,9 @@ use std::path::Path;
 #[pyclass(module = "gyroarray", name = "Recording", frozen)]
 pub struct PyRecording {
     pub(crate) inner: Recording,
+    /// The rotated sensors' map it was read with (`map=`): its columns' values are already
+    /// turned; their axes are the mapped ones.
+    pub(crate) map: Vec<AxisMap>,
 }
 
 #[pymethods]
@@ -32,13 +35,20 @@ impl PyRecording {
     /// nothing, such as `ch1`).
     #[getter]
     fn roles(&self) -> Vec<String> {
-        self.inner.column_kinds().iter().map(|k| k.role.to_string()).collect()
+        self.inner.column_kinds_mapped(&self.map).iter().map(|k| k.role.to_string()).collect()
     }
 
-    /// Each column's axis (`x`, `y`, `z`), None where its name gives none.
+    /// Each column's axis (`x`, `y`, `z`; a mapped column's board axis), None where its name
+    /// gives none.
     #[getter]
     fn axes(&self) -> Vec<Option<String>> {
-        self.inner.column_kinds().iter().map(|k| k.axis.map(|a| a.to_string())).collect()
+        self.inner.column_kinds_mapped(&self.map).iter().map(|k| k.axis.map(|a| a.to_string())).collect()
+    }
+
+    /// The rotated sensors' map it was read with, `COLUMN=AXIS` entries (`-x` negated).
+    #[getter]
+    fn map(&self) -> Vec<String> {
+        self.map.iter().map(ToString::to_string).collect()
     }
 
     /// The sample rate, Hz.
@@ -78,7 +88,9 @@ impl PyRecording {
     #[pyo3(signature = (columns=None, axis=None))]
     fn select(&self, columns: Option<Vec<String>>, axis: Option<&str>) -> PyResult<PyRecording> {
         let columns = pick(columns, axis)?;
-        Ok(PyRecording { inner: self.inner.select(&columns).map_err(crate::engine::io_error)? })
+        // The map stays whole: a model keeps the map its recording was read with, as the CLI's.
+        let inner = self.inner.select_mapped(&columns, &self.map).map_err(crate::engine::io_error)?;
+        Ok(PyRecording { inner, map: self.map.clone() })
     }
 
     fn __len__(&self) -> usize {
@@ -116,7 +128,7 @@ pub(crate) fn pick(columns: Option<Vec<String>>, axis: Option<&str>) -> PyResult
 
 /// Reads a recording as the CLI's reading subcommands do (their flags as keywords).
 #[pyfunction]
-#[pyo3(signature = (path, columns, axis, rate, time_column, units, scale, delimiter, time_unit, missing, gaps, max_rate, input_format, channels, topic))]
+#[pyo3(signature = (path, columns, axis, rate, time_column, units, scale, delimiter, time_unit, missing, gaps, max_rate, input_format, channels, topic, map))]
 #[allow(clippy::too_many_arguments)]
 pub fn read(
     py: Python<'_>,
@@ -135,6 +147,7 @@ pub fn read(
     input_format: &str,
     channels: usize,
     topic: Vec<String>,
+    map: Option<&str>,
 ) -> PyResult<PyRecording> {
     let mut o = ReadOptions::default();
     o.columns = pick(columns, axis)?;
@@ -169,6 +182,11 @@ pub fn read(
     o.channels = channels;
     o.topics = topic;
     o.keep_time = true;
+    o.map = map
+        .map(AxisMap::parse_list)
+        .transpose()
+        .map_err(|e| PyValueError::new_err(format!("map: {e}")))?
+        .unwrap_or_default();
     let rec = py.detach(|| gyroarray_io::open(Path::new(path), &o)).map_err(crate::engine::io_error)?;
-    Ok(PyRecording { inner: rec })
+    Ok(PyRecording { inner: rec, map: o.map })
 }

@@ -165,6 +165,28 @@ def test_calibrate_equals_cli(cli, tmp_path, seed, extra):
     assert got["schema"] == "gyroarray.model/1" and got["gyros"] == names
 
 
+def test_calibrate_from_motion_equals_cli_and_filters(cli, tmp_path):
+    """A moving array is calibrated from its gyros' differences, as the CLI does it, and the
+    model it gives filters the motion better than the raw mean; one moving gyro is refused."""
+    sim = gyroarray.simulate(preset="paper", seed=4, duration=60, profile="sine:20:0.1")
+    names = [f"gyro_{i + 1}" for i in range(4)]
+    path = tmp_path / "moving.csv"
+    write_csv(path, sim["gyros"], names)
+    want = json.loads(run(cli, "calibrate", path, "--rate", sim["rate_hz"]))
+    got = gyroarray.calibrate(sim["gyros"], sim["rate_hz"], names=names)
+    assert want.pop("source").startswith("gyroarray calibrate")
+    got.pop("source")
+    close(got, want, "model")
+    assert got["method"] == "differences" and len(got["scale"]) == 4
+    assert got["differences"]["leak"] < got["differences"]["leak_limit"]
+    fused = gyroarray.denoise(sim["gyros"], sim["rate_hz"], method="kalman", model=got)
+    truth, k = sim["truth"], 300
+    rms = lambda y: float(np.sqrt(np.mean((np.asarray(y)[k:] - truth[k:]) ** 2)))
+    assert rms(fused) < 0.8 * rms(sim["gyros"].mean(axis=1))
+    with pytest.raises(ValueError, match="the recording moves"):
+        gyroarray.calibrate(sim["gyros"][:, :1], sim["rate_hz"])
+
+
 # --- denoise: the fused rate --------------------------------------------------------------
 
 CASES = [

@@ -154,3 +154,35 @@ def test_denoise_names_a_stuck_gyro():
     assert np.sqrt(np.mean((out[100:] - truth[100:]) ** 2)) < 0.1
     kept = gyroarray.denoise(data, 150.0, "average", weights="equal", screen=False)
     assert np.sqrt(np.mean((kept[100:] - truth[100:]) ** 2)) > 5.0
+
+
+def test_a_map_turns_rotated_sensors_as_the_cli_does(cli, tmp_path):
+    """A board with IMU 2 turned 90 degrees about z: `map` reads imu2_gy as the board's -x and
+    imu2_gx as its y, `axis="x"` picks imu1_gx and imu2_gy, `calibrate` keeps the map and
+    equals the CLI's `--map`, and `denoise` refuses the model on a recording read without it."""
+    rng = np.random.default_rng(5)
+    n = 20000
+    bx, by = 0.1 * rng.standard_normal((2, n, 2))
+    cols = [bx[:, 0], by[:, 0], by[:, 1], -bx[:, 1]]  # imu1_gx, imu1_gy, imu2_gx, imu2_gy
+    path = tmp_path / "rotated.csv"
+    with open(path, "w") as f:
+        f.write("time_s,imu1_gx,imu1_gy,imu2_gx,imu2_gy\n")
+        for k in range(n):
+            f.write(f"{k / 100:.2f}," + ",".join(repr(float(c[k])) for c in cols) + "\n")
+    entries = "imu2_gy=-x,imu2_gx=y"
+    rec = gyroarray.read(path, map={"imu2_gy": "-x", "imu2_gx": "y"})
+    assert sorted(rec.map) == sorted(entries.split(","))
+    assert rec.axes == ["x", "y", "y", "x"]
+    np.testing.assert_array_equal(rec.rates[:, 3], bx[:, 1])
+    x = rec.select(axis="x")
+    assert x.names == ["imu1_gx", "imu2_gy"] and sorted(x.map) == sorted(rec.map)
+    model = gyroarray.calibrate(x)
+    assert sorted(model["map"]) == sorted(rec.map)
+    subprocess.run([cli, "-q", "calibrate", path, "--map", entries, "--axis", "x", "-o", tmp_path / "m.json"], check=True)
+    want = json.loads((tmp_path / "m.json").read_text())
+    assert want.pop("source").endswith(model.pop("source").split(":", 1)[1])
+    close(model, want, "model")
+    with pytest.raises(ValueError, match="another unit|different axes|map"):
+        gyroarray.denoise(gyroarray.read(path, columns=["imu1_gx", "imu2_gy"]), model=model)
+    with pytest.raises(ValueError, match="map: "):
+        gyroarray.read(path, map="imu2_gy=-w")

@@ -1,4 +1,5 @@
-//! `gyroarray calibrate`: the array's noise model from a recording at rest, as a model file
+//! `gyroarray calibrate`: the array's noise model from a recording at rest (or, for an array,
+//! in motion: from the differences between the gyros), as a model file
 //! (`gyroarray.model/1`) that `denoise`, `stream` and `compare` take with `--model`.
 
 use crate::output::Output;
@@ -15,12 +16,18 @@ use std::path::PathBuf;
 #[command(
     allow_negative_numbers = true,
     after_help = "\
-The recording must be at rest (the board still: the true rate is zero, or constant). From its
+The recording should be at rest (the board still: the true rate is zero, or constant). From its
 Allan covariance come R and the bias random walk, each gyro's IEEE 952 terms with their
 intervals and the correlations between the gyros; from the fused signal's own Allan curve its
 noise terms; from the spectrum of the noise the sensor's bandwidth (a first-order low-pass
 equivalent), unless --sensor-bandwidth gives it. The model file also says the tuning it
 implies: the adaptive filters' ladder and the paper filter's rate random walk.
+
+A recording of an array (2 gyros or more) that moves, a drone's or a vehicle's log with no
+still part, is calibrated from the differences between the gyros, in which the motion cancels:
+each gyro's scale factor relative to the array (the filters divide its readings by it), then
+each gyro's noise. Noise common to every gyro cancels too and is not in that model; differences
+that grow with the motion are warned of. One gyro in motion is refused.
 
 Examples:
   gyroarray simulate --preset paper -o static.csv
@@ -28,10 +35,11 @@ Examples:
   gyroarray calibrate static.csv --start 10 --end 400 --sensor-bandwidth 40 -o model.json
   gyroarray calibrate static.csv -o model.json --plot spectrum.svg
   gyroarray simulate --preset paper --seed 2 --profile sine:20:0.1 -o moving.csv
-  gyroarray denoise moving.csv --method kalman --model model.json -o fused.csv"
+  gyroarray denoise moving.csv --method kalman --model model.json -o fused.csv
+  gyroarray calibrate moving.csv -o model-from-motion.json"
 )]
 pub struct Args {
-    /// Recordings at rest (`-` for stdin): CSV, MCAP, bag, ULog or raw, as `denoise` reads
+    /// Recordings at rest, or of an array in motion (`-` for stdin): CSV, MCAP, bag, ULog or raw, as `denoise` reads
     /// them; several files are aligned by time stamp on the first.
     #[arg(required = true, num_args = 1..)]
     files: Vec<PathBuf>,
@@ -195,6 +203,32 @@ fn summary(cal: &Calibration, names: &[String], note: &str) {
         v(cal.fused.bias_instability * S_PER_H),
         v(cal.fused.rrw * S_PER_H * SQRT_S_PER_H)
     );
+    if let Some(d) = cal.differences.as_deref() {
+        if !d.moves.is_empty() {
+            eprintln!("  {}", d.moves);
+        }
+        eprintln!(
+            "  the noise model comes from the differences between the gyros (the array's mean moved {:.2} deg/s rms), \
+             in which the motion cancels; noise common to every gyro (the board's own vibration) cancels too and is \
+             not in it",
+            d.motion_std_dps
+        );
+        for (i, (s, e)) in cal.scale.iter().zip(&d.scale_sigma).enumerate() {
+            let name = names.get(i).cloned().unwrap_or_else(|| format!("gyro {}", i + 1));
+            eprintln!(
+                "  {name}: scale {s:.6} of the array's (one sigma {e:.1e}); the filters divide its readings by it"
+            );
+        }
+        if d.leak > gyroarray::filter::LEAK_RATIO {
+            crate::output::warn(&format!(
+                "the differences between the gyros grow with the motion ({:.2}x as large where it is largest as where \
+                 it is smallest; noise gives 1): they hold more than the gyros' noise (axes not quite aligned, \
+                 unequal delays or low-passes, vibration where each gyro sits), and the model's noise is an upper \
+                 bound; calibrate at rest where the board can be held still",
+                d.leak
+            ));
+        }
+    }
     for &(i, step) in &cal.under_resolution {
         let name = names.get(i).cloned().unwrap_or_else(|| format!("gyro {}", i + 1));
         eprintln!(

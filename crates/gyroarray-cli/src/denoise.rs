@@ -20,7 +20,8 @@ use std::path::{Path, PathBuf};
 The Kalman filters are adaptive by default: low noise at rest (0.5 Hz, or --bandwidth), open
 in motion, the sensor's own low-pass undone (its bandwidth from the calibration). They are
 tuned from a calibration (--model from `gyroarray calibrate` on a recording at rest), or
-without --model from the recording itself, which must then be at rest. --motion rw|ca|cj
+without --model from the recording itself: at rest, or, for an array, in motion (from the
+differences between its gyros; one gyro's must be at rest). --motion rw|ca|cj
 gives the textbook filter of that motion model instead, and kalman-like --motion rw --sensor
 off the paper's (its rate random walk from --q-omega, or for a 2 Hz bandwidth). The moving
 average and the wavelet denoiser filter the array's weighted average (optimal weights from

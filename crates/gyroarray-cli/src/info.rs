@@ -44,8 +44,12 @@ struct JsonColumn {
     /// What the column holds, from its name: gyro, accelerometer, magnetometer,
     /// temperature, time, truth, other, unknown (read as a rate when no column says gyro).
     role: &'static str,
-    /// x, y or z, when the name gives it.
+    /// x, y or z, when the name gives it (or `--map` maps the column to it).
     axis: Option<&'static str>,
+    /// The `--map` entry's axis that column reads (`-x`: negated; its values are shown
+    /// turned), when it is mapped.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    mapped: Option<String>,
     /// Whether `--columns all` reads it (in denoise, compare, allan, ...).
     read_as_rate: bool,
     /// The unit of the figures: deg/s for a rate (after --units and --scale), else as in
@@ -91,6 +95,7 @@ fn column_json(name: &str, kind: gyroarray_io::ColumnKind, rate: bool, c: &Colum
         name: name.to_string(),
         role: kind.role.as_str(),
         axis: kind.axis.map(|a| a.as_str()),
+        mapped: None,
         read_as_rate: rate,
         unit: if kind.role.may_be_rate() { "deg/s" } else { "as in the file" },
         min: c.min(),
@@ -177,13 +182,26 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
                     gyroarray_io::ColumnKind::new(gyroarray_io::Role::Gyro, gyroarray_io::classify(n).axis)
                 }
             };
-            let kinds: Vec<gyroarray_io::ColumnKind> = names.iter().map(|n| kind(n)).collect();
+            let mut kinds: Vec<gyroarray_io::ColumnKind> = names.iter().map(|n| kind(n)).collect();
+            let map = args.input.map();
+            for m in map {
+                if let Some(i) = names.iter().position(|n| *n == m.column) {
+                    kinds[i] = gyroarray_io::ColumnKind::new(gyroarray_io::Role::Gyro, Some(m.axis));
+                }
+            }
             let read = gyroarray_io::rate_columns(&kinds, |_| true);
             names
                 .iter()
                 .zip(&cols)
                 .enumerate()
-                .map(|(i, (n, c))| column_json(n, kinds[i], read.contains(&i), c))
+                .map(|(i, (n, c))| {
+                    let mut col = column_json(n, kinds[i], read.contains(&i), c);
+                    col.mapped = map
+                        .iter()
+                        .find(|m| m.column == *n)
+                        .map(|m| format!("{}{}", if m.negated { "-" } else { "" }, m.axis));
+                    col
+                })
                 .collect()
         },
     };
@@ -249,7 +267,7 @@ fn text(i: &JsonInfo) -> String {
             "  {:<24} {:<14} {:>4} {:>12.6} {:>12.6} {:>12.6} {:>12.6}  {sat}",
             c.name,
             role,
-            c.axis.unwrap_or("-"),
+            c.mapped.as_deref().unwrap_or(c.axis.unwrap_or("-")),
             c.min,
             c.max,
             c.mean,
@@ -257,5 +275,8 @@ fn text(i: &JsonInfo) -> String {
         );
     }
     s.push_str("  * read as a rate by --columns all; rates in deg/s, other columns as in the file\n");
+    if i.columns.iter().any(|c| c.mapped.is_some()) {
+        s.push_str("  the axes of mapped columns are --map's (-x: the board's x negated; their figures turned)\n");
+    }
     s
 }

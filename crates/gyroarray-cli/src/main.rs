@@ -36,7 +36,7 @@ enum Command {
     Simulate(simulate::Args),
     /// Allan deviation with confidence intervals, and the fitted noise terms.
     Allan(allan::Args),
-    /// The array's noise model from a recording at rest, as a model file for --model.
+    /// The array's noise model from a recording at rest (an array's also in motion), as a model file for --model.
     Calibrate(calibrate::Args),
     /// Fuse and filter an array into one rate: average, Kalman, Sage-Husa, moving average, wavelet.
     Denoise(denoise::Args),

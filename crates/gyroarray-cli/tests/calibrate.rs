@@ -135,12 +135,22 @@ fn the_model_file_holds_the_noise_model() {
     assert_eq!((g["sensor"]["bandwidth_hz"].as_f64(), &g["sensor"]["source"]), (Some(35.0), &Value::from("given")));
 }
 
-/// A recording that moves is not a calibration: exit 2, the column and why.
+/// One gyro's recording that moves is not a calibration: exit 2, the column and why. An
+/// array's is calibrated from the differences between its gyros, and says so.
 #[test]
-fn a_recording_that_moves_is_refused() {
+fn a_recording_that_moves_is_refused_for_one_gyro_and_differenced_for_an_array() {
     let mv = simulate(&["--duration", "60", "--profile", "sine:20:0.1"]);
-    let o = gyroarray(&["calibrate", "-", "-q"], Some(&mv));
+    let o = gyroarray(&["calibrate", "-", "-q", "--columns", "gyro_2"], Some(&mv));
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("the recording moves"), "{}", stderr(&o));
     assert!(o.stdout.is_empty());
+    let o = gyroarray(&["calibrate", "-"], Some(&mv));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("from the differences between the gyros"), "{}", stderr(&o));
+    let v: Value = serde_json::from_slice(&o.stdout).expect("JSON");
+    assert_eq!(v["method"], "differences");
+    let scale: Vec<f64> = v["scale"].as_array().expect("scales").iter().map(|s| s.as_f64().expect("number")).collect();
+    assert_eq!(scale.len(), 4);
+    assert!(scale.iter().all(|s| (s - 1.0).abs() < 0.05), "{scale:?}");
+    assert!(v["differences"]["leak"].as_f64().is_some_and(|l| l < 1.5), "{}", v["differences"]);
 }

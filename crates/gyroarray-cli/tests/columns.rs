@@ -321,6 +321,16 @@ fn a_map_fuses_rotated_imus() {
         assert!(err.contains("differs from the map") && err.contains("imu2_gy=-x"), "{cmd}: {err}");
         assert!(!std::path::Path::new(&refused).exists(), "{cmd}");
     }
+    // `info` shows the mapped axes (and the figures turned).
+    let v = json(&["info", &r, "--map", "imu2_gy=-x,imu2_gx=y", "--format", "json"]);
+    let col = |name: &str| v["columns"].as_array().expect("columns").iter().find(|c| c["name"] == name).cloned();
+    let gy = col("imu2_gy").expect("imu2_gy");
+    assert_eq!((&gy["axis"], &gy["mapped"]), (&serde_json::Value::from("x"), &serde_json::Value::from("-x")), "{gy}");
+    assert_eq!(col("imu2_gx").expect("imu2_gx")["axis"], "y");
+    assert!(col("imu1_gx").expect("imu1_gx").get("mapped").is_none());
+    let (code, text, err) = run(&["info", &r, "--map", "imu2_gy=-x"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(text.lines().any(|l| l.contains("imu2_gy") && l.contains(" -x ")), "{text}");
     for (map, says) in [
         ("imu9_gy=-x", "`imu9_gy`, which is not a column"),
         ("imu2_gy=-x,imu2_gy=y", "maps `imu2_gy` twice"),

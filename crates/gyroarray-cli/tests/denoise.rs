@@ -95,10 +95,18 @@ fn the_smoother_follows_the_sine_and_is_refused_where_it_cannot_look_ahead() {
         assert_eq!(o.status.code(), Some(2), "{args:?}");
         assert!(stderr(&o).contains("--smooth"), "{}", stderr(&o));
     }
-    // Without a model, the moving recording cannot tune the filter: it says what to do.
-    let o = gyroarray(&["denoise", "-", "--method", "kalman"], Some(&sim.stdout));
+    // Without a model, one gyro's moving recording cannot tune the filter: it says what to do.
+    let o = gyroarray(&["denoise", "-", "--method", "kalman", "--columns", "gyro_1"], Some(&sim.stdout));
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("the recording moves") && stderr(&o).contains("gyroarray calibrate"), "{}", stderr(&o));
+    // The array's is calibrated from the differences between its gyros, and the filter beats
+    // the raw mean.
+    let o = gyroarray(&["denoise", "-", "-q", "--method", "kalman"], Some(&sim.stdout));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let cols: Vec<Vec<f64>> = (1..=4).map(|i| column(&sim.stdout, &format!("gyro_{i}"))).collect();
+    let mean: Vec<f64> = (0..truth.len()).map(|k| cols.iter().map(|c| c[k]).sum::<f64>() / 4.0).collect();
+    let (ek, em) = (rmse(&column(&o.stdout, "rate")), rmse(&mean));
+    assert!(ek < 0.8 * em, "kalman {ek} deg/s against the raw mean's {em} deg/s");
 }
 
 /// Every method runs on the paper preset, lowers the noise of the raw average, and writes

@@ -86,7 +86,7 @@ pub use kalibr::{kalibr_imu_yaml, kalibr_noise_density, kalibr_random_walk};
 pub use mcap_in::read_mcap;
 pub use model::{
     MODEL_SCHEMA, Model, calibration_to_json, calibration_to_json_mapped, load_kalman_model, load_model, model_map,
-    parse_kalman_model, parse_model,
+    parse_kalman_model, parse_model, parse_model_map,
 };
 pub use open::{Format, READERS, ReadOptions, Reader, Source, Units, format_names, open, read, usable};
 pub use profile::{ProfileSpecError, parse_profile_csv, parse_profile_spec, read_profile_csv};

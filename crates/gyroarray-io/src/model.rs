@@ -13,7 +13,7 @@
 
 use crate::error::IoError;
 use gyroarray::allan::{NoiseFit, Term};
-use gyroarray::filter::{Calibration, ChannelNoise, KalmanModel, Ladder};
+use gyroarray::filter::{Calibration, ChannelNoise, KalmanModel, Ladder, Method};
 use gyroarray::units::{S_PER_H, SQRT_S_PER_H};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -160,6 +160,40 @@ struct CalibrationJson {
     /// none), which a run filtered with this model must read its columns with too.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     map: Vec<String>,
+    /// Where the noise model came from: `rest` (a recording at rest; the default) or
+    /// `differences` (the differences between the gyros of a recording in motion).
+    #[serde(default = "rest", skip_serializing_if = "is_rest")]
+    method: String,
+    /// Each gyro's scale factor relative to the array (absent: all 1); the filters divide
+    /// the readings by it.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    scale: Vec<f64>,
+    /// What the differences showed (a calibration from motion only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    differences: Option<DifferencesJson>,
+}
+
+fn rest() -> String {
+    "rest".into()
+}
+
+fn is_rest(m: &str) -> bool {
+    m == "rest"
+}
+
+#[derive(Serialize, Deserialize, Debug, Clone)]
+#[serde(deny_unknown_fields)]
+struct DifferencesJson {
+    /// Each scale factor's one-sigma error.
+    scale_sigma: Vec<f64>,
+    /// The differences' mean squared change where the motion is largest over where it is
+    /// smallest: 1 for noise; above `leak_limit` they hold some of the motion.
+    leak: f64,
+    leak_limit: f64,
+    /// The array mean's standard deviation, deg/s.
+    motion_std_dps: f64,
+    /// What showed that the recording moves.
+    moves: String,
 }
 
 fn rows(m: &[f64], n: usize) -> Vec<Vec<f64>> {
@@ -242,6 +276,15 @@ pub fn calibration_to_json_mapped(
         },
         source: source.into(),
         map: map.iter().map(ToString::to_string).collect(),
+        method: cal.method.name().into(),
+        scale: if cal.scale.iter().all(|&v| v == 1.0) { Vec::new() } else { cal.scale.clone() },
+        differences: cal.differences.as_deref().map(|d| DifferencesJson {
+            scale_sigma: d.scale_sigma.clone(),
+            leak: d.leak,
+            leak_limit: gyroarray::filter::LEAK_RATIO,
+            motion_std_dps: d.motion_std_dps,
+            moves: d.moves.clone(),
+        }),
     };
     serde_json::to_string_pretty(&j)
         .map(|t| t + "\n")
@@ -303,6 +346,22 @@ pub fn parse_model(text: &str, path: &Path) -> Result<Model, IoError> {
             let mut cal = Calibration::from_parts(j.rate_hz, r, qb, fused, j.sensor.bandwidth_hz, given, j.samples)
                 .map_err(|e| IoError::Config { path: path.to_path_buf(), source: e })?;
             cal.sensor_interval_hz = j.sensor.interval_hz.map(|[a, b]| (a, b));
+            cal.method = match j.method.as_str() {
+                "rest" => Method::Rest,
+                "differences" => Method::Differences,
+                other => {
+                    return Err(IoError::data(path, format!("method: `{other}`; one of rest, differences")));
+                }
+            };
+            if !j.scale.is_empty() {
+                if j.scale.len() != n {
+                    return Err(IoError::data(path, format!("`scale` has {} values for {n} gyros", j.scale.len())));
+                }
+                if let Some(v) = j.scale.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
+                    return Err(IoError::data(path, format!("`scale`: each factor finite and > 0, got {v}")));
+                }
+                cal.scale = j.scale;
+            }
             Ok(Model::Calibration(cal, j.gyros))
         }
         Some(other) => Err(IoError::data(
@@ -329,8 +388,12 @@ pub fn load_model(path: &Path) -> Result<Model, IoError> {
 /// explicit matrices); an entry that does not read is an error naming the file.
 pub fn model_map(path: &Path) -> Result<Vec<crate::AxisMap>, IoError> {
     let text = std::fs::read_to_string(path).map_err(|e| IoError::io(path, e))?;
-    let v: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| IoError::data(path, format!("not JSON: {e}")))?;
+    parse_model_map(&text, path)
+}
+
+/// [`model_map`] of a model file's text (`path` names it in errors).
+pub fn parse_model_map(text: &str, path: &Path) -> Result<Vec<crate::AxisMap>, IoError> {
+    let v: serde_json::Value = serde_json::from_str(text).map_err(|e| IoError::data(path, format!("not JSON: {e}")))?;
     let Some(list) = v.get("map") else { return Ok(Vec::new()) };
     let entries =
         list.as_array().ok_or_else(|| IoError::data(path, "`map`: a list of COLUMN=AXIS strings expected"))?;

@@ -56,7 +56,25 @@ impl Recording {
     /// The columns `columns` picks (by name or 1-based index, by axis, or all), as a new
     /// recording with the same stamps and gaps.
     pub fn select(&self, columns: &crate::Columns) -> Result<Recording, crate::IoError> {
-        let kinds = self.column_kinds();
+        self.select_mapped(columns, &[])
+    }
+
+    /// Each column's role and axis, the mapped columns gyros about their mapped axes (entries
+    /// for columns it does not hold are left out).
+    pub fn column_kinds_mapped(&self, map: &[crate::AxisMap]) -> Vec<crate::ColumnKind> {
+        let mut kinds = self.column_kinds();
+        for m in map {
+            if let Some(i) = self.names.iter().position(|n| *n == m.column) {
+                kinds[i] = crate::ColumnKind::new(crate::Role::Gyro, Some(m.axis));
+            }
+        }
+        kinds
+    }
+
+    /// [`Recording::select`] with the mapped columns about their mapped axes (an axis picks
+    /// the columns mapped to it).
+    pub fn select_mapped(&self, columns: &crate::Columns, map: &[crate::AxisMap]) -> Result<Recording, crate::IoError> {
+        let kinds = self.column_kinds_mapped(map);
         let picked = crate::csv::pick_columns(&self.names, &kinds, columns, |_| true)
             .map_err(|why| crate::IoError::data(&self.source, why))?;
         let mut out = self.clone();

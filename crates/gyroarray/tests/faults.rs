@@ -6,7 +6,7 @@
 
 mod boards;
 
-use boards::motion;
+use boards::{mean_of, motion};
 use gyroarray::filter::{Calibration, FaultEvent, FaultKind, FilterSpec, Tuning};
 use gyroarray::rng::Stream;
 use gyroarray::sim::{ArraySim, ProfileSpec, presets};
@@ -90,10 +90,6 @@ fn rmse(y: &[f64], truth: &[f64], from: usize) -> f64 {
         n += 1;
     }
     (s / n as f64).sqrt()
-}
-
-fn mean_of(cols: &[Vec<f64>]) -> Vec<f64> {
-    (0..cols[0].len()).map(|k| cols.iter().map(|c| c[k]).sum::<f64>() / cols.len() as f64).collect()
 }
 
 fn std_dev(x: &[f64]) -> f64 {

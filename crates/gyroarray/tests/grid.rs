@@ -14,8 +14,8 @@
 use gyroarray::filter::{Calibration, FilterSpec, Tuning};
 mod boards;
 
-use boards::{error, motion};
-use gyroarray::sim::{ArraySim, ProfileSpec, SimConfig, presets};
+use boards::{error, mean_of, motion, run};
+use gyroarray::sim::{SimConfig, presets};
 
 /// Every board's figures today: (rate, gyros, sensor as a share of fs, std at rest over the
 /// raw mean's, RMS error in motion over the raw mean's). Each board is held to them + 20%, and
@@ -135,19 +135,6 @@ fn board(gyros: u64, rate_hz: f64, sensor_hz: Option<f64>) -> SimConfig {
     c.sensor.bandwidth_hz = sensor_hz;
     c.correlation = Default::default();
     c
-}
-
-fn run(cfg: &SimConfig, profile: Option<ProfileSpec>, samples: u64, seed: u64) -> (Vec<Vec<f64>>, Vec<f64>) {
-    let mut c = cfg.clone();
-    c.samples = Some(samples);
-    c.duration_s = None;
-    c.profile = profile.or(Some(ProfileSpec::Static { rate_dps: 0.0 }));
-    let d = ArraySim::new(&c).expect("valid board").generate(seed);
-    (d.columns(), d.truth)
-}
-
-fn mean_of(cols: &[Vec<f64>]) -> Vec<f64> {
-    (0..cols[0].len()).map(|k| cols.iter().map(|c| c[k]).sum::<f64>() / cols.len() as f64).collect()
 }
 
 #[test]

@@ -84,6 +84,7 @@ def read(
     input_format="auto",
     channels=1,
     topic=None,
+    map=None,
 ):
     """A recording, read as the CLI's subcommands read it (the keywords are their flags).
 
@@ -94,10 +95,15 @@ def read(
     ``units``: ``"auto"`` (deg/s unless a header names rad/s), ``"dps"``, ``"rads"``; ``scale``:
     a factor after the units (raw LSB to deg/s); ``missing``: ``"error"`` or ``"skip"`` (a
     missing sample, NaN); ``gaps``: ``"error"``, ``"split"`` (the stretches analysed and
-    filtered apart) or ``"interpolate"``; ``topic``: the IMU topics of a log, in order.
+    filtered apart) or ``"interpolate"``; ``topic``: the IMU topics of a log, in order;
+    ``map``: rotated sensors' columns and the board axes they read, as ``--map`` (a CSV):
+    ``{"imu2_gy": "-x"}`` or ``"imu2_gy=-x,imu2_gx=y"`` (the column's values negated for
+    ``-``; ``axis`` then picks it, ``calibrate`` keeps the map in the model, and ``denoise``
+    refuses a model calibrated with another map).
 
     Returns a ``Recording``: ``rates`` (samples x columns, deg/s), ``time_s``, ``names``,
-    ``roles``, ``axes``, ``rate_hz``, ``gaps``, ``source``; ``allan``, ``calibrate`` and
+    ``roles``, ``axes`` (a mapped column's board axis), ``map``, ``rate_hz``, ``gaps``,
+    ``source``; ``allan``, ``calibrate`` and
     ``denoise`` take it in place of an array and its rate.
     """
     if isinstance(columns, str):
@@ -106,6 +112,10 @@ def read(
         columns = [str(c) for c in columns]
     if isinstance(topic, str):
         topic = [topic]
+    if isinstance(map, dict):
+        map = ",".join(f"{k}={v}" for k, v in map.items())
+    elif map is not None and not isinstance(map, str):
+        map = ",".join(str(m) for m in map)
     return _native.read(
         os.fspath(path),
         columns,
@@ -122,6 +132,7 @@ def read(
         input_format,
         int(channels),
         list(topic or []),
+        map,
     )
 
 
@@ -208,6 +219,13 @@ def calibrate(
     axis=None,
 ):
     """The array's noise model from a recording at rest, as ``gyroarray calibrate``.
+
+    A recording of an array (2 gyros or more) that moves is calibrated from the differences
+    between its gyros, in which the motion cancels: the dict's ``method`` is then
+    ``"differences"``, ``scale`` each gyro's scale factor relative to the array (the filters
+    divide its readings by it) and ``differences`` what they showed (``leak`` above
+    ``leak_limit``: they grow with the motion, and hold more than the gyros' noise). One
+    gyro in motion raises ``ValueError``.
 
     ``static``: samples x gyros in deg/s (the board still) and ``rate`` in Hz, or a
     ``Recording`` from ``read`` (``columns`` or ``axis`` pick its columns); ``source``: the

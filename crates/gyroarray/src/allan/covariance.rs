@@ -144,7 +144,13 @@ impl AllanCovariance {
         let mut a = vec![0.0; k * k];
         let mut b = vec![0.0; k];
         for (t, mat) in self.matrices.iter().enumerate() {
-            let (pi, pj) = (&self.curves[i].points[t], &self.curves[j].points[t]);
+            // Each curve's point at this tau (a curve may lack some: see the differences'
+            // calibration, which drops the taus it cannot unmix).
+            let tau = self.taus[t];
+            let at = |c: &'_ Curve| -> Option<super::Point> {
+                c.points.iter().find(|p| (p.tau_s - tau).abs() <= 1e-9 * tau).copied()
+            };
+            let (Some(pi), Some(pj)) = (at(&self.curves[i]), at(&self.curves[j])) else { continue };
             if !(pi.edf > 0.0 && pj.edf > 0.0) {
                 continue;
             }

@@ -28,6 +28,7 @@ mod linalg;
 mod motion;
 mod moving_average;
 pub mod params;
+mod rescaled;
 mod rts;
 mod sage_husa;
 mod sage_husa_adaptation;
@@ -35,7 +36,7 @@ pub mod screen;
 mod spec;
 mod wavelet;
 
-pub use calibration::{Calibration, ChannelNoise, allan_contradicts};
+pub use calibration::{Calibration, ChannelNoise, LEAK_RATIO, Method, Report, allan_contradicts};
 pub use dense::KinematicKalman;
 pub use kalman::{ArrayKalman, DEFAULT_BANDWIDTH_HZ, KalmanModel, NoiseTuning, StepInfo};
 
@@ -50,6 +51,7 @@ pub use motion::{MAX_BANDWIDTH_FRACTION, Motion, check_bandwidth, q_w_for_bandwi
 pub use moving_average::{
     CUTOFF_PER_WINDOW, CenteredMean, MovingAverage, RunningMean, cutoff_hz, window_for_bandwidth,
 };
+pub use rescaled::{Rescaled, RescaledSmoother};
 pub use rts::RtsSmoother;
 pub use sage_husa::{Adapt, DEFAULT_FORGETTING, RUpdate, SageHusa, SageHusaBuilder};
 pub use screen::{FaultEvent, FaultKind, Screen, Screened, ScreenedSmoother};

@@ -314,9 +314,17 @@ impl FilterSpec {
     /// The filter for `tuning`'s array. Errors name the parameter (by its key here, which is
     /// also its CLI flag).
     pub fn build(&self, tuning: &Tuning) -> Result<Filter, ConfigError> {
-        Ok(match (self.build_bare(tuning)?, tuning.screen()?) {
+        let screened = match (self.build_bare(tuning)?, tuning.screen()?) {
             (Filter::Causal(f), Some(s)) => Filter::Causal(Box::new(Screened::new(s, f)?)),
             (Filter::Offline(f), Some(s)) => Filter::Offline(Box::new(ScreenedSmoother::new(s, f)?)),
+            (f, None) => f,
+        };
+        // A calibration from motion gives each gyro's scale relative to the array: the readings
+        // are divided by it before the screen and the filter see them.
+        let gain = tuning.calibration().map(|c| c.scale.clone()).filter(|g| g.iter().any(|&s| s != 1.0));
+        Ok(match (screened, gain) {
+            (Filter::Causal(f), Some(g)) => Filter::Causal(Box::new(super::Rescaled::new(g, f)?)),
+            (Filter::Offline(f), Some(g)) => Filter::Offline(Box::new(super::RescaledSmoother::new(g, f)?)),
             (f, None) => f,
         })
     }

@@ -2,7 +2,22 @@
 #![allow(dead_code)] // each test crate uses some of them
 
 use gyroarray::rng::Stream;
-use gyroarray::sim::ProfileSpec;
+use gyroarray::sim::{ArraySim, ProfileSpec, SimConfig};
+
+/// `samples` of `cfg` (at rest without a profile), seeded: each gyro's column and the truth.
+pub fn run(cfg: &SimConfig, profile: Option<ProfileSpec>, samples: u64, seed: u64) -> (Vec<Vec<f64>>, Vec<f64>) {
+    let mut c = cfg.clone();
+    c.samples = Some(samples);
+    c.duration_s = None;
+    c.profile = profile.or(Some(ProfileSpec::Static { rate_dps: 0.0 }));
+    let d = ArraySim::new(&c).expect("valid board").generate(seed);
+    (d.columns(), d.truth)
+}
+
+/// The plain mean of the columns, sample by sample.
+pub fn mean_of(cols: &[Vec<f64>]) -> Vec<f64> {
+    (0..cols[0].len()).map(|k| cols.iter().map(|c| c[k]).sum::<f64>() / cols.len() as f64).collect()
+}
 
 /// A hand-held-like motion: twelve sines, log-uniform in 0.05-4 Hz, random phases, 40 deg/s
 /// rms together, as a table at the sample rate.

@@ -1,5 +1,6 @@
-//! An array's noise model, calibrated from a recording at rest: what every filter here is tuned
-//! from, and what `gyroarray calibrate` writes (`gyroarray.model/1`).
+//! An array's noise model, calibrated from a recording at rest (or, for an array in motion,
+//! from the differences between its gyros: the `differences` module): what every filter here
+//! is tuned from, and what `gyroarray calibrate` writes (`gyroarray.model/1`).
 //!
 //! - R and the bias random walk Q_b from the array's Allan covariance (Vaccaro & Zaki 2017):
 //!   the white-noise covariance N_ij (R = N / dt) and the rate-random-walk covariance K_ij
@@ -12,6 +13,10 @@
 //! - The sensor's bandwidth, as a first-order low-pass equivalent: from the noise spectrum
 //!   (see [`crate::spectrum::lowpass`]: taken only where the spectrum shows a clear roll-off,
 //!   and checked against the Allan curve, [`allan_contradicts`]), or given.
+
+mod differences;
+
+pub use differences::{LEAK_RATIO, Report};
 
 use super::MAX_GYROS;
 use super::linalg::psd_projection;
@@ -63,6 +68,22 @@ impl ChannelNoise {
     }
 }
 
+/// A curve that is not a gyro's at rest: the column (0-based) and what shows it, in words.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct Moves {
+    column: usize,
+    why: String,
+}
+
+impl Moves {
+    fn into_error(self) -> ConfigError {
+        ConfigError::invalid(
+            format!("column {}", self.column + 1),
+            format!("{}; a calibration of one gyro needs a recording at rest", self.why),
+        )
+    }
+}
+
 /// Whether each curve is a gyro's at rest ([`crate::metrics::curve_too_loud`],
 /// [`crate::metrics::curve_rises`]): calibrating on motion would take the motion for noise.
 ///
@@ -70,33 +91,32 @@ impl ChannelNoise {
 /// constant T = 1 / (2 pi fc) (the Allan variance of low-passed white noise is N^2 tau / (3 T^2)
 /// for tau << T, peaks near 2 T, and falls as N^2 / tau beyond): the rise is looked for past
 /// 3 T, and at least [`crate::metrics::AT_REST_SHORT_M`] samples.
-fn check_at_rest(curves: &[crate::allan::Curve], rate_hz: f64, sensor_hz: Option<f64>) -> Result<(), ConfigError> {
+fn check_at_rest(curves: &[crate::allan::Curve], rate_hz: f64, sensor_hz: Option<f64>) -> Result<(), Moves> {
     let short = sensor_hz.map_or(crate::metrics::AT_REST_SHORT_M, |fc| {
         ((3.0 * rate_hz / (2.0 * std::f64::consts::PI * fc)).ceil() as usize).max(crate::metrics::AT_REST_SHORT_M)
     });
     for (i, c) in curves.iter().enumerate() {
         if let Some(p) = crate::metrics::curve_too_loud(c) {
-            return Err(ConfigError::invalid(
-                format!("column {}", i + 1),
-                format!(
+            return Err(Moves {
+                column: i,
+                why: format!(
                     "the recording moves: its Allan deviation at tau = {:.4} s is {:.1} deg/s, beyond any gyro's \
-                     noise ({} deg/s); a calibration needs a recording at rest",
+                     noise ({} deg/s)",
                     p.tau_s,
                     p.dev,
                     crate::metrics::PLAUSIBLE_NOISE_DPS
                 ),
-            ));
+            });
         }
         if let Some(r) = crate::metrics::curve_rises_after(c, short) {
-            return Err(ConfigError::invalid(
-                format!("column {}", i + 1),
-                format!(
+            return Err(Moves {
+                column: i,
+                why: format!(
                     "the recording moves: its Allan deviation rises from {:.4} deg/s at tau = {:.4} s to {:.4} deg/s \
-                     at tau = {:.3} s, where a gyro at rest averages its noise down; a calibration needs a \
-                     recording at rest",
+                     at tau = {:.3} s, where a gyro at rest averages its noise down",
                     r.from.dev, r.from.tau_s, r.to.dev, r.to.tau_s
                 ),
-            ));
+            });
         }
     }
     Ok(())
@@ -229,7 +249,7 @@ fn smallest_gap(x: &[f64]) -> f64 {
     v.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min).min(f64::MAX)
 }
 
-/// An array's noise model from a recording at rest (see the module docs).
+/// An array's noise model from a recording at rest, or in motion (see the module docs).
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub struct Calibration {
@@ -268,29 +288,102 @@ pub struct Calibration {
     /// values lie on, deg/s: their Allan curve resolves nothing, and their R is the
     /// quantization noise a moving rate gets from that step, step^2 / 12.
     pub under_resolution: Vec<(usize, f64)>,
+    /// Where the noise model came from: a recording at rest, or the differences between the
+    /// gyros of one in motion.
+    pub method: Method,
+    /// Each gyro's scale factor relative to the array's mean (the reading over the mean's,
+    /// for the same rate): estimated from a recording in motion, 1 otherwise. A filter tuned
+    /// from this calibration is meant for readings divided by it.
+    pub scale: Vec<f64>,
+    /// What the differences showed (None at rest, or given).
+    pub differences: Option<Box<differences::Report>>,
+}
+
+/// Where a calibration's noise model came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Method {
+    /// A recording at rest, or given: each gyro's own noise.
+    Rest,
+    /// A recording of an array in motion: the differences between the gyros, in which the
+    /// motion cancels (see [`Calibration::from_differences`]).
+    Differences,
+}
+
+impl Method {
+    /// `rest` or `differences`, as a model file has it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Rest => "rest",
+            Method::Differences => "differences",
+        }
+    }
+}
+
+/// The checks every recording passes: 1..=MAX_GYROS gyros of one length, every sample a
+/// finite number, a given bandwidth finite and positive.
+fn check_input(channels: &[&[f64]], sensor_bandwidth_hz: Option<f64>) -> Result<(), ConfigError> {
+    let n = channels.len();
+    if n == 0 || n > MAX_GYROS {
+        return Err(ConfigError::invalid("columns", format!("needs 1..={MAX_GYROS} gyros, got {n}")));
+    }
+    let len = channels[0].len();
+    if channels.iter().any(|c| c.len() != len) {
+        return Err(ConfigError::invalid("columns", "the channels differ in length"));
+    }
+    if let Some((i, _)) = channels.iter().enumerate().find(|(_, c)| c.iter().any(|v| !v.is_finite())) {
+        return Err(ConfigError::invalid(format!("column {}", i + 1), "a sample that is not a finite number"));
+    }
+    if let Some(f) = sensor_bandwidth_hz
+        && !(f.is_finite() && f > 0.0)
+    {
+        return Err(ConfigError::invalid("sensor_bandwidth", format!("must be finite and > 0 Hz, got {f}")));
+    }
+    Ok(())
 }
 
 impl Calibration {
-    /// Calibrates from a recording at rest, one slice per gyro (all of one length, a few
-    /// hundred samples at least), at `rate_hz`; `sensor_bandwidth_hz` given, or estimated from
-    /// the record when None.
+    /// Calibrates from a recording, one slice per gyro (all of one length, a few hundred
+    /// samples at least), at `rate_hz`; `sensor_bandwidth_hz` given, or estimated from the
+    /// record when None. A recording at rest gives the model from the gyros' own noise; a
+    /// recording of an array (2 gyros or more) that moves gives it from the differences
+    /// between the gyros ([`Calibration::from_differences`], `method` says which). One gyro
+    /// in motion is refused: nothing in it tells the motion from the noise.
     pub fn from_data(channels: &[&[f64]], rate_hz: f64, sensor_bandwidth_hz: Option<f64>) -> Result<Self, ConfigError> {
-        let n = channels.len();
-        if n == 0 || n > MAX_GYROS {
-            return Err(ConfigError::invalid("columns", format!("needs 1..={MAX_GYROS} gyros, got {n}")));
+        check_input(channels, sensor_bandwidth_hz)?;
+        match Self::at_rest(channels, rate_hz, sensor_bandwidth_hz)? {
+            Ok(cal) => Ok(cal),
+            Err(moves) if channels.len() >= 2 => differences::calibrate(channels, rate_hz, sensor_bandwidth_hz, moves),
+            Err(moves) => Err(moves.into_error()),
         }
+    }
+
+    /// [`Calibration::from_data`] on a recording of an array in motion, whether or not it
+    /// moves: the noise model from the differences between the gyros (see
+    /// [`Calibration::from_differences`] in the `differences` module docs).
+    pub fn from_differences(
+        channels: &[&[f64]],
+        rate_hz: f64,
+        sensor_bandwidth_hz: Option<f64>,
+    ) -> Result<Self, ConfigError> {
+        check_input(channels, sensor_bandwidth_hz)?;
+        if channels.len() < 2 {
+            return Err(ConfigError::invalid(
+                "columns",
+                "differences between gyros need 2 gyros or more, got 1: one gyro is calibrated at rest",
+            ));
+        }
+        differences::calibrate(channels, rate_hz, sensor_bandwidth_hz, Moves { column: 0, why: String::new() })
+    }
+
+    /// The calibration of a recording at rest, or what shows that it moves (the outer error:
+    /// the record does not calibrate either way).
+    fn at_rest(
+        channels: &[&[f64]],
+        rate_hz: f64,
+        sensor_bandwidth_hz: Option<f64>,
+    ) -> Result<Result<Self, Moves>, ConfigError> {
         let len = channels[0].len();
-        if channels.iter().any(|c| c.len() != len) {
-            return Err(ConfigError::invalid("columns", "the channels differ in length"));
-        }
-        if let Some((i, _)) = channels.iter().enumerate().find(|(_, c)| c.iter().any(|v| !v.is_finite())) {
-            return Err(ConfigError::invalid(format!("column {}", i + 1), "a sample that is not a finite number"));
-        }
-        if let Some(f) = sensor_bandwidth_hz
-            && !(f.is_finite() && f > 0.0)
-        {
-            return Err(ConfigError::invalid("sensor_bandwidth", format!("must be finite and > 0 Hz, got {f}")));
-        }
         // The spectrum first: a low-pass shapes the shortest taus, and the test for motion
         // has to know how far.
         let spectral = sensor_bandwidth_hz.is_none().then(|| estimate_lowpass(channels, rate_hz));
@@ -303,12 +396,53 @@ impl Calibration {
         let cov = plan
             .covariance(channels)
             .map_err(|(c, e)| ConfigError::invalid(format!("column {}", c + 1), e.to_string()))?;
-        check_at_rest(&cov.curves, rate_hz, roll_off)?;
+        if let Err(moves) = check_at_rest(&cov.curves, rate_hz, roll_off) {
+            return Ok(Err(moves));
+        }
+        if channels.len() >= 2
+            && let Some(moves) = differences::array_moves(channels, &plan)?
+        {
+            return Ok(Err(moves));
+        }
+        let mut cal = Self::from_noise(channels, rate_hz, sensor_bandwidth_hz, spectral, &cov)?;
+        // The fused signal's own terms, from its own Allan curve.
+        let dt = 1.0 / rate_hz;
+        let w = Weights::optimal(&cal.r, channels.len())?;
+        let fused_signal: Vec<f64> =
+            (0..len).map(|k| w.as_slice().iter().zip(channels).map(|(wi, c)| wi * c[k]).sum()).collect();
+        let fused_fit = plan
+            .compute(&fused_signal)
+            .ok()
+            .and_then(|c| NoiseFit::auto(&c).ok())
+            .ok_or_else(|| ConfigError::invalid("data", "the fused signal's Allan fit failed"))?;
+        let mut fused = ChannelNoise::of_fit(&fused_fit, dt);
+        // Where the fused curve resolves no white noise of its own, it has R's: 1 / (1' R^-1 1).
+        if fused.white_var.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+            fused.white_var = w.output_variance(&cal.r);
+            fused.arw = (fused.white_var * dt).sqrt();
+        }
+        cal.fused = fused;
+        Ok(Ok(cal))
+    }
+
+    /// The model from the noise's Allan covariance `cov` (each gyro's curve, and the
+    /// matrices) and its spectrum `spectral` (None where the sensor's bandwidth is given);
+    /// `channels` the readings (their lattice, their correlations of change). The fused
+    /// channel's terms are those of the optimal weights on the gyros' terms ([`Self::fuse`]);
+    /// a recording at rest replaces them with the fused signal's own.
+    fn from_noise(
+        channels: &[&[f64]],
+        rate_hz: f64,
+        sensor_given: Option<f64>,
+        spectral: Option<LowPassFit>,
+        cov: &crate::allan::AllanCovariance,
+    ) -> Result<Self, ConfigError> {
         let dt = 1.0 / rate_hz;
         let (fit, under_resolution) = match cov.fit() {
             Ok(f) => (f, Vec::new()),
-            Err(e) => under_resolution(&cov, channels, dt, &e)?,
+            Err(e) => under_resolution(cov, channels, dt, &e)?,
         };
+        let n = channels.len();
         // Each gyro's own terms, from the taus its noise model describes (NoiseFit::auto skips
         // those the sensor's low-pass shapes).
         let fits: Vec<NoiseFit> =
@@ -377,7 +511,7 @@ impl Calibration {
         }
         let r = psd_projection(&r, n, 1e-6);
         let q_bias: Vec<f64> = psd_projection(&fit.rrw, n, 0.0).iter().map(|v| v * dt).collect();
-        let (sensor, interval, not_seen) = match (sensor_bandwidth_hz, &spectral) {
+        let (sensor, interval, not_seen) = match (sensor_given, &spectral) {
             (Some(f), _) => (Some(f), None, None),
             (None, Some(s)) => match s.result {
                 Ok(est) => match allan_contradicts(&fits, est.hz, rate_hz) {
@@ -388,39 +522,41 @@ impl Calibration {
             },
             (None, None) => (None, None, None),
         };
-        let w = Weights::optimal(&r, n)?;
-        // The fused signal's own terms, from its own Allan curve.
-        let fused_signal: Vec<f64> =
-            (0..len).map(|k| w.as_slice().iter().zip(channels).map(|(wi, c)| wi * c[k]).sum()).collect();
-        let fused_fit = plan
-            .compute(&fused_signal)
-            .ok()
-            .and_then(|c| NoiseFit::auto(&c).ok())
-            .ok_or_else(|| ConfigError::invalid("data", "the fused signal's Allan fit failed"))?;
-        let mut fused = ChannelNoise::of_fit(&fused_fit, dt);
-        // Where the fused curve resolves no white noise of its own, it has R's: 1 / (1' R^-1 1).
-        if fused.white_var.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
-            fused.white_var = w.output_variance(&r);
-            fused.arw = (fused.white_var * dt).sqrt();
-        }
-        Ok(Self {
+        let arw_terms: Vec<f64> = r.iter().map(|v| v * dt).collect();
+        let q_terms: Vec<f64> =
+            fits.iter().map(|f| if f.quantization.upper_bound_only { 0.0 } else { f.quantization.value }).collect();
+        let bi_terms: Vec<f64> = (0..n * n)
+            .map(|k| {
+                let (i, j) = (k / n, k % n);
+                let sd =
+                    |f: &NoiseFit| if f.bias_instability.upper_bound_only { 0.0 } else { f.bias_instability.value };
+                if i == j { sd(&fits[i]).powi(2) } else { 0.0 }
+            })
+            .collect();
+        let rrw_terms: Vec<f64> = q_bias.iter().map(|v| v / dt).collect();
+        let mut cal = Self {
             rate_hz,
             gyros: n,
-            samples: len,
+            samples: channels[0].len(),
             r,
             q_bias,
             arw_correlation,
             rrw_correlation: fit.rrw_correlation,
             fits: fits.into_iter().map(Some).collect(),
-            weights: w.as_slice().to_vec(),
-            fused,
+            weights: Vec::new(),
+            fused: ChannelNoise::new(0.0, 0.0, 0.0, 0.0, 0.0),
             sensor_bandwidth_hz: sensor,
-            sensor_bandwidth_given: sensor_bandwidth_hz.is_some(),
+            sensor_bandwidth_given: sensor_given.is_some(),
             sensor_interval_hz: interval,
             sensor_not_seen: not_seen,
             spectrum: spectral.map(Box::new),
             under_resolution,
-        })
+            method: Method::Rest,
+            scale: vec![1.0; n],
+            differences: None,
+        };
+        cal.fuse(&arw_terms, &bi_terms, &rrw_terms, &q_terms)?;
+        Ok(cal)
     }
 
     /// A calibration from its parts (as a model file holds them): R and Q_b per sample
@@ -520,6 +656,9 @@ impl Calibration {
             sensor_not_seen: None,
             spectrum: None,
             under_resolution: Vec::new(),
+            method: Method::Rest,
+            scale: vec![1.0; n],
+            differences: None,
         };
         cal.fuse(&arw, &vec![0.0; n * n], &rrw, &vec![0.0; n])?;
         Ok(cal)
@@ -581,6 +720,9 @@ impl Calibration {
             sensor_not_seen: self.sensor_not_seen,
             spectrum: None,
             under_resolution: Vec::new(),
+            method: self.method,
+            scale: vec![self.scale.get(i).copied().unwrap_or(1.0)],
+            differences: None,
         })
     }
 
