@@ -1,4 +1,5 @@
-//! Filter throughput: array samples per second, 4-gyro and 32-gyro arrays, one core (no I/O).
+//! Filter throughput: array samples per second, 4-gyro and 32-gyro arrays (and 4 gyros at
+//! 1 kHz), one core (no I/O).
 //!
 //! `cargo bench -p gyroarray --bench filters`
 
@@ -101,5 +102,24 @@ fn bench32(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench, bench32);
+/// 4 gyros at 1 kHz (an MPU-6050 board with its 42 Hz low-pass, calibrated on its own 60 s
+/// static run): the ladder has 7 rungs here (rest, constant-jerk at 3 to 300 Hz, the sensor's
+/// inverse), 5 at 150 Hz.
+fn bench1k(c: &mut Criterion) {
+    let mut cfg = presets::mpu6050();
+    cfg.gyros = Some(GYROS as u64);
+    cfg.rate_hz = Some(1000.0);
+    cfg.samples = Some(1000 * 60);
+    cfg.duration_s = None;
+    let cal = calibrated(&cfg);
+    let mut s = Stream::new(4, 0, 0);
+    let zs: Vec<f64> = (0..SAMPLES * GYROS).map(|_| 0.3 * s.normal()).collect();
+    let mut out = vec![0.0; SAMPLES];
+    let mut g = c.benchmark_group("filters, 4 gyros at 1 kHz");
+    g.throughput(Throughput::Elements(SAMPLES as u64));
+    adaptive(&mut g, &cal, &zs, &mut out);
+    g.finish();
+}
+
+criterion_group!(benches, bench, bench32, bench1k);
 criterion_main!(benches);
