@@ -171,7 +171,11 @@ fn spectrum_svg(cal: &Calibration, names: &[String], src: &str) -> Result<String
         (Some(f), None) => format!("low-pass {f:.2} Hz"),
         (None, _) => "no low-pass seen".to_string(),
     };
-    let title = format!("{src}: noise spectrum, {verdict}");
+    let what = match cal.method {
+        gyroarray::filter::Method::Differences => "each gyro's noise spectrum from the differences",
+        _ => "noise spectrum",
+    };
+    let title = format!("{src}: {what}, {verdict}");
     xy_svg(&lines, &title, "frequency, Hz", "PSD, (deg/s)^2/Hz", true)
         .map_err(|e| Failure::input(anyhow!("--plot: {e}")))
 }

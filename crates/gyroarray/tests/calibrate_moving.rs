@@ -42,7 +42,8 @@ fn median(mut v: Vec<f64>) -> f64 {
 /// Boards of 2 to 32 gyros at 62.5 Hz to 1 kHz, each gyro with a 1% scale error: the moving
 /// recording (120 s of the broadband hand-held motion) is calibrated from the differences;
 /// each scale comes back to its one-sigma error (at most 6.6e-5 off measured, bounded at
-/// 5 sigma or 1e-4); the differences show no motion (leak 0.96-1.03 measured); the gyros'
+/// 5 sigma or 1e-4); each gyro's unmixed spectrum lies on its unmixed model (the median
+/// band within 0.8-1.25x); the differences show no motion (leak 0.96-1.03 measured); the gyros'
 /// median R is the rest calibration's (0.95-1.02x measured, bounded at 0.8-1.2x); and the
 /// default `kalman` tuned from it filters another motion and another rest run about as well
 /// as when tuned at rest: 0.73-1.25x of that in motion (0.16-1.00x raw against 0.16-1.00x;
@@ -80,6 +81,14 @@ fn an_array_in_motion_calibrates_from_its_differences() {
         for (i, ((s, g), sigma)) in mov.scale.iter().zip(&gains).zip(&rep.scale_sigma).enumerate() {
             if (s - g / gm).abs() > (5.0 * sigma).max(1e-4) {
                 failed.push(format!("{label}, gyro {i}: scale {s} for {} (sigma {sigma})", g / gm));
+            }
+        }
+        // The unmixed spectrum (what `calibrate --plot` draws) lies on its unmixed model.
+        let fit = mov.spectrum.as_deref().expect("a spectrum");
+        for (i, sp) in fit.spectra.iter().enumerate() {
+            let ratio = median(sp.freqs_hz.iter().zip(&sp.psd).map(|(&f, p)| p / fit.model(i, f)).collect());
+            if !(0.8..1.25).contains(&ratio) {
+                failed.push(format!("{label}, gyro {i}: spectrum {ratio:.3}x its model"));
             }
         }
         if rep.leak >= LEAK_RATIO {

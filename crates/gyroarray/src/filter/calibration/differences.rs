@@ -122,8 +122,11 @@ fn unmix_covariance(cov: &AllanCovariance) -> AllanCovariance {
     AllanCovariance { channels: n, taus: cov.taus.clone(), matrices, curves }
 }
 
-/// The differences' spectrum unmixed into each gyro's: bands and fitted levels (N = 2: one
-/// spectrum of the one difference, given to both).
+/// The differences' spectrum unmixed into each gyro's: the fitted levels (linear in the
+/// spectrum, so unmixed exactly), and each band of a gyro's measured spectrum scaled by its
+/// unmixed model over its differences' model at the band's frequency (the bands of different
+/// gyros need not meet: lines are taken out of each on its own). N = 2: one spectrum of the
+/// one difference, given to both.
 fn unmix_spectrum(mut fit: LowPassFit, n: usize) -> LowPassFit {
     if fit.spectra.len() == 1 && n == 2 {
         fit.spectra.push(fit.spectra[0].clone());
@@ -131,20 +134,21 @@ fn unmix_spectrum(mut fit: LowPassFit, n: usize) -> LowPassFit {
             fit.levels.push(l);
         }
     }
-    if fit.spectra.len() == n && fit.spectra.iter().all(|s| s.psd.len() == fit.spectra[0].psd.len()) {
-        for b in 0..fit.spectra[0].psd.len() {
-            let a = unmix(&fit.spectra.iter().map(|s| s.psd[b]).collect::<Vec<_>>());
-            for (s, v) in fit.spectra.iter_mut().zip(a) {
-                s.psd[b] = v.max(0.0);
-            }
+    if fit.levels.len() != n || fit.spectra.len() != n {
+        return fit;
+    }
+    let before: Vec<Vec<f64>> =
+        fit.spectra.iter().enumerate().map(|(i, s)| s.freqs_hz.iter().map(|&f| fit.model(i, f)).collect()).collect();
+    for k in 0..fit.levels[0].len() {
+        let a = unmix(&fit.levels.iter().map(|l| l[k]).collect::<Vec<_>>());
+        for (l, v) in fit.levels.iter_mut().zip(a) {
+            l[k] = v.max(0.0);
         }
     }
-    if fit.levels.len() == n {
-        for k in 0..fit.levels[0].len() {
-            let a = unmix(&fit.levels.iter().map(|l| l[k]).collect::<Vec<_>>());
-            for (l, v) in fit.levels.iter_mut().zip(a) {
-                l[k] = v.max(0.0);
-            }
+    for (i, before) in before.iter().enumerate() {
+        let after: Vec<f64> = fit.spectra[i].freqs_hz.iter().map(|&f| fit.model(i, f)).collect();
+        for ((p, d), a) in fit.spectra[i].psd.iter_mut().zip(before).zip(after) {
+            *p = if *d > 0.0 { *p * a / d } else { 0.0 };
         }
     }
     fit

@@ -358,9 +358,11 @@ impl Calibration {
         }
     }
 
-    /// [`Calibration::from_data`] on a recording of an array in motion, whether or not it
-    /// moves: the noise model from the differences between the gyros (see
-    /// [`Calibration::from_differences`] in the `differences` module docs).
+    /// The noise model of an array's recording (2 gyros or more) from the differences between
+    /// its gyros, whether or not it moves: each gyro's scale factor relative to the array
+    /// (`scale`), then each gyro's noise unmixed from the differences' Allan curves and
+    /// spectrum, then the fit of a recording at rest. Noise common to every gyro is not in it.
+    /// The steps and their derivations: docs/filters.md, "Calibrating from motion".
     pub fn from_differences(
         channels: &[&[f64]],
         rate_hz: f64,
