@@ -263,11 +263,7 @@ pub fn calibrate_json(
 /// was read with (its columns would be turned otherwise than the model's were).
 fn check_model_map(model: &str, map: &[gyroarray_io::AxisMap]) -> PyResult<()> {
     let from_model = gyroarray_io::parse_model_map(model, Path::new("model")).map_err(io_error)?;
-    let key = |m: &[gyroarray_io::AxisMap]| {
-        let mut v: Vec<String> = m.iter().map(ToString::to_string).collect();
-        v.sort();
-        v
-    };
+    let key = gyroarray_io::AxisMap::sorted_entries;
     if key(&from_model) == key(map) {
         return Ok(());
     }

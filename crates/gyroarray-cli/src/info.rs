@@ -184,11 +184,7 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
             };
             let mut kinds: Vec<gyroarray_io::ColumnKind> = names.iter().map(|n| kind(n)).collect();
             let map = args.input.map();
-            for m in map {
-                if let Some(i) = names.iter().position(|n| *n == m.column) {
-                    kinds[i] = gyroarray_io::ColumnKind::new(gyroarray_io::Role::Gyro, Some(m.axis));
-                }
-            }
+            gyroarray_io::map_kinds(&names, &mut kinds, map);
             let read = gyroarray_io::rate_columns(&kinds, |_| true);
             names
                 .iter()

@@ -236,11 +236,7 @@ pub fn map_with_model(csv: &CsvArgs, model: Option<&Path>) -> Result<Vec<gyroarr
     let given = csv.map();
     let Some(path) = model else { return Ok(given.to_vec()) };
     let from_model = gyroarray_io::model_map(path)?;
-    let key = |m: &[gyroarray_io::AxisMap]| {
-        let mut v: Vec<String> = m.iter().map(ToString::to_string).collect();
-        v.sort();
-        v
-    };
+    let key = gyroarray_io::AxisMap::sorted_entries;
     match (given.is_empty(), from_model.is_empty()) {
         (true, _) => Ok(from_model),
         (false, true) => Ok(given.to_vec()),

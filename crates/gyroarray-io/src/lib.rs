@@ -94,7 +94,7 @@ pub use raw::{
     RawFormat, for_each_raw, for_each_raw_f64, for_each_raw_f64_frames, for_each_raw_frames, read_raw, read_raw_f64,
 };
 pub use recording::{MixedAxes, Recording, column_kinds, long_vec, mixed_axes, mixed_axes_mapped};
-pub use roles::{Axis, AxisMap, ColumnKind, Role, apply_map, classify, rate_columns};
+pub use roles::{Axis, AxisMap, ColumnKind, Role, apply_map, classify, map_kinds, rate_columns};
 pub use steps::{
     Break, Gap, GapMode, MAX_GAPS, TimeSteps, align, apply_gaps, longest_complete, spans, step_to_nearest, stretches,
 };

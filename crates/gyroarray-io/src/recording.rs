@@ -63,11 +63,7 @@ impl Recording {
     /// for columns it does not hold are left out).
     pub fn column_kinds_mapped(&self, map: &[crate::AxisMap]) -> Vec<crate::ColumnKind> {
         let mut kinds = self.column_kinds();
-        for m in map {
-            if let Some(i) = self.names.iter().position(|n| *n == m.column) {
-                kinds[i] = crate::ColumnKind::new(crate::Role::Gyro, Some(m.axis));
-            }
-        }
+        crate::map_kinds(&self.names, &mut kinds, map);
         kinds
     }
 
@@ -151,11 +147,7 @@ pub fn mixed_axes_mapped(names: &[String], map: &[crate::AxisMap]) -> Option<Mix
     let mut kinds = column_kinds(names);
     // (A mapped column the file does not hold was refused when it was read; one not picked
     // is not here.)
-    for m in map {
-        if let Some(i) = names.iter().position(|n| *n == m.column) {
-            kinds[i] = crate::ColumnKind::new(crate::Role::Gyro, Some(m.axis));
-        }
-    }
+    crate::map_kinds(names, &mut kinds, map);
     let mut by_axis: BTreeMap<crate::Axis, Vec<String>> = BTreeMap::new();
     for (n, k) in names.iter().zip(kinds) {
         if let Some(a) = k.axis {

@@ -122,6 +122,14 @@ impl AxisMap {
         if self.negated { -1.0 } else { 1.0 }
     }
 
+    /// A map's entries as `COLUMN=AXIS` text, sorted: two maps are the same map when these are
+    /// equal, whatever order they were given in.
+    pub fn sorted_entries(map: &[AxisMap]) -> Vec<String> {
+        let mut v: Vec<String> = map.iter().map(ToString::to_string).collect();
+        v.sort();
+        v
+    }
+
     /// A list `NAME=[+|-]AXIS,...` (`imu2_gy=-x,imu2_gx=y`); a column mapped twice is an error.
     pub fn parse_list(s: &str) -> Result<Vec<AxisMap>, String> {
         let mut out: Vec<AxisMap> = Vec::new();
@@ -158,6 +166,16 @@ impl std::str::FromStr for AxisMap {
 impl fmt::Display for AxisMap {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{}={}{}", self.column, if self.negated { "-" } else { "" }, self.axis)
+    }
+}
+
+/// `kinds` (one per name) with each mapped column of `names` a gyro about its mapped axis;
+/// entries naming a column `names` does not hold are passed over ([`apply_map`] refuses them).
+pub fn map_kinds(names: &[String], kinds: &mut [ColumnKind], map: &[AxisMap]) {
+    for m in map {
+        if let Some(i) = names.iter().position(|n| *n == m.column) {
+            kinds[i] = ColumnKind::new(Role::Gyro, Some(m.axis));
+        }
     }
 }
 

@@ -187,27 +187,32 @@ fn quarter_ratio(activity: &[f64], power: &[f64]) -> f64 {
 /// [`crate::metrics::RISE_FACTOR`]^2 times the largest that the gyros' noise can give it. That
 /// largest is max_i a_i (the gyros' noises all one: a mean of fully correlated noises is as
 /// noisy as its noisiest), with a_i each gyro's Allan variance unmixed from the differences
-/// y_i - mean (no scale matched: at rest there is no motion to match it on, and in motion a
+/// y_i - mean, whose Allan variances follow from the gyros' Allan covariance `cov` (no scale
+/// matched: at rest there is no motion to match it on, and in motion a
 /// scale error only adds to the differences). Independent noise gives the mean 1/N of that, a
 /// common correlation rho (1 + (N - 1) rho) / (N (1 - rho)) (the differences see a (1 - rho)):
 /// 0.625 for 4 gyros at rho = 0.5, 1.5 for 2. Motion is common to the gyros and cancels in the
 /// differences: a 40 deg/s motion over 0.05 deg/s of noise gives the ratio 1e5 or more. What
 /// the test cannot tell from motion is noise common to every gyro: a board's vibration, which
 /// is motion too.
-pub(super) fn array_moves(channels: &[&[f64]], plan: &AllanPlan) -> Result<Option<Moves>, ConfigError> {
+pub(super) fn array_moves(
+    channels: &[&[f64]],
+    plan: &AllanPlan,
+    cov: &AllanCovariance,
+) -> Result<Option<Moves>, ConfigError> {
     let n = channels.len();
     let len = channels[0].len();
     let nf = n as f64;
     let mean: Vec<f64> = (0..len).map(|k| channels.iter().map(|c| c[k]).sum::<f64>() / nf).collect();
-    let resid: Vec<Vec<f64>> = channels.iter().map(|c| c.iter().zip(&mean).map(|(v, m)| v - m).collect()).collect();
-    let refs: Vec<&[f64]> = resid.iter().map(Vec::as_slice).collect();
-    let curves =
-        plan.compute_many(&refs).map_err(|(c, e)| ConfigError::invalid(format!("column {}", c + 1), e.to_string()))?;
     let of_mean = plan.compute(&mean).map_err(|e| ConfigError::invalid("columns", e.to_string()))?;
     for p in of_mean.points.iter().filter(|p| p.tau_s <= crate::metrics::AT_REST_TAU_MAX_S) {
-        let d: Option<Vec<f64>> =
-            curves.iter().map(|c| c.points.iter().find(|q| q.m == p.m).map(|q| q.dev * q.dev)).collect();
-        let Some(d) = d else { continue };
+        // The differences' Allan variances from the gyros' covariance at this tau (linear in
+        // it): d_i = M_ii - 2 (M 1)_i / N + 1' M 1 / N^2.
+        let Some(t) = plan.factors().iter().position(|&m| m == p.m) else { continue };
+        let mat = &cov.matrices[t];
+        let row: Vec<f64> = (0..n).map(|i| mat[i * n..(i + 1) * n].iter().sum::<f64>()).collect();
+        let total = row.iter().sum::<f64>() / (nf * nf);
+        let d: Vec<f64> = (0..n).map(|i| mat[i * n + i] - 2.0 * row[i] / nf + total).collect();
         let most = unmix(&d).into_iter().fold(0.0, f64::max);
         let rise = crate::metrics::RISE_FACTOR * crate::metrics::RISE_FACTOR;
         if p.ci_low * p.ci_low > rise * most {

@@ -402,16 +402,16 @@ impl Calibration {
             return Ok(Err(moves));
         }
         if channels.len() >= 2
-            && let Some(moves) = differences::array_moves(channels, &plan)?
+            && let Some(moves) = differences::array_moves(channels, &plan, &cov)?
         {
             return Ok(Err(moves));
         }
         let mut cal = Self::from_noise(channels, rate_hz, sensor_bandwidth_hz, spectral, &cov)?;
-        // The fused signal's own terms, from its own Allan curve.
+        // The fused signal's own terms, from its own Allan curve (the optimal weights and their
+        // white variance 1 / (1' R^-1 1) are from_noise's).
         let dt = 1.0 / rate_hz;
-        let w = Weights::optimal(&cal.r, channels.len())?;
         let fused_signal: Vec<f64> =
-            (0..len).map(|k| w.as_slice().iter().zip(channels).map(|(wi, c)| wi * c[k]).sum()).collect();
+            (0..len).map(|k| cal.weights.iter().zip(channels).map(|(wi, c)| wi * c[k]).sum()).collect();
         let fused_fit = plan
             .compute(&fused_signal)
             .ok()
@@ -420,7 +420,7 @@ impl Calibration {
         let mut fused = ChannelNoise::of_fit(&fused_fit, dt);
         // Where the fused curve resolves no white noise of its own, it has R's: 1 / (1' R^-1 1).
         if fused.white_var.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
-            fused.white_var = w.output_variance(&cal.r);
+            fused.white_var = cal.fused.white_var;
             fused.arw = (fused.white_var * dt).sqrt();
         }
         cal.fused = fused;
@@ -525,16 +525,11 @@ impl Calibration {
             (None, None) => (None, None, None),
         };
         let arw_terms: Vec<f64> = r.iter().map(|v| v * dt).collect();
-        let q_terms: Vec<f64> =
-            fits.iter().map(|f| if f.quantization.upper_bound_only { 0.0 } else { f.quantization.value }).collect();
-        let bi_terms: Vec<f64> = (0..n * n)
-            .map(|k| {
-                let (i, j) = (k / n, k % n);
-                let sd =
-                    |f: &NoiseFit| if f.bias_instability.upper_bound_only { 0.0 } else { f.bias_instability.value };
-                if i == j { sd(&fits[i]).powi(2) } else { 0.0 }
-            })
-            .collect();
+        let q_terms: Vec<f64> = per_gyro.iter().map(|g| g.quantization).collect();
+        let mut bi_terms = vec![0.0; n * n];
+        for (i, g) in per_gyro.iter().enumerate() {
+            bi_terms[i * n + i] = g.bias_instability * g.bias_instability;
+        }
         let rrw_terms: Vec<f64> = q_bias.iter().map(|v| v / dt).collect();
         let mut cal = Self {
             rate_hz,
