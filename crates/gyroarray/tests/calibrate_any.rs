@@ -88,3 +88,42 @@ fn sixty_four_gyros() {
         assert!((0.8..1.2).contains(&ratio), "gyro {i}: R {ratio:.3}x");
     }
 }
+
+/// Flicker that dominates up to the sensor's corner (the paper preset's noise, 0.7 deg/sqrt(h)
+/// and 222.79 deg/h, behind a low-pass at 0.1 fs, 100 and 200 Hz): R is at least 0.7x the
+/// injected white noise per sample (the Allan fit alone gave 0.15-0.6x on most gyros here; the
+/// spectrum's joint fit is taken where it is more than 1.5x the Allan fit's) and at most 3x
+/// (where the Allan fit errs high, 2.5x on one gyro, it is kept: an R too high only delays
+/// the filter's opening in motion), and no gyro gets a quantization term its shortest tau
+/// contradicts (3 Q^2 / dt^2, its Allan variance at one sample, is at most the samples'
+/// variance; a fit started above the sensor's taus once put 68 (deg/s)^2 there).
+#[test]
+fn flicker_up_to_the_corner() {
+    let mut seed = 300;
+    for (rate, gyros) in [(100.0, 4u64), (200.0, 16)] {
+        for _ in 0..3 {
+            seed += 1;
+            let mut cfg = presets::paper();
+            cfg.gyros = Some(gyros);
+            cfg.rate_hz = Some(rate);
+            cfg.samples = Some(15_000);
+            cfg.sensor.bandwidth_hz = Some(0.1 * rate);
+            cfg.correlation = Default::default();
+            let d = ArraySim::new(&cfg).expect("valid board").generate(seed);
+            let cols = d.columns();
+            let view: Vec<&[f64]> = cols.iter().map(Vec::as_slice).collect();
+            let cal = Calibration::from_data(&view, rate, None).expect("calibrates");
+            assert!(cal.sensor_bandwidth_hz.is_some(), "{rate} Hz: the corner is taken");
+            let truth = (0.7f64 / 60.0).powi(2) * rate;
+            let n = gyros as usize;
+            for (i, col) in cols.iter().enumerate() {
+                let ratio = cal.r[i * n + i] / truth;
+                assert!((0.7..3.0).contains(&ratio), "{rate} Hz, seed {seed}, gyro {i}: R {ratio:.3}x");
+                let mean = col.iter().sum::<f64>() / col.len() as f64;
+                let var = col.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / col.len() as f64;
+                let q = cal.gyro(i).expect("a gyro").fused.quantization;
+                assert!(3.0 * q * q * rate * rate <= var, "{rate} Hz, seed {seed}, gyro {i}: Q {q:.3e} deg");
+            }
+        }
+    }
+}

@@ -5,13 +5,16 @@
 //! 40 deg/s rms), 30 s each; no fault may be reported on either. docs/filters.md, "Every array
 //! (the grid)", gives the figures, and [`TODAY`] holds them: each board is held to them + 20%
 //! (in motion never above the raw mean's error by more than 5%). The issue's acceptance (at
-//! rest 0.6x the raw mean's, 0.75x for one gyro; in motion 0.8x) is met by the boards the docs
-//! say, not yet by all: 17 boards at 50-200 Hz rest above it (flicker-heavy noise behind a
-//! sensor at 0.1 fs, where the white noise `calibrate` fits comes out low), and
-//! at 50-200 Hz without a low-pass the sensor's inverse has no lag to undo and a causal filter
-//! no room to smooth a 4 Hz motion.
+//! rest 0.6x the raw mean's, 0.75x for one gyro; in motion 0.8x, 0.9x for one gyro) is met by
+//! the boards the docs say, not by all: where a board misses it, the test runs the ladder's own
+//! fixed filters on the same samples (at rest its rest rung alone, which nothing the ladder
+//! does at rest can beat; in motion the best of its constant-jerk rungs alone, or the raw
+//! mean) and holds the ladder to within 20% of them. At 50-200 Hz behind a sensor at 0.1-0.25
+//! fs the paper preset's flicker dominates below the rest bandwidth (0.5 Hz), and the rest rung
+//! alone gives 0.55-1.02x; without a low-pass no fixed rung follows a 4 Hz motion sampled
+//! 12-50 times per period better than the samples do (1.00x).
 
-use gyroarray::filter::{Calibration, FilterSpec, Tuning};
+use gyroarray::filter::{Calibration, DEFAULT_REST_BANDWIDTH_HZ, FilterSpec, Tuning, rung_bandwidths};
 mod boards;
 
 use boards::{error, mean_of, motion, run};
@@ -26,59 +29,59 @@ const TODAY: [(f64, u64, Option<f64>, f64, f64); 100] = [
     (50.0, 1, Some(0.4), 0.577, 1.000),
     (50.0, 1, None, 0.575, 1.000),
     (50.0, 2, Some(0.1), 0.682, 0.210),
-    (50.0, 2, Some(0.25), 0.608, 0.187),
+    (50.0, 2, Some(0.25), 0.622, 0.187),
     (50.0, 2, Some(0.4), 0.622, 0.131),
     (50.0, 2, None, 0.649, 1.000),
     (50.0, 4, Some(0.1), 1.067, 1.000),
-    (50.0, 4, Some(0.25), 0.731, 0.192),
-    (50.0, 4, Some(0.4), 0.579, 0.532),
+    (50.0, 4, Some(0.25), 0.735, 0.192),
+    (50.0, 4, Some(0.4), 0.590, 0.532),
     (50.0, 4, None, 0.640, 1.003),
-    (50.0, 16, Some(0.1), 0.697, 0.021),
+    (50.0, 16, Some(0.1), 0.700, 0.021),
     (50.0, 16, Some(0.25), 0.718, 1.000),
     (50.0, 16, Some(0.4), 0.549, 1.000),
     (50.0, 16, None, 0.548, 1.000),
-    (50.0, 64, Some(0.1), 1.144, 0.124),
-    (50.0, 64, Some(0.25), 0.640, 0.182),
+    (50.0, 64, Some(0.1), 0.644, 0.124),
+    (50.0, 64, Some(0.25), 0.630, 0.182),
     (50.0, 64, Some(0.4), 0.580, 1.000),
     (50.0, 64, None, 0.565, 1.020),
-    (100.0, 1, Some(0.1), 0.636, 0.229),
-    (100.0, 1, Some(0.25), 0.635, 0.572),
+    (100.0, 1, Some(0.1), 0.575, 0.231),
+    (100.0, 1, Some(0.25), 0.594, 0.581),
     (100.0, 1, Some(0.4), 0.477, 0.921),
     (100.0, 1, None, 0.373, 1.002),
-    (100.0, 2, Some(0.1), 0.717, 0.191),
-    (100.0, 2, Some(0.25), 0.451, 0.128),
+    (100.0, 2, Some(0.1), 0.588, 0.191),
+    (100.0, 2, Some(0.25), 0.448, 0.128),
     (100.0, 2, Some(0.4), 0.588, 0.727),
     (100.0, 2, None, 0.449, 1.000),
-    (100.0, 4, Some(0.1), 0.771, 0.112),
-    (100.0, 4, Some(0.25), 0.430, 0.155),
+    (100.0, 4, Some(0.1), 0.758, 0.112),
+    (100.0, 4, Some(0.25), 0.414, 0.155),
     (100.0, 4, Some(0.4), 0.402, 0.315),
     (100.0, 4, None, 0.462, 0.999),
-    (100.0, 16, Some(0.1), 0.738, 0.081),
-    (100.0, 16, Some(0.25), 0.412, 0.150),
+    (100.0, 16, Some(0.1), 0.517, 0.081),
+    (100.0, 16, Some(0.25), 0.443, 0.149),
     (100.0, 16, Some(0.4), 0.485, 1.000),
     (100.0, 16, None, 0.382, 1.011),
-    (100.0, 64, Some(0.1), 0.808, 0.080),
-    (100.0, 64, Some(0.25), 0.411, 0.109),
+    (100.0, 64, Some(0.1), 0.638, 0.080),
+    (100.0, 64, Some(0.25), 0.407, 0.109),
     (100.0, 64, Some(0.4), 0.508, 1.000),
     (100.0, 64, None, 0.389, 1.005),
-    (200.0, 1, Some(0.1), 0.551, 0.142),
+    (200.0, 1, Some(0.1), 0.540, 0.143),
     (200.0, 1, Some(0.25), 0.445, 0.283),
     (200.0, 1, Some(0.4), 0.393, 0.757),
     (200.0, 1, None, 0.390, 0.882),
-    (200.0, 2, Some(0.1), 0.474, 0.116),
+    (200.0, 2, Some(0.1), 0.488, 0.120),
     (200.0, 2, Some(0.25), 0.375, 0.406),
     (200.0, 2, Some(0.4), 0.317, 0.794),
     (200.0, 2, None, 0.358, 0.958),
-    (200.0, 4, Some(0.1), 0.406, 0.129),
+    (200.0, 4, Some(0.1), 0.443, 0.129),
     (200.0, 4, Some(0.25), 0.401, 0.316),
     (200.0, 4, Some(0.4), 0.349, 1.000),
     (200.0, 4, None, 0.332, 0.880),
-    (200.0, 16, Some(0.1), 0.678, 0.068),
-    (200.0, 16, Some(0.25), 0.609, 0.152),
+    (200.0, 16, Some(0.1), 0.641, 0.067),
+    (200.0, 16, Some(0.25), 0.594, 0.152),
     (200.0, 16, Some(0.4), 0.353, 0.515),
     (200.0, 16, None, 0.445, 1.010),
-    (200.0, 64, Some(0.1), 0.531, 0.096),
-    (200.0, 64, Some(0.25), 0.455, 0.163),
+    (200.0, 64, Some(0.1), 0.581, 0.096),
+    (200.0, 64, Some(0.25), 0.452, 0.163),
     (200.0, 64, Some(0.4), 0.409, 0.935),
     (200.0, 64, None, 0.380, 1.004),
     (1000.0, 1, Some(0.1), 0.356, 0.613),
@@ -93,11 +96,11 @@ const TODAY: [(f64, u64, Option<f64>, f64, f64); 100] = [
     (1000.0, 4, Some(0.25), 0.209, 0.690),
     (1000.0, 4, Some(0.4), 0.210, 0.662),
     (1000.0, 4, None, 0.193, 0.600),
-    (1000.0, 16, Some(0.1), 0.331, 0.145),
+    (1000.0, 16, Some(0.1), 0.306, 0.144),
     (1000.0, 16, Some(0.25), 0.183, 0.602),
     (1000.0, 16, Some(0.4), 0.213, 0.692),
     (1000.0, 16, None, 0.144, 0.619),
-    (1000.0, 64, Some(0.1), 0.200, 0.107),
+    (1000.0, 64, Some(0.1), 0.208, 0.105),
     (1000.0, 64, Some(0.25), 0.137, 0.339),
     (1000.0, 64, Some(0.4), 0.136, 0.689),
     (1000.0, 64, None, 0.137, 0.658),
@@ -117,7 +120,7 @@ const TODAY: [(f64, u64, Option<f64>, f64, f64); 100] = [
     (2000.0, 16, Some(0.25), 0.113, 0.528),
     (2000.0, 16, Some(0.4), 0.159, 0.491),
     (2000.0, 16, None, 0.115, 0.455),
-    (2000.0, 64, Some(0.1), 0.154, 0.155),
+    (2000.0, 64, Some(0.1), 0.156, 0.154),
     (2000.0, 64, Some(0.25), 0.087, 0.474),
     (2000.0, 64, Some(0.4), 0.120, 0.604),
     (2000.0, 64, None, 0.124, 0.472),
@@ -182,8 +185,44 @@ fn every_array() {
                 else {
                     panic!("{label}: not in TODAY")
                 };
-                table.push(format!("{label}: rest {:.3}x, motion {:.3}x", ratios[0], ratios[1]));
-                if ratios[0] > 1.2 * rest_today || ratios[1] > (1.2 * motion_today).min(1.05) {
+                // Where a board misses the issue's acceptance, the figures of the ladder's own
+                // fixed filters: at rest its rest rung alone (nothing the ladder does at rest
+                // can beat it), in motion the best of its constant-jerk rungs alone (or the
+                // raw mean).
+                let (limit_rest, limit_motion) = if n == 1 { (0.75, 0.9) } else { (0.6, 0.8) };
+                let fixed = |spec: &str, bw: f64, cols: &[Vec<f64>], truth: &[f64]| {
+                    let spec: FilterSpec = spec.parse().expect("a method");
+                    let t = tuning.clone().with_bandwidth(bw).expect("a bandwidth");
+                    let gyroarray::filter::Filter::Causal(mut f) = spec.build(&t).expect("builds") else {
+                        panic!("causal")
+                    };
+                    let view: Vec<&[f64]> = cols.iter().map(Vec::as_slice).collect();
+                    error(&f.process_columns(&view).expect("runs"), truth, skip) / error(&mean_of(cols), truth, skip)
+                };
+                let floor_rest = (ratios[0] > limit_rest)
+                    .then(|| fixed("kalman:motion=rw", DEFAULT_REST_BANDWIDTH_HZ, &rest, &truth_rest));
+                let floor_motion = (ratios[1] > limit_motion).then(|| {
+                    rung_bandwidths(DEFAULT_REST_BANDWIDTH_HZ, 1.0 / rate)
+                        .into_iter()
+                        .map(|b| fixed("kalman:motion=cj", b, &moving, &truth))
+                        .fold(1.0, f64::min)
+                });
+                let floors = |f: Option<f64>| f.map_or(String::new(), |v| format!(" (fixed {v:.3}x)"));
+                table.push(format!(
+                    "{label}: rest {:.3}x{}, motion {:.3}x{}",
+                    ratios[0],
+                    floors(floor_rest),
+                    ratios[1],
+                    floors(floor_motion)
+                ));
+                // Held to today's figures + 20%; and where the acceptance is missed, to within
+                // 20% of the ladder's own best fixed filter.
+                let off_floor = |v: f64, floor: Option<f64>| floor.is_some_and(|f| v > 1.2 * f);
+                if ratios[0] > 1.2 * rest_today
+                    || ratios[1] > (1.2 * motion_today).min(1.05)
+                    || off_floor(ratios[0], floor_rest)
+                    || off_floor(ratios[1], floor_motion)
+                {
                     failed.push(table.last().cloned().unwrap_or_default());
                 }
             }

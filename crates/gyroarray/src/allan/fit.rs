@@ -207,6 +207,9 @@ impl NoiseFit {
     /// [`AUTO_CHI2`] (or, when none is, the start with the smallest). A sensor low-pass, sample
     /// doubling or other sampling-chain effects make the shortest taus disagree with every
     /// IEEE 952 curve; this skips them, and leaves a clean curve's fit untouched.
+    ///
+    /// The skipped points still bound the quantization term the fit extrapolates into them
+    /// (see [`Self::within_skipped`]).
     pub fn auto(curve: &Curve) -> Result<Self, FitError> {
         let ms: Vec<usize> = curve.points.iter().map(|p| p.m).take(AUTO_MAX_SKIP + 1).collect();
         let mut best: Option<Self> = None;
@@ -216,13 +219,38 @@ impl NoiseFit {
                 break;
             }
             if f.reduced_chi2 < AUTO_CHI2 {
-                return Ok(f);
+                return Ok(f.within_skipped(curve));
             }
             if best.as_ref().is_none_or(|b| f.reduced_chi2 < b.reduced_chi2) {
                 best = Some(f);
             }
         }
-        best.map_or_else(|| Self::weighted(curve), Ok)
+        best.map_or_else(|| Self::weighted(curve), |f| Ok(f.within_skipped(curve)))
+    }
+
+    /// The fit with its quantization term held to what the points it skipped allow. Each
+    /// term adds its own Allan variance, so none may exceed the measured curve at any tau; a
+    /// fit started above the shortest taus is not held to them and can put there a
+    /// quantization term (3 Q^2 / tau^2) that the shortest taus contradict by orders of
+    /// magnitude: a sensor's low-pass bends the curve down at short taus, flicker flattens
+    /// it above, and the steep stretch between reads as quantization (on a simulated 200 Hz
+    /// gyro behind a 20 Hz low-pass, Q = 0.024 deg, 3 Q^2 / dt^2 = 68 (deg/s)^2 where the
+    /// samples' Allan variance is 0.03). Quantization comes after the sensor's filter (it is
+    /// the output's rounding), so a skipped point bounds it exactly: Q^2 <= ci_high^2 tau^2 /
+    /// 3. A Q above that bound is not resolved: the bound is kept as an upper bound only.
+    /// White noise is not held so: the low-pass lowers the shortest taus below it.
+    pub fn within_skipped(mut self, curve: &Curve) -> Self {
+        let bound = curve
+            .points
+            .iter()
+            .filter(|p| p.m < self.from_m && p.ci_high > 0.0 && p.ci_high.is_finite())
+            .map(|p| p.ci_high * p.ci_high / basis(p.tau_s)[0])
+            .fold(f64::INFINITY, f64::min);
+        if bound.is_finite() && self.quantization.value * self.quantization.value > bound {
+            let b = bound.sqrt();
+            self.quantization = Term { value: b, ci_low: 0.0, ci_high: b, upper_bound_only: true };
+        }
+        self
     }
 
     /// [`NoiseFit::weighted`] on the points with averaging factor >= `min_m`.

@@ -68,6 +68,21 @@ impl ChannelNoise {
     }
 }
 
+/// Whether an Allan fit's white variance per sample `allan` (the upper end of its interval
+/// `allan_hi`) is too low for the spectrum's `spectrum`, the white noise of the spectrum's joint
+/// fit with the sensor's low-pass: the spectrum lies above the Allan fit's interval, and by more
+/// than the adaptive filter's agreement tests allow. Their statistic has mean R_true / R_model
+/// at rest and opens from [`super::ladder::OPEN`]'s first value (1.5), so an R low by more than
+/// that opens the filter at rest on its own (the paper preset's noise behind a sensor at 0.1
+/// fs: 1.07-1.64x the raw mean's noise at rest), while one too high only delays its opening in
+/// motion. Where flicker dominates up to the corner both estimates err, either way (the Allan
+/// fit 0.15-2.5x the injected white noise on single gyros, the spectrum 0.4-1.3x); the larger
+/// is the safe one. Within the margin, the Allan fit (what `calibrate` prints) stands: on the
+/// paper board (40 Hz at 150 Hz) its white noise is 0.8-0.95x the spectrum's.
+fn allan_white_too_low(allan: f64, allan_hi: f64, spectrum: f64) -> bool {
+    spectrum > allan_hi && spectrum > super::ladder::OPEN.0 * allan
+}
+
 /// A curve that is not a gyro's at rest: the column (0-based) and what shows it, in words.
 #[derive(Debug, Clone, PartialEq)]
 pub(super) struct Moves {
@@ -418,8 +433,13 @@ impl Calibration {
             .and_then(|c| NoiseFit::auto(&c).ok())
             .ok_or_else(|| ConfigError::invalid("data", "the fused signal's Allan fit failed"))?;
         let mut fused = ChannelNoise::of_fit(&fused_fit, dt);
-        // Where the fused curve resolves no white noise of its own, it has R's: 1 / (1' R^-1 1).
-        if fused.white_var.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+        // Where the fused curve resolves no white noise of its own, it has R's: 1 / (1' R^-1 1);
+        // and where the sensor's corner is from the spectrum and the fused curve's white noise
+        // is too low for R's ([`allan_white_too_low`]), as from_noise takes each gyro's.
+        let corner_from_spectrum = cal.sensor_bandwidth_hz.is_some() && !cal.sensor_bandwidth_given;
+        let hi = fused_fit.arw.ci_high.powi(2) / dt;
+        let contradicted = corner_from_spectrum && allan_white_too_low(fused.white_var, hi, cal.fused.white_var);
+        if contradicted || fused.white_var.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             fused.white_var = cal.fused.white_var;
             fused.arw = (fused.white_var * dt).sqrt();
         }
@@ -450,23 +470,45 @@ impl Calibration {
         let fits: Vec<NoiseFit> =
             cov.curves.iter().zip(&fit.fits).map(|(c, f)| NoiseFit::auto(c).unwrap_or(f.clone())).collect();
         let per_gyro: Vec<ChannelNoise> = fits.iter().map(|f| ChannelNoise::of_fit(f, dt)).collect();
-        // R: each gyro's white variance per sample from its own fit (the covariance fit spans
-        // every tau, and at the shortest the sensor's low-pass lowers the Allan variance: a
-        // 40 Hz sensor at 150 Hz gives R half the white noise's), or, where the fit resolves no
-        // white noise (a record whose short taus are all shaped by the sensor, quantization
-        // or rounding), from the spectrum's white level and floor, (A + C) / 2 = N^2 (white
-        // noise before or after the sensor both count at long taus). The correlations are the
-        // covariance fit's (0 where it resolves none).
+        let (sensor, interval, not_seen) = match (sensor_given, &spectral) {
+            (Some(f), _) => (Some(f), None, None),
+            (None, Some(s)) => match s.result {
+                Ok(est) => match allan_contradicts(&fits, est.hz, rate_hz) {
+                    Some(tau_s) => (None, None, Some(NotSeen::AllanWhite { hz: est.hz, tau_s })),
+                    None => (Some(est.hz), Some((est.lo_hz, est.hi_hz)), None),
+                },
+                Err(why) => (None, None, Some(why)),
+            },
+            (None, None) => (None, None, None),
+        };
+        // R: each gyro's white variance per sample, from its own Allan fit (the covariance fit
+        // spans every tau, and at the shortest the sensor's low-pass lowers the Allan variance:
+        // a 40 Hz sensor at 150 Hz gives R half the white noise's). Where the spectrum shows the
+        // sensor's low-pass and the corner is taken from it, the spectrum's joint fit of white
+        // noise through that low-pass, flicker, drift and a floor gives it too, (A + C) / 2 =
+        // N^2 (white noise before or after the sensor both count at long taus); where the
+        // Allan fit is too low for it ([`allan_white_too_low`]), the spectrum's is taken: the
+        // Allan curve sees the white noise only between the taus the low-pass shapes and those
+        // flicker dominates, and where flicker dominates up to the corner (the paper preset's
+        // noise behind a sensor at 0.1 fs, 100-200 Hz) its fit gave 0.2-0.6x the injected
+        // white noise, the spectrum 0.85-1.4x. Where the Allan
+        // fit resolves no white noise (a record whose short taus are all shaped by the sensor,
+        // quantization or rounding), the spectrum's levels all the same. The correlations are
+        // the covariance fit's (0 where it resolves none).
+        let spectral_white =
+            |i: usize| spectral.as_ref().and_then(|s| s.levels.get(i)).map_or(0.0, |lv| 0.5 * (lv[0] + lv[1]) / dt);
+        let corner_from_spectrum = sensor.is_some() && sensor_given.is_none();
         let white: Vec<f64> = (0..n)
             .map(|i| {
+                let spec = spectral_white(i);
                 let own = per_gyro[i].white_var;
                 if own > 0.0 && !fits[i].arw.upper_bound_only {
-                    return Ok(own);
+                    let hi = fits[i].arw.ci_high.powi(2) / dt;
+                    return Ok(if corner_from_spectrum && allan_white_too_low(own, hi, spec) { spec } else { own });
                 }
                 if fit.arw[i * n + i] > 0.0 {
                     return Ok(fit.arw[i * n + i] / dt);
                 }
-                let spec = spectral.as_ref().and_then(|s| s.levels.get(i)).map_or(0.0, |lv| 0.5 * (lv[0] + lv[1]) / dt);
                 if spec > 0.0 {
                     return Ok(spec);
                 }
@@ -513,17 +555,6 @@ impl Calibration {
         }
         let r = psd_projection(&r, n, 1e-6);
         let q_bias: Vec<f64> = psd_projection(&fit.rrw, n, 0.0).iter().map(|v| v * dt).collect();
-        let (sensor, interval, not_seen) = match (sensor_given, &spectral) {
-            (Some(f), _) => (Some(f), None, None),
-            (None, Some(s)) => match s.result {
-                Ok(est) => match allan_contradicts(&fits, est.hz, rate_hz) {
-                    Some(tau_s) => (None, None, Some(NotSeen::AllanWhite { hz: est.hz, tau_s })),
-                    None => (Some(est.hz), Some((est.lo_hz, est.hi_hz)), None),
-                },
-                Err(why) => (None, None, Some(why)),
-            },
-            (None, None) => (None, None, None),
-        };
         let arw_terms: Vec<f64> = r.iter().map(|v| v * dt).collect();
         let q_terms: Vec<f64> = per_gyro.iter().map(|g| g.quantization).collect();
         let mut bi_terms = vec![0.0; n * n];
