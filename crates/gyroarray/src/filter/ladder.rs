@@ -686,6 +686,12 @@ mod tests {
         (Ladder::new(&noise, r, r, dt, Some(sensor_alpha(40.0, dt)), 0.5).expect("valid"), r)
     }
 
+    /// The calibration's white-noise margin is the statistic at which the tests open.
+    #[test]
+    fn the_calibration_margin_is_the_opening_threshold() {
+        assert_eq!(super::super::calibration::WHITE_MARGIN, OPEN.0);
+    }
+
     #[test]
     fn rungs_run_from_rest_to_the_sensor_inverse() {
         let (l, _) = ladder();

@@ -68,11 +68,16 @@ impl ChannelNoise {
     }
 }
 
+/// How far an Allan fit's white noise may lie under the spectrum's before the spectrum's is
+/// taken ([`allan_white_too_low`]): the statistic at which the adaptive filter's agreement
+/// tests start to open, the ladder's `OPEN.0` (a ladder test holds the two equal).
+pub(crate) const WHITE_MARGIN: f64 = 1.5;
+
 /// Whether an Allan fit's white variance per sample `allan` (the upper end of its interval
 /// `allan_hi`) is too low for the spectrum's `spectrum`, the white noise of the spectrum's joint
 /// fit with the sensor's low-pass: the spectrum lies above the Allan fit's interval, and by more
 /// than the adaptive filter's agreement tests allow. Their statistic has mean R_true / R_model
-/// at rest and opens from [`super::ladder::OPEN`]'s first value (1.5), so an R low by more than
+/// at rest and opens from [`WHITE_MARGIN`] (the ladder's first opening threshold), so an R low by more than
 /// that opens the filter at rest on its own (the paper preset's noise behind a sensor at 0.1
 /// fs: 1.07-1.64x the raw mean's noise at rest), while one too high only delays its opening in
 /// motion. Where flicker dominates up to the corner both estimates err, either way (the Allan
@@ -80,7 +85,7 @@ impl ChannelNoise {
 /// is the safe one. Within the margin, the Allan fit (what `calibrate` prints) stands: on the
 /// paper board (40 Hz at 150 Hz) its white noise is 0.8-0.95x the spectrum's.
 fn allan_white_too_low(allan: f64, allan_hi: f64, spectrum: f64) -> bool {
-    spectrum > allan_hi && spectrum > super::ladder::OPEN.0 * allan
+    spectrum > allan_hi && spectrum > WHITE_MARGIN * allan
 }
 
 /// A curve that is not a gyro's at rest: the column (0-based) and what shows it, in words.
