@@ -1,7 +1,7 @@
 //! `gyroarray.read`: a recording of any format the CLI reads, as a `Recording` object that
 //! `allan`, `calibrate` and `denoise` take directly.
 
-use gyroarray_io::{Axis, AxisMap, Columns, Delimiter, GapMode, Missing, ReadOptions, Recording, Units};
+use gyroarray_io::{Axis, AxisMap, Columns, Delimiter, Duplicates, GapMode, Missing, ReadOptions, Recording, Units};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -76,6 +76,13 @@ impl PyRecording {
         PyArray1::from_vec(py, t)
     }
 
+    /// What the reader assumed about the file's shape (a trailing separator, rows short of
+    /// the header's columns, rows written twice and dropped), a sentence each.
+    #[getter]
+    fn notes(&self) -> Vec<String> {
+        self.inner.notes.clone()
+    }
+
     /// Where the recording splits at gaps (read with `gaps="split"`): (first sample after the
     /// gap, samples missing in it).
     #[getter]
@@ -128,7 +135,7 @@ pub(crate) fn pick(columns: Option<Vec<String>>, axis: Option<&str>) -> PyResult
 
 /// Reads a recording as the CLI's reading subcommands do (their flags as keywords).
 #[pyfunction]
-#[pyo3(signature = (path, columns, axis, rate, time_column, units, scale, delimiter, time_unit, missing, gaps, max_rate, input_format, channels, topic, map))]
+#[pyo3(signature = (path, columns, axis, rate, time_column, units, scale, delimiter, time_unit, missing, gaps, max_rate, input_format, channels, topic, map, duplicates))]
 #[allow(clippy::too_many_arguments)]
 pub fn read(
     py: Python<'_>,
@@ -148,6 +155,7 @@ pub fn read(
     channels: usize,
     topic: Vec<String>,
     map: Option<&str>,
+    duplicates: &str,
 ) -> PyResult<PyRecording> {
     let mut o = ReadOptions::default();
     o.columns = pick(columns, axis)?;
@@ -172,6 +180,11 @@ pub fn read(
         &[("auto", None), ("s", Some(1.0)), ("ms", Some(1e-3)), ("us", Some(1e-6)), ("ns", Some(1e-9))],
     )?;
     o.missing = choice("missing", missing, &[("error", Missing::Error), ("skip", Missing::Skip)])?;
+    o.duplicates = choice(
+        "duplicates",
+        duplicates,
+        &[("error", Duplicates::Error), ("first", Duplicates::First), ("last", Duplicates::Last)],
+    )?;
     o.gaps = Some(choice(
         "gaps",
         gaps,

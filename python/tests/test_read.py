@@ -186,3 +186,26 @@ def test_a_map_turns_rotated_sensors_as_the_cli_does(cli, tmp_path):
         gyroarray.denoise(gyroarray.read(path, columns=["imu1_gx", "imu2_gy"]), model=model)
     with pytest.raises(ValueError, match="map: "):
         gyroarray.read(path, map="imu2_gy=-w")
+
+
+def test_logger_files_as_they_come(tmp_path):
+    # phyphox quotes its header and writes rad/s: read as deg/s, the time column found.
+    p = tmp_path / "phyphox.csv"
+    rows = "".join(f"{k / 100:.9E},{0.01 * k:.9E},0.0,0.0\r\n" for k in range(50))
+    p.write_text('"Time (s)","Gyroscope x (rad/s)","Gyroscope y (rad/s)","Gyroscope z (rad/s)"\r\n' + rows)
+    rec = gyroarray.read(p, axis="x")
+    assert rec.names == ["Gyroscope x (rad/s)"]
+    assert abs(rec.rate_hz - 100.0) < 1e-9
+    assert np.allclose(rec.rates[:, 0], np.degrees(0.01 * np.arange(50)))
+    assert rec.notes == []
+    # A logger's row written twice is dropped and said; a repeated stamp with other values
+    # takes `duplicates`.
+    d = tmp_path / "mpu.csv"
+    d.write_text("time_s,gyro_z\n0,1\n0.5,2\n0.5,2\n1.0,3\n")
+    rec = gyroarray.read(d)
+    assert rec.rates[:, 0].tolist() == [1.0, 2.0, 3.0]
+    assert rec.notes == [f"{d}: 1 row written twice (stamp and values as the row before) dropped"]
+    d.write_text("time_s,gyro_z\n0,1\n0.5,2\n0.5,7\n1.0,3\n")
+    with pytest.raises(ValueError, match="repeats with other values"):
+        gyroarray.read(d)
+    assert gyroarray.read(d, duplicates="last").rates[:, 0].tolist() == [1.0, 7.0, 3.0]

@@ -55,10 +55,13 @@ struct JsonColumn {
     /// The unit of the figures: deg/s for a rate (after --units and --scale), else as in
     /// the file.
     unit: &'static str,
+    /// Over the samples present (null when every sample is missing).
     min: f64,
     max: f64,
     mean: f64,
     std: f64,
+    /// Missing samples (empty, NaN or infinite cells read with --missing skip).
+    missing: u64,
     /// Samples at the max (or min) when it is held for 3 samples or more in a row.
     saturated_high: u64,
     saturated_low: u64,
@@ -102,6 +105,7 @@ fn column_json(name: &str, kind: gyroarray_io::ColumnKind, rate: bool, c: &Colum
         max: c.max(),
         mean: c.mean(),
         std: c.std(),
+        missing: c.missing(),
         saturated_high: c.held_at_max(SATURATION_RUN),
         saturated_low: c.held_at_min(SATURATION_RUN),
     }
@@ -154,6 +158,9 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
                     }
                 },
             )?;
+            for note in &info.notes {
+                crate::output::note(&format!("{}: {note}", name.display()));
+            }
             (info.names, cols, info.rate_hz, info.rows as u64, info.steps)
         };
     let info = JsonInfo {
@@ -256,6 +263,9 @@ fn text(i: &JsonInfo) -> String {
         }
         if sat.is_empty() {
             sat.push_str("none seen");
+        }
+        if c.missing > 0 {
+            let _ = write!(sat, "; {} missing", c.missing);
         }
         let role = if c.read_as_rate { format!("{}*", c.role) } else { c.role.to_string() };
         let _ = writeln!(

@@ -51,6 +51,11 @@ pub struct CsvArgs {
     /// missing sample: filters skip their update, Allan analysis treats it as a gap).
     #[arg(long, default_value = "error", value_parser = ["error", "skip"])]
     pub missing: String,
+    /// A time stamp that repeats with other values: error (naming the line), or keep the first
+    /// or the last row of each (a row written twice, stamp and values equal, is always
+    /// dropped, with a count on stderr).
+    #[arg(long, default_value = "error", value_parser = ["error", "first", "last"])]
+    pub duplicates: String,
     /// Gaps in the time stamps (a step over 1.5 times the mean): error (naming where), split
     /// (the stretches between gaps are analysed apart: Allan analysis pools them, filters
     /// start again after each), or interpolate (the missing samples filled linearly).
@@ -109,6 +114,11 @@ impl CsvArgs {
         o.scale = self.scale;
         o.map = self.map().to_vec();
         o.missing = if self.missing == "skip" { Missing::Skip } else { Missing::Error };
+        o.duplicates = match self.duplicates.as_str() {
+            "first" => gyroarray_io::Duplicates::First,
+            "last" => gyroarray_io::Duplicates::Last,
+            _ => gyroarray_io::Duplicates::Error,
+        };
         o.max_rate_dps = self.max_rate;
         o.gaps = Some(match self.gaps.as_str() {
             "split" => GapMode::Split,
@@ -189,7 +199,11 @@ fn read(sources: Vec<Source>, o: &ReadOptions, raw: &RawArgs, csv: &CsvArgs) -> 
         }
         raw.rate(csv)?;
     }
-    Ok(gyroarray_io::read(sources, o)?)
+    let rec = gyroarray_io::read(sources, o)?;
+    for note in &rec.notes {
+        crate::output::note(note);
+    }
+    Ok(rec)
 }
 
 /// Opens `path`, or stdin for `-`, with a progress bar of the bytes read (on a terminal),

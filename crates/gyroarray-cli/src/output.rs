@@ -121,6 +121,13 @@ impl<R> Drop for ProgressReader<R> {
     }
 }
 
+/// A note on stderr (`gyroarray: ...`: what was assumed about an input), unless --quiet.
+pub fn note(text: &str) {
+    if !QUIET.load(std::sync::atomic::Ordering::Relaxed) {
+        eprintln!("gyroarray: {text}");
+    }
+}
+
 /// A warning on stderr (`gyroarray: warning: ...`), unless --quiet.
 pub fn warn(text: &str) {
     if !QUIET.load(std::sync::atomic::Ordering::Relaxed) {

@@ -151,3 +151,79 @@ fn several_files_align_by_time_stamp() {
     }
     assert_eq!(pick(&out, "/imu2:").len(), pick(&whole, "/imu2:").len());
 }
+
+/// CSV files as loggers write them, in the shapes their documentation gives: phyphox quotes
+/// its header (RFC 4180) and writes rad/s; an Xsens DOT export names magnetometer columns no
+/// row fills, ends every row in `, `, starts with a row of zeros and writes a dropped sample
+/// as `NaN, NaN, NaN, Infinity, -Infinity, Infinity`, its time in `SampleTimeFine` (us); an
+/// MPU-6050 logger rewrites a bad row as a copy of the one before. Each reads with at most
+/// `--missing skip`, the gyro columns picked by name, and what was assumed is said once on
+/// stderr.
+#[test]
+fn logger_files_as_they_come() {
+    let dir = tempfile::tempdir().expect("a temp dir");
+    let mut phyphox =
+        String::from("\"Time (s)\",\"Gyroscope x (rad/s)\",\"Gyroscope y (rad/s)\",\"Gyroscope z (rad/s)\"\r\n");
+    let mut dot = String::from("PacketCounter,SampleTimeFine,Euler_X,Euler_Y,Euler_Z,w_x,w_y,w_z,Mag_X,Mag_Y,Mag_Z\n");
+    dot.push_str("0,0,0,0,0,0,0,0, \n");
+    let mut rng = gyroarray::rng::Stream::new(26, 0, 0);
+    for k in 1..4000u64 {
+        let w: Vec<f64> = (0..3).map(|_| 0.05 * rng.normal()).collect();
+        phyphox.push_str(&format!("{:.9E},{:.9E},{:.9E},{:.9E}\r\n", k as f64 / 100.0, w[0], w[1], w[2]));
+        if k % 997 == 0 {
+            dot.push_str(&format!("{k},{},NaN, NaN, NaN, Infinity, -Infinity, Infinity, \n", k * 16667));
+        } else {
+            dot.push_str(&format!("{k},{},1,2,3,{:.6},{:.6},{:.6}, \n", k * 16667, w[0], w[1], w[2]));
+        }
+    }
+    let path = |name: &str, text: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).expect("written");
+        p.display().to_string()
+    };
+    let (phyphox, dot) = (path("phyphox.csv", &phyphox), path("dot.csv", &dot));
+    let o = gyroarray(&["info", &phyphox, "--format", "json"], None);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let info: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+    let gyros: Vec<&str> = info["columns"]
+        .as_array()
+        .expect("columns")
+        .iter()
+        .filter(|c| c["read_as_rate"] == true)
+        .map(|c| c["name"].as_str().unwrap_or(""))
+        .collect();
+    assert_eq!(gyros, ["Gyroscope x (rad/s)", "Gyroscope y (rad/s)", "Gyroscope z (rad/s)"]);
+    // 0.05 rad/s of noise, read as 2.86 deg/s.
+    let std = info["columns"][0]["std"].as_f64().expect("a std");
+    assert!((std / 0.05f64.to_degrees() - 1.0).abs() < 0.05, "{std}");
+    // The DOT export: without --missing skip the error says how to read past a dropout.
+    let o = gyroarray(&["allan", &dot, "--axis", "x", "-o", "-"], None);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--missing skip reads it as a missing sample"), "{}", stderr(&o));
+    let o = gyroarray(&["info", &dot, "--missing", "skip", "--format", "json"], None);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let info: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+    assert!((info["rate_hz"].as_f64().expect("a rate") - 1e6 / 16667.0).abs() < 1e-6, "{}", info["rate_hz"]);
+    let col = |n: &str| info["columns"].as_array().and_then(|c| c.iter().find(|c| c["name"] == n)).expect("a column");
+    assert_eq!((col("w_x")["role"].as_str(), col("w_x")["missing"].as_u64()), (Some("gyro"), Some(4)));
+    assert!(col("w_x")["mean"].as_f64().is_some_and(f64::is_finite));
+    let notes = stderr(&o);
+    assert_eq!(notes.lines().count(), 1, "{notes}");
+    assert!(notes.contains("dot.csv: line 2: 9 fields where the header has 11"), "{notes}");
+    let o = gyroarray(&["allan", &dot, "--missing", "skip", "--axis", "x", "-o", "-"], None);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // A row written twice is dropped and counted; another value under the same stamp is
+    // refused unless --duplicates says which row to keep.
+    let twice = path("mpu.csv", "time_s,gyro_z\n0,1\n0.5,2\n0.5,2\n1.0,3\n1.5,2\n");
+    let o = gyroarray(&["info", &twice], None);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("1 row written twice (stamp and values as the row before) dropped"), "{}", stderr(&o));
+    let other = path("mpu2.csv", "time_s,gyro_z\n0,1\n0.5,2\n0.5,7\n1.0,3\n1.5,2\n");
+    let o = gyroarray(&["info", &other], None);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("mpu2.csv:4:1: time 0.5 s repeats with other values"), "{}", stderr(&o));
+    let o = gyroarray(&["info", &other, "--duplicates", "last", "--format", "json"], None);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let info: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+    assert_eq!(info["columns"][0]["max"].as_f64(), Some(7.0));
+}

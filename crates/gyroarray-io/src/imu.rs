@@ -148,6 +148,7 @@ pub fn assemble(path: &Path, streams: Vec<ImuStream>, opts: &ImuOptions) -> Resu
         origin_s: Some(t0 as f64 * 1e-9),
         steps,
         gaps: Vec::new(),
+        notes: Vec::new(),
     })
 }
 

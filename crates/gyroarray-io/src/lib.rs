@@ -75,8 +75,8 @@ pub use bag_in::read_bag;
 pub use compressed::{Compression, decompressed};
 pub use config::{config_to_toml, load_sim_config, parse_sim_config};
 pub use csv::{
-    Columns, CsvInfo, CsvOptions, CsvRows, CsvStream, Delimiter, MAX_LINE, Missing, PLAUSIBLE_RATE_DPS,
-    for_each_csv_row, names_rad_per_s, read_csv, read_csv_file, read_csv_sized, time_unit_from_name,
+    Columns, CsvInfo, CsvOptions, CsvRows, CsvStream, Delimiter, Duplicates, MAX_LINE, Missing, PLAUSIBLE_RATE_DPS,
+    Parsed, for_each_csv_row, names_rad_per_s, read_csv, read_csv_file, read_csv_sized, time_unit_from_name,
 };
 pub use csv_out::{SimCsvWriter, write_f64};
 pub use error::{Hint, IoError};

@@ -191,6 +191,8 @@ pub struct ReadOptions {
     pub time_unit_s: Option<f64>,
     /// What a missing value is.
     pub missing: Missing,
+    /// Which row to keep where a CSV's time stamp repeats with other values.
+    pub duplicates: crate::Duplicates,
     /// The largest plausible rate, deg/s: beyond it a value is a corrupt cell or sample.
     pub max_rate_dps: f64,
     /// Channels of a raw file.
@@ -218,6 +220,7 @@ impl Default for ReadOptions {
             delimiter: None,
             time_unit_s: None,
             missing: Missing::Error,
+            duplicates: crate::Duplicates::Error,
             max_rate_dps: PLAUSIBLE_RATE_DPS,
             channels: 1,
             topics: Vec::new(),
@@ -252,6 +255,7 @@ impl ReadOptions {
             delimiter: self.delimiter,
             time_unit_s: self.time_unit_s,
             missing: self.missing,
+            duplicates: self.duplicates,
             keep_time: self.keep_time,
             max_abs: self.max_rate_dps,
             map: self.map.clone(),
@@ -346,7 +350,9 @@ pub fn read(sources: Vec<Source>, opts: &ReadOptions) -> Result<Recording, IoErr
             for s in sources {
                 recs.push(read_one(s, opts, true)?);
             }
+            let notes: Vec<String> = recs.iter().flat_map(|r| r.notes.iter().cloned()).collect();
             let mut out = crate::align(recs, opts.missing)?;
+            out.notes = notes;
             if !opts.keep_time {
                 out.times = None;
             }
@@ -377,7 +383,10 @@ fn read_one(source: Source, opts: &ReadOptions, keep_time: bool) -> Result<Recor
     }
     let mut o = opts.clone();
     o.keep_time = keep_time;
-    let rec = reader.read(source, &o)?;
+    let mut rec = reader.read(source, &o)?;
+    for note in &mut rec.notes {
+        *note = format!("{}: {note}", name.display());
+    }
     // A value beyond the plausible rate, named where the user can find it: by byte offset in
     // a raw file, by sample and column in a log.
     if !reader.checks_values()

@@ -29,16 +29,8 @@ pub fn read_raw<R: Read>(
     size_hint: Option<u64>,
 ) -> Result<Recording, IoError> {
     let channels = read_raw_interleaved(input, path, channels, format, size_hint)?;
-    Ok(Recording {
-        source: path.to_path_buf(),
-        names: (1..=channels.len()).map(|i| format!("ch{i}")).collect(),
-        channels,
-        rate_hz,
-        times: None,
-        origin_s: None,
-        steps: None,
-        gaps: Vec::new(),
-    })
+    let names = (1..=channels.len()).map(|i| format!("ch{i}")).collect();
+    Ok(Recording::new(path.to_path_buf(), names, channels, rate_hz))
 }
 
 /// Frames decoded in chunks and dealt to the channels.

@@ -23,12 +23,26 @@ pub struct Recording {
     /// Where the recording splits at gaps in its time stamps (read with
     /// [`crate::GapMode::Split`]): the stretches between them are analysed apart.
     pub gaps: Vec<crate::Break>,
+    /// What the reader assumed about the file's shape (a trailing separator, rows short of
+    /// the header's columns, rows written twice and dropped), a sentence each: front ends show
+    /// them as diagnostics.
+    pub notes: Vec<String>,
 }
 
 impl Recording {
     /// Channels `channels` named `names`, sampled at `rate_hz`, from `source`; no time stamps.
     pub fn new(source: PathBuf, names: Vec<String>, channels: Vec<Vec<f64>>, rate_hz: f64) -> Self {
-        Self { source, names, channels, rate_hz, times: None, origin_s: None, steps: None, gaps: Vec::new() }
+        Self {
+            source,
+            names,
+            channels,
+            rate_hz,
+            times: None,
+            origin_s: None,
+            steps: None,
+            gaps: Vec::new(),
+            notes: Vec::new(),
+        }
     }
 
     /// The channels as slices, one per channel: the layout every batch filter and analysis

@@ -414,7 +414,9 @@ pub fn classify(name: &str) -> ColumnKind {
             .iter()
             .any(|t| words.contains(&t.as_str()) || prefixed_axis(t, prefixes).is_some() || numbered(t, numbered_as))
     };
-    let gyro = sensor(GYRO_WORDS, GYRO_PREFIXES, &["g", "gyro", "gyr", "gyroscope"]);
+    // `w_x`: omega written w, then the axis (Xsens DOT exports; not a quaternion's `w`).
+    let omega = p.tokens.windows(2).any(|w| w[0] == "w" && matches!(w[1].as_str(), "x" | "y" | "z"));
+    let gyro = omega || sensor(GYRO_WORDS, GYRO_PREFIXES, &["g", "gyro", "gyr", "gyroscope"]);
     let acc = sensor(ACC_WORDS, ACC_PREFIXES, &["acc", "accel", "accelerometer"]);
     let mag = sensor(MAG_WORDS, MAG_PREFIXES, &["mag", "magnetometer"]);
     // A word that makes the column something else, the digits after it aside

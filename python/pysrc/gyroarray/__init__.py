@@ -85,6 +85,7 @@ def read(
     channels=1,
     topic=None,
     map=None,
+    duplicates="error",
 ):
     """A recording, read as the CLI's subcommands read it (the keywords are their flags).
 
@@ -99,11 +100,14 @@ def read(
     ``map``: rotated sensors' columns and the board axes they read, as ``--map`` (a CSV):
     ``{"imu2_gy": "-x"}`` or ``"imu2_gy=-x,imu2_gx=y"`` (the column's values negated for
     ``-``; ``axis`` then picks it, ``calibrate`` keeps the map in the model, and ``denoise``
-    refuses a model calibrated with another map).
+    refuses a model calibrated with another map); ``duplicates``: ``"error"``, ``"first"`` or
+    ``"last"``, the row kept where a CSV's time stamp repeats with other values (a row written
+    twice, stamp and values equal, is always dropped).
 
     Returns a ``Recording``: ``rates`` (samples x columns, deg/s), ``time_s``, ``names``,
     ``roles``, ``axes`` (a mapped column's board axis), ``map``, ``rate_hz``, ``gaps``,
-    ``source``; ``allan``, ``calibrate`` and
+    ``source``, ``notes`` (what the reader assumed about the file's shape: a trailing
+    separator, rows short of the header, rows written twice and dropped); ``allan``, ``calibrate`` and
     ``denoise`` take it in place of an array and its rate.
     """
     if isinstance(columns, str):
@@ -133,6 +137,7 @@ def read(
         int(channels),
         list(topic or []),
         map,
+        duplicates,
     )
 
 

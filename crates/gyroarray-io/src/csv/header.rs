@@ -21,9 +21,12 @@ pub(crate) fn header_text(line: &[u8]) -> Result<Option<String>, String> {
 }
 
 /// Seconds per unit of a time column, from its name: `[ns]`, `_ns`, `(ns)` and the like for
-/// ns, us (or µs) and ms; otherwise seconds.
+/// ns, us (or µs) and ms, Xsens DOT's `SampleTimeFine` in us; otherwise seconds.
 pub fn time_unit_from_name(name: &str) -> f64 {
     let n = name.to_ascii_lowercase().replace('µ', "u");
+    if n == "sampletimefine" {
+        return 1e-6;
+    }
     // `TimeUS` (ArduPilot), `timestampNs`: a time word glued to its unit.
     let glued = |u: &str| ["time", "timestamp"].iter().any(|w| n.strip_prefix(w) == Some(u));
     let has = |u: &str| {
@@ -52,5 +55,5 @@ pub fn names_rad_per_s(name: &str) -> bool {
 
 pub(crate) fn looks_like_time(name: &str) -> bool {
     let n = name.to_ascii_lowercase();
-    n == "t" || n.starts_with("time") || n.starts_with("timestamp")
+    n == "t" || n.starts_with("time") || n.starts_with("timestamp") || n == "sampletimefine"
 }

@@ -104,6 +104,68 @@ pub(crate) fn split_fields(line: &[u8], delim: Delimiter, out: &mut Vec<(usize, 
     }
 }
 
+/// Splits `line` into field ranges of the text returned: the line itself, or, when it quotes
+/// a field, `buf` holding the fields unquoted at the same offsets ([`split_quoted`]).
+#[inline]
+pub(crate) fn fields<'a>(
+    line: &'a [u8],
+    delim: Delimiter,
+    out: &mut Vec<(usize, usize)>,
+    buf: &'a mut Vec<u8>,
+) -> &'a [u8] {
+    match delim {
+        Delimiter::Byte(d) if memchr::memchr(b'"', line).is_some() => {
+            split_quoted(line, d, out, buf);
+            buf
+        }
+        _ => {
+            split_fields(line, delim, out);
+            line
+        }
+    }
+}
+
+/// Splits a line with quoted fields (RFC 4180: a field in double quotes may hold the
+/// delimiter, and `""` inside it stands for one quote) with `csv_core`. Each field's text,
+/// unquoted, goes to `buf` at the offset where the field starts in `line` (it is never longer
+/// than the field as written), so `out`'s ranges index `buf` and their starts are the fields'
+/// columns in the line.
+pub(crate) fn split_quoted(line: &[u8], delim: u8, out: &mut Vec<(usize, usize)>, buf: &mut Vec<u8>) {
+    use csv_core::ReadFieldResult;
+    let mut rdr = csv_core::ReaderBuilder::new().delimiter(delim).build();
+    out.clear();
+    buf.clear();
+    buf.resize(line.len(), b' ');
+    let mut pos = 0;
+    loop {
+        let start = pos;
+        let mut len = 0;
+        let last;
+        loop {
+            let input = &line[pos..];
+            let (res, nin, nout) = rdr.read_field(input, &mut buf[start + len..]);
+            pos += nin;
+            len += nout;
+            match res {
+                ReadFieldResult::Field { record_end } => {
+                    last = record_end;
+                    break;
+                }
+                // The end of the line ends the field (and the record): read it with no input.
+                ReadFieldResult::InputEmpty if !input.is_empty() => continue,
+                ReadFieldResult::InputEmpty | ReadFieldResult::OutputFull | ReadFieldResult::End => {
+                    last = true;
+                    break;
+                }
+            }
+        }
+        out.push((start, start + len));
+        if last {
+            return;
+        }
+    }
+}
+
 #[inline]
 pub(crate) fn trim(f: &[u8]) -> &[u8] {
     let s = f.iter().position(|b| !b.is_ascii_whitespace()).unwrap_or(f.len());

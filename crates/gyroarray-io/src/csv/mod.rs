@@ -9,8 +9,8 @@ mod rows;
 
 pub use header::{names_rad_per_s, time_unit_from_name};
 pub use lines::MAX_LINE;
-pub use options::{Columns, CsvOptions, Delimiter, Missing, PLAUSIBLE_RATE_DPS};
-pub use rows::{CsvRows, CsvStream};
+pub use options::{Columns, CsvOptions, Delimiter, Duplicates, Missing, PLAUSIBLE_RATE_DPS};
+pub use rows::{CsvRows, CsvStream, Parsed};
 
 pub(crate) use options::pick_columns;
 
@@ -40,6 +40,9 @@ pub struct CsvInfo {
     pub steps: Option<TimeSteps>,
     /// The first time stamp, s (the times are relative to it).
     pub origin_s: Option<f64>,
+    /// What was assumed about the file's shape (trailing separators, rows short of the
+    /// header's columns, rows written twice), a sentence each, for the user to see.
+    pub notes: Vec<String>,
 }
 
 /// Reads a CSV recording with a header line. With a time column the rate is the sample count
@@ -95,6 +98,7 @@ pub fn read_csv_sized<R: Read>(
         origin_s: info.origin_s,
         steps: info.steps,
         gaps: Vec::new(),
+        notes: info.notes,
     })
 }
 
@@ -143,11 +147,29 @@ pub fn for_each_csv_row<R: Read>(
     };
     let mut parser = CsvRows::new(&header, path, ln, opts)?;
     let picked_names = parser.columns().to_vec();
+    let width = picked_names.len() + 1;
     let mut steps = StepStats::default();
     // The first rows are kept until their mean length sizes the caller's storage.
     const FIRST: usize = 64;
-    let mut first: Vec<f64> = Vec::with_capacity(FIRST * (picked_names.len() + 1));
+    let mut first: Vec<f64> = Vec::with_capacity(FIRST * width);
     let mut first_bytes = 0usize;
+    let mut emitted = 0usize;
+    let mut emit = |t: f64, row: &[f64], first: &mut Vec<f64>, first_bytes: usize| {
+        emitted += 1;
+        if emitted > FIRST {
+            on_row(t, row);
+        } else {
+            first.push(t);
+            first.extend_from_slice(row);
+            if emitted == FIRST {
+                flush_first(&mut on_header, &mut on_row, &picked_names, first, first_bytes);
+            }
+        }
+        emitted
+    };
+    // With --duplicates last a row is held until the next shows whether it replaces it.
+    let hold = opts.duplicates == Duplicates::Last;
+    let mut pending: Vec<f64> = Vec::with_capacity(if hold { width } else { 0 });
     // A headerless file's first line is its first row.
     let mut replay = if parser.headerless { Some(header.into_bytes()) } else { None };
     if replay.is_some() {
@@ -171,28 +193,49 @@ pub fn for_each_csv_row<R: Read>(
             first_bytes += text.len() + 1;
         }
         let (prev, done) = (parser.t_last, parser.rows + 1);
-        let (t, row) = parser.parse(text, path, ln)?;
-        if let Some(t) = t.filter(|_| done > 1) {
+        let (t, row, replaces) = match parser.parse(text, path, ln)? {
+            Parsed::Dropped => continue,
+            Parsed::Row(t, row) => (t, row, false),
+            Parsed::Replaces(t, row) => (t, row, true),
+        };
+        if let Some(t) = t.filter(|_| done > 1 && !replaces) {
             steps.push(t - prev, ln, done - 1);
         }
         let t = t.unwrap_or(f64::NAN);
-        if done > FIRST {
-            on_row(t, row);
-        } else {
-            first.push(t);
-            first.extend_from_slice(row);
-            if done == FIRST {
-                flush_first(&mut on_header, &mut on_row, &picked_names, &first, first_bytes);
+        if hold {
+            if !replaces && !pending.is_empty() {
+                emit(pending[0], &pending[1..], &mut first, first_bytes);
             }
+            pending.clear();
+            pending.push(t);
+            pending.extend_from_slice(row);
+        } else {
+            emit(t, row, &mut first, first_bytes);
         }
+    }
+    if !pending.is_empty() {
+        emit(pending[0], &pending[1..], &mut first, first_bytes);
     }
     let (rows, time_idx, t_first, t_last) = (parser.rows, parser.time_idx, parser.t_first, parser.t_last);
     let origin_s = parser.origin_s();
     if rows == 0 {
         return Err(parse_err(path, ln, 1, "no data rows after the header".into()));
     }
-    if rows < FIRST {
+    if emitted < FIRST {
         flush_first(&mut on_header, &mut on_row, &picked_names, &first, first_bytes);
+    }
+    let mut notes = parser.notes().to_vec();
+    let (repeated, resolved) = parser.duplicate_rows();
+    let rows_of = |n: usize| if n == 1 { "1 row".to_string() } else { format!("{n} rows") };
+    if repeated > 0 {
+        notes.push(format!("{} written twice (stamp and values as the row before) dropped", rows_of(repeated)));
+    }
+    if resolved > 0 {
+        let kept = if hold { "last" } else { "first" };
+        notes.push(format!(
+            "{} repeating a time stamp with other values: the {kept} row of each stamp kept",
+            rows_of(resolved)
+        ));
     }
     let steps = time_idx.and_then(|_| steps.finish());
     let rate_hz = match (opts.rate_hz, &steps) {
@@ -202,7 +245,7 @@ pub fn for_each_csv_row<R: Read>(
         (None, _) if time_idx.is_some() && rows >= 2 => (rows - 1) as f64 / (t_last - t_first),
         (None, _) => return Err(parse_err(path, ln, 1, "one sample: a rate needs at least two time stamps".into())),
     };
-    Ok(CsvInfo { names: picked_names, rate_hz, rows, steps, origin_s })
+    Ok(CsvInfo { names: picked_names, rate_hz, rows, steps, origin_s, notes })
 }
 
 /// CSV of every common dialect: the first of [`crate::READERS`], which also reads whatever no
@@ -267,23 +310,33 @@ mod tests {
             csv("time_s,a\n0,1\n1,1.5x\n", &d).unwrap_err(),
             "d.csv:3:3: column `a`: expected a number, found `1.5x`"
         );
-        assert_eq!(csv("time_s,a\n0,1\n0,2\n", &d).unwrap_err(), "d.csv:3:1: time 0 s repeats");
+        assert_eq!(
+            csv("time_s,a\n0,1\n0,2\n", &d).unwrap_err(),
+            "d.csv:3:1: time 0 s repeats with other values than the row before (--duplicates first or last says \
+             which row to keep)"
+        );
         assert_eq!(csv("time_s,a\n0,1\n,2\n", &d).unwrap_err(), "d.csv:3:1: column `time_s`: no time stamp");
         let long = format!("time_s,a\n0,{}\n", "1".repeat(MAX_LINE + 10));
         assert_eq!(
             csv(&long, &d).unwrap_err(),
             format!("d.csv:2:1: line longer than {MAX_LINE} bytes: not a text recording")
         );
+        // A row short of the header reads the columns it leaves out as empty cells.
+        assert_eq!(csv("time_s,a\n0,1\n1\n", &d).unwrap_err(), "d.csv:3:2: column `a`: empty cell, expected a number");
         assert_eq!(
-            csv("time_s,a\n0,1\n1\n", &d).unwrap_err(),
-            "d.csv:3:1: expected 2 fields as in the header, found 1"
+            csv("time_s,a\n0,1\n1,2,3\n", &d).unwrap_err(),
+            "d.csv:3:1: expected 2 fields as in the header, found 3"
         );
         assert!(csv("time_s,a\n1,1\n0.5,2\n", &d).unwrap_err().starts_with("d.csv:3:1: time 0.5 s does not increase"));
         assert!(csv("time_s,a\n0,1\n", &d).unwrap_err().contains("one sample"));
         assert!(csv("x,a\n0,1\n", &d).unwrap_err().contains("no time column `time_s`"));
         let e = read_csv("1,2\n3,4\n".as_bytes(), Path::new("d.csv"), &d).unwrap_err();
         assert_eq!((e.to_string(), e.hint()), ("d.csv:1:1: no header line".into(), Some(crate::Hint::NoHeader)));
-        assert_eq!(read_csv("time_s,a\n0,1\n1,inf\n".as_bytes(), Path::new("d.csv"), &d).unwrap_err().hint(), None);
+        // Loggers write NaN and infinities for a dropped sample: the hint says how to read past it.
+        assert_eq!(
+            read_csv("time_s,a\n0,1\n1,-Infinity\n".as_bytes(), Path::new("d.csv"), &d).unwrap_err().hint(),
+            Some(crate::Hint::MissingValue)
+        );
         let o = CsvOptions { columns: Columns::Named(vec!["z".into()]), ..Default::default() };
         assert!(csv("time_s,a\n0,1\n", &o).unwrap_err().contains("no column `z`"));
     }
@@ -305,6 +358,73 @@ mod tests {
         let g = steps.gap_list[0];
         assert_eq!((g.line, g.sample), (5, 3));
         assert_eq!(g.missing(0.1), 3);
+    }
+
+    /// Shapes real loggers write: RFC 4180 quoting (phyphox quotes its header; a quoted field
+    /// may hold the delimiter and `""`), an Xsens DOT export (header columns no row fills,
+    /// every row ending in `, `, dropouts written `NaN` and `Infinity`), and rows written twice.
+    #[test]
+    fn logger_shapes() {
+        let skip = CsvOptions { missing: Missing::Skip, auto_units: true, ..Default::default() };
+        let phyphox = "\"Time (s)\",\"Gyroscope x (rad/s)\",\"Gyroscope y (rad/s)\",\"Gyroscope z (rad/s)\"\r\n\
+                       0.0,1.0,2.0,3.0\r\n\
+                       \"0.01\",\"1.0\",2.0,3.0\r\n\
+                       0.02,1.0,2.0,3.0\r\n";
+        let r = csv(phyphox, &skip).unwrap();
+        assert_eq!(r.names, vec!["Gyroscope x (rad/s)", "Gyroscope y (rad/s)", "Gyroscope z (rad/s)"]);
+        assert_eq!(r.channels[0], vec![1f64.to_degrees(); 3]);
+        assert!((r.rate_hz - 100.0).abs() < 1e-9);
+        assert!(r.notes.is_empty());
+        // A quoted name holding the delimiter and a doubled quote.
+        let r = csv("time_s,\"gyro \"\"x\"\", deg/s\"\n0,1\n1,2\n", &CsvOptions::default()).unwrap();
+        assert_eq!(r.names, vec!["gyro \"x\", deg/s"]);
+        // The DOT export's shape.
+        let dot = "PacketCounter,time_s,Acc_X,Acc_Y,Acc_Z,w_x,w_y,w_z,Mag_X,Mag_Y,Mag_Z\n\
+                   0,0,0,0,0,0,0,0, \n\
+                   1,0.01,0.1,0.2,9.8,1.5,-2.5,0.25, \n\
+                   2,0.02,NaN, NaN, NaN, Infinity, -Infinity, Infinity, \n\
+                   3,0.03,0.1,0.2,9.8,1.5,-2.5,0.25, \n";
+        let r = csv(
+            dot,
+            &CsvOptions { columns: Columns::Named(vec!["w_x".into(), "w_y".into(), "w_z".into()]), ..skip.clone() },
+        )
+        .unwrap();
+        assert_eq!(r.channels[0].len(), 4);
+        assert!(r.channels.iter().all(|c| c[2].is_nan() && !c[3].is_nan()));
+        assert_eq!(r.channels[1][1], -2.5);
+        assert_eq!(r.notes.len(), 1, "{:?}", r.notes);
+        assert!(r.notes[0].contains("the columns left out (Mag_Y, Mag_Z) read as empty cells"), "{:?}", r.notes);
+        // By default the DOT's gyro columns are the ones read, and the trailing separator of a
+        // full row is no data.
+        let r = csv("time_s,w_x,w_y\n0,1,2,\n1,1,2,\n", &CsvOptions::default()).unwrap();
+        assert_eq!(r.names, vec!["w_x", "w_y"]);
+        assert!(r.notes[0].contains("a trailing separator"), "{:?}", r.notes);
+        // A row written twice (a logger's copy of the row before, stamp included) is dropped
+        // and counted; a repeated stamp with other values takes --duplicates.
+        let twice = "time_s,a\n0,1\n0.5,2\n0.5,2\n1.0,3\n";
+        let r = csv(twice, &CsvOptions::default()).unwrap();
+        assert_eq!(r.channels[0], vec![1.0, 2.0, 3.0]);
+        assert_eq!(r.rate_hz, 2.0);
+        assert_eq!(r.notes, vec!["1 row written twice (stamp and values as the row before) dropped".to_string()]);
+        let other = "time_s,a\n0,1\n0.5,2\n0.5,7\n1.0,3\n";
+        assert!(csv(other, &CsvOptions::default()).unwrap_err().starts_with("d.csv:4:1: time 0.5 s repeats"));
+        let keep = |d: Duplicates| csv(other, &CsvOptions { duplicates: d, ..Default::default() }).unwrap();
+        assert_eq!(keep(Duplicates::First).channels[0], vec![1.0, 2.0, 3.0]);
+        let last = keep(Duplicates::Last);
+        assert_eq!(last.channels[0], vec![1.0, 7.0, 3.0]);
+        assert_eq!(last.rate_hz, 2.0);
+        assert!(last.notes[0].contains("the last row of each stamp kept"), "{:?}", last.notes);
+        // Long files: the rows after the first 64 go the same way.
+        let mut long = String::from("time_s,a\n");
+        for k in 0..200 {
+            long.push_str(&format!("{k},{k}\n"));
+            if k % 50 == 7 {
+                long.push_str(&format!("{k},{k}\n"));
+            }
+        }
+        let r = csv(&long, &CsvOptions { duplicates: Duplicates::Last, ..Default::default() }).unwrap();
+        assert_eq!(r.channels[0], (0..200).map(f64::from).collect::<Vec<_>>());
+        assert_eq!(r.notes, vec!["4 rows written twice (stamp and values as the row before) dropped".to_string()]);
     }
 
     /// The scanner reads what `str::parse` reads, to the bit, across block boundaries.

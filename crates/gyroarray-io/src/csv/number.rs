@@ -6,9 +6,17 @@ use super::parse_err;
 use crate::{Hint, IoError};
 use std::path::Path;
 
-/// A cell that stands for a missing value.
+/// A cell that stands for a missing value: empty, `NaN`, `NA`, `null`, or an infinity (`inf`,
+/// `Infinity`, signed or not: loggers write `NaN, Infinity, -Infinity` where a sample was
+/// dropped, as Xsens DOT exports do).
 pub(crate) fn is_missing(f: &[u8]) -> bool {
-    f.is_empty() || f.eq_ignore_ascii_case(b"nan") || f.eq_ignore_ascii_case(b"na") || f.eq_ignore_ascii_case(b"null")
+    let unsigned = f.strip_prefix(b"-").or_else(|| f.strip_prefix(b"+")).unwrap_or(f);
+    f.is_empty()
+        || f.eq_ignore_ascii_case(b"nan")
+        || f.eq_ignore_ascii_case(b"na")
+        || f.eq_ignore_ascii_case(b"null")
+        || unsigned.eq_ignore_ascii_case(b"inf")
+        || unsigned.eq_ignore_ascii_case(b"infinity")
 }
 
 /// An integer, when `f` is one (digits with an optional sign) that i64 holds.

@@ -44,6 +44,9 @@ pub struct CsvOptions {
     pub time_unit_s: Option<f64>,
     /// What a missing value is.
     pub missing: Missing,
+    /// Which row to keep where a time stamp repeats with other values (a row written twice,
+    /// stamp and values equal, is always dropped).
+    pub duplicates: Duplicates,
     /// Keep the time stamps ([`crate::Recording::times`]).
     pub keep_time: bool,
     /// The largest magnitude a value may have after `scale`, deg/s: beyond it a value is bad
@@ -69,6 +72,7 @@ impl Default for CsvOptions {
             delimiter: None,
             time_unit_s: None,
             missing: Missing::Error,
+            duplicates: Duplicates::Error,
             keep_time: false,
             max_abs: PLAUSIBLE_RATE_DPS,
             map: Vec::new(),
@@ -139,7 +143,19 @@ pub(crate) fn pick_columns(
     }
 }
 
-/// What to do with a missing value (an empty cell, `NaN`, `NA`, `null`).
+/// Which row to keep where a time stamp repeats with other values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Duplicates {
+    /// An error naming the line: the file does not say which row is right.
+    #[default]
+    Error,
+    /// The first row with the stamp.
+    First,
+    /// The last row with the stamp.
+    Last,
+}
+
+/// What to do with a missing value (an empty cell, `NaN`, `NA`, `null`, an infinity).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Missing {
     /// An error naming the line and column.

@@ -1,9 +1,9 @@
 //! A CSV's columns from its header line, and its rows read one at a time.
 
 use super::header::{header_text, looks_like_time, names_rad_per_s, time_unit_from_name};
-use super::lines::{split_fields, trim};
+use super::lines::{fields, trim};
 use super::number::{number, parse_f64_prefix, parse_i64, parse_i64_prefix};
-use super::options::{Columns, CsvOptions, Delimiter, Missing, pick_columns};
+use super::options::{Columns, CsvOptions, Delimiter, Duplicates, Missing, pick_columns};
 use super::parse_err;
 use crate::classify;
 use crate::{Hint, IoError};
@@ -63,13 +63,19 @@ fn fast_row(text: &[u8], delim: u8, roles: &[Role], int_time: bool, row: &mut [f
             }
         }
         if i + 1 < roles.len() {
+            // A row may end before columns it does not read (a logger that leaves trailing
+            // columns out).
+            if pos >= text.len() && roles[i + 1..].iter().all(|r| *r == Role::Skip) {
+                return Some(stamp);
+            }
             if pos >= text.len() || text[pos] != delim {
                 return None;
             }
             pos += 1;
         }
     }
-    (pos == text.len()).then_some(stamp)
+    // Trailing separators (blank fields past the header's) are no data.
+    text[pos..].iter().all(|&b| b == delim || b == b' ').then_some(stamp)
 }
 
 /// A CSV's columns, read from its header line, and the reading of its rows one at a time:
@@ -99,6 +105,32 @@ pub struct CsvRows {
     /// The plausible limit of each value read, deg/s ([`CsvOptions::max_abs`]; none for a
     /// column that is not a rate).
     limits: Vec<f64>,
+    /// A quoted line's fields, unquoted ([`fields`]).
+    unquoted: Vec<u8>,
+    /// The last row's values, to tell a row written twice from a repeated stamp.
+    prev: Vec<f64>,
+    duplicates: Duplicates,
+    /// Rows written twice (stamp and values equal), dropped.
+    pub(crate) repeated: usize,
+    /// Rows with a repeated stamp and other values, resolved by [`CsvOptions::duplicates`].
+    pub(crate) resolved: usize,
+    /// What was assumed about the file's shape, once each, in words.
+    notes: Vec<String>,
+    noted: [bool; 2],
+}
+
+/// What a data line was to [`CsvRows::parse`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Parsed<'a> {
+    /// A new sample: its time in seconds since the first row's stamp (None without a time
+    /// column) and its values, scaled.
+    Row(Option<f64>, &'a [f64]),
+    /// A row not kept: written twice (stamp and values equal to the row before), or a repeated
+    /// stamp with other values under [`Duplicates::First`].
+    Dropped,
+    /// A repeated stamp with other values under [`Duplicates::Last`]: this row replaces the
+    /// row before.
+    Replaces(Option<f64>, &'a [f64]),
 }
 
 impl CsvRows {
@@ -107,9 +139,12 @@ impl CsvRows {
     pub fn new(header: &str, path: &Path, ln: u64, opts: &CsvOptions) -> Result<Self, IoError> {
         let delim = opts.delimiter.unwrap_or_else(|| Delimiter::detect(header));
         let mut ranges: Vec<(usize, usize)> = Vec::new();
-        split_fields(header.as_bytes(), delim, &mut ranges);
-        let mut names: Vec<String> =
-            ranges.iter().map(|&(s, e)| header[s..e].trim().trim_start_matches('#').trim().to_string()).collect();
+        let mut unquoted = Vec::new();
+        let text = fields(header.as_bytes(), delim, &mut ranges, &mut unquoted);
+        let mut names: Vec<String> = ranges
+            .iter()
+            .map(|&(s, e)| String::from_utf8_lossy(&text[s..e]).trim().trim_start_matches('#').trim().to_string())
+            .collect();
         // No header: the first line is data; the columns are named by their 1-based index.
         let headerless = names.iter().all(|n| n.parse::<f64>().is_ok());
         if headerless {
@@ -217,7 +252,60 @@ impl CsvRows {
             rows: 0,
             t_first: f64::NAN,
             t_last: f64::NAN,
+            unquoted: Vec::new(),
+            prev: Vec::new(),
+            duplicates: opts.duplicates,
+            repeated: 0,
+            resolved: 0,
+            notes: Vec::new(),
+            noted: [false; 2],
         })
+    }
+
+    /// What was assumed about the file's shape so far (trailing separators, rows short of the
+    /// header's columns), a sentence each, with the first line it applied to.
+    pub fn notes(&self) -> &[String] {
+        &self.notes
+    }
+
+    /// Rows dropped as written twice (stamp and values equal to the row before), and rows
+    /// with a repeated stamp that [`CsvOptions::duplicates`] resolved.
+    pub fn duplicate_rows(&self) -> (usize, usize) {
+        (self.repeated, self.resolved)
+    }
+
+    /// Splits `text` into `self.ranges`; the text they index (the line, or its fields
+    /// unquoted). Rows longer than the header by blank fields only (a trailing separator) and
+    /// rows short of it (trailing columns left out, read as empty cells) are taken, each
+    /// noted once.
+    fn split<'t>(&mut self, text: &'t [u8], buf: &'t mut Vec<u8>, ln: u64) -> Result<&'t [u8], String> {
+        let text = fields(text, self.delim, &mut self.ranges, buf);
+        let n = self.ranges.len();
+        if n > self.width && self.ranges[self.width..].iter().all(|&(s, e)| trim(&text[s..e]).is_empty()) {
+            self.ranges.truncate(self.width);
+            if !std::mem::replace(&mut self.noted[0], true) {
+                self.notes.push(format!(
+                    "line {ln}: {n} fields where the header has {}: the blank ones past it (a trailing \
+                     separator) read as no data",
+                    self.width
+                ));
+            }
+        } else if n < self.width {
+            let end = text.len();
+            self.ranges.resize(self.width, (end, end));
+            if !std::mem::replace(&mut self.noted[1], true) {
+                let absent: Vec<&str> = self.names[n..].iter().map(String::as_str).collect();
+                self.notes.push(format!(
+                    "line {ln}: {n} fields where the header has {}: the columns left out ({}) read as empty \
+                     cells",
+                    self.width,
+                    absent.join(", ")
+                ));
+            }
+        } else if n != self.width {
+            return Err(format!("expected {} fields as in the header, found {n}", self.width));
+        }
+        Ok(text)
     }
 
     /// The names of the columns read.
@@ -247,31 +335,47 @@ impl CsvRows {
         self.t_base.map(|b| b as f64 * self.time_unit).or(self.f_base.map(|b| b * self.time_unit))
     }
 
-    /// Reads one data line (line `ln`, for errors): its time in seconds since the first
-    /// row's stamp (None without a time column) and its values, scaled. Time must increase;
-    /// a line in error is not counted and leaves the state as it was.
-    pub fn parse(&mut self, text: &[u8], path: &Path, ln: u64) -> Result<(Option<f64>, &[f64]), IoError> {
+    /// Reads one data line (line `ln`, for errors): a new row (its time in seconds since the
+    /// first row's stamp, None without a time column, and its values, scaled), or a row
+    /// dropped or replacing the one before where a stamp repeats ([`Parsed`]). Time must
+    /// increase; a line in error is not counted and leaves the state as it was.
+    pub fn parse(&mut self, text: &[u8], path: &Path, ln: u64) -> Result<Parsed<'_>, IoError> {
         // The fast path reads a well-formed row in one pass; anything else (the first row,
-        // a missing value, a malformed cell, whitespace-separated fields) goes the careful
-        // way, which also words the errors.
+        // a missing value, a malformed cell, quoted fields, whitespace-separated fields) goes
+        // the careful way, which also words the errors.
         let fast = match self.delim {
             Delimiter::Byte(d) if self.rows > 0 && self.fast_ok => {
                 fast_row(text, d, &self.roles, self.t_base.is_some(), &mut self.row, &self.scales)
             }
             _ => None,
         };
+        let mut buf = std::mem::take(&mut self.unquoted);
+        let result = self.parse_with(text, fast, &mut buf, path, ln);
+        self.unquoted = buf;
+        match result? {
+            None => Ok(Parsed::Dropped),
+            Some((t, false)) => Ok(Parsed::Row(t, &self.row)),
+            Some((t, true)) => Ok(Parsed::Replaces(t, &self.row)),
+        }
+    }
+
+    /// [`Self::parse`] with the fast path's stamp (None: read the careful way), quoted
+    /// fields unquoted into `buf`: the row's time and whether it replaces the row before, or
+    /// None for a row dropped.
+    fn parse_with(
+        &mut self,
+        line: &[u8],
+        fast: Option<Stamp>,
+        buf: &mut Vec<u8>,
+        path: &Path,
+        ln: u64,
+    ) -> Result<Option<(Option<f64>, bool)>, IoError> {
+        let mut split: Option<&[u8]> = None;
         let stamp = match fast {
             Some(stamp) => stamp,
             None => {
-                split_fields(text, self.delim, &mut self.ranges);
-                if self.ranges.len() != self.width {
-                    return Err(parse_err(
-                        path,
-                        ln,
-                        1,
-                        format!("expected {} fields as in the header, found {}", self.width, self.ranges.len()),
-                    ));
-                }
+                let text = self.split(line, buf, ln).map_err(|why| parse_err(path, ln, 1, why))?;
+                split = Some(text);
                 for (c, &i) in self.picked.iter().enumerate() {
                     let (s, e) = self.ranges[i];
                     self.row[c] =
@@ -299,7 +403,10 @@ impl CsvRows {
             }
         };
         if let Some(c) = self.row.iter().zip(&self.limits).position(|(v, l)| v.abs() > *l) {
-            split_fields(text, self.delim, &mut self.ranges);
+            // Where the cell is (the fast path did not split the line).
+            if split.is_none() {
+                let _ = self.split(line, buf, ln);
+            }
             let i = self.picked[c];
             let at = self.ranges.get(i).map_or(1, |&(s, _)| s as u64 + 1);
             let why = format!(
@@ -316,29 +423,59 @@ impl CsvRows {
             }
             Stamp::Float(v) => Some((v - *self.f_base.get_or_insert(v)) * self.time_unit),
         };
+        let mut replaces = false;
         if let Some(t) = t {
             if self.rows > 0 && t <= self.t_last {
-                split_fields(text, self.delim, &mut self.ranges);
-                let r = &self.ranges;
-                let s = self.time_idx.map_or(0, |ti| r[ti].0);
-                let f = self.time_idx.map_or(&text[..0], |ti| trim(&text[r[ti].0..r[ti].1]));
-                let base = self.t_base.map_or(self.f_base.unwrap_or(0.0), |b| b as f64);
-                let prev = self.t_last / self.time_unit + base;
-                let (now, unit) = (String::from_utf8_lossy(f), if self.time_unit == 1.0 { " s" } else { "" });
-                let what = if t == self.t_last {
-                    format!("time {now}{unit} repeats")
-                } else {
-                    format!("time {now}{unit} does not increase after {prev}{unit}")
-                };
-                return Err(parse_err(path, ln, s as u64 + 1, what));
+                let same = |a: &f64, b: &f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+                if t == self.t_last {
+                    // A row written twice: dropped. A repeated stamp with other values: the
+                    // row the options say.
+                    if self.row.iter().zip(&self.prev).all(|(a, b)| same(a, b)) {
+                        self.repeated += 1;
+                        return Ok(None);
+                    }
+                    match self.duplicates {
+                        Duplicates::First => {
+                            self.resolved += 1;
+                            return Ok(None);
+                        }
+                        Duplicates::Last => {
+                            self.resolved += 1;
+                            replaces = true;
+                        }
+                        Duplicates::Error => {}
+                    }
+                }
+                if !replaces {
+                    let text = self.split(line, buf, ln).unwrap_or(line);
+                    let r = &self.ranges;
+                    let s = self.time_idx.map_or(0, |ti| r[ti].0);
+                    let f = self.time_idx.map_or(&text[..0], |ti| trim(&text[r[ti].0..r[ti].1]));
+                    let base = self.t_base.map_or(self.f_base.unwrap_or(0.0), |b| b as f64);
+                    let prev = self.t_last / self.time_unit + base;
+                    let (now, unit) = (String::from_utf8_lossy(f), if self.time_unit == 1.0 { " s" } else { "" });
+                    let what = if t == self.t_last {
+                        format!(
+                            "time {now}{unit} repeats with other values than the row before (--duplicates \
+                             first or last says which row to keep)"
+                        )
+                    } else {
+                        format!("time {now}{unit} does not increase after {prev}{unit}")
+                    };
+                    return Err(parse_err(path, ln, s as u64 + 1, what));
+                }
             }
             if self.rows == 0 {
                 self.t_first = t;
             }
             self.t_last = t;
         }
-        self.rows += 1;
-        Ok((t, &self.row))
+        self.prev.clear();
+        self.prev.extend_from_slice(&self.row);
+        if !replaces {
+            self.rows += 1;
+        }
+        Ok(Some((t, replaces)))
     }
 }
 
@@ -373,6 +510,13 @@ impl<R: Read> CsvStream<R> {
                 break text;
             }
         };
+        if opts.duplicates == Duplicates::Last {
+            return Err(IoError::data(
+                path,
+                "--duplicates last needs the row after a row to output it; a live stream can keep the first \
+                 (--duplicates first)",
+            ));
+        }
         let rows = CsvRows::new(&header, path, ln, opts)?;
         let replay = rows.headerless().then(|| header.into_bytes());
         if replay.is_some() {
@@ -406,11 +550,22 @@ impl<R: Read> CsvStream<R> {
                 None => {}
             }
             self.ln += 1;
-            if !self.line.iter().all(|b| b.is_ascii_whitespace()) {
-                break;
+            if self.line.iter().all(|b| b.is_ascii_whitespace()) {
+                continue;
             }
+            // A row written twice, or a repeated stamp under --duplicates first: the next line.
+            let t = match self.rows.parse(&self.line, &self.path, self.ln) {
+                Ok(Parsed::Dropped) => continue,
+                Ok(Parsed::Row(t, _) | Parsed::Replaces(t, _)) => t,
+                Err(e) => return Ok(Some(Err(e))),
+            };
+            return Ok(Some(Ok((t, &self.rows.row))));
         }
-        Ok(Some(self.rows.parse(&self.line, &self.path, self.ln)))
+    }
+
+    /// What the parser assumed about the input's shape so far ([`CsvRows::notes`]).
+    pub fn notes(&self) -> &[String] {
+        self.rows.notes()
     }
 }
 

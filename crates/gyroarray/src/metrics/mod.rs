@@ -29,10 +29,12 @@ pub fn std(x: &[f64]) -> f64 {
 
 /// Running statistics of one signal in one pass: count, mean and variance (Welford's
 /// update), range, and how long the signal is held at its extremes (a sensor at its full
-/// scale repeats the extreme value in runs).
+/// scale repeats the extreme value in runs). A NaN sample is a missing one: counted apart and
+/// left out of the rest.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct RunningStats {
     n: u64,
+    missing: u64,
     mean: f64,
     m2: f64,
     min: f64,
@@ -43,8 +45,12 @@ pub struct RunningStats {
 }
 
 impl RunningStats {
-    /// One more sample.
+    /// One more sample (NaN: a missing one).
     pub fn push(&mut self, v: f64) {
+        if v.is_nan() {
+            self.missing += 1;
+            return;
+        }
         self.n += 1;
         if self.n == 1 {
             (self.min, self.max) = (v, v);
@@ -70,29 +76,38 @@ impl RunningStats {
         }
     }
 
-    /// Samples seen.
+    /// Samples seen, the missing ones aside.
     pub fn count(&self) -> u64 {
         self.n
     }
 
-    /// Mean (0 before any sample).
+    /// Missing samples (NaN) seen.
+    pub fn missing(&self) -> u64 {
+        self.missing
+    }
+
+    /// Mean (NaN before any sample).
     pub fn mean(&self) -> f64 {
-        self.mean
+        if self.n > 0 { self.mean } else { f64::NAN }
     }
 
-    /// 1-sigma standard deviation (divided by n - 1; 0 below two samples).
+    /// 1-sigma standard deviation (divided by n - 1; 0 for one sample, NaN for none).
     pub fn std(&self) -> f64 {
-        if self.n > 1 { (self.m2 / (self.n - 1) as f64).sqrt() } else { 0.0 }
+        match self.n {
+            0 => f64::NAN,
+            1 => 0.0,
+            n => (self.m2 / (n - 1) as f64).sqrt(),
+        }
     }
 
-    /// Smallest sample.
+    /// Smallest sample (NaN before any).
     pub fn min(&self) -> f64 {
-        self.min
+        if self.n > 0 { self.min } else { f64::NAN }
     }
 
-    /// Largest sample.
+    /// Largest sample (NaN before any).
     pub fn max(&self) -> f64 {
-        self.max
+        if self.n > 0 { self.max } else { f64::NAN }
     }
 
     /// Samples at the maximum when it was held for `run` samples or more in a row at least
