@@ -188,7 +188,7 @@ fn read_input(args: &Args) -> Result<(Recording, Vec<usize>, f64), Failure> {
     if !keep_time {
         return Ok((rec, breaks, 0.0));
     }
-    let (from, to) = crate::calibrate::stretch(&rec, args.start, args.end)?;
+    let (from, to) = crate::input::stretch(&rec, args.start, args.end)?;
     let offset = rec.times.as_ref().and_then(|t| t.get(from).copied()).unwrap_or(from as f64 / rec.rate_hz);
     for c in &mut rec.channels {
         c.truncate(to);

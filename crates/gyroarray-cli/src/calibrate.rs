@@ -7,7 +7,6 @@ use crate::{Failure, Global};
 use anyhow::anyhow;
 use gyroarray::filter::{Calibration, DEFAULT_REST_BANDWIDTH_HZ};
 use gyroarray::units::{S_PER_H, SQRT_S_PER_H};
-use gyroarray_io::Recording;
 use gyroarray_io::pipeline::CalibrateError;
 use std::io::Write;
 use std::path::PathBuf;
@@ -67,41 +66,11 @@ pub struct Args {
     plot: Option<PathBuf>,
 }
 
-/// The samples of `rec` between `start` and `end` seconds (since its first sample): by its
-/// time stamps when it has them, else by its rate. The range, or an error naming the flags.
-pub(crate) fn stretch(rec: &Recording, start: Option<f64>, end: Option<f64>) -> Result<(usize, usize), Failure> {
-    let len = rec.len();
-    let at = |t: f64| match &rec.times {
-        Some(ts) => ts.partition_point(|&x| x < t),
-        None => ((t * rec.rate_hz).ceil().max(0.0) as usize).min(len),
-    };
-    let from = start.map_or(0, at);
-    let to = end.map_or(len, at);
-    for (name, v) in [("start", start), ("end", end)] {
-        if let Some(v) = v
-            && !(v.is_finite() && v >= 0.0)
-        {
-            return Err(Failure::input(anyhow!("--{name}: a time >= 0 s expected, got {v}")));
-        }
-    }
-    if to <= from {
-        return Err(Failure::input(anyhow!(
-            "--start/--end: no samples between {} s and {} s of {} ({} samples, {:.3} s)",
-            start.unwrap_or(0.0),
-            end.map_or("the end".to_string(), |e| e.to_string()),
-            rec.source.display(),
-            len,
-            len as f64 / rec.rate_hz
-        )));
-    }
-    Ok((from, to))
-}
-
 pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
     let rec = crate::input::read_inputs(&args.files, &args.input, &args.raw, true)?;
     let src = rec.source.display().to_string();
     crate::input::one_axis(&rec.names, args.input.map(), &src, "calibrate")?;
-    let (from, to) = stretch(&rec, args.start, args.end)?;
+    let (from, to) = crate::input::stretch(&rec, args.start, args.end)?;
     let done = gyroarray_io::pipeline::calibrate(&rec, (from, to), args.sensor_bandwidth, args.bandwidth).map_err(
         |e| match e {
             CalibrateError::Bandwidth(e) => crate::denoise::flag("bandwidth", e.why()),

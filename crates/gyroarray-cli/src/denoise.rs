@@ -74,6 +74,13 @@ pub struct Args {
     /// Output file (`-` or absent: stdout).
     #[arg(long, short, value_name = "FILE")]
     pub(crate) output: Option<PathBuf>,
+    /// Filter the recording from this time on, s since its first sample (by its time stamps,
+    /// else its rate); the output keeps the input's stamps.
+    #[arg(long, value_name = "S")]
+    pub(crate) start: Option<f64>,
+    /// Filter the recording up to this time, s since its first sample.
+    #[arg(long, value_name = "S")]
+    pub(crate) end: Option<f64>,
     /// Also write an SVG of the input and the filtered rate over time (each series drawn as
     /// its envelope of 2,000 points, so hours of data stay a small file with every spike).
     #[arg(long, value_name = "FILE.svg")]
@@ -200,7 +207,9 @@ pub(crate) fn need_window(args: &Args) -> Result<(), Failure> {
 
 pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
     let map = crate::input::map_with_model(&args.input, args.model.as_deref())?;
-    let rec = crate::input::read_inputs_mapped(&args.files, &args.input, &args.raw, true, Some(&map))?;
+    let mut rec = crate::input::read_inputs_mapped(&args.files, &args.input, &args.raw, true, Some(&map))?;
+    let (from, to) = crate::input::stretch(&rec, args.start, args.end)?;
+    rec.crop(from, to);
     let src = rec.source.display().to_string();
     if !args.params.flag("each") {
         crate::input::one_axis(&rec.names, &map, &src, "denoise")?;
@@ -250,7 +259,7 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
     }
     let plot =
         args.plot.as_ref().map(|p| plot(&args, &rec, &out.outputs, &out.names).map(|svg| (p, svg))).transpose()?;
-    write(&args, &out.outputs, &out.names, rec.rate_hz, rec.times.as_deref(), rec.origin_s, &rec.gaps, global)?;
+    write(&args, &out.outputs, &out.names, rec.rate_hz, rec.times.as_deref(), rec.origin_s, &rec.gaps, from, global)?;
     if let Some((path, svg)) = plot {
         let mut out = Output::open(Some(path))?;
         out.write_all(svg.as_bytes()).map_err(|e| Failure::write(&out.name(), e))?;
@@ -296,7 +305,8 @@ fn plot(args: &Args, rec: &gyroarray_io::Recording, outs: &[Vec<f64>], names: &[
 
 /// Writes the outputs at the input's time stamps when it has them (`times` s since the first,
 /// `origin` the first: the stamps as the input has them, not rebased), else at k / rate,
-/// counting the samples missing in the `gaps` before sample k (--gaps split).
+/// counting the samples missing in the `gaps` before sample k (--gaps split) and the `first`
+/// samples --start left out.
 #[allow(clippy::too_many_arguments)]
 fn write(
     args: &Args,
@@ -306,6 +316,7 @@ fn write(
     times: Option<&[f64]>,
     origin: Option<f64>,
     gaps: &[Break],
+    first: usize,
     global: &Global,
 ) -> Result<(), Failure> {
     let origin = origin.filter(|_| times.is_some()).unwrap_or(0.0);
@@ -324,7 +335,9 @@ fn write(
         buf.push(b'\n');
     }
     let dt = 1.0 / rate;
-    let (mut skipped, mut next_gap) = (0usize, 0usize);
+    // Without time stamps the samples are at k / rate from the recording's first (--start
+    // leaves out `first` of them).
+    let (mut skipped, mut next_gap) = (first, 0usize);
     for k in 0..len {
         while next_gap < gaps.len() && gaps[next_gap].sample == k {
             skipped += gaps[next_gap].missing;

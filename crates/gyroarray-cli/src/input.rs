@@ -183,6 +183,11 @@ pub fn read_options(csv: &CsvArgs, raw: &RawArgs, keep_time: bool) -> ReadOption
     o
 }
 
+/// [`Recording::stretch`] (--start/--end), its error the input's.
+pub(crate) fn stretch(rec: &Recording, start: Option<f64>, end: Option<f64>) -> Result<(usize, usize), Failure> {
+    rec.stretch(start, end).map_err(|e| Failure::input(anyhow!(e)))
+}
+
 /// Reads a whole recording, of any format, in deg/s, its sample rate checked, its gaps left
 /// as read.
 pub fn read_recording(input: Source, csv: &CsvArgs, raw: &RawArgs) -> Result<Recording, Failure> {

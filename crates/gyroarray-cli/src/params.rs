@@ -154,7 +154,19 @@ mod tests {
                 .get_arguments()
                 .map(|a| a.get_id().to_string())
                 .collect();
-        let others = ["files", "method", "model", "output_format", "output", "plot", "faults", "no_screen", "help"];
+        let others = [
+            "files",
+            "method",
+            "model",
+            "output_format",
+            "output",
+            "start",
+            "end",
+            "plot",
+            "faults",
+            "no_screen",
+            "help",
+        ];
         for a in Denoise::command().get_arguments() {
             let id = a.get_id().as_str();
             if reading.iter().any(|r| r == id) || others.contains(&id) {

@@ -171,6 +171,9 @@ pub fn run(args: StreamArgs, global: &Global) -> Result<(), Failure> {
     if a.raw.input_format != "auto" && a.raw.input_format != "csv" {
         return Err(flag("input-format", "stream reads CSV lines"));
     }
+    if a.start.is_some() || a.end.is_some() {
+        return Err(flag("start", "--start/--end pick a stretch of a recording: filter it with gyroarray denoise"));
+    }
     let (name, reader) = source(&args)?;
     let path = Path::new(&name).to_path_buf();
     // A read error ends the run, named by the input (its message once).

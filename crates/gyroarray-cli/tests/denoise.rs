@@ -292,3 +292,37 @@ fn wavelet_output_is_the_engine_denoiser_and_each_keeps_the_columns() {
     let header = text.lines().next().expect("header");
     assert!(header.starts_with("time_s,gyro_1,gyro_2"), "{header}");
 }
+
+/// A recording stamped in epoch seconds (a ROS or phone logger's): the output keeps the
+/// input's stamps, each equal to the input's to the last bit, and --start/--end pick a
+/// stretch by seconds since the first sample, written at its own stamps (issue 26, items 3
+/// and 4); `stream` refuses them (a live stream has no stretch to pick).
+#[test]
+fn epoch_stamps_are_kept_and_start_end_pick_a_stretch() {
+    let mut rng = gyroarray::rng::Stream::new(263, 0, 0);
+    let mut csv = String::from("time_s,gyro_1,gyro_2\n");
+    let stamps: Vec<String> = (0..3000).map(|k| format!("{:.3}", 1_734_567_890.0 + k as f64 * 0.005)).collect();
+    for s in &stamps {
+        csv.push_str(&format!("{s},{:.6},{:.6}\n", 0.1 * rng.normal(), 0.1 * rng.normal()));
+    }
+    let run = |extra: &[&str]| {
+        let mut args = vec!["denoise", "-", "--method", "average", "--weights", "equal", "-q"];
+        args.extend_from_slice(extra);
+        let o = gyroarray(&args, Some(csv.as_bytes()));
+        assert!(o.status.success(), "{extra:?}: {}", stderr(&o));
+        column(&o.stdout, "time_s")
+    };
+    let input: Vec<f64> = stamps.iter().map(|s| s.parse().expect("a stamp")).collect();
+    let whole = run(&[]);
+    assert_eq!(whole.len(), input.len());
+    assert!(whole.iter().zip(&input).all(|(a, b)| a.to_bits() == b.to_bits()), "{} vs {}", whole[1], input[1]);
+    let part = run(&["--start", "2", "--end", "3"]);
+    assert_eq!(part.len(), 200);
+    assert_eq!((part[0].to_bits(), part[199].to_bits()), (input[400].to_bits(), input[599].to_bits()));
+    let o = gyroarray(&["denoise", "-", "--method", "average", "--start", "20"], Some(csv.as_bytes()));
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--start/--end: no samples between 20 s and the end of"), "{}", stderr(&o));
+    let o = gyroarray(&["stream", "--method", "average", "--start", "2"], Some(csv.as_bytes()));
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("filter it with gyroarray denoise"), "{}", stderr(&o));
+}

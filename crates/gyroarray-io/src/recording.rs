@@ -61,6 +61,53 @@ impl Recording {
         self.gaps.iter().map(|g| g.sample).collect()
     }
 
+    /// The samples between `start` and `end` seconds since the first sample (either open):
+    /// by the time stamps when the recording has them, else by its rate. The range of
+    /// samples, or an error naming the flags (`--start`, `--end`) and what the recording has.
+    pub fn stretch(&self, start: Option<f64>, end: Option<f64>) -> Result<(usize, usize), String> {
+        for (name, v) in [("start", start), ("end", end)] {
+            if let Some(v) = v
+                && !(v.is_finite() && v >= 0.0)
+            {
+                return Err(format!("--{name}: a time >= 0 s expected, got {v}"));
+            }
+        }
+        let len = self.len();
+        let at = |t: f64| match &self.times {
+            Some(ts) => ts.partition_point(|&x| x < t),
+            None => ((t * self.rate_hz).ceil().max(0.0) as usize).min(len),
+        };
+        let (from, to) = (start.map_or(0, at), end.map_or(len, at));
+        if to <= from {
+            return Err(format!(
+                "--start/--end: no samples between {} s and {} of {} ({len} samples, {:.3} s)",
+                start.unwrap_or(0.0),
+                end.map_or("the end".to_string(), |e| format!("{e} s")),
+                self.source.display(),
+                len as f64 / self.rate_hz
+            ));
+        }
+        Ok((from, to))
+    }
+
+    /// Keeps the samples `from..to` (a [`Self::stretch`]): the channels, the time stamps
+    /// (still relative to the same first stamp, so output written at them keeps the input's
+    /// times) and the gaps inside the stretch.
+    pub fn crop(&mut self, from: usize, to: usize) {
+        for c in &mut self.channels {
+            c.truncate(to);
+            c.drain(..from.min(c.len()));
+        }
+        if let Some(t) = &mut self.times {
+            t.truncate(to);
+            t.drain(..from.min(t.len()));
+        }
+        self.gaps.retain(|g| g.sample > from && g.sample < to);
+        for g in &mut self.gaps {
+            g.sample -= from;
+        }
+    }
+
     /// What each column holds, by its name ([`crate::classify`]); a channel `TOPIC:x` of an
     /// IMU log is a gyro about that axis.
     pub fn column_kinds(&self) -> Vec<crate::ColumnKind> {

@@ -321,8 +321,12 @@ mod tests {
             csv(&long, &d).unwrap_err(),
             format!("d.csv:2:1: line longer than {MAX_LINE} bytes: not a text recording")
         );
-        // A row short of the header reads the columns it leaves out as empty cells.
-        assert_eq!(csv("time_s,a\n0,1\n1\n", &d).unwrap_err(), "d.csv:3:2: column `a`: empty cell, expected a number");
+        // A row short of the header: a column read that it leaves out is an error (a missing
+        // sample with --missing skip).
+        assert_eq!(
+            csv("time_s,a\n0,1\n1\n", &d).unwrap_err(),
+            "d.csv:3:1: expected 2 fields as in the header, found 1: column `a` left out"
+        );
         assert_eq!(
             csv("time_s,a\n0,1\n1,2,3\n", &d).unwrap_err(),
             "d.csv:3:1: expected 2 fields as in the header, found 3"

@@ -117,6 +117,8 @@ pub struct CsvRows {
     /// What was assumed about the file's shape, once each, in words.
     notes: Vec<String>,
     noted: [bool; 2],
+    /// The fields the last line split had, before a short row was padded.
+    found: usize,
 }
 
 /// What a data line was to [`CsvRows::parse`].
@@ -259,6 +261,7 @@ impl CsvRows {
             resolved: 0,
             notes: Vec::new(),
             noted: [false; 2],
+            found: 0,
         })
     }
 
@@ -281,6 +284,7 @@ impl CsvRows {
     fn split<'t>(&mut self, text: &'t [u8], buf: &'t mut Vec<u8>, ln: u64) -> Result<&'t [u8], String> {
         let text = fields(text, self.delim, &mut self.ranges, buf);
         let n = self.ranges.len();
+        self.found = n;
         if n > self.width && self.ranges[self.width..].iter().all(|&(s, e)| trim(&text[s..e]).is_empty()) {
             self.ranges.truncate(self.width);
             if !std::mem::replace(&mut self.noted[0], true) {
@@ -375,8 +379,18 @@ impl CsvRows {
             Some(stamp) => stamp,
             None => {
                 let text = self.split(line, buf, ln).map_err(|why| parse_err(path, ln, 1, why))?;
+                let found = self.found;
                 split = Some(text);
                 for (c, &i) in self.picked.iter().enumerate() {
+                    // A column read that the row leaves out: a missing sample with --missing
+                    // skip, else the row's shape is the error.
+                    if i >= found && self.missing == Missing::Error {
+                        let why = format!(
+                            "expected {} fields as in the header, found {found}: column `{}` left out",
+                            self.width, self.names[i]
+                        );
+                        return Err(parse_err(path, ln, 1, why).with_hint(Some(Hint::MissingValue)));
+                    }
                     let (s, e) = self.ranges[i];
                     self.row[c] =
                         number(trim(&text[s..e]), path, ln, s, &self.names[i], self.missing)? * self.scales[c];
