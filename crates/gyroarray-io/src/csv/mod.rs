@@ -154,19 +154,22 @@ pub fn for_each_csv_row<R: Read>(
     let mut first: Vec<f64> = Vec::with_capacity(FIRST * width);
     let mut first_bytes = 0usize;
     let mut emitted = 0usize;
-    let mut emit = |t: f64, row: &[f64], first: &mut Vec<f64>, first_bytes: usize| {
-        emitted += 1;
-        if emitted > FIRST {
-            on_row(t, row);
-        } else {
-            first.push(t);
-            first.extend_from_slice(row);
-            if emitted == FIRST {
-                flush_first(&mut on_header, &mut on_row, &picked_names, first, first_bytes);
+    // A row out: to the caller, or kept with the first rows until they size its storage (a
+    // macro, not a closure: this is the per-row path).
+    macro_rules! emit {
+        ($t:expr, $row:expr) => {{
+            emitted += 1;
+            if emitted > FIRST {
+                on_row($t, $row);
+            } else {
+                first.push($t);
+                first.extend_from_slice($row);
+                if emitted == FIRST {
+                    flush_first(&mut on_header, &mut on_row, &picked_names, &first, first_bytes);
+                }
             }
-        }
-        emitted
-    };
+        }};
+    }
     // With --duplicates last a row is held until the next shows whether it replaces it.
     let hold = opts.duplicates == Duplicates::Last;
     let mut pending: Vec<f64> = Vec::with_capacity(if hold { width } else { 0 });
@@ -204,17 +207,17 @@ pub fn for_each_csv_row<R: Read>(
         let t = t.unwrap_or(f64::NAN);
         if hold {
             if !replaces && !pending.is_empty() {
-                emit(pending[0], &pending[1..], &mut first, first_bytes);
+                emit!(pending[0], &pending[1..]);
             }
             pending.clear();
             pending.push(t);
             pending.extend_from_slice(row);
         } else {
-            emit(t, row, &mut first, first_bytes);
+            emit!(t, row);
         }
     }
     if !pending.is_empty() {
-        emit(pending[0], &pending[1..], &mut first, first_bytes);
+        emit!(pending[0], &pending[1..]);
     }
     let (rows, time_idx, t_first, t_last) = (parser.rows, parser.time_idx, parser.t_first, parser.t_last);
     let origin_s = parser.origin_s();

@@ -236,6 +236,7 @@ impl CsvRows {
         Ok(Self {
             names,
             row: vec![0.0; picked.len()],
+            prev: vec![0.0; picked.len()],
             picked_names,
             picked,
             scales,
@@ -255,7 +256,6 @@ impl CsvRows {
             t_first: f64::NAN,
             t_last: f64::NAN,
             unquoted: Vec::new(),
-            prev: Vec::new(),
             duplicates: opts.duplicates,
             repeated: 0,
             resolved: 0,
@@ -344,6 +344,9 @@ impl CsvRows {
     /// dropped or replacing the one before where a stamp repeats ([`Parsed`]). Time must
     /// increase; a line in error is not counted and leaves the state as it was.
     pub fn parse(&mut self, text: &[u8], path: &Path, ln: u64) -> Result<Parsed<'_>, IoError> {
+        // The row before stays in `prev` (the buffers swap: no copy per row); a row not kept
+        // swaps them back.
+        std::mem::swap(&mut self.row, &mut self.prev);
         // The fast path reads a well-formed row in one pass; anything else (the first row,
         // a missing value, a malformed cell, quoted fields, whitespace-separated fields) goes
         // the careful way, which also words the errors.
@@ -353,9 +356,19 @@ impl CsvRows {
             }
             _ => None,
         };
-        let mut buf = std::mem::take(&mut self.unquoted);
-        let result = self.parse_with(text, fast, &mut buf, path, ln);
-        self.unquoted = buf;
+        // The careful way may unquote into the kept buffer; a row the fast path read needs
+        // none (an error about it splits into a fresh one).
+        let result = if fast.is_some() {
+            self.parse_with(text, fast, &mut Vec::new(), path, ln)
+        } else {
+            let mut buf = std::mem::take(&mut self.unquoted);
+            let result = self.parse_with(text, fast, &mut buf, path, ln);
+            self.unquoted = buf;
+            result
+        };
+        if !matches!(result, Ok(Some(_))) {
+            std::mem::swap(&mut self.row, &mut self.prev);
+        }
         match result? {
             None => Ok(Parsed::Dropped),
             Some((t, false)) => Ok(Parsed::Row(t, &self.row)),
@@ -366,6 +379,7 @@ impl CsvRows {
     /// [`Self::parse`] with the fast path's stamp (None: read the careful way), quoted
     /// fields unquoted into `buf`: the row's time and whether it replaces the row before, or
     /// None for a row dropped.
+    #[inline(always)]
     fn parse_with(
         &mut self,
         line: &[u8],
@@ -484,8 +498,6 @@ impl CsvRows {
             }
             self.t_last = t;
         }
-        self.prev.clear();
-        self.prev.extend_from_slice(&self.row);
         if !replaces {
             self.rows += 1;
         }
