@@ -190,12 +190,10 @@ fn read_input(args: &Args) -> Result<(Recording, Vec<usize>, f64), Failure> {
     }
     let (from, to) = crate::input::stretch(&rec, args.start, args.end)?;
     let offset = rec.times.as_ref().and_then(|t| t.get(from).copied()).unwrap_or(from as f64 / rec.rate_hz);
-    for c in &mut rec.channels {
-        c.truncate(to);
-        c.drain(..from);
-    }
+    rec.crop(from, to);
     rec.times = None;
-    Ok((rec, breaks.into_iter().filter(|&b| b > from && b < to).map(|b| b - from).collect(), offset))
+    let breaks = rec.breaks();
+    Ok((rec, breaks, offset))
 }
 
 /// Warns on stderr when the recording is not a gyro at rest (its noise terms would describe

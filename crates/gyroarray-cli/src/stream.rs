@@ -245,6 +245,9 @@ pub fn run(args: StreamArgs, global: &Global) -> Result<(), Failure> {
         done += 1;
     }
     out.finish()?;
+    for note in rows.notes() {
+        crate::output::note(&format!("{name}: {note}"));
+    }
     // One filter over the array, or one per column (--each: its faults are of that column).
     let time = |k: u64| rate.map_or(k as f64, |r| k as f64 / r);
     let mut faults = Vec::new();

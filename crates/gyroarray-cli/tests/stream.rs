@@ -112,3 +112,17 @@ fn each_line_is_written_as_soon_as_it_is_read() {
     assert!(child.wait().expect("exits").success());
     drop(guard);
 }
+
+/// A row written twice is dropped in a stream as in a file, and said on stderr at the end;
+/// `--duplicates last` needs the row after, which a stream cannot wait for.
+#[test]
+fn rows_written_twice_are_dropped_and_said() {
+    let text = "time_s,a\n0,1\n0.1,2\n0.1,2\n0.2,3\n";
+    let o = gyroarray(&["stream", "-", "--method", "average"], Some(text.as_bytes()));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(String::from_utf8_lossy(&o.stdout), "time_s,rate\n0.0,1.0\n0.1,2.0\n0.2,3.0\n");
+    assert!(stderr(&o).contains("1 row written twice (stamp and values as the row before) dropped"), "{}", stderr(&o));
+    let o = gyroarray(&["stream", "-", "--method", "average", "--duplicates", "last"], Some(text.as_bytes()));
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--duplicates last needs the row after"), "{}", stderr(&o));
+}

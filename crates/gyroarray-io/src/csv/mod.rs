@@ -227,19 +227,7 @@ pub fn for_each_csv_row<R: Read>(
     if emitted < FIRST {
         flush_first(&mut on_header, &mut on_row, &picked_names, &first, first_bytes);
     }
-    let mut notes = parser.notes().to_vec();
-    let (repeated, resolved) = parser.duplicate_rows();
-    let rows_of = |n: usize| if n == 1 { "1 row".to_string() } else { format!("{n} rows") };
-    if repeated > 0 {
-        notes.push(format!("{} written twice (stamp and values as the row before) dropped", rows_of(repeated)));
-    }
-    if resolved > 0 {
-        let kept = if hold { "last" } else { "first" };
-        notes.push(format!(
-            "{} repeating a time stamp with other values: the {kept} row of each stamp kept",
-            rows_of(resolved)
-        ));
-    }
+    let notes = parser.notes();
     let steps = time_idx.and_then(|_| steps.finish());
     let rate_hz = match (opts.rate_hz, &steps) {
         (Some(r), _) => r,

@@ -111,14 +111,12 @@ pub struct CsvRows {
     prev: Vec<f64>,
     duplicates: Duplicates,
     /// Rows written twice (stamp and values equal), dropped.
-    pub(crate) repeated: usize,
+    repeated: usize,
     /// Rows with a repeated stamp and other values, resolved by [`CsvOptions::duplicates`].
-    pub(crate) resolved: usize,
+    resolved: usize,
     /// What was assumed about the file's shape, once each, in words.
     notes: Vec<String>,
     noted: [bool; 2],
-    /// The fields the last line split had, before a short row was padded.
-    found: usize,
 }
 
 /// What a data line was to [`CsvRows::parse`].
@@ -261,30 +259,36 @@ impl CsvRows {
             resolved: 0,
             notes: Vec::new(),
             noted: [false; 2],
-            found: 0,
         })
     }
 
-    /// What was assumed about the file's shape so far (trailing separators, rows short of the
-    /// header's columns), a sentence each, with the first line it applied to.
-    pub fn notes(&self) -> &[String] {
-        &self.notes
+    /// What was assumed about the file's shape so far, a sentence each: trailing separators
+    /// and rows short of the header's columns (with the first line each applied to), rows
+    /// written twice and dropped, repeated stamps resolved by [`CsvOptions::duplicates`].
+    pub fn notes(&self) -> Vec<String> {
+        let rows_of = |n: usize| if n == 1 { "1 row".to_string() } else { format!("{n} rows") };
+        let mut notes = self.notes.clone();
+        if self.repeated > 0 {
+            notes
+                .push(format!("{} written twice (stamp and values as the row before) dropped", rows_of(self.repeated)));
+        }
+        if self.resolved > 0 {
+            let kept = if self.duplicates == Duplicates::Last { "last" } else { "first" };
+            notes.push(format!(
+                "{} repeating a time stamp with other values: the {kept} row of each stamp kept",
+                rows_of(self.resolved)
+            ));
+        }
+        notes
     }
 
-    /// Rows dropped as written twice (stamp and values equal to the row before), and rows
-    /// with a repeated stamp that [`CsvOptions::duplicates`] resolved.
-    pub fn duplicate_rows(&self) -> (usize, usize) {
-        (self.repeated, self.resolved)
-    }
-
-    /// Splits `text` into `self.ranges`; the text they index (the line, or its fields
-    /// unquoted). Rows longer than the header by blank fields only (a trailing separator) and
-    /// rows short of it (trailing columns left out, read as empty cells) are taken, each
-    /// noted once.
-    fn split<'t>(&mut self, text: &'t [u8], buf: &'t mut Vec<u8>, ln: u64) -> Result<&'t [u8], String> {
+    /// Splits `text` into `self.ranges`: the text they index (the line, or its fields
+    /// unquoted) and the fields the line has. Rows longer than the header by blank fields
+    /// only (a trailing separator) and rows short of it (trailing columns left out, padded
+    /// with empty cells) are taken, each noted once.
+    fn split<'t>(&mut self, text: &'t [u8], buf: &'t mut Vec<u8>, ln: u64) -> Result<(&'t [u8], usize), String> {
         let text = fields(text, self.delim, &mut self.ranges, buf);
         let n = self.ranges.len();
-        self.found = n;
         if n > self.width && self.ranges[self.width..].iter().all(|&(s, e)| trim(&text[s..e]).is_empty()) {
             self.ranges.truncate(self.width);
             if !std::mem::replace(&mut self.noted[0], true) {
@@ -309,7 +313,7 @@ impl CsvRows {
         } else if n != self.width {
             return Err(format!("expected {} fields as in the header, found {n}", self.width));
         }
-        Ok(text)
+        Ok((text, n))
     }
 
     /// The names of the columns read.
@@ -392,8 +396,7 @@ impl CsvRows {
         let stamp = match fast {
             Some(stamp) => stamp,
             None => {
-                let text = self.split(line, buf, ln).map_err(|why| parse_err(path, ln, 1, why))?;
-                let found = self.found;
+                let (text, found) = self.split(line, buf, ln).map_err(|why| parse_err(path, ln, 1, why))?;
                 split = Some(text);
                 for (c, &i) in self.picked.iter().enumerate() {
                     // A column read that the row leaves out: a missing sample with --missing
@@ -475,7 +478,7 @@ impl CsvRows {
                     }
                 }
                 if !replaces {
-                    let text = self.split(line, buf, ln).unwrap_or(line);
+                    let text = self.split(line, buf, ln).map_or(line, |(t, _)| t);
                     let r = &self.ranges;
                     let s = self.time_idx.map_or(0, |ti| r[ti].0);
                     let f = self.time_idx.map_or(&text[..0], |ti| trim(&text[r[ti].0..r[ti].1]));
@@ -522,6 +525,13 @@ impl<R: Read> CsvStream<R> {
     /// Reads `input` up to its header line (the first that is not blank) and makes its columns
     /// as `opts` picks them.
     pub fn new(input: R, path: &Path, opts: &CsvOptions) -> Result<Self, IoError> {
+        if opts.duplicates == Duplicates::Last {
+            return Err(IoError::data(
+                path,
+                "--duplicates last needs the row after a row to output it; a live stream can keep the first \
+                 (--duplicates first)",
+            ));
+        }
         let mut input = BufReader::with_capacity(1 << 16, input);
         let mut line = Vec::new();
         let mut ln = 0;
@@ -536,13 +546,6 @@ impl<R: Read> CsvStream<R> {
                 break text;
             }
         };
-        if opts.duplicates == Duplicates::Last {
-            return Err(IoError::data(
-                path,
-                "--duplicates last needs the row after a row to output it; a live stream can keep the first \
-                 (--duplicates first)",
-            ));
-        }
         let rows = CsvRows::new(&header, path, ln, opts)?;
         let replay = rows.headerless().then(|| header.into_bytes());
         if replay.is_some() {
@@ -590,7 +593,7 @@ impl<R: Read> CsvStream<R> {
     }
 
     /// What the parser assumed about the input's shape so far ([`CsvRows::notes`]).
-    pub fn notes(&self) -> &[String] {
+    pub fn notes(&self) -> Vec<String> {
         self.rows.notes()
     }
 }
