@@ -232,6 +232,37 @@ fn allan_says_a_moving_recording_is_not_at_rest() {
     assert_eq!(run(&["allan", &rest, "--stream", "--start", "1"]).0, Some(2));
 }
 
+/// Issue 26, item 6: a gyro at rest whose bias walks (a rate random walk far above its white
+/// noise, 1 h at 100 Hz: the window means drift 0.06 deg/s, hundreds of times their noise) is
+/// not called moving, at any tau grid; the KTH board turned between three poses still is, at
+/// the turns, and the still stretch it names is one of the poses.
+#[test]
+fn a_walking_bias_is_at_rest_and_the_kth_poses_are_not() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let cfg = write(
+        dir.path(),
+        "walk.toml",
+        "rate_hz = 100.0\nduration_s = 3600.0\ngyros = 1\nseed = 5\n[noise]\narw_deg_sqrt_h = 0.003\n\
+         bias_instability_deg_h = 0.0\nrrw_deg_h_sqrt_h = 216.0\n[sensor]\nrange_dps = 0.0\n\
+         sensitivity_lsb_per_dps = 0.0\nbandwidth_hz = 0.0\n",
+    );
+    let walk = dir.path().join("walk.csv").display().to_string();
+    assert_eq!(run(&["simulate", "-q", "--config", &cfg, "-o", &walk]).0, Some(0));
+    for taus in ["octave", "per-decade:10"] {
+        let (code, _, err) = run(&["allan", &walk, "--taus", taus]);
+        assert_eq!(code, Some(0), "{err}");
+        assert!(!err.contains("not at rest"), "{taus}: {err}");
+    }
+    let kth = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/kth_mimu4444_exp1_poses_gz.csv");
+    let (code, _, err) = run(&["allan", kth]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(err.contains("not at rest"), "{err}");
+    assert!(err.contains("`imu1_gz_dps`: moves from 24.2 s to 73.6 s (3 stretches"), "{err}");
+    assert!(err.contains("the longest still stretch: --start 0.0 --end 24.2"), "{err}");
+    let (_, _, err) = run(&["allan", kth, "--start", "26.5", "--end", "47"]);
+    assert!(!err.contains("not at rest"), "{err}");
+}
+
 #[test]
 fn info_and_allan_agree_on_the_rate() {
     let dir = tempfile::tempdir().expect("tempdir");

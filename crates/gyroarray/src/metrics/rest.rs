@@ -54,7 +54,44 @@ pub fn curve_rises_after(curve: &Curve, short_m: usize) -> Option<Rise> {
         .iter()
         .filter(|p| p.m > short_m && p.tau_s <= AT_REST_TAU_MAX_S)
         .find(|p| p.dev > RISE_FACTOR * top.dev)?;
+    if walks(curve, top, to) {
+        return None;
+    }
     Some(Rise { from: *top, to: *to })
+}
+
+/// The slope a rise must keep below over a factor of [`WALK_SPAN`] in tau, beyond the points'
+/// intervals, to be a rate random walk's (whose slope is 1/2).
+pub const WALK_SLOPE: f64 = 0.75;
+/// The factor in tau over which [`WALK_SLOPE`] is measured: over 4, a slope of 1/2 doubles
+/// the deviation and 3/4 takes it 2.83 times; the 1.41 between is beyond the intervals of
+/// any point up to [`AT_REST_TAU_MAX_S`] of a run long enough to look at.
+pub const WALK_SPAN: f64 = 4.0;
+
+/// Whether the rise from `top` to `to` is a rate random walk's, not motion: the bias of a
+/// gyro at rest that walks (K deg/s/sqrt(s)) has the Allan deviation K sqrt(tau / 3), which
+/// rises at slope 1/2 (white noise, flicker and a sensor's low-pass add slopes of -1/2 to
+/// +1/2) and without end. A motion differs in both: below its own period it rises as tau (a
+/// sine's A pi f tau, a ramp's), and once it ends it has turned the gyro through a bounded
+/// angle theta, whose rate's deviation is of the order theta / tau and falls.
+///
+/// A walk, then, when no two points from `top` to four times `to`'s tau ([`WALK_SPAN`] or
+/// more apart) rise at a slope over [`WALK_SLOPE`] (from the first's interval's upper end to
+/// the second's lower end), and there are longer taus than `to`'s and at each of them the
+/// deviation (its interval's upper end) is at least half of `to`'s carried on at slope 1/2:
+/// a motion's, falling as 1/tau, is below that from twice `to`'s tau.
+fn walks(curve: &Curve, top: &Point, to: &Point) -> bool {
+    let span: Vec<&Point> =
+        curve.points.iter().filter(|p| p.tau_s >= top.tau_s && p.tau_s <= WALK_SPAN * to.tau_s).collect();
+    let steep = span.iter().enumerate().any(|(i, a)| {
+        span[i + 1..].iter().any(|b| {
+            b.tau_s >= WALK_SPAN * a.tau_s
+                && a.ci_high > 0.0
+                && (b.ci_low / a.ci_high).ln() > WALK_SLOPE * (b.tau_s / a.tau_s).ln()
+        })
+    });
+    let mut later = curve.points.iter().filter(|p| p.tau_s > to.tau_s).peekable();
+    !steep && later.peek().is_some() && later.all(|p| p.ci_high >= 0.5 * to.dev * (p.tau_s / to.tau_s).sqrt())
 }
 
 /// The largest white noise per sample a gyro at rest shows, deg/s: the noisiest MEMS parts
@@ -74,6 +111,13 @@ pub const MOTION_STEP_FACTOR: f64 = 4.0;
 /// A value held at the extreme this many times the noise from the level is saturation.
 pub const SATURATION_FACTOR: f64 = 50.0;
 
+/// The smallest block of windows whose median is the level where the bias wanders
+/// ([`find_motion`]): a motion shorter than half of it (128 s at one-second windows) still
+/// leaves the block's median at rest. The price is the wander over a block that a window may
+/// leave the level by before it is called motion: for a walk of K = 1e-3 deg/s/sqrt(s),
+/// 12 K sqrt(256 s / 2) = 0.14 deg/s.
+pub const MIN_LEVEL_BLOCK: usize = 256;
+
 /// Where one channel moves (see [`find_motion`]).
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
@@ -85,6 +129,10 @@ pub struct Motion {
     pub noise: f64,
     /// The level at rest: the median of the window means.
     pub level: f64,
+    /// Windows per block of the level that the window means are held to: all of them where
+    /// they stay within their noise of one another over the run, fewer where the bias wanders
+    /// (a rate random walk, flicker; see [`find_motion`]).
+    pub block: usize,
     /// The stretches in motion, sample ranges, in order, merged.
     pub moving: Vec<Range<usize>>,
     /// The largest distance of a sample from the level.
@@ -161,10 +209,11 @@ pub fn find_motion(x: &[f64], rate_hz: f64) -> Option<Motion> {
     if !(noise.is_finite() && level.is_finite() && spread.is_finite()) {
         return None;
     }
-    let moves = |k: usize| {
-        spread > 0.0 && (means[k] - level).abs() > MOTION_MEAN_FACTOR * spread
-            || noise > 0.0 && steps[k] > MOTION_STEP_FACTOR * noise
-    };
+    // Windows whose samples jump (fast motion) tell nothing of the level.
+    let jumps: Vec<bool> = steps.iter().map(|&s| noise > 0.0 && s > MOTION_STEP_FACTOR * noise).collect();
+    let (allowed, levels) = wandering_level(&means, &jumps, spread, level);
+    let local: Vec<f64> = (0..windows).map(|k| levels.at(k)).collect();
+    let moves = |k: usize| allowed > 0.0 && (means[k] - local[k]).abs() > MOTION_MEAN_FACTOR * allowed || jumps[k];
     let mut moving: Vec<Range<usize>> = Vec::new();
     for k in (0..windows).filter(|&k| moves(k)) {
         let r = k * w..if k + 1 == windows { x.len() } else { (k + 1) * w };
@@ -200,7 +249,91 @@ pub fn find_motion(x: &[f64], rate_hz: f64) -> Option<Motion> {
     };
     let saturated = held(hi) + held(lo);
     let longest_still = longest_still(&moving, x.len());
-    Some(Motion { window: w, noise, level, moving, peak, saturated, longest_still })
+    Some(Motion { window: w, noise, level, block: levels.block, moving, peak, saturated, longest_still })
+}
+
+/// The level of the window means where the bias wanders: the medians of blocks of windows,
+/// joined by straight lines between the blocks' middles.
+struct Levels {
+    /// (middle window, median) of each block.
+    knots: Vec<(f64, f64)>,
+    /// Windows per block.
+    block: usize,
+}
+
+impl Levels {
+    fn at(&self, k: usize) -> f64 {
+        let k = k as f64;
+        let i = self.knots.partition_point(|&(c, _)| c <= k);
+        match (i.checked_sub(1).and_then(|j| self.knots.get(j)), self.knots.get(i)) {
+            (Some(&(c0, v0)), Some(&(c1, v1))) => v0 + (v1 - v0) * (k - c0) / (c1 - c0),
+            (Some(&(_, v)), None) | (None, Some(&(_, v))) => v,
+            (None, None) => f64::NAN,
+        }
+    }
+}
+
+/// The level the window means `means` are held to, and how far a window may be from it in
+/// one standard deviation.
+///
+/// A bias that walks (a rate random walk, K deg/s/sqrt(s)) moves the mean of a window by
+/// K^2 T L in variance over L windows of T s, without bound over a long run: 28 h of
+/// K = 1e-3 deg/s/sqrt(s) walk 0.3 deg/s, 60 times a 1 s window's noise; flicker wanders too,
+/// less. The means' structure `D(L) = (1.4826 median |m(k+L) - m(k)|)^2` says how far apart
+/// windows L apart are at rest, whatever the noise: `2 s^2` at every lag for white noise of
+/// `s` per window, `2 s^2 + K^2 T L` for a walk. Motion leaves and comes back, so while it
+/// fills less than half of the pairs the medians do not see it; windows in fast motion
+/// (`jumps`) are left out.
+///
+/// Where `D(L)` stays within twice `D(1)` at every lag L = 2, 4, 8, ... up to an eighth of the
+/// run, the level is the median of all windows, `level`, and the spread is `spread` (the
+/// departure [`MOTION_MEAN_FACTOR`] times it would reach is three spreads at most, well inside
+/// twelve). Elsewhere it is the median of blocks of B windows, B the last lag before `D(L)`
+/// passes `2 D(1)` (at least [`MIN_LEVEL_BLOCK`], at most the run), joined by straight lines,
+/// and a window is held to `sqrt(D(B) / 2)`: the difference of two windows B apart, in one
+/// standard deviation of each (a window is never farther than B from a block's middle; `D`
+/// at half the run where one block is the whole run). A block mostly in fast motion has no
+/// level of its own: the line joins its neighbours. A slow motion that fills more than half
+/// of a block (a steady turn of over two minutes) moves that block's level: it is found at
+/// its start and end, and the rest of its block is called moving with it.
+fn wandering_level(means: &[f64], jumps: &[bool], spread: f64, level: f64) -> (f64, Levels) {
+    let windows = means.len();
+    let whole = Levels { knots: vec![(0.0, level)], block: windows };
+    let means: Vec<f64> = means.iter().zip(jumps).map(|(&m, &j)| if j { f64::NAN } else { m }).collect();
+    let structure = |lag: usize| {
+        let mut d: Vec<f64> =
+            means.iter().zip(&means[lag..]).map(|(a, b)| (b - a).abs()).filter(|v| v.is_finite()).collect();
+        let m = 1.4826 * median(&mut d);
+        m * m
+    };
+    let d1 = 2.0 * spread * spread;
+    let mut lag = 2;
+    let mut block = None;
+    while lag <= windows / 8 {
+        if structure(lag) > 2.0 * d1 {
+            block = Some((lag / 2).max(MIN_LEVEL_BLOCK).min(windows));
+            break;
+        }
+        lag *= 2;
+    }
+    let Some(block) = block else { return (spread, whole) };
+    let allowed = (structure(block.min(windows / 2)) / 2.0).sqrt().max(spread);
+    let blocks = (windows / block).max(1);
+    let mut knots = Vec::with_capacity(blocks);
+    let mut buf = Vec::new();
+    for j in 0..blocks {
+        let (a, b) = (j * windows / blocks, (j + 1) * windows / blocks);
+        buf.clear();
+        buf.extend(means[a..b].iter().copied().filter(|v| v.is_finite()));
+        let m = median(&mut buf);
+        if m.is_finite() && 2 * buf.len() >= b - a {
+            knots.push(((a + b - 1) as f64 / 2.0, m));
+        }
+    }
+    if knots.is_empty() {
+        return (allowed, whole);
+    }
+    (allowed, Levels { knots, block: windows / blocks })
 }
 
 #[cfg(test)]
