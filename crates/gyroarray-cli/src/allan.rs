@@ -9,8 +9,9 @@ use gyroarray::metrics::RunningStats;
 use gyroarray_io::Source;
 use gyroarray_io::pipeline::AllanJobError;
 use gyroarray_io::{
-    B_DEG_H, ChannelAnalysis as Analysis, K_DEG_H_SQRT_H, N_DEG_SQRT_H, Q_DEG, R_DEG_H2, Recording, allan_json,
-    kalibr_imu_yaml, kalibr_noise_density, kalibr_random_walk,
+    ACC_B_M_S2, ACC_K_M_S2_SQRT_H, ACC_N_M_S_SQRT_H, ACC_Q_M_S, ACC_R_M_S2_H, B_DEG_H, ChannelAnalysis as Analysis,
+    K_DEG_H_SQRT_H, KalibrImu, N_DEG_SQRT_H, Q_DEG, Quantity, R_DEG_H2, Recording, allan_json,
+    kalibr_accel_noise_density, kalibr_accel_random_walk, kalibr_imu_yaml, kalibr_noise_density, kalibr_random_walk,
 };
 use std::io::Write;
 use std::path::PathBuf;
@@ -19,7 +20,9 @@ use std::path::PathBuf;
 #[command(
     allow_negative_numbers = true,
     after_help = "\
-Rates in deg/s (or rad/s with --units rads). The noise terms are fitted to the Allan variance
+Rates in deg/s (or rad/s with --units rads); accelerometer columns (--columns accel, or by
+name) in m/s^2, a column in g converted, with velocity random walk, bias instability and
+acceleration random walk. The noise terms are fitted to the Allan variance
 (oadev or adev) by weighted non-negative least squares; a term the data do not show is an upper
 bound (<=). Averaging times reach the usable limit by default (Stable32's stop ratios: N/4 for
 oadev, mdev and ohdev, N/5 for adev); --tau-max full goes as far as the estimator is defined.
@@ -28,7 +31,9 @@ Examples:
   gyroarray allan paper.csv
   gyroarray allan log.csv --columns gx,gy --taus per-decade:10 --format json
   gyroarray simulate --preset mpu6050 | gyroarray allan - --format csv
-  gyroarray allan gyro.bin --input-format f64 --channels 3 --rate 100"
+  gyroarray allan gyro.bin --input-format f64 --channels 3 --rate 100
+  gyroarray allan phone.csv --columns accel
+  gyroarray allan phone.csv --kalibr imu.yaml"
 )]
 pub struct Args {
     /// Input files (`-` for stdin): CSV, ROS 2 MCAP, ROS 1 bag, PX4 ULog, or raw with
@@ -65,8 +70,10 @@ pub struct Args {
     /// the -1/2, 0, +1/2 slope lines.
     #[arg(long, value_name = "FILE.svg")]
     plot: Option<PathBuf>,
-    /// Also write a Kalibr imu.yaml with the gyroscope noise density and random walk (the
-    /// largest over the analysed columns, the usual conservative choice for one IMU).
+    /// Also write a Kalibr imu.yaml: the gyroscope and accelerometer noise densities and
+    /// random walks (each the largest over its columns, the usual conservative choice for one
+    /// IMU) and the update rate. With --columns all (the default) the accelerometer columns
+    /// are analysed too.
     #[arg(long, value_name = "FILE.yaml")]
     kalibr: Option<PathBuf>,
     #[command(flatten)]
@@ -183,7 +190,7 @@ fn parse_tau_max(s: &str) -> Result<TauMax, Failure> {
 /// time of its first sample there, s.
 fn read_input(args: &Args) -> Result<(Recording, Vec<usize>, f64), Failure> {
     let keep_time = args.start.is_some() || args.end.is_some();
-    let mut rec = crate::input::read_inputs(&args.files, &args.input, &args.raw, keep_time)?;
+    let mut rec = crate::input::read_inputs_with_accel(&args.files, &args.input, &args.raw, keep_time)?;
     let breaks = rec.breaks();
     if !keep_time {
         return Ok((rec, breaks, 0.0));
@@ -219,13 +226,14 @@ fn warn_not_at_rest(
         if rise.is_none() && loud.is_none() && saturated == 0 && m.is_none_or(|m| m.moving.is_empty()) {
             continue;
         }
+        let unit = Quantity::of(rec.names.get(c).map_or("", String::as_str)).unit();
         let mut why = Vec::new();
         if let Some(m) = m
             && let (Some(first), Some(last)) = (m.moving.first(), m.moving.last())
         {
             why.push(format!(
-                "moves from {:.1} s to {:.1} s ({} stretch{}, {:.0}% of the samples), up to {:.1} deg/s from its \
-                     level against a noise of {:.3} deg/s per sample",
+                "moves from {:.1} s to {:.1} s ({} stretch{}, {:.0}% of the samples), up to {:.1} {unit} from its \
+                     level against a noise of {:.3} {unit} per sample",
                 at(first.start),
                 at(last.end),
                 m.moving.len(),
@@ -241,7 +249,7 @@ fn warn_not_at_rest(
         }
         if let Some(p) = loud {
             why.push(format!(
-                "its deviation at tau = {:.4} s is {:.1} deg/s, beyond any gyro's noise ({} deg/s)",
+                "its deviation at tau = {:.4} s is {:.1} {unit}, beyond any sensor's noise ({} {unit})",
                 p.tau_s,
                 p.dev,
                 gyroarray::metrics::PLAUSIBLE_NOISE_DPS
@@ -249,7 +257,7 @@ fn warn_not_at_rest(
         }
         if let Some(r) = rise {
             why.push(format!(
-                "its Allan deviation rises from {:.4} deg/s at tau = {:.4} s to {:.4} deg/s at tau = {:.3} s, where \
+                "its Allan deviation rises from {:.4} {unit} at tau = {:.4} s to {:.4} {unit} at tau = {:.3} s, where \
                  noise averages down",
                 r.from.dev, r.from.tau_s, r.to.dev, r.to.tau_s
             ));
@@ -302,6 +310,47 @@ fn fmt_term(t: &Term, factor: f64) -> String {
     }
 }
 
+/// The fitted IEEE 952 terms of one channel, a line each, in its quantity's units.
+fn terms(f: &NoiseFit, q: Quantity) -> String {
+    match q {
+        Quantity::AngularRate => [
+            format!("    quantization Q       {} deg\n", fmt_term(&f.quantization, Q_DEG)),
+            format!(
+                "    angle random walk N  {} deg/sqrt(h)   = {:.4e} rad/s/sqrt(Hz) (Kalibr gyroscope_noise_density)\n",
+                fmt_term(&f.arw, N_DEG_SQRT_H),
+                kalibr_noise_density(f)
+            ),
+            format!("    bias instability B   {} deg/h\n", fmt_term(&f.bias_instability, B_DEG_H)),
+            format!(
+                "    rate random walk K   {} deg/h/sqrt(h) = {:.4e} rad/s^2/sqrt(Hz) (Kalibr gyroscope_random_walk)\n",
+                fmt_term(&f.rrw, K_DEG_H_SQRT_H),
+                kalibr_random_walk(f)
+            ),
+            format!("    rate ramp R          {} deg/h^2\n", fmt_term(&f.rate_ramp, R_DEG_H2)),
+        ],
+        Quantity::Acceleration => [
+            format!("    velocity quantization Q      {} m/s\n", fmt_term(&f.quantization, ACC_Q_M_S)),
+            format!(
+                "    velocity random walk N       {} m/s/sqrt(h)   = {:.4e} m/s^2/sqrt(Hz) (Kalibr accelerometer_noise_density)\n",
+                fmt_term(&f.arw, ACC_N_M_S_SQRT_H),
+                kalibr_accel_noise_density(f)
+            ),
+            format!(
+                "    bias instability B           {} m/s^2 = {:.4} mg\n",
+                fmt_term(&f.bias_instability, ACC_B_M_S2),
+                f.bias_instability.value / gyroarray_io::STANDARD_GRAVITY * 1e3
+            ),
+            format!(
+                "    acceleration random walk K   {} m/s^2/sqrt(h) = {:.4e} m/s^3/sqrt(Hz) (Kalibr accelerometer_random_walk)\n",
+                fmt_term(&f.rrw, ACC_K_M_S2_SQRT_H),
+                kalibr_accel_random_walk(f)
+            ),
+            format!("    acceleration ramp R          {} m/s^2/h\n", fmt_term(&f.rate_ramp, ACC_R_M_S2_H)),
+        ],
+    }
+    .concat()
+}
+
 fn table(rec: &Recording, an: &[Analysis], dev: Deviation, level: f64) -> String {
     let mut s = String::new();
     let pct = level * 100.0;
@@ -318,7 +367,7 @@ fn table(rec: &Recording, an: &[Analysis], dev: Deviation, level: f64) -> String
             "{:>12} {:>9} {:>13} {:>13} {:>13} {:>10} {:>6}\n",
             "tau_s",
             "m",
-            format!("{}_dps", dev.name()),
+            format!("{}_{}", dev.name(), a.quantity.unit_tag()),
             "ci_low",
             "ci_high",
             "edf",
@@ -340,19 +389,7 @@ fn table(rec: &Recording, an: &[Analysis], dev: Deviation, level: f64) -> String
         match &a.fit {
             Some(f) => {
                 s.push_str(&format!("  noise terms (weighted fit of IEEE 952, {pct:.1}% intervals):\n"));
-                s.push_str(&format!("    quantization Q       {} deg\n", fmt_term(&f.quantization, Q_DEG)));
-                s.push_str(&format!(
-                    "    angle random walk N  {} deg/sqrt(h)   = {:.4e} rad/s/sqrt(Hz) (Kalibr gyroscope_noise_density)\n",
-                    fmt_term(&f.arw, N_DEG_SQRT_H),
-                    kalibr_noise_density(f)
-                ));
-                s.push_str(&format!("    bias instability B   {} deg/h\n", fmt_term(&f.bias_instability, B_DEG_H)));
-                s.push_str(&format!(
-                    "    rate random walk K   {} deg/h/sqrt(h) = {:.4e} rad/s^2/sqrt(Hz) (Kalibr gyroscope_random_walk)\n",
-                    fmt_term(&f.rrw, K_DEG_H_SQRT_H),
-                    kalibr_random_walk(f)
-                ));
-                s.push_str(&format!("    rate ramp R          {} deg/h^2\n", fmt_term(&f.rate_ramp, R_DEG_H2)));
+                s.push_str(&terms(f, a.quantity));
             }
             None if !matches!(dev.name(), "oadev" | "adev") => {
                 s.push_str(&format!("  noise terms: the IEEE 952 fit needs oadev or adev, not {}\n", dev.name()))
@@ -361,12 +398,20 @@ fn table(rec: &Recording, an: &[Analysis], dev: Deviation, level: f64) -> String
         }
         if let Some(r) = a.read {
             let o = |v: Option<f64>, f: f64| v.map_or("-".to_string(), |v| format!("{:.4}", v * f));
-            s.push_str(&format!(
-                "  slope read-off: N {} deg/sqrt(h), B {} deg/h, K {} deg/h/sqrt(h)\n",
-                o(r.arw, N_DEG_SQRT_H),
-                o(r.bias_instability, B_DEG_H),
-                o(r.rrw, K_DEG_H_SQRT_H)
-            ));
+            s.push_str(&match a.quantity {
+                Quantity::AngularRate => format!(
+                    "  slope read-off: N {} deg/sqrt(h), B {} deg/h, K {} deg/h/sqrt(h)\n",
+                    o(r.arw, N_DEG_SQRT_H),
+                    o(r.bias_instability, B_DEG_H),
+                    o(r.rrw, K_DEG_H_SQRT_H)
+                ),
+                Quantity::Acceleration => format!(
+                    "  slope read-off: N {} m/s/sqrt(h), B {} m/s^2, K {} m/s^2/sqrt(h)\n",
+                    o(r.arw, ACC_N_M_S_SQRT_H),
+                    o(r.bias_instability, ACC_B_M_S2),
+                    o(r.rrw, ACC_K_M_S2_SQRT_H)
+                ),
+            });
         }
     }
     if an.iter().any(|a| a.curve.points.iter().any(|p| !p.alpha_identified)) {
@@ -375,15 +420,28 @@ fn table(rec: &Recording, an: &[Analysis], dev: Deviation, level: f64) -> String
     s
 }
 
-/// Kalibr's imu.yaml (gyroscope part), from the fits of the analysed columns.
+/// Kalibr's imu.yaml, from the fits of the analysed gyro and accelerometer columns.
 fn kalibr_yaml(rec: &Recording, an: &[Analysis]) -> Result<String, Failure> {
-    let fits: Vec<(&str, &NoiseFit)> = an.iter().filter_map(|a| a.fit.as_ref().map(|f| (a.name.as_str(), f))).collect();
-    if fits.is_empty() {
+    let fits = |q: Quantity| -> Vec<(&str, &NoiseFit)> {
+        an.iter().filter(|a| a.quantity == q).filter_map(|a| a.fit.as_ref().map(|f| (a.name.as_str(), f))).collect()
+    };
+    let (gyros, accelerometers) = (fits(Quantity::AngularRate), fits(Quantity::Acceleration));
+    if gyros.is_empty() && accelerometers.is_empty() {
         return Err(Failure::input(anyhow!(
             "--kalibr: no column has a noise fit (it needs --deviation oadev or adev)"
         )));
     }
-    Ok(kalibr_imu_yaml(&format!("gyroarray allan {}", rec.source.display()), rec.rate_hz, &fits))
+    // An IMU log's channels are TOPIC:x: the topic, when they share one.
+    let topics: Vec<&str> = rec.names.iter().filter_map(|n| n.rsplit_once(':').map(|(t, _)| t)).collect();
+    let topic = topics.first().copied().filter(|t| topics.len() == rec.names.len() && topics.iter().all(|u| u == t));
+    let made_by = format!("gyroarray allan {}", rec.source.display());
+    Ok(kalibr_imu_yaml(&KalibrImu {
+        made_by: &made_by,
+        rate_hz: rec.rate_hz,
+        gyros: &gyros,
+        accelerometers: &accelerometers,
+        topic,
+    }))
 }
 
 fn csv(an: &[Analysis], dev: Deviation) -> String {
@@ -399,7 +457,11 @@ fn csv(an: &[Analysis], dev: Deviation) -> String {
     s
 }
 
-pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
+pub fn run(mut args: Args, _global: &Global) -> Result<(), Failure> {
+    // Kalibr's file holds the accelerometer's terms too: read them where the IMU has them.
+    if args.kalibr.is_some() && args.input.columns == "all" && args.input.axis.is_none() {
+        args.input.columns = "imu".into();
+    }
     let dev = Deviation::from_name(&args.deviation).unwrap_or(Deviation::Oadev);
     let taus = parse_taus(&args.taus)?;
     let tau_max = parse_tau_max(&args.tau_max)?;

@@ -12,7 +12,9 @@ pub struct CsvArgs {
     /// column, known by its name or unit (`gx`, `GyrZ`, `Gyroscope X (deg/s)`, `imu3_gz_dps`,
     /// `w_RS_S_x [rad s^-1]`), never a time, `truth`, accelerometer, magnetometer or
     /// temperature column (when no column says gyro: every column whose name says nothing,
-    /// such as `a` or `ch1`). `gyroarray info FILE` shows each column's role and axis.
+    /// such as `a` or `ch1`). `accel`: every accelerometer column, read in m/s^2 (for
+    /// `allan`); `imu`: the gyro columns, then the accelerometer columns. `gyroarray info FILE`
+    /// shows each column's role and axis.
     #[arg(long, default_value = "all")]
     pub columns: String,
     /// Only the gyro columns about this axis, of every IMU (x, y or z, from the names:
@@ -83,13 +85,7 @@ impl CsvArgs {
     /// at their defaults: see [`read_options`]).
     pub fn read_options(&self) -> ReadOptions {
         let mut o = ReadOptions::default();
-        o.columns = if let Some(axis) = self.axis {
-            Columns::Axis(axis)
-        } else if self.columns == "all" {
-            Columns::All
-        } else {
-            Columns::Named(self.columns.split(',').map(|c| c.trim().to_string()).collect())
-        };
+        o.columns = if let Some(axis) = self.axis { Columns::Axis(axis) } else { Columns::from_spec(&self.columns) };
         o.delimiter = match self.delimiter.as_str() {
             "comma" => Some(Delimiter::Byte(b',')),
             "semicolon" => Some(Delimiter::Byte(b';')),
@@ -229,6 +225,21 @@ pub fn read_inputs(files: &[PathBuf], csv: &CsvArgs, raw: &RawArgs, keep_time: b
     read_inputs_mapped(files, csv, raw, keep_time, None)
 }
 
+/// [`read_inputs`] that may read accelerometer columns too (`allan`: their Allan analysis);
+/// the filtering subcommands fuse rates and refuse them.
+pub fn read_inputs_with_accel(
+    files: &[PathBuf],
+    csv: &CsvArgs,
+    raw: &RawArgs,
+    keep_time: bool,
+) -> Result<Recording, Failure> {
+    let mut sources = Vec::with_capacity(files.len());
+    for f in files {
+        sources.push(open(f)?);
+    }
+    read(sources, &read_options(csv, raw, keep_time), raw, csv)
+}
+
 /// [`read_inputs`] with the rotated sensors' map `map` in place of `--map`'s (Some: a model
 /// file's).
 pub fn read_inputs_mapped(
@@ -246,7 +257,16 @@ pub fn read_inputs_mapped(
     if let Some(m) = map {
         o.map = m.to_vec();
     }
-    read(sources, &o, raw, csv)
+    let rec = read(sources, &o, raw, csv)?;
+    let kinds = rec.column_kinds();
+    if let Some(i) = kinds.iter().position(|k| k.role == gyroarray_io::Role::Accelerometer) {
+        return Err(Failure::input(anyhow!(
+            "{}: column `{}` is an accelerometer: the filters fuse gyro rates (`allan` analyses accelerometers)",
+            rec.source.display(),
+            rec.names[i]
+        )));
+    }
+    Ok(rec)
 }
 
 /// The map to read a recording with when a model file is given: the model's when `--map` is

@@ -233,3 +233,96 @@ fn euroc_csv_reads_as_the_equivalent_deg_per_s_csv() {
         }
     }
 }
+
+/// A phone-style IMU log, gyros in rad/s and accelerometers in g (issue 26, item 5):
+/// `--columns accel` analyses the accelerometers in m/s^2 with their own terms, `--kalibr`
+/// writes all four noise entries from the one log, the filters refuse accelerometers.
+#[test]
+fn accelerometers_are_analysed_in_m_s2_and_kalibr_gets_all_four_entries() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("imu.csv");
+    // 200 Hz for 120 s: white noise of 0.01 rad/s and 0.002 g per sample (an xorshift
+    // generator's uniforms, variance 1/3 of the square of their half-width), gravity on z.
+    let mut s: u64 = 0x2545_F491_4F6C_DD1D;
+    let mut u = move || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    let half = 3f64.sqrt();
+    let mut t = String::from("time_s,gyr_x (rad/s),gyr_y (rad/s),gyr_z (rad/s),acc_x (g),acc_y (g),acc_z (g)\n");
+    for k in 0..24_000 {
+        let g: Vec<f64> = (0..3).map(|_| 0.01 * half * u()).collect();
+        let a: Vec<f64> = (0..3).map(|i| 0.002 * half * u() + if i == 2 { 1.0 } else { 0.0 }).collect();
+        t += &format!(
+            "{:.3},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}\n",
+            k as f64 / 200.0,
+            g[0],
+            g[1],
+            g[2],
+            a[0],
+            a[1],
+            a[2]
+        );
+    }
+    std::fs::write(&f, t).unwrap();
+    let file = f.to_str().unwrap();
+    let o = gyroarray(&["allan", file, "--columns", "accel", "--format", "json"], None);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let chans = v["channels"].as_array().unwrap();
+    assert_eq!(chans.len(), 3);
+    for c in chans {
+        assert_eq!(c["units"], "m/s^2", "{c}");
+        // White noise of 0.002 g = 0.0196 m/s^2 per sample at 200 Hz: a velocity random walk
+        // of 0.0196 / sqrt(200) m/s^2/sqrt(Hz), Kalibr's accelerometer_noise_density.
+        let nd = c["kalibr"]["accelerometer_noise_density"].as_f64().unwrap();
+        let want = 0.002 * 9.80665 / 200f64.sqrt();
+        assert!((nd / want - 1.0).abs() < 0.05, "{nd} against {want}");
+        let vrw = c["noise"]["vrw_m_s_sqrt_h"]["value"].as_f64().unwrap();
+        assert!((vrw / (nd * 60.0) - 1.0).abs() < 1e-12, "{vrw}");
+        for k in ["bias_instability_m_s2", "acceleration_rw_m_s2_sqrt_h"] {
+            assert!(c["noise"][k]["value"].is_number(), "{k}: {c}");
+        }
+    }
+    let table = String::from_utf8(gyroarray(&["allan", file, "--columns", "accel"], None).stdout).unwrap();
+    for needle in ["oadev_mps2", "velocity random walk N", "m/s/sqrt(h)", "accelerometer_noise_density", "mg"] {
+        assert!(table.contains(needle), "{needle} missing from\n{table}");
+    }
+    // Kalibr: one run, the gyros in rad/s/sqrt(Hz) and the accelerometers in m/s^2/sqrt(Hz).
+    let y = dir.path().join("imu.yaml");
+    let k = gyroarray(&["allan", file, "--kalibr", y.to_str().unwrap(), "-q"], None);
+    assert!(k.status.success(), "{}", stderr(&k));
+    let yaml = std::fs::read_to_string(&y).unwrap();
+    let entry = |key: &str| -> f64 {
+        let l = yaml.lines().find(|l| l.starts_with(&format!("{key}: "))).unwrap_or_else(|| panic!("{key}:\n{yaml}"));
+        l[key.len() + 2..].parse().unwrap()
+    };
+    let gyro_nd = entry("gyroscope_noise_density");
+    assert!((gyro_nd / (0.01 / 200f64.sqrt()) - 1.0).abs() < 0.1, "{gyro_nd}");
+    assert!((entry("accelerometer_noise_density") / (0.002 * 9.80665 / 200f64.sqrt()) - 1.0).abs() < 0.1);
+    for key in ["gyroscope_random_walk", "accelerometer_random_walk"] {
+        assert!(entry(key) >= 0.0, "{key}");
+    }
+    assert_eq!(entry("update_rate"), 200.0);
+    assert!(!yaml.contains("add the accelerometer"), "{yaml}");
+    // The table of that run shows both sensors.
+    let both = String::from_utf8(k.stdout).unwrap();
+    assert!(both.contains("acc_z (g)") && both.contains("gyr_x (rad/s)"), "{both}");
+    // A gyro-only run's file says what is missing; the filters refuse accelerometers.
+    let sim = gyroarray(&["simulate", "--preset", "paper", "--duration", "60", "-q"], None);
+    let g = gyroarray(&["allan", "-", "--kalibr", y.to_str().unwrap(), "-q"], Some(&sim.stdout));
+    assert!(g.status.success(), "{}", stderr(&g));
+    let yaml = std::fs::read_to_string(&y).unwrap();
+    assert!(yaml.contains("No accelerometer columns were analysed"), "{yaml}");
+    assert!(!yaml.contains("accelerometer_noise_density:"), "{yaml}");
+    let d = gyroarray(&["denoise", file, "--columns", "accel", "--method", "average"], None);
+    assert_eq!(d.status.code(), Some(2));
+    assert!(stderr(&d).contains("is an accelerometer"), "{}", stderr(&d));
+    let none = dir.path().join("gyro.csv");
+    std::fs::write(&none, "time_s,gx\n0,1\n0.01,2\n0.02,3\n").unwrap();
+    let e = gyroarray(&["allan", none.to_str().unwrap(), "--columns", "accel"], None);
+    assert_eq!(e.status.code(), Some(2));
+    assert!(stderr(&e).contains("no accelerometer columns"), "{}", stderr(&e));
+}

@@ -83,6 +83,13 @@ fn fixtures(dir: &Path) {
         );
     }
     std::fs::write(dir.join("imu0/data.csv"), euroc).expect("write");
+    // One IMU's log: gyros in deg/s and accelerometers in m/s^2 (their noise the gyros' scaled).
+    let mut imu = String::from("time_s,gx,gy,gz,ax,ay,az (g)\n");
+    for row in text.lines().skip(1) {
+        let f: Vec<f64> = row.split(',').take(4).map(|v| v.parse::<f64>().expect("number")).collect();
+        imu += &format!("{},{},{},{},{},{},{}\n", f[0], f[1], f[2], f[3], 0.01 * f[2], 0.01 * f[3], 1.0 + 0.001 * f[1]);
+    }
+    std::fs::write(dir.join("phone.csv"), imu).expect("write");
     // The ADIS16405 run (gzip; x, y, z at 100 Hz) and the KTH board (8 IMUs at 62.5 Hz).
     gyroarray(dir, "simulate -q --gyros 3 --rate 100 --duration 600 --seed 4 -o adis.csv");
     let adis = renamed(dir, "adis.csv", &["gx_dps", "gy_dps", "gz_dps"].map(String::from));

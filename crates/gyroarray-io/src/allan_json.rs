@@ -22,6 +22,55 @@ pub const K_DEG_H_SQRT_H: f64 = S_PER_H * SQRT_S_PER_H;
 /// Rate ramp, deg/s^2 to deg/h^2.
 pub const R_DEG_H2: f64 = S_PER_H * S_PER_H;
 
+/// Accelerometer terms, from the engine's terms of m/s^2 data to the reported units:
+/// velocity quantization, m/s (as it is).
+pub const ACC_Q_M_S: f64 = 1.0;
+/// Velocity random walk, m/s/sqrt(s) to m/s/sqrt(h).
+pub const ACC_N_M_S_SQRT_H: f64 = SQRT_S_PER_H;
+/// Bias instability, m/s^2 (as it is).
+pub const ACC_B_M_S2: f64 = 1.0;
+/// Acceleration random walk, m/s^2/sqrt(s) to m/s^2/sqrt(h).
+pub const ACC_K_M_S2_SQRT_H: f64 = SQRT_S_PER_H;
+/// Acceleration ramp, m/s^2/s to m/s^2/h.
+pub const ACC_R_M_S2_H: f64 = S_PER_H;
+
+/// What a channel measures: the unit its samples are in and its noise terms are named in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Quantity {
+    /// A gyro's angular rate, deg/s: angle random walk, bias instability, rate random walk.
+    AngularRate,
+    /// An accelerometer's specific force, m/s^2: velocity random walk, bias instability,
+    /// acceleration random walk.
+    Acceleration,
+}
+
+impl Quantity {
+    /// The quantity of a channel named `name` ([`crate::column_kinds`]: an accelerometer
+    /// column by its name, everything else a rate).
+    pub fn of(name: &str) -> Self {
+        match crate::column_kinds(&[name.to_string()]).first().map(|k| k.role) {
+            Some(crate::Role::Accelerometer) => Quantity::Acceleration,
+            _ => Quantity::AngularRate,
+        }
+    }
+
+    /// The samples' unit.
+    pub fn unit(self) -> &'static str {
+        match self {
+            Quantity::AngularRate => "deg/s",
+            Quantity::Acceleration => "m/s^2",
+        }
+    }
+
+    /// The unit in a column name (`oadev_dps`, `oadev_mps2`).
+    pub fn unit_tag(self) -> &'static str {
+        match self {
+            Quantity::AngularRate => "dps",
+            Quantity::Acceleration => "mps2",
+        }
+    }
+}
+
 /// One channel's Allan analysis.
 #[derive(Debug, Clone)]
 pub struct ChannelAnalysis {
@@ -33,6 +82,8 @@ pub struct ChannelAnalysis {
     pub fit: Option<NoiseFit>,
     /// The slope read-off (oadev and adev only).
     pub read: Option<ReadOff>,
+    /// What the channel measures (by its name).
+    pub quantity: Quantity,
 }
 
 impl ChannelAnalysis {
@@ -44,7 +95,9 @@ impl ChannelAnalysis {
             None => NoiseFit::auto(&curve).ok(),
         };
         let read = matches!(curve.deviation, Deviation::Oadev | Deviation::Adev).then(|| read_off(&curve));
-        Self { name: name.into(), curve, fit, read }
+        let name = name.into();
+        let quantity = Quantity::of(&name);
+        Self { name, curve, fit, read, quantity }
     }
 
     /// The channel's part of the JSON report.
@@ -67,21 +120,44 @@ impl ChannelAnalysis {
                     alpha_identified: p.alpha_identified,
                 })
                 .collect(),
-            noise: self.fit.as_ref().map(|f| NoiseJson {
-                quantization_deg: TermJson::of(&f.quantization, Q_DEG),
-                arw_deg_sqrt_h: TermJson::of(&f.arw, N_DEG_SQRT_H),
-                bias_instability_deg_h: TermJson::of(&f.bias_instability, B_DEG_H),
-                rrw_deg_h_sqrt_h: TermJson::of(&f.rrw, K_DEG_H_SQRT_H),
-                rate_ramp_deg_h2: TermJson::of(&f.rate_ramp, R_DEG_H2),
+            units: self.quantity.unit(),
+            noise: self.fit.as_ref().map(|f| match self.quantity {
+                Quantity::AngularRate => NoiseJson::Rate {
+                    quantization_deg: TermJson::of(&f.quantization, Q_DEG),
+                    arw_deg_sqrt_h: TermJson::of(&f.arw, N_DEG_SQRT_H),
+                    bias_instability_deg_h: TermJson::of(&f.bias_instability, B_DEG_H),
+                    rrw_deg_h_sqrt_h: TermJson::of(&f.rrw, K_DEG_H_SQRT_H),
+                    rate_ramp_deg_h2: TermJson::of(&f.rate_ramp, R_DEG_H2),
+                },
+                Quantity::Acceleration => NoiseJson::Acceleration {
+                    velocity_quantization_m_s: TermJson::of(&f.quantization, ACC_Q_M_S),
+                    vrw_m_s_sqrt_h: TermJson::of(&f.arw, ACC_N_M_S_SQRT_H),
+                    bias_instability_m_s2: TermJson::of(&f.bias_instability, ACC_B_M_S2),
+                    acceleration_rw_m_s2_sqrt_h: TermJson::of(&f.rrw, ACC_K_M_S2_SQRT_H),
+                    acceleration_ramp_m_s2_h: TermJson::of(&f.rate_ramp, ACC_R_M_S2_H),
+                },
             }),
-            read_off: self.read.map(|r| ReadOffJson {
-                arw_deg_sqrt_h: r.arw.map(|v| v * N_DEG_SQRT_H),
-                bias_instability_deg_h: r.bias_instability.map(|v| v * B_DEG_H),
-                rrw_deg_h_sqrt_h: r.rrw.map(|v| v * K_DEG_H_SQRT_H),
+            read_off: self.read.map(|r| match self.quantity {
+                Quantity::AngularRate => ReadOffJson::Rate {
+                    arw_deg_sqrt_h: r.arw.map(|v| v * N_DEG_SQRT_H),
+                    bias_instability_deg_h: r.bias_instability.map(|v| v * B_DEG_H),
+                    rrw_deg_h_sqrt_h: r.rrw.map(|v| v * K_DEG_H_SQRT_H),
+                },
+                Quantity::Acceleration => ReadOffJson::Acceleration {
+                    vrw_m_s_sqrt_h: r.arw.map(|v| v * ACC_N_M_S_SQRT_H),
+                    bias_instability_m_s2: r.bias_instability.map(|v| v * ACC_B_M_S2),
+                    acceleration_rw_m_s2_sqrt_h: r.rrw.map(|v| v * ACC_K_M_S2_SQRT_H),
+                },
             }),
-            kalibr: self.fit.as_ref().map(|f| KalibrJson {
-                gyroscope_noise_density: kalibr_noise_density(f),
-                gyroscope_random_walk: kalibr_random_walk(f),
+            kalibr: self.fit.as_ref().map(|f| match self.quantity {
+                Quantity::AngularRate => KalibrJson::Gyroscope {
+                    gyroscope_noise_density: kalibr_noise_density(f),
+                    gyroscope_random_walk: kalibr_random_walk(f),
+                },
+                Quantity::Acceleration => KalibrJson::Accelerometer {
+                    accelerometer_noise_density: crate::kalibr::kalibr_accel_noise_density(f),
+                    accelerometer_random_walk: crate::kalibr::kalibr_accel_random_walk(f),
+                },
             }),
         }
     }
@@ -100,13 +176,26 @@ pub fn allan_json(rate_hz: f64, deviation: Deviation, ci_level: f64, channels: &
 }
 
 /// The fitted IEEE 952 terms.
+/// The fitted terms, in the units of the channel's quantity.
 #[derive(Debug, Clone, Serialize)]
-pub struct NoiseJson {
-    quantization_deg: TermJson,
-    arw_deg_sqrt_h: TermJson,
-    bias_instability_deg_h: TermJson,
-    rrw_deg_h_sqrt_h: TermJson,
-    rate_ramp_deg_h2: TermJson,
+#[serde(untagged)]
+pub enum NoiseJson {
+    /// A gyro's.
+    Rate {
+        quantization_deg: TermJson,
+        arw_deg_sqrt_h: TermJson,
+        bias_instability_deg_h: TermJson,
+        rrw_deg_h_sqrt_h: TermJson,
+        rate_ramp_deg_h2: TermJson,
+    },
+    /// An accelerometer's.
+    Acceleration {
+        velocity_quantization_m_s: TermJson,
+        vrw_m_s_sqrt_h: TermJson,
+        bias_instability_m_s2: TermJson,
+        acceleration_rw_m_s2_sqrt_h: TermJson,
+        acceleration_ramp_m_s2_h: TermJson,
+    },
 }
 
 /// One averaging time.
@@ -123,24 +212,37 @@ pub struct PointJson {
 }
 
 /// The terms read off the slopes.
+/// The slope read-off, in the units of the channel's quantity.
 #[derive(Debug, Clone, Serialize)]
-pub struct ReadOffJson {
-    arw_deg_sqrt_h: Option<f64>,
-    bias_instability_deg_h: Option<f64>,
-    rrw_deg_h_sqrt_h: Option<f64>,
+#[serde(untagged)]
+pub enum ReadOffJson {
+    /// A gyro's.
+    Rate { arw_deg_sqrt_h: Option<f64>, bias_instability_deg_h: Option<f64>, rrw_deg_h_sqrt_h: Option<f64> },
+    /// An accelerometer's.
+    Acceleration {
+        vrw_m_s_sqrt_h: Option<f64>,
+        bias_instability_m_s2: Option<f64>,
+        acceleration_rw_m_s2_sqrt_h: Option<f64>,
+    },
 }
 
 /// Kalibr's two gyroscope numbers.
+/// Kalibr's entries for the channel.
 #[derive(Debug, Clone, Serialize)]
-pub struct KalibrJson {
-    gyroscope_noise_density: f64,
-    gyroscope_random_walk: f64,
+#[serde(untagged)]
+pub enum KalibrJson {
+    /// rad/s/sqrt(Hz) and rad/s^2/sqrt(Hz).
+    Gyroscope { gyroscope_noise_density: f64, gyroscope_random_walk: f64 },
+    /// m/s^2/sqrt(Hz) and m/s^3/sqrt(Hz).
+    Accelerometer { accelerometer_noise_density: f64, accelerometer_random_walk: f64 },
 }
 
 /// One channel of the report.
 #[derive(Debug, Clone, Serialize)]
 pub struct ChannelJson {
     name: String,
+    /// The samples' unit (`deg/s`, `m/s^2`).
+    units: &'static str,
     samples: usize,
     points: Vec<PointJson>,
     noise: Option<NoiseJson>,

@@ -66,8 +66,8 @@ mod steps;
 mod ulog_in;
 
 pub use allan_json::{
-    ALLAN_SCHEMA, AllanJson, B_DEG_H, ChannelAnalysis, ChannelJson, K_DEG_H_SQRT_H, N_DEG_SQRT_H, Q_DEG, R_DEG_H2,
-    allan_json,
+    ACC_B_M_S2, ACC_K_M_S2_SQRT_H, ACC_N_M_S_SQRT_H, ACC_Q_M_S, ACC_R_M_S2_H, ALLAN_SCHEMA, AllanJson, B_DEG_H,
+    ChannelAnalysis, ChannelJson, K_DEG_H_SQRT_H, N_DEG_SQRT_H, Q_DEG, Quantity, R_DEG_H2, allan_json,
 };
 pub use atomic::{AtomicFile, remove_pending};
 #[cfg(feature = "rosbag")]
@@ -81,7 +81,10 @@ pub use csv::{
 pub use csv_out::{SimCsvWriter, write_f64};
 pub use error::{Hint, IoError};
 pub use imu::{ImuOptions, ImuStream, assemble, decode_imu_cdr, decode_imu_ros1};
-pub use kalibr::{kalibr_imu_yaml, kalibr_noise_density, kalibr_random_walk};
+pub use kalibr::{
+    KalibrImu, kalibr_accel_noise_density, kalibr_accel_random_walk, kalibr_imu_yaml, kalibr_noise_density,
+    kalibr_random_walk,
+};
 #[cfg(feature = "mcap")]
 pub use mcap_in::read_mcap;
 pub use model::{
@@ -94,7 +97,10 @@ pub use raw::{
     RawFormat, for_each_raw, for_each_raw_f64, for_each_raw_f64_frames, for_each_raw_frames, read_raw, read_raw_f64,
 };
 pub use recording::{MixedAxes, Recording, column_kinds, long_vec, mixed_axes, mixed_axes_mapped};
-pub use roles::{Axis, AxisMap, ColumnKind, Role, apply_map, classify, map_kinds, rate_columns};
+pub use roles::{
+    Axis, AxisMap, ColumnKind, Role, STANDARD_GRAVITY, accel_columns, accel_to_m_s2, apply_map, classify, map_kinds,
+    rate_columns,
+};
 pub use steps::{
     Break, Gap, GapMode, MAX_GAPS, TimeSteps, align, apply_gaps, longest_complete, spans, step_to_nearest, stretches,
 };

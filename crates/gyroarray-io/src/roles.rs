@@ -379,6 +379,28 @@ fn numbered(token: &str, words: &[&str]) -> bool {
     head.len() < token.len() && words.contains(&head)
 }
 
+/// Standard gravity, m/s^2 (CGPM 1901): what loggers mean by `g`.
+pub const STANDARD_GRAVITY: f64 = 9.80665;
+
+/// The factor that takes an accelerometer column named `name` to m/s^2: its unit in
+/// brackets or as the last word of the name says g (`Accelerometer X (g)`, `acc_x_g`) or mg,
+/// else it is m/s^2 already (`a_RS_S_x [m s^-2]`, `Acceleration x (m/s^2)`, `ax`).
+pub fn accel_to_m_s2(name: &str) -> f64 {
+    let p = parse(name);
+    let unit = p.units.iter().map(|u| u.trim().to_ascii_lowercase()).find(|u| matches!(u.as_str(), "g" | "gee" | "mg"));
+    let word = p.tokens.last().filter(|_| p.tokens.len() > 1).map(|t| t.to_ascii_lowercase());
+    match unit.as_deref().or(word.as_deref()) {
+        Some("g" | "gee") => STANDARD_GRAVITY,
+        Some("mg") => 1e-3 * STANDARD_GRAVITY,
+        _ => 1.0,
+    }
+}
+
+/// The columns [`crate::Columns::Accel`] reads: every accelerometer column `keep` allows.
+pub fn accel_columns(kinds: &[ColumnKind], keep: impl Fn(usize) -> bool) -> Vec<usize> {
+    (0..kinds.len()).filter(|&i| keep(i) && kinds[i].role == Role::Accelerometer).collect()
+}
+
 /// What the name of a column says it holds, and about which axis.
 pub fn classify(name: &str) -> ColumnKind {
     let p = parse(name);
@@ -653,6 +675,24 @@ mod tests {
         assert!("w".parse::<Axis>().unwrap_err().contains("expected x, y or z"));
         assert_eq!(Axis::Y.to_string(), "y");
         assert_eq!(Role::Magnetometer.to_string(), "magnetometer");
+    }
+
+    #[test]
+    fn accelerometer_units_from_the_names() {
+        for (name, f) in [
+            ("Accelerometer X (g)", STANDARD_GRAVITY),
+            ("acc_x_g", STANDARD_GRAVITY),
+            ("accel_y [mg]", 1e-3 * STANDARD_GRAVITY),
+            ("a_RS_S_x [m s^-2]", 1.0),
+            ("Acceleration x (m/s^2)", 1.0),
+            ("ax", 1.0),
+            ("Acc_Z", 1.0),
+        ] {
+            assert_eq!(classify(name).role, Accelerometer, "{name}");
+            assert_eq!(accel_to_m_s2(name), f, "{name}");
+        }
+        let kinds: Vec<ColumnKind> = ["time", "gx", "ax", "ay", "temp"].map(classify).to_vec();
+        assert_eq!(accel_columns(&kinds, |i| i != 0), vec![2, 3]);
     }
 
     #[test]

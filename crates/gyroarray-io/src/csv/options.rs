@@ -18,6 +18,26 @@ pub enum Columns {
     Every,
     /// Columns by header name or 1-based index.
     Named(Vec<String>),
+    /// Every accelerometer column (`ax`, `Accelerometer X (g)`, `a_RS_S_x [m s^-2]`), read
+    /// in m/s^2 (a column in g or mg converted).
+    Accel,
+    /// The columns of [`Columns::All`], then those of [`Columns::Accel`]: one IMU's gyros and
+    /// accelerometers.
+    Imu,
+}
+
+impl Columns {
+    /// The columns a front end's spec names: `all` ([`Columns::All`]), `accel`
+    /// ([`Columns::Accel`]), `imu` ([`Columns::Imu`]), else names or 1-based indices,
+    /// comma-separated.
+    pub fn from_spec(spec: &str) -> Self {
+        match spec.trim() {
+            "all" => Columns::All,
+            "accel" => Columns::Accel,
+            "imu" => Columns::Imu,
+            s => Columns::Named(s.split(',').map(|c| c.trim().to_string()).collect()),
+        }
+    }
 }
 
 /// How to read a CSV recording.
@@ -112,6 +132,16 @@ pub(crate) fn pick_columns(
 ) -> Result<Vec<usize>, String> {
     match columns {
         Columns::All => Ok(rate_columns(kinds, keep)),
+        Columns::Accel | Columns::Imu => {
+            let acc = crate::roles::accel_columns(kinds, &keep);
+            if acc.is_empty() && *columns == Columns::Accel {
+                let have: Vec<String> = names.iter().zip(kinds).map(|(n, k)| format!("`{n}`: {}", k.role)).collect();
+                return Err(format!("no accelerometer columns: the columns were read as {}", have.join(", ")));
+            }
+            let mut picked = if *columns == Columns::Imu { rate_columns(kinds, &keep) } else { Vec::new() };
+            picked.extend(acc);
+            Ok(picked)
+        }
         Columns::Every => Ok((0..names.len()).filter(|&i| keep(i)).collect()),
         Columns::Axis(axis) => {
             let all = rate_columns(kinds, keep);

@@ -209,6 +209,10 @@ impl CsvRows {
         let scales: Vec<f64> = picked
             .iter()
             .map(|&i| {
+                // An accelerometer is read in m/s^2; the rate flags (--units, --scale) are not its.
+                if kinds[i].role == crate::Role::Accelerometer && opts.columns != Columns::Every {
+                    return crate::roles::accel_to_m_s2(&names[i]);
+                }
                 let unit =
                     if opts.auto_units && names_rad_per_s(&names[i]) { gyroarray::units::DEG_PER_RAD } else { 1.0 };
                 let sign = opts.map.iter().find(|m| m.column == names[i]).map_or(1.0, crate::AxisMap::sign);
