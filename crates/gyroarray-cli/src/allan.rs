@@ -215,18 +215,23 @@ fn warn_not_at_rest(
     saturated: &[usize],
     offset_s: f64,
 ) {
-    use gyroarray::metrics::{curve_rises, curve_too_loud};
+    use gyroarray::metrics::{PLAUSIBLE_ACCEL_NOISE_M_S2, PLAUSIBLE_NOISE_DPS, curve_louder_than, curve_rises};
     let at = |k: usize| offset_s + k as f64 / rec.rate_hz;
     let mut lines = Vec::new();
     let mut moving: Vec<std::ops::Range<usize>> = Vec::new();
     for (c, curve) in curves.iter().enumerate() {
-        let (rise, loud) = (curve_rises(curve), curve_too_loud(curve));
+        let quantity = Quantity::of(rec.names.get(c).map_or("", String::as_str));
+        let limit = match quantity {
+            Quantity::AngularRate => PLAUSIBLE_NOISE_DPS,
+            Quantity::Acceleration => PLAUSIBLE_ACCEL_NOISE_M_S2,
+        };
+        let (rise, loud) = (curve_rises(curve), curve_louder_than(curve, limit));
         let m = motion.get(c).and_then(Option::as_ref);
         let saturated = saturated.get(c).copied().unwrap_or(0);
         if rise.is_none() && loud.is_none() && saturated == 0 && m.is_none_or(|m| m.moving.is_empty()) {
             continue;
         }
-        let unit = Quantity::of(rec.names.get(c).map_or("", String::as_str)).unit();
+        let unit = quantity.unit();
         let mut why = Vec::new();
         if let Some(m) = m
             && let (Some(first), Some(last)) = (m.moving.first(), m.moving.last())
@@ -250,9 +255,7 @@ fn warn_not_at_rest(
         if let Some(p) = loud {
             why.push(format!(
                 "its deviation at tau = {:.4} s is {:.1} {unit}, beyond any sensor's noise ({} {unit})",
-                p.tau_s,
-                p.dev,
-                gyroarray::metrics::PLAUSIBLE_NOISE_DPS
+                p.tau_s, p.dev, limit
             ));
         }
         if let Some(r) = rise {
@@ -274,8 +277,9 @@ fn warn_not_at_rest(
         lines.push(format!("  and {more} more columns alike"));
     }
     let mut text = format!(
-        "{}: not at rest, so the noise terms describe the motion, not the gyro:\n{}",
+        "{}: not at rest, so the noise terms describe the motion, not the {}:\n{}",
         rec.source.display(),
+        if rec.names.iter().any(|n| Quantity::of(n) == Quantity::Acceleration) { "sensor" } else { "gyro" },
         lines.join("\n")
     );
     if motion.iter().all(Option::is_none) {

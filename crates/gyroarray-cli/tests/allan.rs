@@ -320,6 +320,21 @@ fn accelerometers_are_analysed_in_m_s2_and_kalibr_gets_all_four_entries() {
     let d = gyroarray(&["denoise", file, "--columns", "accel", "--method", "average"], None);
     assert_eq!(d.status.code(), Some(2));
     assert!(stderr(&d).contains("is an accelerometer"), "{}", stderr(&d));
+    // Accelerometers that vibrate (0.5 g per sample, as on a flying drone) are not at rest.
+    let shaken = dir.path().join("shaken.csv");
+    let mut t = String::from("time_s,acc_x (g)\n");
+    for k in 0..24_000 {
+        t += &format!("{:.3},{:.6}\n", k as f64 / 200.0, 0.5 * half * u());
+    }
+    std::fs::write(&shaken, t).unwrap();
+    let o = gyroarray(&["allan", shaken.to_str().unwrap(), "--columns", "accel"], None);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("not at rest, so the noise terms describe the motion, not the sensor"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(stderr(&o).contains("beyond any sensor's noise (1 m/s^2)"), "{}", stderr(&o));
     let none = dir.path().join("gyro.csv");
     std::fs::write(&none, "time_s,gx\n0,1\n0.01,2\n0.02,3\n").unwrap();
     let e = gyroarray(&["allan", none.to_str().unwrap(), "--columns", "accel"], None);

@@ -99,9 +99,22 @@ fn walks(curve: &Curve, top: &Point, to: &Point) -> bool {
 /// motion or vibration.
 pub const PLAUSIBLE_NOISE_DPS: f64 = 10.0;
 
+/// The largest white noise per sample an accelerometer at rest shows, m/s^2: MEMS parts have
+/// noise densities of 50-400 ug/sqrt(Hz), 0.12 m/s^2 per sample at 1 kHz for the noisiest;
+/// a deviation above this at the shortest tau is vibration or motion (a quadrotor in flight
+/// shows 4 m/s^2).
+pub const PLAUSIBLE_ACCEL_NOISE_M_S2: f64 = 1.0;
+
 /// The shortest-tau point of `curve` when its deviation is beyond [`PLAUSIBLE_NOISE_DPS`].
 pub fn curve_too_loud(curve: &Curve) -> Option<Point> {
-    curve.points.first().filter(|p| p.dev > PLAUSIBLE_NOISE_DPS).copied()
+    curve_louder_than(curve, PLAUSIBLE_NOISE_DPS)
+}
+
+/// The shortest-tau point of `curve` when its deviation is beyond `limit` (in the curve's
+/// unit: [`PLAUSIBLE_NOISE_DPS`] for a gyro, [`PLAUSIBLE_ACCEL_NOISE_M_S2`] for an
+/// accelerometer).
+pub fn curve_louder_than(curve: &Curve, limit: f64) -> Option<Point> {
+    curve.points.first().filter(|p| p.dev > limit).copied()
 }
 
 /// Window means this many times the spread of resting windows from the level are motion.
