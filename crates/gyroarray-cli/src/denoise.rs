@@ -259,7 +259,7 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
     }
     let plot =
         args.plot.as_ref().map(|p| plot(&args, &rec, &out.outputs, &out.names).map(|svg| (p, svg))).transpose()?;
-    write(&args, &out.outputs, &out.names, rec.rate_hz, rec.times.as_deref(), rec.origin_s, &rec.gaps, from, global)?;
+    write(&args, &out.outputs, &out.names, rec.rate_hz, rec.times.as_deref(), rec.origin, &rec.gaps, from, global)?;
     if let Some((path, svg)) = plot {
         let mut out = Output::open(Some(path))?;
         out.write_all(svg.as_bytes()).map_err(|e| Failure::write(&out.name(), e))?;
@@ -314,13 +314,13 @@ fn write(
     names: &[String],
     rate: f64,
     times: Option<&[f64]>,
-    origin: Option<f64>,
+    origin: Option<gyroarray_io::TimeOrigin>,
     gaps: &[Break],
     first: usize,
     global: &Global,
 ) -> Result<(), Failure> {
-    let origin = origin.filter(|_| times.is_some()).unwrap_or(0.0);
     let times = times.filter(|t| t.len() == outs[0].len());
+    let origin = origin.filter(|_| times.is_some()).unwrap_or(gyroarray_io::TimeOrigin::Seconds(0.0));
     let len = outs[0].len();
     let mut out = Output::open(args.output.as_deref())?;
     let bar = progress(len as u64, "rows", global.quiet);
@@ -348,7 +348,10 @@ fn write(
                 buf.extend_from_slice(&o[k].to_le_bytes());
             }
         } else {
-            write_f64(&mut buf, times.map_or((k + skipped) as f64 * dt, |t| origin + t[k]));
+            match times {
+                Some(t) => origin.write(t[k], &mut buf),
+                None => write_f64(&mut buf, (k + skipped) as f64 * dt),
+            }
             for o in outs {
                 buf.push(b',');
                 write_f64(&mut buf, o[k]);

@@ -220,7 +220,6 @@ pub fn run(args: StreamArgs, global: &Global) -> Result<(), Failure> {
                 continue;
             }
         };
-        let t = t.unwrap_or_else(|| rate.map_or(f64::NAN, |r| done as f64 / r));
         let stepped: Result<(), String> = if a.params.flag("each") {
             fs.iter_mut().zip(row).zip(&mut ys).try_for_each(|((f, v), y)| {
                 *y = f.step(std::slice::from_ref(v)).map_err(|e| e.to_string())?;
@@ -234,8 +233,13 @@ pub fn run(args: StreamArgs, global: &Global) -> Result<(), Failure> {
             eprintln!("gyroarray: skipped {name}:{}: {e}", rows.line());
             continue;
         }
+        // The input's own stamps (as it wrote them), else k / rate.
+        let origin = rows.origin();
         buf.clear();
-        write_f64(&mut buf, t);
+        match (t, origin) {
+            (Some(t), Some(o)) => o.write(t, &mut buf),
+            (t, _) => write_f64(&mut buf, t.unwrap_or_else(|| rate.map_or(f64::NAN, |r| done as f64 / r))),
+        }
         for y in &ys {
             buf.push(b',');
             write_f64(&mut buf, *y);

@@ -326,3 +326,47 @@ fn epoch_stamps_are_kept_and_start_end_pick_a_stretch() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("filter it with gyroarray denoise"), "{}", stderr(&o));
 }
+
+/// EuRoC's and ROS's stamps are whole nanoseconds, 19 digits no f64 holds
+/// (1403636579758555392 ns is 1403636579.7585554 s in the nearest f64): `denoise` and
+/// `stream` write them back in seconds with every digit the input had; a float epoch stamp
+/// streamed comes back as it was, not rebased.
+#[test]
+fn nanosecond_stamps_keep_their_digits() {
+    let mut csv = String::from("#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1]\n");
+    let mut rng = gyroarray::rng::Stream::new(264, 0, 0);
+    let first = 1_403_636_579_758_555_392i64;
+    for k in 0..2000 {
+        csv.push_str(&format!("{},{:.6},{:.6}\n", first + k * 5_000_000, 0.01 * rng.normal(), 0.01 * rng.normal()));
+    }
+    let stamps = |out: &[u8]| -> Vec<String> {
+        String::from_utf8(out.to_vec())
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').next().unwrap().to_string())
+            .collect()
+    };
+    let d = gyroarray(
+        &["denoise", "-", "--axis", "x", "--method", "average", "--weights", "equal", "-q"],
+        Some(csv.as_bytes()),
+    );
+    assert!(d.status.success(), "{}", stderr(&d));
+    let s = stamps(&d.stdout);
+    assert_eq!(s.len(), 2000);
+    assert_eq!(s[0], "1403636579.758555392");
+    assert_eq!(s[1999], "1403636589.753555392");
+    let st =
+        gyroarray(&["stream", "--axis", "x", "--method", "average", "--weights", "equal", "-q"], Some(csv.as_bytes()));
+    assert!(st.status.success(), "{}", stderr(&st));
+    assert_eq!(stamps(&st.stdout), s);
+    // Float epoch seconds through stream: the input's numbers, not 0 and not rebased.
+    let epoch: String = std::iter::once("time_s,gyro_1\n".to_string())
+        .chain((0..500).map(|k| format!("{:.3},{:.4}\n", 1_734_567_890.0 + k as f64 * 0.01, 0.001 * k as f64)))
+        .collect();
+    let st = gyroarray(&["stream", "--method", "moving-average", "--window", "3", "-q"], Some(epoch.as_bytes()));
+    assert!(st.status.success(), "{}", stderr(&st));
+    let got: Vec<f64> = stamps(&st.stdout).iter().map(|v| v.parse().unwrap()).collect();
+    let want: Vec<f64> = epoch.lines().skip(1).map(|l| l.split(',').next().unwrap().parse().unwrap()).collect();
+    assert!(got.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits()), "{} vs {}", got[1], want[1]);
+}

@@ -18,6 +18,9 @@ pub struct Recording {
     pub times: Option<Vec<f64>>,
     /// The first time stamp, s, when there are stamps (`times` and the steps are relative to it).
     pub origin_s: Option<f64>,
+    /// The first time stamp as the input wrote it (integer ticks kept whole), to write stamps
+    /// back with the input's digits ([`TimeOrigin::write`]).
+    pub origin: Option<TimeOrigin>,
     /// The time stamps' steps and gaps, when the recording has time stamps.
     pub steps: Option<crate::TimeSteps>,
     /// Where the recording splits at gaps in its time stamps (read with
@@ -39,6 +42,7 @@ impl Recording {
             rate_hz,
             times: None,
             origin_s: None,
+            origin: None,
             steps: None,
             gaps: Vec::new(),
             notes: Vec::new(),
@@ -151,6 +155,61 @@ impl Recording {
     }
 }
 
+/// The first time stamp of a recording, as its file has it: a number of seconds, or a whole
+/// number of ticks of a time column in ns, us, ms or s (EuRoC's and ROS's `[ns]` stamps, whose
+/// 19 digits no f64 holds: 1403636579758555392 ns is 1403636579.7585554 s in the nearest f64).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TimeOrigin {
+    /// Seconds (a stamp with a fraction, or in another unit).
+    Seconds(f64),
+    /// `ticks` of `unit_s` seconds each.
+    Ticks {
+        /// The first stamp, in ticks.
+        ticks: i64,
+        /// Seconds per tick.
+        unit_s: f64,
+    },
+}
+
+impl TimeOrigin {
+    /// The first stamp, s.
+    pub fn seconds(self) -> f64 {
+        match self {
+            TimeOrigin::Seconds(s) => s,
+            TimeOrigin::Ticks { ticks, unit_s } => ticks as f64 * unit_s,
+        }
+    }
+
+    /// Writes, in seconds, the stamp `t_s` seconds after this one: for ticks of ms, us or ns
+    /// and a whole number of them, the tick count the input wrote, as an exact decimal
+    /// (`1403636579.758555392`); else the shortest f64 that reads back to
+    /// `origin + t_s` (a stamp the input wrote in seconds comes back as it was: the difference
+    /// of two close floats is exact).
+    pub fn write(self, t_s: f64, buf: &mut Vec<u8>) {
+        if let TimeOrigin::Ticks { ticks, unit_s } = self
+            && let Some(digits) = [1e-3, 1e-6, 1e-9].iter().position(|&u| u == unit_s).map(|k| 3 * (k + 1))
+            && let x = t_s / unit_s
+            // A whole number of ticks (to the rounding of t_s), as integer stamps are; a row
+            // that wrote a fraction of a tick is written as the f64 it was read as.
+            && (x - x.round()).abs() <= (4.0 * f64::EPSILON * x.abs()).max(1e-6)
+            && let Some(total) = ticks.checked_add(x.round() as i64)
+        {
+            let scale = 10i64.pow(digits as u32);
+            let (whole, frac) = (total.div_euclid(scale), total.rem_euclid(scale));
+            if total < 0 {
+                // -1.5 s is whole -2 and fraction 0.5: written from the magnitude.
+                let m = total.unsigned_abs();
+                let s = 10u64.pow(digits as u32);
+                buf.extend_from_slice(format!("-{}.{:0w$}", m / s, m % s, w = digits).as_bytes());
+            } else {
+                buf.extend_from_slice(format!("{whole}.{frac:0w$}", w = digits).as_bytes());
+            }
+            return;
+        }
+        crate::csv_out::write_f64(buf, self.seconds() + t_s);
+    }
+}
+
 pub use gyroarray::memory::long_vec;
 
 /// Columns about different axes where one rate was asked for (see [`Recording::mixed_axes`]).
@@ -220,4 +279,34 @@ pub fn mixed_axes_mapped(names: &[String], map: &[crate::AxisMap]) -> Option<Mix
     }
     let (axis, _) = by_axis.iter().max_by_key(|(a, ns)| (ns.len(), **a))?;
     Some(MixedAxes { pick: *axis, by_axis: by_axis.into_iter().collect() })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::TimeOrigin;
+
+    fn text(o: TimeOrigin, t: f64) -> String {
+        let mut b = Vec::new();
+        o.write(t, &mut b);
+        String::from_utf8(b).unwrap()
+    }
+
+    #[test]
+    fn stamps_are_written_with_the_inputs_digits() {
+        let ns = TimeOrigin::Ticks { ticks: 1_403_636_579_758_555_392, unit_s: 1e-9 };
+        assert_eq!(text(ns, 0.0), "1403636579.758555392");
+        assert_eq!(text(ns, 0.005), "1403636579.763555392");
+        assert_eq!(text(ns, 3600.0), "1403640179.758555392");
+        assert_eq!(text(TimeOrigin::Ticks { ticks: 1_700_000_000_123_456, unit_s: 1e-6 }, 0.0), "1700000000.123456");
+        assert_eq!(text(TimeOrigin::Ticks { ticks: 1500, unit_s: 1e-3 }, 0.25), "1.750");
+        assert_eq!(text(TimeOrigin::Ticks { ticks: -1500, unit_s: 1e-3 }, 0.0), "-1.500");
+        assert_eq!(text(TimeOrigin::Ticks { ticks: -500, unit_s: 1e-3 }, 0.0), "-0.500");
+        assert_eq!(text(TimeOrigin::Ticks { ticks: 12, unit_s: 1.0 }, 3.0), "15.0");
+        // A fraction of a tick (a row that wrote one after integer stamps): the f64.
+        assert_eq!(text(TimeOrigin::Ticks { ticks: 1000, unit_s: 1e-3 }, 0.0005), "1.0005");
+        // A unit that is not a power of ten, and seconds: the f64.
+        assert_eq!(text(TimeOrigin::Ticks { ticks: 10, unit_s: 0.5 }, 1.0), "6.0");
+        assert_eq!(text(TimeOrigin::Seconds(1_734_567_890.0), 0.0), "1734567890.0");
+        assert_eq!(ns.seconds(), 1_403_636_579.758_555_4);
+    }
 }

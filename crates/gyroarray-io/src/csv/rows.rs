@@ -344,7 +344,17 @@ impl CsvRows {
     /// The first row's time stamp, s (None before it, or without a time column): the times
     /// [`CsvRows::parse`] gives are relative to it.
     pub fn origin_s(&self) -> Option<f64> {
-        self.t_base.map(|b| b as f64 * self.time_unit).or(self.f_base.map(|b| b * self.time_unit))
+        self.origin().map(crate::TimeOrigin::seconds)
+    }
+
+    /// The first row's time stamp as the file wrote it: whole ticks of the time column's
+    /// unit, or seconds.
+    pub fn origin(&self) -> Option<crate::TimeOrigin> {
+        match (self.t_base, self.f_base) {
+            (Some(ticks), _) => Some(crate::TimeOrigin::Ticks { ticks, unit_s: self.time_unit }),
+            (None, Some(b)) => Some(crate::TimeOrigin::Seconds(b * self.time_unit)),
+            (None, None) => None,
+        }
     }
 
     /// Reads one data line (line `ln`, for errors): a new row (its time in seconds since the
@@ -594,6 +604,12 @@ impl<R: Read> CsvStream<R> {
             };
             return Ok(Some(Ok((t, &self.rows.row))));
         }
+    }
+
+    /// The first row's time stamp as the file wrote it (None before the first row, or
+    /// without a time column): the times of [`CsvStream::next_row`] are relative to it.
+    pub fn origin(&self) -> Option<crate::TimeOrigin> {
+        self.rows.origin()
     }
 
     /// What the parser assumed about the input's shape so far ([`CsvRows::notes`]).
