@@ -78,13 +78,8 @@ pub struct Args {
     kalibr: Option<PathBuf>,
     #[command(flatten)]
     raw: crate::input::RawArgs,
-    /// Analyse the recording from this time on, s since its first sample (by its time
-    /// stamps, else its rate): to leave out a stretch in motion.
-    #[arg(long, value_name = "S")]
-    start: Option<f64>,
-    /// Analyse the recording up to this time, s since its first sample.
-    #[arg(long, value_name = "S")]
-    end: Option<f64>,
+    #[command(flatten)]
+    pub(crate) stretch: crate::input::StretchArgs,
     /// Stream the input instead of loading it: memory stays bounded (about 27 MB per
     /// channel by default) for inputs of any length. OADEV at octave taus up to 2^18 samples,
     /// or to --tau-max seconds (with --rate), with the mergeable accumulator of the Python
@@ -189,13 +184,13 @@ fn parse_tau_max(s: &str) -> Result<TauMax, Failure> {
 /// The recording, from --start to --end, the breaks of its gaps in that stretch, and the
 /// time of its first sample there, s.
 fn read_input(args: &Args) -> Result<(Recording, Vec<usize>, f64), Failure> {
-    let keep_time = args.start.is_some() || args.end.is_some();
+    let keep_time = args.stretch.given();
     let mut rec = crate::input::read_inputs_with_accel(&args.files, &args.input, &args.raw, keep_time)?;
     let breaks = rec.breaks();
     if !keep_time {
         return Ok((rec, breaks, 0.0));
     }
-    let (from, to) = crate::input::stretch(&rec, args.start, args.end)?;
+    let (from, to) = args.stretch.of(&rec)?;
     let offset = rec.times.as_ref().and_then(|t| t.get(from).copied()).unwrap_or(from as f64 / rec.rate_hz);
     rec.crop(from, to);
     rec.times = None;
@@ -470,7 +465,7 @@ pub fn run(mut args: Args, _global: &Global) -> Result<(), Failure> {
     let taus = parse_taus(&args.taus)?;
     let tau_max = parse_tau_max(&args.tau_max)?;
     let (rec, curves, ci_level, motion, saturated, offset) = if args.stream {
-        if args.start.is_some() || args.end.is_some() {
+        if args.stretch.given() {
             return Err(Failure::input(anyhow!("--start/--end need the recording whole: drop --stream")));
         }
         let (rec, curves, stats) = stream_input(&args)?;

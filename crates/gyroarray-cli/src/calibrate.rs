@@ -46,12 +46,8 @@ pub struct Args {
     input: crate::input::CsvArgs,
     #[command(flatten)]
     raw: crate::input::RawArgs,
-    /// Use the recording from this time on, s since its first sample.
-    #[arg(long, value_name = "S")]
-    start: Option<f64>,
-    /// Use the recording up to this time, s since its first sample.
-    #[arg(long, value_name = "S")]
-    end: Option<f64>,
+    #[command(flatten)]
+    pub(crate) stretch: crate::input::StretchArgs,
     /// The sensor's bandwidth, Hz (default: estimated from the noise's spectrum).
     #[arg(long, value_name = "HZ")]
     sensor_bandwidth: Option<f64>,
@@ -70,7 +66,7 @@ pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
     let rec = crate::input::read_inputs(&args.files, &args.input, &args.raw, true)?;
     let src = rec.source.display().to_string();
     crate::input::one_axis(&rec.names, args.input.map(), &src, "calibrate")?;
-    let (from, to) = crate::input::stretch(&rec, args.start, args.end)?;
+    let (from, to) = args.stretch.of(&rec)?;
     let done = gyroarray_io::pipeline::calibrate(&rec, (from, to), args.sensor_bandwidth, args.bandwidth).map_err(
         |e| match e {
             CalibrateError::Bandwidth(e) => crate::denoise::flag("bandwidth", e.why()),

@@ -54,6 +54,9 @@ pub struct Args {
     input: crate::input::CsvArgs,
     #[command(flatten)]
     raw: crate::input::RawArgs,
+    /// The stretch of FILE the static tests take (a recording that also moves).
+    #[command(flatten)]
+    stretch: crate::input::StretchArgs,
     /// The single gyro: a column name or 1-based index (default: the first column).
     #[arg(long, value_name = "COL")]
     single: Option<String>,
@@ -141,12 +144,21 @@ fn job(args: &Args) -> Result<CompareJob, Failure> {
             return Err(Failure::input(anyhow!("give a FILE or --simulate, not both")));
         }
         Some(file) => {
-            let rec = crate::input::read_inputs(std::slice::from_ref(file), &args.input, &args.raw, false)?;
+            let mut rec =
+                crate::input::read_inputs(std::slice::from_ref(file), &args.input, &args.raw, args.stretch.given())?;
+            if args.stretch.given() {
+                let (from, to) = args.stretch.of(&rec)?;
+                rec.crop(from, to);
+                rec.times = None;
+            }
             if !rec.gaps.is_empty() {
                 return Err(compare_error(CompareJobError::Gaps { file: file.display().to_string() }, args));
             }
             crate::input::one_axis(&rec.names, args.input.map(), &rec.source.display().to_string(), "compare")?;
             Static::Recording(Box::new(rec))
+        }
+        None if args.stretch.given() => {
+            return Err(Failure::input(anyhow!("--start/--end pick a stretch of FILE: give one, or drop them")));
         }
         None => Static::simulation(args.simulate.as_deref().unwrap_or("paper"), args.seed)
             .map_err(|e| compare_error(e, args))?,

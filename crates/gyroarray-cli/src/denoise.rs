@@ -74,13 +74,8 @@ pub struct Args {
     /// Output file (`-` or absent: stdout).
     #[arg(long, short, value_name = "FILE")]
     pub(crate) output: Option<PathBuf>,
-    /// Filter the recording from this time on, s since its first sample (by its time stamps,
-    /// else its rate); the output keeps the input's stamps.
-    #[arg(long, value_name = "S")]
-    pub(crate) start: Option<f64>,
-    /// Filter the recording up to this time, s since its first sample.
-    #[arg(long, value_name = "S")]
-    pub(crate) end: Option<f64>,
+    #[command(flatten)]
+    pub(crate) stretch: crate::input::StretchArgs,
     /// Also write an SVG of the input and the filtered rate over time (each series drawn as
     /// its envelope of 2,000 points, so hours of data stay a small file with every spike).
     #[arg(long, value_name = "FILE.svg")]
@@ -208,7 +203,7 @@ pub(crate) fn need_window(args: &Args) -> Result<(), Failure> {
 pub fn run(args: Args, global: &Global) -> Result<(), Failure> {
     let map = crate::input::map_with_model(&args.input, args.model.as_deref())?;
     let mut rec = crate::input::read_inputs_mapped(&args.files, &args.input, &args.raw, true, Some(&map))?;
-    let (from, to) = crate::input::stretch(&rec, args.start, args.end)?;
+    let (from, to) = args.stretch.of(&rec)?;
     rec.crop(from, to);
     let src = rec.source.display().to_string();
     if !args.params.flag("each") {

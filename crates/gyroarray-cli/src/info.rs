@@ -36,6 +36,10 @@ pub struct Args {
     /// Output file (`-` or absent: stdout).
     #[arg(long, short, value_name = "FILE")]
     output: Option<PathBuf>,
+    /// The columns' figures over this stretch only (the rate and time steps stay the whole
+    /// file's).
+    #[command(flatten)]
+    stretch: crate::input::StretchArgs,
 }
 
 #[derive(Serialize)]
@@ -112,12 +116,17 @@ fn column_json(name: &str, kind: gyroarray_io::ColumnKind, rate: bool, c: &Colum
 }
 
 pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
+    let stretch = args.stretch.window()?;
     let (kind, input) = args.raw.kind(crate::input::open(&args.file)?)?;
     let name = input.name.clone();
     let (names, cols, rate, samples, steps): (Vec<String>, Vec<Column>, f64, u64, Option<TimeSteps>) =
         if kind.is_message_log() {
             // Message logs are assembled whole (aligned across topics), then summarised.
-            let rec = crate::input::read_recording(input, &args.input, &args.raw)?;
+            let mut rec = crate::input::read_recording(input, &args.input, &args.raw)?;
+            if args.stretch.given() {
+                let (from, to) = args.stretch.of(&rec)?;
+                rec.crop(from, to);
+            }
             let cols: Vec<Column> = rec
                 .channels
                 .iter()
@@ -135,8 +144,15 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
             let n = args.raw.channels;
             let mut cols = vec![Column::default(); n];
             let scale = args.input.scale();
-            let frames = for_each_raw(reader, &name, n, format, |c, v| cols[c].push(v * scale))?;
-            ((1..=n).map(|i| format!("ch{i}")).collect(), cols, rate, frames, None)
+            let (mut seen, mut kept) = (vec![0u64; n], 0u64);
+            for_each_raw(reader, &name, n, format, |c, v| {
+                if stretch.keeps(seen[c] as f64 / rate) {
+                    cols[c].push(v * scale);
+                    kept += u64::from(c == 0);
+                }
+                seen[c] += 1;
+            })?;
+            ((1..=n).map(|i| format!("ch{i}")).collect(), cols, rate, kept, None)
         } else {
             let mut cols: Vec<Column> = Vec::new();
             // Every column, each with its role, unless --columns or --axis pick.
@@ -144,15 +160,23 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
             if opts.columns == gyroarray_io::Columns::All {
                 opts.columns = gyroarray_io::Columns::Every;
             }
+            let (mut k, mut kept) = (0u64, 0u64);
             let info = for_each_csv_row(
                 input.reader,
                 &name,
                 &opts,
                 |_, _| (),
-                |_, row| {
+                |t, row| {
                     if cols.is_empty() {
                         cols = vec![Column::default(); row.len()];
                     }
+                    // Without a time column the row's time is its index over --rate.
+                    let at = if t.is_finite() { t } else { args.input.rate.map_or(f64::NAN, |r| k as f64 / r) };
+                    k += 1;
+                    if !stretch.keeps(at) {
+                        return;
+                    }
+                    kept += 1;
                     for (c, &v) in cols.iter_mut().zip(row) {
                         c.push(v);
                     }
@@ -161,8 +185,16 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
             for note in &info.notes {
                 crate::output::note(&format!("{}: {note}", name.display()));
             }
-            (info.names, cols, info.rate_hz, info.rows as u64, info.steps)
+            (info.names, cols, info.rate_hz, kept, info.steps)
         };
+    if args.stretch.given() && samples == 0 {
+        return Err(Failure::input(anyhow::anyhow!(
+            "--start/--end: no samples between {} s and {} of {}",
+            args.stretch.start.unwrap_or(0.0),
+            args.stretch.end.map_or("the end".to_string(), |e| format!("{e} s")),
+            name.display()
+        )));
+    }
     let info = JsonInfo {
         schema: "gyroarray.info/1",
         file: name.display().to_string(),

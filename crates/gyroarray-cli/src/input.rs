@@ -179,6 +179,55 @@ pub fn read_options(csv: &CsvArgs, raw: &RawArgs, keep_time: bool) -> ReadOption
     o
 }
 
+/// --start/--end: the stretch of a recording a command reads, by seconds since its first
+/// sample.
+#[derive(clap::Args, Debug, Clone, Copy, Default)]
+pub struct StretchArgs {
+    /// Read the recording from this time on, s since its first sample (by its time stamps,
+    /// else its rate): to leave out a stretch in motion, say. Output keeps the input's stamps.
+    #[arg(long, value_name = "S")]
+    pub start: Option<f64>,
+    /// Read the recording up to this time, s since its first sample.
+    #[arg(long, value_name = "S")]
+    pub end: Option<f64>,
+}
+
+impl StretchArgs {
+    /// Whether either is given.
+    pub fn given(&self) -> bool {
+        self.start.is_some() || self.end.is_some()
+    }
+
+    /// The samples of `rec` they pick ([`Recording::stretch`]), the error the input's.
+    pub fn of(&self, rec: &Recording) -> Result<(usize, usize), Failure> {
+        stretch(rec, self.start, self.end)
+    }
+
+    /// The times they keep, checked, for a recording read as it streams.
+    pub fn window(&self) -> Result<Window, Failure> {
+        gyroarray_io::check_stretch(self.start, self.end).map_err(|e| Failure::input(anyhow!(e)))?;
+        Ok(Window { start: self.start.unwrap_or(0.0), end: self.end.unwrap_or(f64::INFINITY) })
+    }
+}
+
+/// The times --start/--end keep: `start <= t < end` ([`Recording::stretch`]'s).
+#[derive(Debug, Clone, Copy)]
+pub struct Window {
+    start: f64,
+    end: f64,
+}
+
+impl Window {
+    /// Whether the sample at `t` s since the first is kept (a sample of unknown time is, when
+    /// the window is the whole recording).
+    pub fn keeps(&self, t: f64) -> bool {
+        if t.is_nan() {
+            return self.start == 0.0 && self.end == f64::INFINITY;
+        }
+        t >= self.start && t < self.end
+    }
+}
+
 /// [`Recording::stretch`] (--start/--end), its error the input's.
 pub(crate) fn stretch(rec: &Recording, start: Option<f64>, end: Option<f64>) -> Result<(usize, usize), Failure> {
     rec.stretch(start, end).map_err(|e| Failure::input(anyhow!(e)))

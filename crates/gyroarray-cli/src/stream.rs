@@ -171,7 +171,7 @@ pub fn run(args: StreamArgs, global: &Global) -> Result<(), Failure> {
     if a.raw.input_format != "auto" && a.raw.input_format != "csv" {
         return Err(flag("input-format", "stream reads CSV lines"));
     }
-    if a.start.is_some() || a.end.is_some() {
+    if a.stretch.given() {
         return Err(flag("start", "--start/--end pick a stretch of a recording: filter it with gyroarray denoise"));
     }
     let (name, reader) = source(&args)?;

@@ -374,3 +374,33 @@ fn a_map_fuses_rotated_imus() {
         assert!(!Path::new(&o).exists(), "{map}: wrote {o}");
     }
 }
+
+/// `--start/--end` in every subcommand that reads a recording (issue 26, item 4): `info`'s
+/// figures and `compare`'s static tests over the stretch only; the KTH board still between
+/// its first two turns (26.5-47 s) has a std of 0.1 deg/s there, against 9 deg/s over the
+/// whole file with its turns.
+#[test]
+fn info_and_compare_take_a_stretch() {
+    let kth = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/kth_mimu4444_exp1_poses_gz.csv");
+    let v = json(&["info", kth, "--start", "26.5", "--end", "47", "--format", "json"]);
+    assert_eq!(v["samples"], 1281);
+    let std = v["columns"][0]["std"].as_f64().unwrap();
+    assert!(std < 0.2, "{std}");
+    let whole = json(&["info", kth, "--format", "json"]);
+    assert_eq!(whole["samples"], 4700);
+    assert!(whole["columns"][0]["std"].as_f64().unwrap() > 5.0);
+    // A stretch with no samples is an error naming the file.
+    let (code, _, err) = run(&["info", kth, "--start", "80"]);
+    assert_eq!(code, Some(2));
+    assert!(err.contains("no samples between 80 s and the end"), "{err}");
+    let v =
+        json(&["compare", kth, "--start", "26.5", "--end", "47", "--methods", "raw,average", "--format", "json", "-q"]);
+    let raw = v["static"].as_array().unwrap().iter().find(|r| r["signal"] == "single").expect("single raw row");
+    assert!(raw["std_dps"].as_f64().unwrap() < 0.2, "{raw}");
+    let (code, _, err) = run(&["compare", "--start", "3"]);
+    assert_eq!(code, Some(2));
+    assert!(err.contains("--start/--end pick a stretch of FILE"), "{err}");
+    let (code, _, err) = run(&["info", kth, "--end", "-1"]);
+    assert_eq!(code, Some(2));
+    assert!(err.contains("--end: a time >= 0 s expected"), "{err}");
+}

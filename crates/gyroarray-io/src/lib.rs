@@ -96,7 +96,9 @@ pub use profile::{ProfileSpecError, parse_profile_csv, parse_profile_spec, read_
 pub use raw::{
     RawFormat, for_each_raw, for_each_raw_f64, for_each_raw_f64_frames, for_each_raw_frames, read_raw, read_raw_f64,
 };
-pub use recording::{MixedAxes, Recording, TimeOrigin, column_kinds, long_vec, mixed_axes, mixed_axes_mapped};
+pub use recording::{
+    MixedAxes, Recording, TimeOrigin, check_stretch, column_kinds, long_vec, mixed_axes, mixed_axes_mapped,
+};
 pub use roles::{
     Axis, AxisMap, ColumnKind, Role, STANDARD_GRAVITY, accel_columns, accel_to_m_s2, apply_map, classify, map_kinds,
     rate_columns,

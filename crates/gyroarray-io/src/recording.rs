@@ -69,13 +69,7 @@ impl Recording {
     /// by the time stamps when the recording has them, else by its rate. The range of
     /// samples, or an error naming the flags (`--start`, `--end`) and what the recording has.
     pub fn stretch(&self, start: Option<f64>, end: Option<f64>) -> Result<(usize, usize), String> {
-        for (name, v) in [("start", start), ("end", end)] {
-            if let Some(v) = v
-                && !(v.is_finite() && v >= 0.0)
-            {
-                return Err(format!("--{name}: a time >= 0 s expected, got {v}"));
-            }
-        }
+        check_stretch(start, end)?;
         let len = self.len();
         let at = |t: f64| match &self.times {
             Some(ts) => ts.partition_point(|&x| x < t),
@@ -208,6 +202,19 @@ impl TimeOrigin {
         }
         crate::csv_out::write_f64(buf, self.seconds() + t_s);
     }
+}
+
+/// Whether `start` and `end` (s since a recording's first sample, either open) can pick a
+/// stretch: times >= 0; the error names the flag.
+pub fn check_stretch(start: Option<f64>, end: Option<f64>) -> Result<(), String> {
+    for (name, v) in [("start", start), ("end", end)] {
+        if let Some(v) = v
+            && !(v.is_finite() && v >= 0.0)
+        {
+            return Err(format!("--{name}: a time >= 0 s expected, got {v}"));
+        }
+    }
+    Ok(())
 }
 
 pub use gyroarray::memory::long_vec;
