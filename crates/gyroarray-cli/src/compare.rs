@@ -406,7 +406,8 @@ fn notes(source: &Source) -> Vec<String> {
 /// The paper's Table 1 layout: rows single and array, a column per method, std in deg/s
 /// (the paper's beside ours on the paper preset).
 fn table1(source: &Source, rows: &[Row]) -> (Vec<String>, Vec<Vec<String>>) {
-    let methods = ["raw", "kalman", "moving-average", "wavelet", "sage-husa"];
+    // The paper's filters beside their figures, the adaptive defaults beside them.
+    let methods = ["raw", "kalman", "kalman-paper", "moving-average", "wavelet", "sage-husa", "sage-husa-paper"];
     let present: Vec<&str> = methods.into_iter().filter(|m| rows.iter().any(|r| r.method.to_string() == *m)).collect();
     let mut head = vec!["1-sigma std, deg/s".to_string()];
     head.extend(present.iter().map(|m| if *m == "raw" { "before (raw)".to_string() } else { m.to_string() }));
@@ -494,24 +495,42 @@ fn html(
     let plot_err = |e: String| Failure::internal(anyhow!("plot: {e}"));
     let mut figures = Vec::new();
     let allan_names: Vec<String> = traces.allan.iter().map(|(_, m, _, _)| m.to_string()).collect();
+    // Three panels per signal, a few series each: the defaults, the paper's own filters, the
+    // smoothers; raw (and the array's weighted mean) in each as the reference. The IEEE 952 model
+    // describes a gyro's noise, so only the unfiltered signals (raw, the weighted mean) get
+    // its fitted line; a filter's output is drawn as its points.
+    let fused = |name: &str| matches!(name, "raw" | "average");
+    let panels: [(&str, &[&str]); 3] = [
+        ("the defaults", &["raw", "average", "kalman", "sage-husa"]),
+        ("the paper's filters", &["raw", "average", "kalman-paper", "sage-husa-paper"]),
+        ("the smoothers", &["raw", "average", "moving-average", "wavelet", "wavelet-swt"]),
+    ];
     for signal in [Signal::Single, Signal::Array] {
-        let series: Vec<Series<'_>> = traces
-            .allan
-            .iter()
-            .zip(&allan_names)
-            .filter(|((s, _, _, _), _)| *s == signal)
-            .map(|((_, _, c, f), name)| Series { name, curve: c, fit: f.as_ref() })
-            .collect();
-        let svg = allan_svg(&series, &format!("Allan deviation, {} signal, at rest", signal.name()), "OADEV, deg/s")
-            .map_err(plot_err)?;
-        let caption = format!(
-            "Allan deviation at rest of the {} signal and of each method's output on it. Dots: the deviation at \
-             each averaging time with its confidence interval; lines: the fitted IEEE 952 noise model; dashed: \
-             the slope guides of angle random walk, bias instability and rate random walk. Lower is less noise: \
-             a filter lowers the short-tau end (white noise) and cannot lower the floor (bias instability).",
-            signal.name()
-        );
-        figures.push((svg, caption));
+        for (what, names) in panels {
+            let series: Vec<Series<'_>> = traces
+                .allan
+                .iter()
+                .zip(&allan_names)
+                .filter(|((s, _, _, _), name)| *s == signal && names.contains(&name.as_str()))
+                .map(|((_, _, c, f), name)| Series { name, curve: c, fit: f.as_ref().filter(|_| fused(name)) })
+                .collect();
+            // A panel with nothing but the unfiltered signals (its methods not asked for) is left out.
+            if series.iter().all(|s| fused(s.name)) {
+                continue;
+            }
+            let title = format!("Allan deviation at rest, {} signal: {what}", signal.name());
+            let svg = allan_svg(&series, &title, "OADEV, deg/s").map_err(plot_err)?;
+            let caption = format!(
+                "Allan deviation at rest of the {} signal and of {what} on it. Dots: the deviation at each \
+                 averaging time with its confidence interval; lines: the fitted IEEE 952 noise model of the \
+                 unfiltered signals (a filter's output is not such a noise, so it has its points only); dashed: \
+                 the slope guides of angle random walk, bias instability and rate random walk. Lower is less \
+                 noise: a filter lowers the short-tau end (white noise) and cannot lower the floor (bias \
+                 instability).",
+                signal.name()
+            );
+            figures.push((svg, caption));
+        }
     }
     // Each moving test: the array's error after the burn-in, 20 s of the sine, 3 s of a
     // broadband motion (so that its cycles can be told apart). A method whose error dwarfs

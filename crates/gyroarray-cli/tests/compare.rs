@@ -125,9 +125,23 @@ fn the_html_report_is_self_contained_and_renders_in_chromium() {
     assert!(text.starts_with("<!DOCTYPE html>"));
     assert_eq!(
         text.matches("<svg").count(),
-        6,
-        "two Allan plots, the three moving tests (sine, broadband, one bad gyro), the trade-off"
+        10,
+        "six Allan plots (single and array; the defaults, the paper's filters, the smoothers), the three moving \
+         tests (sine, broadband, one bad gyro), the trade-off"
     );
+    // The paper's figures stand beside the paper's filters, not the adaptive defaults.
+    assert!(text.contains("<th>kalman-paper</th>") && text.contains("<th>sage-husa-paper</th>"), "Table 1's columns");
+    // Each Allan panel shows a few series, the fitted model line only for the unfiltered signals.
+    let filtered =
+        ["kalman", "sage-husa", "kalman-paper", "sage-husa-paper", "moving-average", "wavelet", "wavelet-swt"];
+    for panel in text.split("<svg").skip(1).take(6) {
+        let shown = filtered
+            .iter()
+            .filter(|m| panel.lines().any(|l| l.trim() == **m || l.trim().starts_with(&format!("{m} (on "))))
+            .count();
+        assert!((2..=3).contains(&shown), "{shown} filtered series in one Allan panel");
+        assert_eq!(panel.matches("line: the fitted noise model").count(), 1, "one legend entry for the model lines");
+    }
     for external in ["<script", "<link", "src=", "url("] {
         assert!(!text.contains(external), "the report must need no network: found {external}");
     }
@@ -138,7 +152,7 @@ fn the_html_report_is_self_contained_and_renders_in_chromium() {
     // It opens with its verdict, and every figure has a caption.
     let first_table = text.find("<table").expect("a table");
     assert!(text[..first_table].contains("<h2>Verdict</h2>"), "the report opens with its verdict");
-    assert_eq!(text.matches("<figcaption>").count(), 6);
+    assert_eq!(text.matches("<figcaption>").count(), 10);
 }
 
 /// --moving takes the moving test from a recording with a truth column: the lag of a filter

@@ -417,14 +417,17 @@ pub mod paper {
         method.to_string()
     }
 
-    /// The paper's 1-sigma std, deg/s, of a method on a signal (None: not reported).
+    /// The paper's 1-sigma std, deg/s, of a method on a signal (None: not reported). The
+    /// paper's Kalman and Sage-Husa figures are those of its own filters, `kalman-paper` and
+    /// `sage-husa-paper` (the rate a random walk, no sensor model), not of the adaptive
+    /// defaults `kalman` and `sage-husa`.
     pub fn std_dps(signal: Signal, method: &FilterSpec) -> Option<f64> {
         let (single, array) = match name(method).as_str() {
             "raw" => (0.4784, 0.1723),
-            "kalman" => (0.1255, 0.0735),
+            "kalman-paper" => (0.1255, 0.0735),
             "moving-average" => (0.1185, 0.0482),
             "wavelet" => (0.0877, 0.0375),
-            "sage-husa" => (0.0275, 0.0066),
+            "sage-husa-paper" => (0.0275, 0.0066),
             _ => return None,
         };
         Some(if signal == Signal::Single { single } else { array })
@@ -435,9 +438,9 @@ pub mod paper {
     pub fn allan(signal: Signal, method: &FilterSpec) -> Option<(f64, f64)> {
         match (signal, name(method).as_str()) {
             (Signal::Single, "raw") => Some((0.70, 222.79)),
-            (Signal::Single, "sage-husa") => Some((0.17, 31.61)),
+            (Signal::Single, "sage-husa-paper") => Some((0.17, 31.61)),
             (Signal::Array, "raw") => Some((0.40, 71.11)),
-            (Signal::Array, "sage-husa") => Some((0.03, 5.83)),
+            (Signal::Array, "sage-husa-paper") => Some((0.03, 5.83)),
             _ => None,
         }
     }
@@ -446,7 +449,7 @@ pub mod paper {
     pub fn dynamic_error_std(method: &FilterSpec) -> Option<f64> {
         match name(method).as_str() {
             "raw" => Some(0.0385),
-            "sage-husa" => Some(0.0168),
+            "sage-husa-paper" => Some(0.0168),
             _ => None,
         }
     }
