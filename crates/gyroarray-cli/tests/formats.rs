@@ -227,3 +227,72 @@ fn logger_files_as_they_come() {
     let info: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
     assert_eq!(info["columns"][0]["max"].as_f64(), Some(7.0));
 }
+
+/// Two more shapes from loggers' own documentation: the Raspberry Pi Foundation's Sense HAT
+/// data logger (`temp,pres,hum,yaw,pitch,roll,mag_x,...,acc_x,...,gyro_x,...,datetime`, the
+/// time a `datetime.now()` text in the last column, the gyros in rad/s by the API, not the
+/// names) and a rocketry payload's SD card (`Time since startup (ms)`, sensor headers with
+/// units in brackets, `Gyroscope X ` with a trailing space). Each gives the gyro columns a
+/// person would pick, the date-times read as time stamps (10 Hz), and keeps them on output.
+#[test]
+fn sense_hat_and_sd_card_logs_read_as_they_come() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut hat = String::from(
+        "temp,pres,hum,yaw,pitch,roll,mag_x,mag_y,mag_z,acc_x,acc_y,acc_z,gyro_x,gyro_y,gyro_z,datetime\n",
+    );
+    let mut sd = String::from(
+        "Time since startup (ms),Ambient Light (0-1023),Pressure (pA),Pressure sensor temp (0.01C),\
+         Accelerometer X (g),Accelerometer Y (g),Accelerometer Z (g),Gyroscope X ,Gyroscope Y,Gyroscope Z\n",
+    );
+    let mut rng = gyroarray::rng::Stream::new(265, 0, 0);
+    for k in 0..2000 {
+        let (m, s) = (k / 600, (k % 600) as f64 / 10.0);
+        hat += &format!(
+            "31.2,1013.2,40.1,120.5,2.1,359.0,-20.1,5.2,30.3,0.01,-0.02,0.99,{:.6},{:.6},{:.6},2026-12-24 10:{:02}:{s:09.6}\n",
+            0.001 * rng.normal(),
+            0.001 * rng.normal(),
+            0.001 * rng.normal(),
+            40 + m
+        );
+        sd += &format!(
+            "{},512,101325,2150,0.001,0.002,1.003,{:.4},{:.4},{:.4}\n",
+            10 * k,
+            0.05 * rng.normal(),
+            0.05 * rng.normal(),
+            0.05 * rng.normal()
+        );
+    }
+    let (hat_f, sd_f) = (dir.path().join("data.csv"), dir.path().join("LOG00001.CSV"));
+    std::fs::write(&hat_f, hat).unwrap();
+    std::fs::write(&sd_f, sd).unwrap();
+    let json = |args: &[&str]| -> serde_json::Value {
+        let o = gyroarray(args, None);
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        serde_json::from_slice(&o.stdout).expect("JSON")
+    };
+    let names = |v: &serde_json::Value| -> Vec<String> {
+        v["channels"].as_array().unwrap().iter().map(|c| c["name"].as_str().unwrap().to_string()).collect()
+    };
+    let h = hat_f.to_str().unwrap();
+    let v = json(&["allan", h, "--units", "rads", "--format", "json", "-q"]);
+    assert_eq!(names(&v), ["gyro_x", "gyro_y", "gyro_z"]);
+    assert!((v["rate_hz"].as_f64().unwrap() - 10.0).abs() < 1e-6, "{}", v["rate_hz"]);
+    let v = json(&["allan", h, "--columns", "accel", "--format", "json", "-q"]);
+    assert_eq!(names(&v), ["acc_x", "acc_y", "acc_z"]);
+    let d = gyroarray(&["denoise", h, "--axis", "z", "--method", "average", "--units", "rads", "-q"], None);
+    assert!(d.status.success(), "{}", stderr(&d));
+    let out = String::from_utf8(d.stdout).unwrap();
+    // 2026-12-24 10:40:00 UTC is 1798108800 s since 1970, kept to the microsecond.
+    assert_eq!(out.lines().nth(1).unwrap().split(',').next().unwrap(), "1798108800.000000");
+    assert_eq!(out.lines().nth(2).unwrap().split(',').next().unwrap(), "1798108800.100000");
+    let v = json(&["allan", sd_f.to_str().unwrap(), "--format", "json", "-q"]);
+    assert_eq!(names(&v), ["Gyroscope X", "Gyroscope Y", "Gyroscope Z"], "names trimmed");
+    assert!((v["rate_hz"].as_f64().unwrap() - 100.0).abs() < 1e-6);
+    let v = json(&["allan", sd_f.to_str().unwrap(), "--columns", "accel", "--format", "json", "-q"]);
+    assert_eq!(v["channels"][2]["units"], "m/s^2");
+    // A date-time column whose later row is not one says where.
+    std::fs::write(&hat_f, "gyro_x,datetime\n0.1,2026-12-24 10:40:00.0\n0.2,12.5\n").unwrap();
+    let o = gyroarray(&["allan", h], None);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains(":3:") && stderr(&o).contains("is not a date and time"), "{}", stderr(&o));
+}

@@ -55,5 +55,11 @@ pub fn names_rad_per_s(name: &str) -> bool {
 
 pub(crate) fn looks_like_time(name: &str) -> bool {
     let n = name.to_ascii_lowercase();
-    n == "t" || n.starts_with("time") || n.starts_with("timestamp") || n == "sampletimefine"
+    n == "t"
+        || n.starts_with("time")
+        || n.starts_with("timestamp")
+        || n == "sampletimefine"
+        || n == "datetime"
+        || n == "date_time"
+        || n.starts_with("loggingtime")
 }

@@ -136,3 +136,81 @@ pub(crate) fn not_a_number(
 pub(crate) fn hint(missing: Missing, f: &[u8]) -> Option<Hint> {
     (missing == Missing::Error && is_missing(f)).then_some(Hint::MissingValue)
 }
+
+/// A date and time as loggers write them (`2026-12-24 10:40:00.123456`, ISO 8601's
+/// `2026-12-24T10:40:00.123Z` or with an offset `+01:00`, `/` between the date's fields): the
+/// microseconds since 1970-01-01 00:00 UTC (a time without an offset is taken as UTC: what
+/// matters to an analysis is the steps between stamps). Digits past the microsecond are
+/// dropped. None for anything else.
+pub(crate) fn parse_datetime_us(f: &[u8]) -> Option<i64> {
+    let num = |s: &[u8]| -> Option<i64> {
+        (!s.is_empty() && s.iter().all(u8::is_ascii_digit))
+            .then(|| s.iter().fold(0i64, |a, d| a * 10 + i64::from(d - b'0')))
+    };
+    if f.len() < 19 || !matches!(f[4], b'-' | b'/') || f[7] != f[4] || !matches!(f[10], b' ' | b'T') {
+        return None;
+    }
+    let (y, mo, d) = (num(&f[0..4])?, num(&f[5..7])?, num(&f[8..10])?);
+    if f[13] != b':' || f[16] != b':' {
+        return None;
+    }
+    let (h, mi, s) = (num(&f[11..13])?, num(&f[14..16])?, num(&f[17..19])?);
+    if !(1..=12).contains(&mo) || !(1..=31).contains(&d) || h > 23 || mi > 59 || s > 60 {
+        return None;
+    }
+    let mut rest = &f[19..];
+    let mut micros = 0i64;
+    if let Some(b'.' | b',') = rest.first() {
+        let digits = rest[1..].iter().take_while(|b| b.is_ascii_digit()).count();
+        if digits == 0 {
+            return None;
+        }
+        for k in 0..6 {
+            micros = micros * 10 + rest.get(1 + k).filter(|_| k < digits).map_or(0, |b| i64::from(b - b'0'));
+        }
+        rest = &rest[1 + digits..];
+    }
+    let offset_s = match rest {
+        [] | [b'Z'] => 0,
+        [sign @ (b'+' | b'-'), hh @ ..] => {
+            let (oh, om) = match hh {
+                [a, b, b':', c, e] | [a, b, c, e] => (num(&[*a, *b])?, num(&[*c, *e])?),
+                [a, b] => (num(&[*a, *b])?, 0),
+                _ => return None,
+            };
+            let o = oh * 3600 + om * 60;
+            if *sign == b'+' { o } else { -o }
+        }
+        _ => return None,
+    };
+    // Days from the civil date (H. Hinnant's algorithm, proleptic Gregorian).
+    let (y, m) = if mo <= 2 { (y - 1, mo + 9) } else { (y, mo - 3) };
+    let era = y.div_euclid(400);
+    let yoe = y - era * 400;
+    let doy = (153 * m + 2) / 5 + d - 1;
+    let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+    let days = era * 146_097 + doe - 719_468;
+    Some((days * 86_400 + h * 3600 + mi * 60 + s - offset_s) * 1_000_000 + micros)
+}
+
+#[cfg(test)]
+mod datetime_tests {
+    use super::parse_datetime_us;
+
+    #[test]
+    fn logger_date_times_read_as_microseconds() {
+        let at = |s: &str| parse_datetime_us(s.as_bytes());
+        assert_eq!(at("1970-01-01 00:00:00"), Some(0));
+        assert_eq!(at("2000-03-01T00:00:00Z"), Some(951_868_800_000_000));
+        assert_eq!(at("2026-12-24 10:40:00.123456"), Some(1_798_108_800_123_456));
+        assert_eq!(at("2026-12-24 10:40:00.1234567"), Some(1_798_108_800_123_456));
+        assert_eq!(at("2026/12/24 10:40:00.5"), Some(1_798_108_800_500_000));
+        assert_eq!(at("2026-12-24T11:40:00+01:00"), Some(1_798_108_800_000_000));
+        assert_eq!(at("2026-12-24T09:10:00-0130"), Some(1_798_108_800_000_000));
+        for bad in
+            ["2026-12-24", "10:40:00", "2026-13-01 00:00:00", "2026-12-24 10:40:00 PM", "1.5", "2026-12-24 10:4:00"]
+        {
+            assert_eq!(at(bad), None, "{bad}");
+        }
+    }
+}

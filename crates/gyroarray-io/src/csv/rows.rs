@@ -91,6 +91,8 @@ pub struct CsvRows {
     delim: Delimiter,
     pub(crate) time_idx: Option<usize>,
     time_unit: f64,
+    /// The time column holds dates and times (read as whole microseconds since 1970).
+    dated: bool,
     missing: Missing,
     fast_ok: bool,
     width: usize,
@@ -246,6 +248,7 @@ impl CsvRows {
             delim,
             time_idx,
             time_unit,
+            dated: false,
             missing: opts.missing,
             limits,
             fast_ok,
@@ -433,8 +436,23 @@ impl CsvRows {
                         let f = trim(&text[s..e]);
                         // Integer stamps (EuRoC's ns since 1970, about 1.4e18) are taken
                         // relative to the first one exactly, before they become doubles.
-                        match parse_i64(f).filter(|_| self.rows == 0 || self.t_base.is_some()) {
+                        // A date and time (`2026-12-24 10:40:00.123456`): whole microseconds.
+                        let date =
+                            (self.rows == 0 || self.dated).then(|| super::number::parse_datetime_us(f)).flatten();
+                        if self.rows == 0 && date.is_some() {
+                            self.dated = true;
+                            self.time_unit = 1e-6;
+                        }
+                        match date.or_else(|| parse_i64(f).filter(|_| self.rows == 0 || self.t_base.is_some())) {
                             Some(v) => Stamp::Int(v),
+                            None if self.dated => {
+                                let why = format!(
+                                    "column `{}`: `{}` is not a date and time as the first row's (YYYY-MM-DD HH:MM:SS)",
+                                    self.names[ti],
+                                    String::from_utf8_lossy(f)
+                                );
+                                return Err(parse_err(path, ln, s as u64 + 1, why));
+                            }
                             None => match number(f, path, ln, s, &self.names[ti], Missing::Skip)? {
                                 v if v.is_nan() => {
                                     let why = format!("column `{}`: no time stamp", self.names[ti]);
