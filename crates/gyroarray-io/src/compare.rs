@@ -321,7 +321,7 @@ impl CompareJob {
     }
 
     /// Runs it, `progress(done, total)` after each filter run.
-    pub fn run(self, progress: impl FnMut(usize, usize)) -> Result<Compared, CompareJobError> {
+    pub fn run(self, progress: impl FnMut(usize, usize) + Send) -> Result<Compared, CompareJobError> {
         let (amp, freq) = self.sine;
         let bb = self.broadband.table().map_err(CompareJobError::Io)?;
         let (mut source, statics, mut tests, cal) = match &self.statics {

@@ -280,11 +280,14 @@ pub const REST_PROBE: f64 = 0.05;
 /// The large probe's amplitude per tone, in the single gyro's stds: motion.
 pub const MOTION_PROBE: f64 = 5.0;
 
+/// One job's row and traces.
+type JobOut = (Row, Traces);
+
 /// Runs the comparison. `progress` is called after each unit of work with (done, total).
 pub fn compare(
     setup: &Setup,
     data: &Data<'_>,
-    mut progress: impl FnMut(usize, usize),
+    mut progress: impl FnMut(usize, usize) + Send,
 ) -> Result<(Vec<Row>, Traces), CompareError> {
     let n = data.static_channels.len();
     if n == 0 || setup.single >= n {
@@ -329,9 +332,12 @@ pub fn compare(
         .flat_map(|s| setup.methods.iter().map(move |m| (s, m)))
         .filter(|&(s, m)| !(s == Signal::Single && Some(m) == optimal.as_ref()))
         .collect();
-    let mut rows = Vec::new();
-    let mut traces = Traces::default();
-    for (done, &(signal, method)) in jobs.iter().enumerate() {
+    // The jobs run in parallel, each on its own (the filters are deterministic), and their
+    // results are put together in the jobs' order: the same rows as one after the other.
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let progress = std::sync::Mutex::new(&mut progress);
+    let one = |&(signal, method): &(Signal, &FilterSpec)| -> Result<JobOut, CompareError> {
+        let mut traces = Traces::default();
         let (model, pick): (&Tuning, Vec<usize>) = match signal {
             Signal::Single => (&tuning.single, vec![setup.single]),
             Signal::Array => (&tuning.array, (0..n).collect()),
@@ -384,7 +390,7 @@ pub fn compare(
             (Some(f), Some(bw)) => (f.from_m as f64 / rate) < 1.0 / (2.0 * std::f64::consts::PI * bw),
             _ => false,
         };
-        rows.push(Row {
+        let row = Row {
             signal,
             std_dps: metrics::std(ys),
             bias_dps: metrics::mean(ys),
@@ -398,12 +404,27 @@ pub fn compare(
             delay_motion_s: in_motion.delay_s,
             causal: method.causal(),
             method: method.clone(),
-        });
+        };
         if let Some(c) = curve {
             traces.allan.push((signal, method.clone(), c, fit));
         }
         traces.static_out.push((signal, method.clone(), y));
-        progress(done + 1, jobs.len());
+        let finished = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        if let Ok(mut p) = progress.lock() {
+            (*p)(finished, jobs.len());
+        }
+        Ok((row, traces))
+    };
+    use rayon::prelude::*;
+    let outs: Vec<Result<JobOut, CompareError>> = jobs.par_iter().map(one).collect();
+    let mut rows = Vec::with_capacity(outs.len());
+    let mut traces = Traces::default();
+    for out in outs {
+        let (row, t) = out?;
+        rows.push(row);
+        traces.allan.extend(t.allan);
+        traces.moving_out.extend(t.moving_out);
+        traces.static_out.extend(t.static_out);
     }
     Ok((rows, traces))
 }

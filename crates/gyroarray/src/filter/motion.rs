@@ -165,6 +165,11 @@ impl Channel {
         }
         for _ in 0..60 {
             let mid = 0.5 * (lo + hi);
+            // Once the midpoint is an end the interval cannot shrink: the steps left would
+            // change nothing.
+            if mid <= lo || mid >= hi {
+                break;
+            }
             match bw(mid) {
                 Some(b) if b < bandwidth_hz => lo = mid,
                 _ => hi = mid,
@@ -257,6 +262,9 @@ impl Channel {
         let (mut lo, mut hi) = (f(i - 1), f(i));
         for _ in 0..50 {
             let mid = (lo * hi).sqrt();
+            if mid <= lo || mid >= hi {
+                break;
+            }
             if gain(mid) < cut { hi = mid } else { lo = mid }
         }
         Some((lo * hi).sqrt())

@@ -190,6 +190,23 @@ pub struct Probe {
     rate_hz: f64,
     /// The analysis window: the last `window` samples.
     window: usize,
+    /// For the length of the first output measured: the probe's own projections on its tones,
+    /// and the tones' cosines and sines over the window when they fit in
+    /// [`PROBE_TABLE_BYTES`] (the same for every filter measured with it: computed once).
+    own: std::sync::OnceLock<Own>,
+}
+
+/// The most memory a probe keeps its tones' cosines and sines in (else they are computed
+/// for each output measured).
+pub const PROBE_TABLE_BYTES: usize = 64 << 20;
+
+/// What a probe computes once for outputs of one length.
+#[derive(Debug, Clone)]
+struct Own {
+    len: usize,
+    projections: Vec<(f64, f64)>,
+    /// Per tone, per sample of the window: (cos, sin) of its phase.
+    trig: Option<Vec<(f64, f64)>>,
 }
 
 /// A filter's measured response at the probe's tones.
@@ -224,7 +241,8 @@ impl Probe {
         bins.dedup();
         let k = bins.len() as f64;
         let phases = (0..bins.len()).map(|i| -PI * (i as f64) * (i as f64 + 1.0) / k).collect();
-        Self { freqs_hz: bins.iter().map(|&b| b as f64 * bin).collect(), phases, amplitude, rate_hz, window }
+        let freqs_hz = bins.iter().map(|&b| b as f64 * bin).collect();
+        Self { freqs_hz, phases, amplitude, rate_hz, window, own: std::sync::OnceLock::new() }
     }
 
     /// The probe signal, `len` samples.
@@ -243,21 +261,53 @@ impl Probe {
     pub fn response(&self, y: &[f64]) -> Response {
         let len = y.len();
         let start = len.saturating_sub(self.window);
-        let x = self.signal(len);
+        let angle = |f: f64, t: usize| 2.0 * PI * f * t as f64 / self.rate_hz;
         let project = |s: &[f64], f: f64| {
             let (mut c, mut q) = (0.0, 0.0);
             for (t, v) in s.iter().enumerate().skip(start) {
-                let a = 2.0 * PI * f * t as f64 / self.rate_hz;
+                let a = angle(f, t);
                 c += v * a.cos();
                 q += v * a.sin();
             }
             (c, q)
         };
+        let own_of = |len: usize, table: bool| {
+            let x = self.signal(len);
+            let projections = self.freqs_hz.iter().map(|&f| project(&x, f)).collect();
+            let n = len - start;
+            let trig = (table && n * self.freqs_hz.len() * 16 <= PROBE_TABLE_BYTES).then(|| {
+                self.freqs_hz
+                    .iter()
+                    .flat_map(|&f| (start..len).map(move |t| (angle(f, t).cos(), angle(f, t).sin())))
+                    .collect()
+            });
+            Own { len, projections, trig }
+        };
+        let own = self.own.get_or_init(|| own_of(len, true));
+        let computed;
+        let own = if own.len == len {
+            own
+        } else {
+            computed = own_of(len, false);
+            &computed
+        };
+        let n = len - start;
+        // The same sums as `project`, from the table.
+        let project_y = |k: usize, f: f64| match &own.trig {
+            Some(trig) => {
+                let (mut c, mut q) = (0.0, 0.0);
+                for (v, (co, si)) in y[start..].iter().zip(&trig[k * n..(k + 1) * n]) {
+                    c += v * co;
+                    q += v * si;
+                }
+                (c, q)
+            }
+            None => project(y, f),
+        };
         let (mut gain, mut phase) = (Vec::new(), Vec::new());
         let mut last = 0.0;
-        for &f in &self.freqs_hz {
-            let (yc, ys) = project(y, f);
-            let (xc, xs) = project(&x, f);
+        for (k, (&f, &(xc, xs))) in self.freqs_hz.iter().zip(&own.projections).enumerate() {
+            let (yc, ys) = project_y(k, f);
             // H = Y / X with Y = ys + i yc (the sine's phasor convention).
             let (yr, yi) = (ys, yc);
             let (xr, xi) = (xs, xc);
