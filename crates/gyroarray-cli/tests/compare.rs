@@ -66,11 +66,17 @@ fn the_paper_preset_every_filter_helps_at_rest_and_the_defaults_help_in_motion()
     }
     let paper = num(find(sine, "array", "kalman-paper"), "rmse_ratio_to_raw");
     assert!(paper > 1.0, "the paper's form lags the sine: {paper}");
-    let md = gyroarray(&["compare", "-q", "--methods", "raw,sage-husa"], None);
+    let md = gyroarray(&["compare", "-q", "--methods", "raw,sage-husa,sage-husa-paper"], None);
     let text = String::from_utf8_lossy(&md.stdout);
     let verdict = text.find("## Verdict").expect("the verdict");
     assert!(verdict < text.find("## Table 1").expect("Table 1"), "the verdict leads");
-    assert!(text.contains("| array | sage-husa |") && text.contains("(0.0066)"), "{text}");
+    // The paper's Sage-Husa figure (0.0066 deg/s on the array) stands beside its own filter,
+    // the adaptive default has none.
+    let table1 = &text[text.find("## Table 1").unwrap()..text.find("## At rest").unwrap()];
+    let array = table1.lines().find(|l| l.starts_with("| array |")).expect("the array row");
+    let cells: Vec<&str> = array.split('|').map(str::trim).collect();
+    assert!(!cells[3].contains('(') && cells[4].ends_with("(0.0066)"), "{table1}");
+    assert!(text.contains("| array | sage-husa |"), "{text}");
 }
 
 /// `--bandwidth B` gives the filters that bandwidth at rest, within 10%, from 0.5 to 20 Hz
