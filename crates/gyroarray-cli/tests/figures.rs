@@ -110,14 +110,15 @@ fn every_figure_renders_with_its_legend_outside_the_plot() {
         svgs.push((format!("report figure {}", svgs.len() - 1), rest[at..end].to_string()));
         rest = &rest[end..];
     }
-    assert_eq!(svgs.len(), 8);
+    // allan and denoise's, then the report's: six Allan panels, three moving tests, the trade-off.
+    assert_eq!(svgs.len(), 12);
     let spectrum = std::fs::read_to_string(p("spectrum.svg")).expect("svg");
     assert!(spectrum.contains("noise spectrum, low-pass"), "the spectrum's title says the corner");
     svgs.push(("calibrate --plot".into(), spectrum));
     // What the SVGs say, browser or not: overlaps named, the trade-off's log axis labelled
     // below 0.05 where the array points are, every slope guide its own legend entry.
     assert!(svgs.iter().any(|(_, s)| s.contains("(on ")), "no overlap named in any figure");
-    let trade = &svgs[7].1;
+    let trade = &svgs[11].1;
     assert!(trade.contains(">0.02<") || trade.contains(">\n0.02\n<"), "the trade-off's y axis has no 0.02 label");
     let allan = &svgs[0].1;
     for guide in ["slope -1/2: N", "slope 0: 0.664 B"] {
