@@ -69,7 +69,7 @@ impl PyRecording {
     #[getter]
     fn time_s<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         let rec = &self.inner;
-        let t: Vec<f64> = match (&rec.times, rec.origin_s) {
+        let t: Vec<f64> = match (&rec.times, rec.origin_s()) {
             (Some(t), Some(o)) if t.len() == rec.len() => t.iter().map(|v| o + v).collect(),
             _ => (0..rec.len()).map(|k| k as f64 / rec.rate_hz).collect(),
         };

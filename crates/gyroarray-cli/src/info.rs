@@ -188,12 +188,7 @@ pub fn run(args: Args, _global: &Global) -> Result<(), Failure> {
             (info.names, cols, info.rate_hz, kept, info.steps)
         };
     if args.stretch.given() && samples == 0 {
-        return Err(Failure::input(anyhow::anyhow!(
-            "--start/--end: no samples between {} s and {} of {}",
-            args.stretch.start.unwrap_or(0.0),
-            args.stretch.end.map_or("the end".to_string(), |e| format!("{e} s")),
-            name.display()
-        )));
+        return Err(Failure::input(anyhow::anyhow!(stretch.empty(&name.display().to_string()))));
     }
     let info = JsonInfo {
         schema: "gyroarray.info/1",

@@ -204,27 +204,8 @@ impl StretchArgs {
     }
 
     /// The times they keep, checked, for a recording read as it streams.
-    pub fn window(&self) -> Result<Window, Failure> {
-        gyroarray_io::check_stretch(self.start, self.end).map_err(|e| Failure::input(anyhow!(e)))?;
-        Ok(Window { start: self.start.unwrap_or(0.0), end: self.end.unwrap_or(f64::INFINITY) })
-    }
-}
-
-/// The times --start/--end keep: `start <= t < end` ([`Recording::stretch`]'s).
-#[derive(Debug, Clone, Copy)]
-pub struct Window {
-    start: f64,
-    end: f64,
-}
-
-impl Window {
-    /// Whether the sample at `t` s since the first is kept (a sample of unknown time is, when
-    /// the window is the whole recording).
-    pub fn keeps(&self, t: f64) -> bool {
-        if t.is_nan() {
-            return self.start == 0.0 && self.end == f64::INFINITY;
-        }
-        t >= self.start && t < self.end
+    pub fn window(&self) -> Result<gyroarray_io::Window, Failure> {
+        gyroarray_io::Window::new(self.start, self.end).map_err(|e| Failure::input(anyhow!(e)))
     }
 }
 
@@ -282,16 +263,33 @@ pub fn read_inputs_with_accel(
     raw: &RawArgs,
     keep_time: bool,
 ) -> Result<Recording, Failure> {
-    let mut sources = Vec::with_capacity(files.len());
-    for f in files {
-        sources.push(open(f)?);
-    }
-    read(sources, &read_options(csv, raw, keep_time), raw, csv)
+    read_files(files, csv, raw, keep_time, None)
 }
 
 /// [`read_inputs`] with the rotated sensors' map `map` in place of `--map`'s (Some: a model
 /// file's).
 pub fn read_inputs_mapped(
+    files: &[PathBuf],
+    csv: &CsvArgs,
+    raw: &RawArgs,
+    keep_time: bool,
+    map: Option<&[gyroarray_io::AxisMap]>,
+) -> Result<Recording, Failure> {
+    let rec = read_files(files, csv, raw, keep_time, map)?;
+    let kinds = rec.column_kinds();
+    if let Some(i) = kinds.iter().position(|k| k.role == gyroarray_io::Role::Accelerometer) {
+        return Err(Failure::input(anyhow!(
+            "{}: column `{}` is an accelerometer: the filters fuse gyro rates (`allan` analyses accelerometers)",
+            rec.source.display(),
+            rec.names[i]
+        )));
+    }
+    Ok(rec)
+}
+
+/// Opens `files` and reads them as one recording, the map `map` in place of `--map`'s when
+/// given, whatever columns they pick.
+fn read_files(
     files: &[PathBuf],
     csv: &CsvArgs,
     raw: &RawArgs,
@@ -306,16 +304,7 @@ pub fn read_inputs_mapped(
     if let Some(m) = map {
         o.map = m.to_vec();
     }
-    let rec = read(sources, &o, raw, csv)?;
-    let kinds = rec.column_kinds();
-    if let Some(i) = kinds.iter().position(|k| k.role == gyroarray_io::Role::Accelerometer) {
-        return Err(Failure::input(anyhow!(
-            "{}: column `{}` is an accelerometer: the filters fuse gyro rates (`allan` analyses accelerometers)",
-            rec.source.display(),
-            rec.names[i]
-        )));
-    }
-    Ok(rec)
+    read(sources, &o, raw, csv)
 }
 
 /// The map to read a recording with when a model file is given: the model's when `--map` is

@@ -2,7 +2,7 @@
 //! its JSON form, `gyroarray.allan/1`: what `gyroarray allan --format json` writes and the
 //! Python module's `allan` returns, from one code path.
 
-use crate::kalibr::{kalibr_noise_density, kalibr_random_walk};
+use crate::kalibr::kalibr_entries;
 use crate::model::TermJson;
 use gyroarray::allan::{Curve, Deviation, NoiseFit, ReadOff, read_off};
 use gyroarray::units::{S_PER_H, SQRT_S_PER_H};
@@ -149,15 +149,17 @@ impl ChannelAnalysis {
                     acceleration_rw_m_s2_sqrt_h: r.rrw.map(|v| v * ACC_K_M_S2_SQRT_H),
                 },
             }),
-            kalibr: self.fit.as_ref().map(|f| match self.quantity {
-                Quantity::AngularRate => KalibrJson::Gyroscope {
-                    gyroscope_noise_density: kalibr_noise_density(f),
-                    gyroscope_random_walk: kalibr_random_walk(f),
-                },
-                Quantity::Acceleration => KalibrJson::Accelerometer {
-                    accelerometer_noise_density: crate::kalibr::kalibr_accel_noise_density(f),
-                    accelerometer_random_walk: crate::kalibr::kalibr_accel_random_walk(f),
-                },
+            kalibr: self.fit.as_ref().map(|f| {
+                let (density, walk) = kalibr_entries(self.quantity, f);
+                match self.quantity {
+                    Quantity::AngularRate => {
+                        KalibrJson::Gyroscope { gyroscope_noise_density: density, gyroscope_random_walk: walk }
+                    }
+                    Quantity::Acceleration => KalibrJson::Accelerometer {
+                        accelerometer_noise_density: density,
+                        accelerometer_random_walk: walk,
+                    },
+                }
             }),
         }
     }

@@ -145,7 +145,6 @@ pub fn assemble(path: &Path, streams: Vec<ImuStream>, opts: &ImuOptions) -> Resu
         // With gaps, the rate of the steps that are not gaps, as for every reader.
         rate_hz: steps.as_ref().filter(|s| s.gaps > 0).map_or(rate_hz, |s| 1.0 / s.sample_period_s()),
         times: Some(reference.t_ns.iter().map(|&t| (t - t0) as f64 * 1e-9).collect()),
-        origin_s: Some(t0 as f64 * 1e-9),
         origin: Some(crate::TimeOrigin::Ticks { ticks: t0, unit_s: 1e-9 }),
         steps,
         gaps: Vec::new(),

@@ -34,6 +34,16 @@ pub fn kalibr_accel_random_walk(f: &NoiseFit) -> f64 {
     f.rrw.value
 }
 
+/// Kalibr's (noise density, random walk) of a fit of samples of quantity `q`: a gyro's in
+/// rad/s/sqrt(Hz) and rad/s^2/sqrt(Hz), an accelerometer's in m/s^2/sqrt(Hz) and
+/// m/s^3/sqrt(Hz).
+pub fn kalibr_entries(q: crate::Quantity, f: &NoiseFit) -> (f64, f64) {
+    match q {
+        crate::Quantity::AngularRate => (kalibr_noise_density(f), kalibr_random_walk(f)),
+        crate::Quantity::Acceleration => (kalibr_accel_noise_density(f), kalibr_accel_random_walk(f)),
+    }
+}
+
 /// What goes into an `imu.yaml`: the fits of one IMU's gyro and accelerometer columns, by
 /// name, its rate, and the ROS topic when the recording came from one.
 #[derive(Debug, Clone, Copy)]
@@ -76,22 +86,19 @@ pub fn kalibr_imu_yaml(imu: &KalibrImu<'_>) -> String {
     if imu.gyros.is_empty() {
         s.push_str(&missing("gyroscope"));
     }
-    let list =
-        |s: &mut String, fits: &[(&str, &NoiseFit)], density: fn(&NoiseFit) -> f64, walk: fn(&NoiseFit) -> f64| {
-            for (name, f) in fits {
-                let _ = writeln!(
-                    s,
-                    "#   {name}: noise density {:.6e}{}, random walk {:.6e}{}",
-                    density(f),
-                    if f.arw.upper_bound_only { " (upper bound)" } else { "" },
-                    walk(f),
-                    if f.rrw.upper_bound_only { " (upper bound)" } else { "" }
-                );
-            }
-        };
-    list(&mut s, imu.accelerometers, kalibr_accel_noise_density, kalibr_accel_random_walk);
-    list(&mut s, imu.gyros, kalibr_noise_density, kalibr_random_walk);
-    let max = |fits: &[(&str, &NoiseFit)], g: fn(&NoiseFit) -> f64| fits.iter().map(|(_, f)| g(f)).fold(0.0, f64::max);
+    use crate::Quantity::{Acceleration, AngularRate};
+    let sensors = [(Acceleration, imu.accelerometers, "accelerometer"), (AngularRate, imu.gyros, "gyroscope")];
+    for (q, fits, _) in sensors {
+        for (name, f) in fits {
+            let (density, walk) = kalibr_entries(q, f);
+            let _ = writeln!(
+                s,
+                "#   {name}: noise density {density:.6e}{}, random walk {walk:.6e}{}",
+                if f.arw.upper_bound_only { " (upper bound)" } else { "" },
+                if f.rrw.upper_bound_only { " (upper bound)" } else { "" }
+            );
+        }
+    }
     match imu.topic {
         Some(t) => {
             let _ = writeln!(s, "rostopic: {t}");
@@ -99,13 +106,11 @@ pub fn kalibr_imu_yaml(imu: &KalibrImu<'_>) -> String {
         None => s.push_str("# rostopic: the IMU topic of the bag Kalibr calibrates from (this recording named none)\n"),
     }
     let _ = writeln!(s, "update_rate: {}", imu.rate_hz);
-    if !imu.accelerometers.is_empty() {
-        let _ = writeln!(s, "accelerometer_noise_density: {}", max(imu.accelerometers, kalibr_accel_noise_density));
-        let _ = writeln!(s, "accelerometer_random_walk: {}", max(imu.accelerometers, kalibr_accel_random_walk));
-    }
-    if !imu.gyros.is_empty() {
-        let _ = writeln!(s, "gyroscope_noise_density: {}", max(imu.gyros, kalibr_noise_density));
-        let _ = writeln!(s, "gyroscope_random_walk: {}", max(imu.gyros, kalibr_random_walk));
+    for (q, fits, what) in sensors.into_iter().filter(|(_, fits, _)| !fits.is_empty()) {
+        let entries = fits.iter().map(|(_, f)| kalibr_entries(q, f));
+        let (density, walk) = entries.fold((0.0, 0.0), |(d, w), (a, b)| (f64::max(d, a), f64::max(w, b)));
+        let _ = writeln!(s, "{what}_noise_density: {density}");
+        let _ = writeln!(s, "{what}_random_walk: {walk}");
     }
     s
 }

@@ -82,8 +82,8 @@ pub use csv_out::{SimCsvWriter, write_f64};
 pub use error::{Hint, IoError};
 pub use imu::{ImuOptions, ImuStream, assemble, decode_imu_cdr, decode_imu_ros1};
 pub use kalibr::{
-    KalibrImu, kalibr_accel_noise_density, kalibr_accel_random_walk, kalibr_imu_yaml, kalibr_noise_density,
-    kalibr_random_walk,
+    KalibrImu, kalibr_accel_noise_density, kalibr_accel_random_walk, kalibr_entries, kalibr_imu_yaml,
+    kalibr_noise_density, kalibr_random_walk,
 };
 #[cfg(feature = "mcap")]
 pub use mcap_in::read_mcap;
@@ -96,9 +96,7 @@ pub use profile::{ProfileSpecError, parse_profile_csv, parse_profile_spec, read_
 pub use raw::{
     RawFormat, for_each_raw, for_each_raw_f64, for_each_raw_f64_frames, for_each_raw_frames, read_raw, read_raw_f64,
 };
-pub use recording::{
-    MixedAxes, Recording, TimeOrigin, check_stretch, column_kinds, long_vec, mixed_axes, mixed_axes_mapped,
-};
+pub use recording::{MixedAxes, Recording, TimeOrigin, Window, column_kinds, long_vec, mixed_axes, mixed_axes_mapped};
 pub use roles::{
     Axis, AxisMap, ColumnKind, Role, STANDARD_GRAVITY, accel_columns, accel_to_m_s2, apply_map, classify, map_kinds,
     rate_columns,

@@ -16,10 +16,9 @@ pub struct Recording {
     pub rate_hz: f64,
     /// The time stamps, s since the first, when the reader was asked to keep them.
     pub times: Option<Vec<f64>>,
-    /// The first time stamp, s, when there are stamps (`times` and the steps are relative to it).
-    pub origin_s: Option<f64>,
-    /// The first time stamp as the input wrote it (integer ticks kept whole), to write stamps
-    /// back with the input's digits ([`TimeOrigin::write`]).
+    /// The first time stamp as the input wrote it (integer ticks kept whole), when there are
+    /// stamps: `times` and the steps are relative to it, and output written at them keeps the
+    /// input's digits ([`TimeOrigin::write`]).
     pub origin: Option<TimeOrigin>,
     /// The time stamps' steps and gaps, when the recording has time stamps.
     pub steps: Option<crate::TimeSteps>,
@@ -41,12 +40,16 @@ impl Recording {
             channels,
             rate_hz,
             times: None,
-            origin_s: None,
             origin: None,
             steps: None,
             gaps: Vec::new(),
             notes: Vec::new(),
         }
+    }
+
+    /// The first time stamp, s, when there are stamps.
+    pub fn origin_s(&self) -> Option<f64> {
+        self.origin.map(TimeOrigin::seconds)
     }
 
     /// The channels as slices, one per channel: the layout every batch filter and analysis
@@ -69,7 +72,7 @@ impl Recording {
     /// by the time stamps when the recording has them, else by its rate. The range of
     /// samples, or an error naming the flags (`--start`, `--end`) and what the recording has.
     pub fn stretch(&self, start: Option<f64>, end: Option<f64>) -> Result<(usize, usize), String> {
-        check_stretch(start, end)?;
+        let window = Window::new(start, end)?;
         let len = self.len();
         let at = |t: f64| match &self.times {
             Some(ts) => ts.partition_point(|&x| x < t),
@@ -78,10 +81,8 @@ impl Recording {
         let (from, to) = (start.map_or(0, at), end.map_or(len, at));
         if to <= from {
             return Err(format!(
-                "--start/--end: no samples between {} s and {} of {} ({len} samples, {:.3} s)",
-                start.unwrap_or(0.0),
-                end.map_or("the end".to_string(), |e| format!("{e} s")),
-                self.source.display(),
+                "{} ({len} samples, {:.3} s)",
+                window.empty(&self.source.display().to_string()),
                 len as f64 / self.rate_hz
             ));
         }
@@ -188,33 +189,55 @@ impl TimeOrigin {
             && (x - x.round()).abs() <= (4.0 * f64::EPSILON * x.abs()).max(1e-6)
             && let Some(total) = ticks.checked_add(x.round() as i64)
         {
-            let scale = 10i64.pow(digits as u32);
-            let (whole, frac) = (total.div_euclid(scale), total.rem_euclid(scale));
-            if total < 0 {
-                // -1.5 s is whole -2 and fraction 0.5: written from the magnitude.
-                let m = total.unsigned_abs();
-                let s = 10u64.pow(digits as u32);
-                buf.extend_from_slice(format!("-{}.{:0w$}", m / s, m % s, w = digits).as_bytes());
-            } else {
-                buf.extend_from_slice(format!("{whole}.{frac:0w$}", w = digits).as_bytes());
-            }
+            // From the magnitude, so that -1.5 s is written `-1.500`, not whole -2 and 0.5.
+            let (m, scale) = (total.unsigned_abs(), 10u64.pow(digits as u32));
+            let sign = if total < 0 { "-" } else { "" };
+            buf.extend_from_slice(format!("{sign}{}.{:0w$}", m / scale, m % scale, w = digits).as_bytes());
             return;
         }
         crate::csv_out::write_f64(buf, self.seconds() + t_s);
     }
 }
 
-/// Whether `start` and `end` (s since a recording's first sample, either open) can pick a
-/// stretch: times >= 0; the error names the flag.
-pub fn check_stretch(start: Option<f64>, end: Option<f64>) -> Result<(), String> {
-    for (name, v) in [("start", start), ("end", end)] {
-        if let Some(v) = v
-            && !(v.is_finite() && v >= 0.0)
-        {
-            return Err(format!("--{name}: a time >= 0 s expected, got {v}"));
+/// The times `--start`/`--end` keep, s since a recording's first sample, either open:
+/// `start <= t < end`, as [`Recording::stretch`] picks them (for a recording read as it
+/// streams).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Window {
+    start: Option<f64>,
+    end: Option<f64>,
+}
+
+impl Window {
+    /// The window, when both are times >= 0; the error names the flag.
+    pub fn new(start: Option<f64>, end: Option<f64>) -> Result<Self, String> {
+        for (name, v) in [("start", start), ("end", end)] {
+            if let Some(v) = v
+                && !(v.is_finite() && v >= 0.0)
+            {
+                return Err(format!("--{name}: a time >= 0 s expected, got {v}"));
+            }
         }
+        Ok(Self { start, end })
     }
-    Ok(())
+
+    /// Whether the sample at `t` s since the first is kept (one of unknown time, NaN, only
+    /// when the window is the whole recording).
+    pub fn keeps(&self, t: f64) -> bool {
+        if t.is_nan() {
+            return self.start.is_none_or(|s| s == 0.0) && self.end.is_none();
+        }
+        t >= self.start.unwrap_or(0.0) && self.end.is_none_or(|e| t < e)
+    }
+
+    /// The error of a window with no sample of `source` in it.
+    pub fn empty(&self, source: &str) -> String {
+        format!(
+            "--start/--end: no samples between {} s and {} of {source}",
+            self.start.unwrap_or(0.0),
+            self.end.map_or("the end".to_string(), |e| format!("{e} s"))
+        )
+    }
 }
 
 pub use gyroarray::memory::long_vec;

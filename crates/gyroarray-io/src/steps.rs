@@ -278,7 +278,7 @@ pub fn step_to_nearest<D: PartialOrd>(j: &mut usize, len: usize, distance: impl 
 /// with [`Missing::Skip`]). Column names that repeat across recordings are prefixed with the
 /// file's stem. The result keeps the first one's stamps.
 pub fn align(mut recs: Vec<Recording>, missing: Missing) -> Result<Recording, IoError> {
-    if let Some(r) = recs.iter().find(|r| r.times.is_none() || r.origin_s.is_none()) {
+    if let Some(r) = recs.iter().find(|r| r.times.is_none() || r.origin.is_none()) {
         return Err(IoError::data(&r.source, "aligning several files needs time stamps, and this one has none"));
     }
     if recs.is_empty() {
@@ -291,7 +291,7 @@ pub fn align(mut recs: Vec<Recording>, missing: Missing) -> Result<Recording, Io
         }
     }
     let mut out = recs.remove(0);
-    let origin = out.origin_s.unwrap_or(0.0);
+    let origin = out.origin_s().unwrap_or(0.0);
     let times: Vec<f64> = out.times.clone().unwrap_or_default();
     let half = 0.5 / out.rate_hz;
     let stem = |r: &Recording| r.source.file_stem().map_or(String::new(), |s| s.to_string_lossy().into_owned());
@@ -299,7 +299,7 @@ pub fn align(mut recs: Vec<Recording>, missing: Missing) -> Result<Recording, Io
     out.names = out.names.iter().map(|n| prefix(&out, n)).collect();
     for r in recs {
         let their: Vec<f64> =
-            r.times.as_deref().unwrap_or_default().iter().map(|t| t + r.origin_s.unwrap_or(0.0)).collect();
+            r.times.as_deref().unwrap_or_default().iter().map(|t| t + r.origin_s().unwrap_or(0.0)).collect();
         let mut j = 0usize;
         let mut picks: Vec<Option<usize>> = Vec::with_capacity(times.len());
         for (k, t) in times.iter().enumerate() {

@@ -76,12 +76,7 @@ fn kalibr_entries_match_allantools_within_five_percent() {
         let a = ChannelAnalysis::new(name, plan.compute(&y).expect("curve"), None, rate);
         assert_eq!(a.quantity, quantity);
         let fit = a.fit.as_ref().expect("fit");
-        let (density, walk) = match quantity {
-            Quantity::AngularRate => (gyroarray_io::kalibr_noise_density(fit), gyroarray_io::kalibr_random_walk(fit)),
-            Quantity::Acceleration => {
-                (gyroarray_io::kalibr_accel_noise_density(fit), gyroarray_io::kalibr_accel_random_walk(fit))
-            }
-        };
+        let (density, walk) = gyroarray_io::kalibr_entries(quantity, fit);
         let (d_ref, w_ref) = (f("noise_density"), f("random_walk"));
         assert!((density / d_ref - 1.0).abs() < 0.05, "{name}: noise density {density:e} against {d_ref:e}");
         assert!((walk / w_ref - 1.0).abs() < 0.05, "{name}: random walk {walk:e} against {w_ref:e}");

@@ -38,9 +38,7 @@ pub struct CsvInfo {
     pub rows: usize,
     /// The time stamps' steps, when there is a time column.
     pub steps: Option<TimeSteps>,
-    /// The first time stamp, s (the times are relative to it).
-    pub origin_s: Option<f64>,
-    /// The first time stamp as the file wrote it.
+    /// The first time stamp as the file wrote it (the times are relative to it).
     pub origin: Option<crate::TimeOrigin>,
     /// What was assumed about the file's shape (trailing separators, rows short of the
     /// header's columns, rows written twice), a sentence each, for the user to see.
@@ -97,7 +95,6 @@ pub fn read_csv_sized<R: Read>(
         channels: channels.into_inner(),
         rate_hz: info.rate_hz,
         times: (opts.keep_time && info.steps.is_some()).then_some(times),
-        origin_s: info.origin_s,
         origin: info.origin,
         steps: info.steps,
         gaps: Vec::new(),
@@ -223,7 +220,7 @@ pub fn for_each_csv_row<R: Read>(
         emit!(pending[0], &pending[1..]);
     }
     let (rows, time_idx, t_first, t_last) = (parser.rows, parser.time_idx, parser.t_first, parser.t_last);
-    let (origin_s, origin) = (parser.origin_s(), parser.origin());
+    let origin = parser.origin();
     if rows == 0 {
         return Err(parse_err(path, ln, 1, "no data rows after the header".into()));
     }
@@ -239,7 +236,7 @@ pub fn for_each_csv_row<R: Read>(
         (None, _) if time_idx.is_some() && rows >= 2 => (rows - 1) as f64 / (t_last - t_first),
         (None, _) => return Err(parse_err(path, ln, 1, "one sample: a rate needs at least two time stamps".into())),
     };
-    Ok(CsvInfo { names: picked_names, rate_hz, rows, steps, origin_s, origin, notes })
+    Ok(CsvInfo { names: picked_names, rate_hz, rows, steps, origin, notes })
 }
 
 /// CSV of every common dialect: the first of [`crate::READERS`], which also reads whatever no

@@ -344,14 +344,9 @@ impl CsvRows {
         self.rows
     }
 
-    /// The first row's time stamp, s (None before it, or without a time column): the times
+    /// The first row's time stamp as the file wrote it (None before it, or without a time
+    /// column): whole ticks of the time column's unit, or seconds. The times
     /// [`CsvRows::parse`] gives are relative to it.
-    pub fn origin_s(&self) -> Option<f64> {
-        self.origin().map(crate::TimeOrigin::seconds)
-    }
-
-    /// The first row's time stamp as the file wrote it: whole ticks of the time column's
-    /// unit, or seconds.
     pub fn origin(&self) -> Option<crate::TimeOrigin> {
         match (self.t_base, self.f_base) {
             (Some(ticks), _) => Some(crate::TimeOrigin::Ticks { ticks, unit_s: self.time_unit }),

@@ -271,27 +271,32 @@ impl Probe {
             }
             (c, q)
         };
-        let own_of = |len: usize, table: bool| {
+        let n = len - start;
+        // What is the same for every output of this length, once (a table only the first time).
+        let own_of = |table: bool| {
             let x = self.signal(len);
             let projections = self.freqs_hz.iter().map(|&f| project(&x, f)).collect();
-            let n = len - start;
             let trig = (table && n * self.freqs_hz.len() * 16 <= PROBE_TABLE_BYTES).then(|| {
                 self.freqs_hz
                     .iter()
-                    .flat_map(|&f| (start..len).map(move |t| (angle(f, t).cos(), angle(f, t).sin())))
+                    .flat_map(|&f| {
+                        (start..len).map(move |t| {
+                            let a = angle(f, t);
+                            (a.cos(), a.sin())
+                        })
+                    })
                     .collect()
             });
             Own { len, projections, trig }
         };
-        let own = self.own.get_or_init(|| own_of(len, true));
+        let own = self.own.get_or_init(|| own_of(true));
         let computed;
         let own = if own.len == len {
             own
         } else {
-            computed = own_of(len, false);
+            computed = own_of(false);
             &computed
         };
-        let n = len - start;
         // The same sums as `project`, from the table.
         let project_y = |k: usize, f: f64| match &own.trig {
             Some(trig) => {
