@@ -39,6 +39,7 @@ pub mod error;
 pub mod experiment;
 pub mod filter;
 pub mod fusion;
+mod memo;
 pub mod memory;
 pub mod metrics;
 mod named;

@@ -145,6 +145,91 @@ pub struct Rung {
     pub bandwidth_hz: Option<f64>,
 }
 
+/// What a ladder's construction computes from its noise, sample step, sensor and rest
+/// bandwidth alone: the rungs' models and the table of gains and rest statistics (the costly
+/// part: tens of thousands of frequency responses). Kept in a [`crate::memo::Memo`], so the
+/// ladders `compare` builds for every method and signal (and each guard's fallback) compute
+/// it once per distinct input.
+#[derive(Debug)]
+struct Plan {
+    f: Vec<M4>,
+    h: V4,
+    rungs: Vec<Rung>,
+    table: Vec<Entry>,
+}
+
+impl Plan {
+    fn of(
+        noise: &ChannelNoise,
+        r: f64,
+        dt: f64,
+        alpha: Option<f64>,
+        rest_hz: f64,
+    ) -> Result<std::sync::Arc<Self>, ConfigError> {
+        type Key = [u64; 10];
+        static MEMO: crate::memo::Memo<Key, Result<std::sync::Arc<Plan>, ConfigError>> = crate::memo::Memo::new(16);
+        let key = crate::memo::bits([
+            noise.arw,
+            noise.bias_instability,
+            noise.rrw,
+            noise.quantization,
+            noise.white_var,
+            r,
+            dt,
+            alpha.map_or(0.0, |_| 1.0),
+            alpha.unwrap_or(0.0),
+            rest_hz,
+        ]);
+        MEMO.get_or(key, || Self::compute(noise, r, dt, alpha, rest_hz).map(std::sync::Arc::new))
+    }
+
+    fn compute(noise: &ChannelNoise, r: f64, dt: f64, alpha: Option<f64>, rest_hz: f64) -> Result<Self, ConfigError> {
+        let mut chans = vec![Channel::for_bandwidth(Motion::Rw, rest_hz, r, dt, alpha)?];
+        let mut rungs = vec![Rung { motion: Motion::Rw, bandwidth_hz: Some(rest_hz) }];
+        let bands = rung_bandwidths(rest_hz, dt);
+        for &b in &bands {
+            chans.push(Channel::for_bandwidth(Motion::Cj, b, r, dt, alpha)?);
+            rungs.push(Rung { motion: Motion::Cj, bandwidth_hz: Some(b) });
+        }
+        // The top: the sensor's inverse (a random walk with no smoothing), or the samples
+        // themselves without a sensor state.
+        chans.push(Channel::new(1, 1e8 * r / dt, dt, alpha));
+        rungs.push(Rung { motion: Motion::Rw, bandwidth_hz: None });
+        let table: Vec<Entry> = (-GRID_BELOW..=GRID_ABOVE)
+            .map(|i| {
+                let scale = 2f64.powf(i as f64 / 2.0);
+                let rs = r * scale;
+                let gains: Vec<V4> = chans.iter().map(|c| c.steady_gain(rs)).collect();
+                let noise_here = ChannelNoise::new(
+                    noise.arw * scale.sqrt(),
+                    noise.bias_instability,
+                    noise.rrw,
+                    noise.quantization,
+                    rs,
+                );
+                let inv_sigma2 = (0..chans.len() - 1)
+                    .map(|k| {
+                        let s2 = spectral(&noise_here, alpha, dt, |f| {
+                            (chans[k].noise_response(&gains[k], f) - chans[k + 1].noise_response(&gains[k + 1], f))
+                                .norm_sqr()
+                        });
+                        if s2 > 0.0 { 1.0 / s2 } else { 0.0 }
+                    })
+                    .collect();
+                let rest_innovation =
+                    spectral(&noise_here, alpha, dt, |f| chans[0].innovation_response(&gains[0], f).norm_sqr());
+                let top = chans.len() - 1;
+                let top_hf = spectral(&noise_here, alpha, dt, |f| {
+                    chans[top].noise_response(&gains[top], f).norm_sqr()
+                        * (2.0 * (std::f64::consts::PI * f * dt).sin()).powi(8)
+                });
+                Entry { gains, inv_sigma2, rest_innovation, top_hf }
+            })
+            .collect();
+        Ok(Self { f: chans.iter().map(|c| c.f).collect(), h: chans[0].h, rungs, table })
+    }
+}
+
 /// The ladder of steady-state filters on one fused channel (see the module docs).
 #[derive(Debug, Clone)]
 pub struct Ladder {
@@ -204,50 +289,9 @@ impl Ladder {
             return Err(ConfigError::invalid("r", format!("the fused noise variance must be finite and > 0, got {r}")));
         }
         super::motion::check_bandwidth(rest_hz, dt)?;
-        let mut chans = vec![Channel::for_bandwidth(Motion::Rw, rest_hz, r, dt, alpha)?];
-        let mut rungs = vec![Rung { motion: Motion::Rw, bandwidth_hz: Some(rest_hz) }];
-        let bands = rung_bandwidths(rest_hz, dt);
-        for &b in &bands {
-            chans.push(Channel::for_bandwidth(Motion::Cj, b, r, dt, alpha)?);
-            rungs.push(Rung { motion: Motion::Cj, bandwidth_hz: Some(b) });
-        }
-        // The top: the sensor's inverse (a random walk with no smoothing), or the samples
-        // themselves without a sensor state.
-        chans.push(Channel::new(1, 1e8 * r / dt, dt, alpha));
-        rungs.push(Rung { motion: Motion::Rw, bandwidth_hz: None });
-        let table: Vec<Entry> = (-GRID_BELOW..=GRID_ABOVE)
-            .map(|i| {
-                let scale = 2f64.powf(i as f64 / 2.0);
-                let rs = r * scale;
-                let gains: Vec<V4> = chans.iter().map(|c| c.steady_gain(rs)).collect();
-                let noise_here = ChannelNoise::new(
-                    noise.arw * scale.sqrt(),
-                    noise.bias_instability,
-                    noise.rrw,
-                    noise.quantization,
-                    rs,
-                );
-                let inv_sigma2 = (0..chans.len() - 1)
-                    .map(|k| {
-                        let s2 = spectral(&noise_here, alpha, dt, |f| {
-                            (chans[k].noise_response(&gains[k], f) - chans[k + 1].noise_response(&gains[k + 1], f))
-                                .norm_sqr()
-                        });
-                        if s2 > 0.0 { 1.0 / s2 } else { 0.0 }
-                    })
-                    .collect();
-                let rest_innovation =
-                    spectral(&noise_here, alpha, dt, |f| chans[0].innovation_response(&gains[0], f).norm_sqr());
-                let top = chans.len() - 1;
-                let top_hf = spectral(&noise_here, alpha, dt, |f| {
-                    chans[top].noise_response(&gains[top], f).norm_sqr()
-                        * (2.0 * (std::f64::consts::PI * f * dt).sin()).powi(8)
-                });
-                Entry { gains, inv_sigma2, rest_innovation, top_hf }
-            })
-            .collect();
-        let k = chans.len();
-        let cur = table[GRID_BELOW as usize].clone();
+        let plan = Plan::of(noise, r, dt, alpha, rest_hz)?;
+        let k = plan.f.len();
+        let cur = plan.table[GRID_BELOW as usize].clone();
         // With the sensor's inverse at the top, a guard and the same ladder without it.
         let guard = match alpha {
             Some(_) => Some(Guard {
@@ -267,10 +311,10 @@ impl Ladder {
         };
         let sensor_hz = alpha.map(|a| -(1.0 - a).ln() / (2.0 * std::f64::consts::PI * dt));
         Ok(Self {
-            f: chans.iter().map(|c| c.f).collect(),
-            h: chans[0].h,
-            rungs,
-            table,
+            f: plan.f.clone(),
+            h: plan.h,
+            rungs: plan.rungs.clone(),
+            table: plan.table.clone(),
             cur,
             cur_scale: 1.0,
             r_full: r_ref,

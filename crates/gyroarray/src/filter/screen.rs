@@ -423,6 +423,14 @@ pub struct Screen {
 /// largest eigenvalue is 2a: the window's newest changes): this is where it exceeds with
 /// probability `p`, by the Lugannani-Rice saddlepoint approximation.
 fn level_quantile(a: f64, p: f64) -> f64 {
+    // The same two (a, p) serve every screen at one rate (`compare` builds dozens); the
+    // eigenvalues and searches below are the costly part of building one.
+    static MEMO: crate::memo::Memo<[u64; 2], f64> = crate::memo::Memo::new(16);
+    MEMO.get_or(crate::memo::bits([a, p]), || level_quantile_of(a, p))
+}
+
+/// [`level_quantile`], computed.
+fn level_quantile_of(a: f64, p: f64) -> f64 {
     let m = (12.0 / a).ceil() as usize;
     let w: Vec<f64> = (0..m).map(|j| (a * (1.0 - a).powi(j as i32)).sqrt()).collect();
     let c = nalgebra::DMatrix::from_fn(m, m, |i, j| {
