@@ -489,7 +489,7 @@ pub fn run(mut args: Args, _global: &Global) -> Result<(), Failure> {
         let (mut rec, breaks, offset) = read_input(&args)?;
         // Where each column moves (one pass each, before the channels go to the plan).
         let motion: Vec<Option<gyroarray::metrics::Motion>> =
-            rec.channels.iter().map(|c| gyroarray::metrics::find_motion(c, rec.rate_hz)).collect();
+            gyroarray::metrics::find_motion_each(&rec.channels, rec.rate_hz);
         let src = rec.source.display().to_string();
         let level = args.ci.unwrap_or(ONE_SIGMA);
         let mut job = gyroarray_io::pipeline::AllanJob::new(taus, dev);

@@ -22,3 +22,41 @@ pub fn long_vec(capacity: usize) -> Vec<f64> {
     }
     v
 }
+
+/// [`long_vec`] of `len` zeros (room for `capacity`, at least `len`), the zeros written by
+/// every core at once: the kernel clears a fresh page when it is first written, and for a long
+/// record that clearing was half of a whole `allan` run on one core (80 MB of f64: the page
+/// faults and the zeros split across the cores instead). The values are the same zeros
+/// whatever the number of threads.
+pub fn zeroed_long_vec(len: usize, capacity: usize) -> Vec<f64> {
+    use rayon::prelude::*;
+    let mut v = long_vec(capacity.max(len));
+    // 2 MiB a task: one huge page each.
+    const CHUNK: usize = (1 << 21) / 8;
+    if len < 4 * CHUNK {
+        v.resize(len, 0.0);
+        return v;
+    }
+    v.spare_capacity_mut()[..len].par_chunks_mut(CHUNK).for_each(|c| {
+        c.fill(std::mem::MaybeUninit::new(0.0));
+    });
+    // SAFETY: the first `len` values were just written (each chunk filled whole), and `len`
+    // is within the capacity.
+    unsafe { v.set_len(len) };
+    v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn zeroed_vectors_are_zeros_of_the_length_asked() {
+        for (len, cap) in [(0, 0), (5, 9), (1 << 20, (1 << 20) + 1), (3_000_001, 3_000_002), (10, 3)] {
+            let v = zeroed_long_vec(len, cap);
+            assert_eq!(v.len(), len);
+            assert!(v.capacity() >= cap.max(len));
+            assert!(v.iter().all(|x| x.to_bits() == 0));
+        }
+    }
+}

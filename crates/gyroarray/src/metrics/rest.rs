@@ -10,6 +10,7 @@
 //! sensor's full scale ([`find_motion`]).
 
 use crate::allan::{Curve, Point};
+use rayon::prelude::*;
 use std::ops::Range;
 
 /// The averaging factors [`curve_rises`] takes as the noise's own level, samples.
@@ -198,23 +199,16 @@ pub fn find_motion(x: &[f64], rate_hz: f64) -> Option<Motion> {
         return None;
     }
     let windows = x.len() / w;
-    let mut means = Vec::with_capacity(windows);
-    let mut steps = Vec::with_capacity(windows);
-    for k in 0..windows {
-        let s = &x[k * w..(k + 1) * w];
-        let (mut sum, mut n) = (0.0, 0usize);
-        for v in s.iter().filter(|v| v.is_finite()) {
-            sum += v;
-            n += 1;
-        }
-        let (mut d2, mut nd) = (0.0, 0usize);
-        for p in s.windows(2).filter(|p| p[0].is_finite() && p[1].is_finite()) {
-            d2 += (p[1] - p[0]) * (p[1] - p[0]);
-            nd += 1;
-        }
-        means.push(if n > 0 { sum / n as f64 } else { f64::NAN });
-        steps.push(if nd > 0 { (d2 / nd as f64 / 2.0).sqrt() } else { f64::NAN });
-    }
+    // One pass over the samples, windows in parallel: each window's mean, its step noise and
+    // its extremes (the samples after the last whole window count for the extremes only).
+    let stats: Vec<WindowStats> = x[..windows * w].par_chunks(w).map(WindowStats::of).collect();
+    let tail = WindowStats::of(&x[windows * w..]);
+    let means: Vec<f64> = stats.iter().map(|s| s.mean).collect();
+    let steps: Vec<f64> = stats.iter().map(|s| s.step).collect();
+    let (lo, hi) = stats
+        .iter()
+        .chain([&tail])
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| (lo.min(s.lo), hi.max(s.hi)));
     let noise = median(&mut steps.iter().copied().filter(|v| v.is_finite()).collect::<Vec<_>>());
     let level = median(&mut means.iter().copied().filter(|v| v.is_finite()).collect::<Vec<_>>());
     let mut changes: Vec<f64> = means.windows(2).map(|p| (p[1] - p[0]).abs()).filter(|v| v.is_finite()).collect();
@@ -236,12 +230,8 @@ pub fn find_motion(x: &[f64], rate_hz: f64) -> Option<Motion> {
             _ => moving.push(r),
         }
     }
-    let (mut peak, mut lo, mut hi) = (0.0f64, f64::INFINITY, f64::NEG_INFINITY);
-    for v in x.iter().filter(|v| v.is_finite()) {
-        peak = peak.max((v - level).abs());
-        lo = lo.min(*v);
-        hi = hi.max(*v);
-    }
+    // The largest |v - level| is at an extreme (v - level rounds monotonically in v).
+    let peak = if lo <= hi { (hi - level).abs().max((lo - level).abs()) } else { 0.0 };
     let held = |e: f64| {
         if !(noise > 0.0 && (e - level).abs() > SATURATION_FACTOR * noise) {
             return 0;
@@ -263,6 +253,85 @@ pub fn find_motion(x: &[f64], rate_hz: f64) -> Option<Motion> {
     let saturated = held(hi) + held(lo);
     let longest_still = longest_still(&moving, x.len());
     Some(Motion { window: w, noise, level, block: levels.block, moving, peak, saturated, longest_still })
+}
+
+/// [`find_motion`] of each channel, the channels in parallel.
+pub fn find_motion_each(channels: &[Vec<f64>], rate_hz: f64) -> Vec<Option<Motion>> {
+    channels.par_iter().map(|c| find_motion(c, rate_hz)).collect()
+}
+
+/// One window's statistics for [`find_motion`], over its finite samples.
+struct WindowStats {
+    /// The mean (NaN without a finite sample).
+    mean: f64,
+    /// sqrt(mean squared change / 2) between neighbours both finite (NaN without a pair).
+    step: f64,
+    /// The extremes (+inf, -inf without a finite sample).
+    lo: f64,
+    hi: f64,
+}
+
+impl WindowStats {
+    fn of(s: &[f64]) -> Self {
+        let (mut sum, mut n, mut lo, mut hi) = (0.0, 0usize, f64::INFINITY, f64::NEG_INFINITY);
+        let (mut d2, mut nd) = (0.0, 0usize);
+        if s.iter().fold(true, |ok, v| ok & v.is_finite()) {
+            // Every sample finite (the common case): no test per sample, four running sums
+            // (so the core can vectorise them; the order differs from one running sum in the
+            // last bits only, and these statistics only judge motion).
+            let (mut acc, mut lo4, mut hi4) = ([0.0f64; 4], [f64::INFINITY; 4], [f64::NEG_INFINITY; 4]);
+            let (quads, rest) = s.as_chunks::<4>();
+            for q in quads {
+                for l in 0..4 {
+                    acc[l] += q[l];
+                    lo4[l] = if q[l] < lo4[l] { q[l] } else { lo4[l] };
+                    hi4[l] = if q[l] > hi4[l] { q[l] } else { hi4[l] };
+                }
+            }
+            for v in rest {
+                acc[0] += v;
+                lo4[0] = lo4[0].min(*v);
+                hi4[0] = hi4[0].max(*v);
+            }
+            sum = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+            lo = lo4.iter().fold(lo, |a, b| a.min(*b));
+            hi = hi4.iter().fold(hi, |a, b| a.max(*b));
+            if s.len() > 1 {
+                let mut dacc = [0.0f64; 4];
+                let (a, b) = (&s[..s.len() - 1], &s[1..]);
+                let (qa, ra) = a.as_chunks::<4>();
+                let (qb, rb) = b.as_chunks::<4>();
+                for (x, y) in qa.iter().zip(qb) {
+                    for l in 0..4 {
+                        let d = y[l] - x[l];
+                        dacc[l] += d * d;
+                    }
+                }
+                for (x, y) in ra.iter().zip(rb) {
+                    dacc[0] += (y - x) * (y - x);
+                }
+                d2 = (dacc[0] + dacc[1]) + (dacc[2] + dacc[3]);
+            }
+            (n, nd) = (s.len(), s.len().saturating_sub(1));
+        } else {
+            for v in s.iter().filter(|v| v.is_finite()) {
+                sum += v;
+                n += 1;
+                lo = lo.min(*v);
+                hi = hi.max(*v);
+            }
+            for p in s.windows(2).filter(|p| p[0].is_finite() && p[1].is_finite()) {
+                d2 += (p[1] - p[0]) * (p[1] - p[0]);
+                nd += 1;
+            }
+        }
+        Self {
+            mean: if n > 0 { sum / n as f64 } else { f64::NAN },
+            step: if nd > 0 { (d2 / nd as f64 / 2.0).sqrt() } else { f64::NAN },
+            lo,
+            hi,
+        }
+    }
 }
 
 /// The level of the window means where the bias wanders: the medians of blocks of windows,
@@ -320,15 +389,12 @@ fn wandering_level(means: &[f64], jumps: &[bool], spread: f64, level: f64) -> (f
         m * m
     };
     let d1 = 2.0 * spread * spread;
-    let mut lag = 2;
-    let mut block = None;
-    while lag <= windows / 8 {
-        if structure(lag) > 2.0 * d1 {
-            block = Some((lag / 2).max(MIN_LEVEL_BLOCK).min(windows));
-            break;
-        }
-        lag *= 2;
-    }
+    // The lags 2, 4, 8, .. up to an eighth of the windows, all at once (each is a pass and a
+    // median over the windows); the first whose D(L) passes 2 D(1) sets the block.
+    let lags: Vec<usize> =
+        std::iter::successors(Some(2usize), |l| l.checked_mul(2)).take_while(|&l| l <= windows / 8).collect();
+    let rises: Vec<bool> = lags.par_iter().map(|&lag| structure(lag) > 2.0 * d1).collect();
+    let block = lags.iter().zip(&rises).find(|(_, r)| **r).map(|(&lag, _)| (lag / 2).max(MIN_LEVEL_BLOCK).min(windows));
     let Some(block) = block else { return (spread, whole) };
     let allowed = (structure(block.min(windows / 2)) / 2.0).sqrt().max(spread);
     let blocks = (windows / block).max(1);
