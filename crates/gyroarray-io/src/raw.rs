@@ -72,6 +72,8 @@ fn read_raw_interleaved<R: Read>(
 fn read_f64_direct<R: Read>(mut input: R, path: &Path, mut out: Vec<f64>) -> Result<Vec<f64>, IoError> {
     const STEP: usize = 1 << 17;
     let mut filled = 0usize; // bytes read into out
+    let mut checked = 0usize; // values checked finite
+    let mut bad: Option<usize> = None; // the first value that is not
     loop {
         let vals = filled.div_ceil(8);
         if out.len() <= vals {
@@ -82,15 +84,25 @@ fn read_f64_direct<R: Read>(mut input: R, path: &Path, mut out: Vec<f64>) -> Res
         // SAFETY: the bytes of initialised f64 values; every byte pattern is a valid f64 and
         // u8 needs no alignment.
         let bytes = unsafe { std::slice::from_raw_parts_mut(out.as_mut_ptr().cast::<u8>(), out.len() * 8) };
-        let got = input.read(&mut bytes[filled..]).map_err(|e| IoError::io(path, e))?;
+        // At most 1 MiB a read, its values checked while they are in the cache (not in a
+        // second pass over the whole record).
+        let end = bytes.len().min(filled + 8 * STEP);
+        let got = input.read(&mut bytes[filled..end]).map_err(|e| IoError::io(path, e))?;
         if got == 0 {
             break;
         }
         filled += got;
+        let whole = filled / 8;
+        if bad.is_none() && !out[checked..whole].iter().fold(true, |ok, v| ok & v.is_finite()) {
+            bad = out[checked..whole].iter().position(|v| !v.is_finite()).map(|i| checked + i);
+        }
+        checked = whole;
     }
     whole_frames(path, filled as u64, 1, RawFormat::F64)?;
     out.truncate(filled / 8);
-    all_finite(path, &out, 0, 1, 8)?;
+    if let Some(i) = bad {
+        return Err(not_finite(path, out[i], i, 1, 8));
+    }
     Ok(out)
 }
 

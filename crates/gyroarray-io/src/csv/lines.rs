@@ -70,6 +70,22 @@ impl<R: Read> Lines<R> {
     }
 }
 
+impl<R> Lines<R> {
+    /// The next line when it is whole in the buffer already (no read, no move of the buffer:
+    /// the ranges handed out stay valid until the next [`Lines::next`]); None when
+    /// [`Lines::next`] must look (a read, the last line, a line too long).
+    #[inline]
+    pub(crate) fn next_buffered(&mut self) -> Option<(usize, usize)> {
+        let i = memchr::memchr(b'\n', &self.buf[self.pos..self.end])?;
+        if i > MAX_LINE {
+            return None;
+        }
+        let (s, e) = (self.pos, self.pos + i);
+        self.pos = e + 1;
+        Some((s, if e > s && self.buf[e - 1] == b'\r' { e - 1 } else { e }))
+    }
+}
+
 /// Splits `line` into field ranges.
 #[inline]
 pub(crate) fn split_fields(line: &[u8], delim: Delimiter, out: &mut Vec<(usize, usize)>) {

@@ -102,6 +102,9 @@ pub fn read_csv_sized<R: Read>(
     })
 }
 
+/// The fewest lines worth reading ahead on every core.
+const BATCH_MIN: usize = 4096;
+
 /// Reports the header with the first rows' mean length, then those rows.
 fn flush_first(
     on_header: &mut impl FnMut(&[String], Option<f64>),
@@ -178,42 +181,66 @@ pub fn for_each_csv_row<R: Read>(
     if replay.is_some() {
         ln -= 1;
     }
+    // One data line through the parser (`pre`: its fast reading done ahead, with its index).
+    macro_rules! line {
+        ($text:expr, $pre:expr) => {{
+            let text: &[u8] = $text;
+            ln += 1;
+            if !text.iter().all(|b| b.is_ascii_whitespace()) {
+                if parser.rows < FIRST {
+                    first_bytes += text.len() + 1;
+                }
+                let (prev, done) = (parser.t_last, parser.rows + 1);
+                let parsed = match parser.parse_prepared(text, path, ln, $pre)? {
+                    Parsed::Dropped => None,
+                    Parsed::Row(t, row) => Some((t, row, false)),
+                    Parsed::Replaces(t, row) => Some((t, row, true)),
+                };
+                if let Some((t, row, replaces)) = parsed {
+                    if let Some(t) = t.filter(|_| done > 1 && !replaces) {
+                        steps.push(t - prev, ln, done - 1);
+                    }
+                    let t = t.unwrap_or(f64::NAN);
+                    if hold {
+                        if !replaces && !pending.is_empty() {
+                            emit!(pending[0], &pending[1..]);
+                        }
+                        pending.clear();
+                        pending.push(t);
+                        pending.extend_from_slice(row);
+                    } else {
+                        emit!(t, row);
+                    }
+                }
+            }
+        }};
+    }
+    if let Some(first) = replay.take() {
+        line!(&first, None);
+    }
+    // The lines already in the buffer go in batches: the fast path reads them on every core
+    // (CsvRows::prepare), then they pass through the parser in order, one at a time, for
+    // every check and error as before. A line that needs a read goes alone.
+    let mut ranges: Vec<(usize, usize)> = Vec::new();
+    let mut pre = rows::Prepared::default();
     loop {
-        let replayed = replay.take();
-        let text: &[u8] = if let Some(first) = &replayed {
-            first
-        } else {
-            match lines_next(&mut lines, path, ln + 1)? {
-                None => break,
-                Some((s, e)) => &lines.buf[s..e],
+        ranges.clear();
+        while let Some(r) = lines.next_buffered() {
+            ranges.push(r);
+        }
+        if ranges.len() >= BATCH_MIN {
+            parser.prepare(&lines.buf, &ranges, &mut pre);
+            for (j, &(s, e)) in ranges.iter().enumerate() {
+                line!(&lines.buf[s..e], Some((&pre, j)));
             }
-        };
-        ln += 1;
-        if text.iter().all(|b| b.is_ascii_whitespace()) {
-            continue;
-        }
-        if parser.rows < FIRST {
-            first_bytes += text.len() + 1;
-        }
-        let (prev, done) = (parser.t_last, parser.rows + 1);
-        let (t, row, replaces) = match parser.parse(text, path, ln)? {
-            Parsed::Dropped => continue,
-            Parsed::Row(t, row) => (t, row, false),
-            Parsed::Replaces(t, row) => (t, row, true),
-        };
-        if let Some(t) = t.filter(|_| done > 1 && !replaces) {
-            steps.push(t - prev, ln, done - 1);
-        }
-        let t = t.unwrap_or(f64::NAN);
-        if hold {
-            if !replaces && !pending.is_empty() {
-                emit!(pending[0], &pending[1..]);
-            }
-            pending.clear();
-            pending.push(t);
-            pending.extend_from_slice(row);
         } else {
-            emit!(t, row);
+            for &(s, e) in &ranges {
+                line!(&lines.buf[s..e], None);
+            }
+        }
+        match lines_next(&mut lines, path, ln + 1)? {
+            None => break,
+            Some((s, e)) => line!(&lines.buf[s..e], None),
         }
     }
     if !pending.is_empty() {

@@ -121,6 +121,48 @@ pub struct CsvRows {
     noted: [bool; 2],
 }
 
+/// Lines read by the fast path ahead of [`CsvRows::parse_prepared`], on every core: each
+/// line's stamp (None: the careful way) and its values.
+#[derive(Default)]
+pub(crate) struct Prepared {
+    stamps: Vec<Option<Stamp>>,
+    values: Vec<f64>,
+    width: usize,
+    int_time: bool,
+}
+
+/// Lines a task of [`CsvRows::prepare`] reads: enough to outweigh its set-up.
+const PREPARE_TASK: usize = 2048;
+
+impl CsvRows {
+    /// The fast path's reading of the lines `ranges` of `buf`, in parallel (each line on its
+    /// own: the same numbers as one at a time). Nothing for a dialect without a fast path.
+    pub(crate) fn prepare(&self, buf: &[u8], ranges: &[(usize, usize)], out: &mut Prepared) {
+        use rayon::prelude::*;
+        let width = self.row.len();
+        out.width = width;
+        out.int_time = self.t_base.is_some();
+        out.stamps.clear();
+        out.stamps.resize(ranges.len(), None);
+        out.values.clear();
+        out.values.resize(ranges.len() * width, 0.0);
+        let Delimiter::Byte(d) = self.delim else { return };
+        if !self.fast_ok || width == 0 {
+            return;
+        }
+        let (roles, scales, int_time) = (&self.roles, &self.scales, out.int_time);
+        out.stamps
+            .par_chunks_mut(PREPARE_TASK)
+            .zip(out.values.par_chunks_mut(PREPARE_TASK * width))
+            .zip(ranges.par_chunks(PREPARE_TASK))
+            .for_each(|((stamps, values), ranges)| {
+                for ((stamp, row), &(s, e)) in stamps.iter_mut().zip(values.chunks_exact_mut(width)).zip(ranges) {
+                    *stamp = fast_row(&buf[s..e], d, roles, int_time, row, scales);
+                }
+            });
+    }
+}
+
 /// What a data line was to [`CsvRows::parse`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Parsed<'a> {
@@ -360,6 +402,18 @@ impl CsvRows {
     /// dropped or replacing the one before where a stamp repeats ([`Parsed`]). Time must
     /// increase; a line in error is not counted and leaves the state as it was.
     pub fn parse(&mut self, text: &[u8], path: &Path, ln: u64) -> Result<Parsed<'_>, IoError> {
+        self.parse_prepared(text, path, ln, None)
+    }
+
+    /// [`Self::parse`] with the fast path's reading of the line done already
+    /// ([`Self::prepare`]): the same result.
+    pub(crate) fn parse_prepared(
+        &mut self,
+        text: &[u8],
+        path: &Path,
+        ln: u64,
+        pre: Option<(&Prepared, usize)>,
+    ) -> Result<Parsed<'_>, IoError> {
         // The row before stays in `prev` (the buffers swap: no copy per row); a row not kept
         // swaps them back.
         std::mem::swap(&mut self.row, &mut self.prev);
@@ -367,9 +421,17 @@ impl CsvRows {
         // a missing value, a malformed cell, quoted fields, whitespace-separated fields) goes
         // the careful way, which also words the errors.
         let fast = match self.delim {
-            Delimiter::Byte(d) if self.rows > 0 && self.fast_ok => {
-                fast_row(text, d, &self.roles, self.t_base.is_some(), &mut self.row, &self.scales)
-            }
+            Delimiter::Byte(d) if self.rows > 0 && self.fast_ok => match pre {
+                // Read as this row would be now (the time's kind is fixed by the first row).
+                Some((p, j)) if p.int_time == self.t_base.is_some() => {
+                    let stamp = p.stamps[j];
+                    if stamp.is_some() {
+                        self.row.copy_from_slice(&p.values[j * p.width..(j + 1) * p.width]);
+                    }
+                    stamp
+                }
+                _ => fast_row(text, d, &self.roles, self.t_base.is_some(), &mut self.row, &self.scales),
+            },
             _ => None,
         };
         // The careful way may unquote into the kept buffer; a row the fast path read needs
