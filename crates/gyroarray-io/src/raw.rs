@@ -43,12 +43,7 @@ fn read_raw_interleaved<R: Read>(
 ) -> Result<Vec<Vec<f64>>, IoError> {
     let per_channel = size_hint.map_or(0, |b| (b / format.bytes() as u64 / channels.max(1) as u64) as usize + 1);
     if channels == 1 && format == RawFormat::F64 && cfg!(target_endian = "little") {
-        // Known length: the values' pages cleared by every core at once before the read.
-        let out = match size_hint {
-            Some(_) => gyroarray::memory::zeroed_long_vec(per_channel, per_channel),
-            None => long_vec(0),
-        };
-        return Ok(vec![read_f64_direct(input, path, out)?]);
+        return Ok(vec![read_f64_direct(input, path, long_vec(per_channel))?]);
     }
     let mut out: Vec<Vec<f64>> = (0..channels).map(|_| long_vec(per_channel)).collect();
     for_each_raw_frames(input, path, channels, format, |frames| {

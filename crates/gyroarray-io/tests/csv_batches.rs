@@ -74,6 +74,21 @@ fn batched_reading_gives_what_reading_line_by_line_gives() {
         let (a, b) = both(&clean, &opts);
         assert!(!a.contains("b.csv:"), "{a}");
         assert_eq!(a, b, "seed {s}: clean");
+        // Every data cell quoted: each row goes the careful way, which the fast path must
+        // equal (a file whose first stamp is a whole number, `0`, then `0.005`, included).
+        let text = String::from_utf8(clean.clone()).expect("ascii");
+        let mut lines = text.split_inclusive('\n');
+        let mut quoted = lines.next().expect("header").to_string();
+        for l in lines {
+            let (body, end) = l.split_at(l.trim_end_matches(['\r', '\n']).len());
+            let cells: Vec<String> = body.split(',').map(|c| format!("\"{c}\"")).collect();
+            quoted.push_str(&cells.join(","));
+            quoted.push_str(end);
+        }
+        let q = read_csv(quoted.as_bytes(), Path::new("b.csv"), &opts)
+            .map(|r| format!("{r:?}"))
+            .unwrap_or_else(|e| e.to_string());
+        assert_eq!(a, q, "seed {s}: fast and careful paths");
         let quirky = file(s, 30_000, int_time, crlf, |k, r| match r % 997 {
             0 if k > 0 => Some(String::new()),
             1 => Some(format!(

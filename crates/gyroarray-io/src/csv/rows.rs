@@ -48,9 +48,19 @@ fn fast_row(text: &[u8], delim: u8, roles: &[Role], int_time: bool, row: &mut [f
             }
             Role::Time if int_time => {
                 pos = skip_spaces(pos);
-                let (v, n) = parse_i64_prefix(&text[pos..])?;
-                stamp = Stamp::Int(v);
-                pos = skip_spaces(pos + n);
+                // An integer stamp; a file whose first stamp was a whole number (`0`, then
+                // `0.01`) has fractional ones after it, read as the careful way reads them.
+                match parse_i64_prefix(&text[pos..]) {
+                    Some((v, n)) if !matches!(text.get(pos + n), Some(b'.' | b'e' | b'E')) => {
+                        stamp = Stamp::Int(v);
+                        pos = skip_spaces(pos + n);
+                    }
+                    _ => {
+                        let (v, n) = parse_f64_prefix(&text[pos..])?;
+                        stamp = Stamp::Float(v);
+                        pos = skip_spaces(pos + n);
+                    }
+                }
             }
             Role::Time | Role::Value(_) => {
                 pos = skip_spaces(pos);

@@ -453,7 +453,16 @@ fn level_quantile_of(a: f64, p: f64) -> f64 {
         let (mut lo, mut hi) = (0.0, 0.5 / top);
         for _ in 0..200 {
             let mid = 0.5 * (lo + hi);
-            if k1(mid) < t { lo = mid } else { hi = mid }
+            let was = (lo, hi);
+            if k1(mid) < t {
+                lo = mid
+            } else {
+                hi = mid
+            }
+            // A step that changed nothing is a fixed point: every later step is the same.
+            if (lo, hi) == was {
+                break;
+            }
         }
         let s = 0.5 * (lo + hi);
         let w = (2.0 * (s * t - k(s))).max(0.0).sqrt();
@@ -465,7 +474,15 @@ fn level_quantile_of(a: f64, p: f64) -> f64 {
     let (mut lo, mut hi) = (mean * 1.0001, mean * 100.0);
     for _ in 0..100 {
         let mid = 0.5 * (lo + hi);
-        if tail(mid) > p { lo = mid } else { hi = mid }
+        let was = (lo, hi);
+        if tail(mid) > p {
+            lo = mid
+        } else {
+            hi = mid
+        }
+        if (lo, hi) == was {
+            break;
+        }
     }
     0.5 * (lo + hi) / mean
 }
