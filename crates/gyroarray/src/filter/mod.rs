@@ -336,6 +336,20 @@ pub fn hold_first(y: &mut [f64]) -> Option<()> {
 pub(crate) fn fuse_series(weights: &Weights, cols: &[&[f64]], out: &mut Vec<f64>) -> Result<(), SampleError> {
     let len = cols.first().map_or(0, |c| c.len());
     out.resize(len, 0.0);
+    // Every gyro present at every sample (the common case): the weighted sum a column at a
+    // time, each sample's terms added in the same order as `Weights::fuse` adds them (so the
+    // same bits), without a pass sample by sample.
+    let w = weights.as_slice();
+    let finite = |c: &[f64]| c.iter().fold(true, |ok, v| ok & v.is_finite());
+    if len > 0 && cols.len() == w.len() && cols.iter().all(|c| c.len() == len && finite(c)) {
+        out.fill(0.0);
+        for (c, &wi) in cols.iter().zip(w) {
+            for (o, v) in out.iter_mut().zip(c.iter()) {
+                *o += wi * v;
+            }
+        }
+        return Ok(());
+    }
     let mut avg = Average::new(weights.clone());
     avg.process_into(cols, out)?;
     hold_first(out).ok_or(SampleError::shape(FilterError::AllMissing))
@@ -414,6 +428,25 @@ impl Denoiser for Average {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The fused series a column at a time is, bit for bit, the average sample by sample.
+    #[test]
+    fn fused_series_equal_the_average_step_by_step() {
+        let seed =
+            std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(5, |d| d.as_nanos() as u64);
+        for n in [1usize, 2, 4, 7] {
+            let mut s = crate::rng::Stream::new(seed, n as u32, 0);
+            let cols: Vec<Vec<f64>> = (0..n).map(|_| (0..5_000).map(|_| 3.0 * s.normal() + 0.7).collect()).collect();
+            let variances: Vec<f64> = (0..n).map(|_| s.normal().abs() + 0.1).collect();
+            let w = Weights::inverse_variance(&variances).expect("valid");
+            let view: Vec<&[f64]> = cols.iter().map(Vec::as_slice).collect();
+            let mut fast = Vec::new();
+            fuse_series(&w, &view, &mut fast).expect("runs");
+            let slow = Average::new(w.clone()).process_columns(&view).expect("runs");
+            assert_eq!(fast.len(), slow.len());
+            assert!(fast.iter().zip(&slow).all(|(a, b)| a.to_bits() == b.to_bits()), "seed {seed}, {n} gyros");
+        }
+    }
 
     #[test]
     fn average_steps_and_batches_alike_and_checks_widths() {

@@ -257,12 +257,24 @@ impl ScreenedSmoother {
     }
 }
 
+/// Whether one gyro's series passes its screen untouched, seen in one vectorised pass: a gyro
+/// alone is judged by its self-tests only, which need a missing sample (a dropout) or a value
+/// repeated (stuck, dead, saturated: runs of at least 8); with no missing, infinite or
+/// repeated value nothing is set aside and nothing changes (`screen` sample by sample gives
+/// the series back, no fault: tested).
+fn passes_alone(c: &[f64]) -> bool {
+    c.iter().fold(true, |ok, v| ok & v.is_finite()) && c.windows(2).fold(true, |ok, p| ok & (p[0] != p[1]))
+}
+
 /// Screens the columns `cols` from the screen's start: None when no gyro was set aside (nor
 /// a spike gated), else the screened copy.
 pub fn screen_columns(screen: &mut Screen, cols: &[&[f64]]) -> Result<Option<Vec<Vec<f64>>>, SampleError> {
     let n = screen.width();
     let len = check_columns(cols, n, cols.first().map_or(0, |c| c.len()))?;
     screen.reset();
+    if n == 1 && passes_alone(cols[0]) {
+        return Ok(None);
+    }
     let (mut z, mut out) = (vec![0.0; n], vec![0.0; n]);
     let mut copy: Option<Vec<Vec<f64>>> = None;
     for k in 0..len {
@@ -1118,5 +1130,40 @@ mod tests {
         let (p3, p5) = (f64::from(over3) / n as f64, f64::from(over5) / n as f64);
         assert!((0.7e-3..1.4e-3).contains(&p3), "beyond the 1e-3 quantile {q3:.3}: {p3:e}");
         assert!((0.3e-5..3e-5).contains(&p5), "beyond the 1e-5 quantile {q5:.3}: {p5:e}");
+    }
+
+    /// What lets `screen_columns` skip a lone gyro's series: one with no missing and no
+    /// repeated value goes through the screen sample by sample unchanged and without a fault
+    /// (fresh seeded series, of noise and of smooth motion, at several rates).
+    #[test]
+    fn a_lone_gyro_without_repeats_passes_its_screen_untouched() {
+        let seed =
+            std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(3, |d| d.as_nanos() as u64);
+        for (case, rate) in [(0u32, 100.0), (1, 1000.0), (2, 50.0)] {
+            let mut s = crate::rng::Stream::new(seed, case, 0);
+            let x: Vec<f64> = (0..200_000)
+                .map(|k| 0.05 * s.normal() + 30.0 * (k as f64 * 2.0 / rate).sin() * f64::from(u8::from(case == 1)))
+                .collect();
+            assert!(passes_alone(&x), "seed {seed}: a repeat in fresh noise");
+            let mut sc = Screen::new(1, Some(rate)).expect("valid");
+            let mut out = [0.0];
+            for &v in &x {
+                sc.screen(&[v], &mut out);
+                assert_eq!(out[0].to_bits(), v.to_bits(), "seed {seed}");
+            }
+            assert!(sc.events().is_empty(), "seed {seed}: {:?}", sc.events());
+            let mut sc = Screen::new(1, Some(rate)).expect("valid");
+            assert!(screen_columns(&mut sc, &[&x]).expect("runs").is_none());
+        }
+        // A stuck stretch, a missing sample: the per-sample pass.
+        let mut x: Vec<f64> = (0..10_000).map(|k| (k as f64 * 0.37).sin()).collect();
+        x[5_000..5_400].fill(0.25);
+        assert!(!passes_alone(&x));
+        let mut sc = Screen::new(1, Some(100.0)).expect("valid");
+        let _ = screen_columns(&mut sc, &[&x]).expect("runs");
+        assert!(!sc.events().is_empty(), "a stuck gyro is reported");
+        x[5_000..5_400].iter_mut().enumerate().for_each(|(i, v)| *v = i as f64);
+        x[7_000] = f64::NAN;
+        assert!(!passes_alone(&x));
     }
 }
