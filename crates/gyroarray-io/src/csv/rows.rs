@@ -30,7 +30,15 @@ enum Role {
 /// when `int_time`), padded by spaces at most, and there are exactly `roles.len()` fields.
 /// `row` gets the scaled values. None for anything else: the caller looks again.
 #[inline]
-fn fast_row(text: &[u8], delim: u8, roles: &[Role], int_time: bool, row: &mut [f64], scales: &[f64]) -> Option<Stamp> {
+fn fast_row(
+    text: &[u8],
+    delim: u8,
+    roles: &[Role],
+    int_time: bool,
+    dated: bool,
+    row: &mut [f64],
+    scales: &[f64],
+) -> Option<Stamp> {
     let mut pos = 0;
     let mut stamp = Stamp::None;
     let skip_spaces = |mut p: usize| {
@@ -49,13 +57,16 @@ fn fast_row(text: &[u8], delim: u8, roles: &[Role], int_time: bool, row: &mut [f
             Role::Time if int_time => {
                 pos = skip_spaces(pos);
                 // An integer stamp; a file whose first stamp was a whole number (`0`, then
-                // `0.01`) has fractional ones after it, read as the careful way reads them.
+                // `0.01`) has fractional ones after it, read as the careful way reads them
+                // (not in a date-time column: there the careful way words the error).
+                // (parse_i64_prefix refuses an integer that a `.`, `e` or `E` continues.)
                 match parse_i64_prefix(&text[pos..]) {
-                    Some((v, n)) if !matches!(text.get(pos + n), Some(b'.' | b'e' | b'E')) => {
+                    Some((v, n)) => {
                         stamp = Stamp::Int(v);
                         pos = skip_spaces(pos + n);
                     }
-                    _ => {
+                    None if dated => return None,
+                    None => {
                         let (v, n) = parse_f64_prefix(&text[pos..])?;
                         stamp = Stamp::Float(v);
                         pos = skip_spaces(pos + n);
@@ -139,6 +150,7 @@ pub(crate) struct Prepared {
     values: Vec<f64>,
     width: usize,
     int_time: bool,
+    dated: bool,
 }
 
 /// Lines a task of [`CsvRows::prepare`] reads: enough to outweigh its set-up.
@@ -152,6 +164,7 @@ impl CsvRows {
         let width = self.row.len();
         out.width = width;
         out.int_time = self.t_base.is_some();
+        out.dated = self.dated;
         out.stamps.clear();
         out.stamps.resize(ranges.len(), None);
         out.values.clear();
@@ -160,14 +173,14 @@ impl CsvRows {
         if !self.fast_ok || width == 0 {
             return;
         }
-        let (roles, scales, int_time) = (&self.roles, &self.scales, out.int_time);
+        let (roles, scales, int_time, dated) = (&self.roles, &self.scales, out.int_time, out.dated);
         out.stamps
             .par_chunks_mut(PREPARE_TASK)
             .zip(out.values.par_chunks_mut(PREPARE_TASK * width))
             .zip(ranges.par_chunks(PREPARE_TASK))
             .for_each(|((stamps, values), ranges)| {
                 for ((stamp, row), &(s, e)) in stamps.iter_mut().zip(values.chunks_exact_mut(width)).zip(ranges) {
-                    *stamp = fast_row(&buf[s..e], d, roles, int_time, row, scales);
+                    *stamp = fast_row(&buf[s..e], d, roles, int_time, dated, row, scales);
                 }
             });
     }
@@ -433,14 +446,14 @@ impl CsvRows {
         let fast = match self.delim {
             Delimiter::Byte(d) if self.rows > 0 && self.fast_ok => match pre {
                 // Read as this row would be now (the time's kind is fixed by the first row).
-                Some((p, j)) if p.int_time == self.t_base.is_some() => {
+                Some((p, j)) if p.int_time == self.t_base.is_some() && p.dated == self.dated => {
                     let stamp = p.stamps[j];
                     if stamp.is_some() {
                         self.row.copy_from_slice(&p.values[j * p.width..(j + 1) * p.width]);
                     }
                     stamp
                 }
-                _ => fast_row(text, d, &self.roles, self.t_base.is_some(), &mut self.row, &self.scales),
+                _ => fast_row(text, d, &self.roles, self.t_base.is_some(), self.dated, &mut self.row, &self.scales),
             },
             _ => None,
         };
