@@ -330,29 +330,44 @@ pub fn hold_first(y: &mut [f64]) -> Option<()> {
     Some(())
 }
 
-/// The array's weighted average of each sample of `cols` into `out` (resized to the series),
-/// a gyro missing (NaN) left out; a sample with every gyro missing takes the last average
-/// (the first, at the start). Every sample missing is an error.
-pub(crate) fn fuse_series(weights: &Weights, cols: &[&[f64]], out: &mut Vec<f64>) -> Result<(), SampleError> {
+/// The array's weighted average of each sample of `cols`, a gyro missing (NaN) left out; a
+/// sample with every gyro missing takes the last average (the first, at the start). Every
+/// sample missing is an error. The series is written into `out` (resized to it), except for
+/// a lone gyro of weight 1 whose samples are all finite: it is its own average, and the
+/// column itself is returned (no copy; a column holding -0.0 is copied, as the sum 0 + 1 x
+/// makes it +0.0).
+pub(crate) fn fuse_series<'a>(
+    weights: &Weights,
+    cols: &[&'a [f64]],
+    out: &'a mut Vec<f64>,
+) -> Result<&'a [f64], SampleError> {
     let len = cols.first().map_or(0, |c| c.len());
-    out.resize(len, 0.0);
     // Every gyro present at every sample (the common case): the weighted sum a column at a
     // time, each sample's terms added in the same order as `Weights::fuse` adds them (so the
     // same bits), without a pass sample by sample.
     let w = weights.as_slice();
     let finite = |c: &[f64]| c.iter().fold(true, |ok, v| ok & v.is_finite());
     if len > 0 && cols.len() == w.len() && cols.iter().all(|c| c.len() == len && finite(c)) {
-        out.fill(0.0);
+        if let ([c], [wi]) = (cols, w)
+            && *wi == 1.0
+            && c.iter().fold(true, |ok, v| ok & (v.to_bits() != (-0.0f64).to_bits()))
+        {
+            return Ok(c);
+        }
+        out.clear();
+        out.resize(len, 0.0);
         for (c, &wi) in cols.iter().zip(w) {
             for (o, v) in out.iter_mut().zip(c.iter()) {
                 *o += wi * v;
             }
         }
-        return Ok(());
+        return Ok(out);
     }
+    out.resize(len, 0.0);
     let mut avg = Average::new(weights.clone());
     avg.process_into(cols, out)?;
-    hold_first(out).ok_or(SampleError::shape(FilterError::AllMissing))
+    hold_first(out).ok_or(SampleError::shape(FilterError::AllMissing))?;
+    Ok(out)
 }
 
 /// Checks one array sample's width and values.
@@ -440,8 +455,8 @@ mod tests {
             let variances: Vec<f64> = (0..n).map(|_| s.normal().abs() + 0.1).collect();
             let w = Weights::inverse_variance(&variances).expect("valid");
             let view: Vec<&[f64]> = cols.iter().map(Vec::as_slice).collect();
-            let mut fast = Vec::new();
-            fuse_series(&w, &view, &mut fast).expect("runs");
+            let mut buf = Vec::new();
+            let fast = fuse_series(&w, &view, &mut buf).expect("runs");
             let slow = Average::new(w.clone()).process_columns(&view).expect("runs");
             assert_eq!(fast.len(), slow.len());
             assert!(fast.iter().zip(&slow).all(|(a, b)| a.to_bits() == b.to_bits()), "seed {seed}, {n} gyros");

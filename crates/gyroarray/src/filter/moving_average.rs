@@ -192,9 +192,9 @@ impl Smoother for CenteredMean {
                 format!("a window of {window} samples is longer than the data ({len} samples)"),
             ))));
         }
-        super::fuse_series(&self.weights, cols, &mut self.fused)?;
+        let fused = super::fuse_series(&self.weights, cols, &mut self.fused)?;
         self.scratch.resize(len, 0.0);
-        centered(&mut self.mean, &self.fused, out, &mut self.scratch);
+        centered(&mut self.mean, fused, out, &mut self.scratch);
         Ok(())
     }
 

@@ -38,27 +38,13 @@ impl Smoother for WaveletSmoother {
 
     fn process_into(&mut self, cols: &[&[f64]], out: &mut [f64]) -> Result<(), SampleError> {
         let len = check_columns(cols, self.weights.len(), out.len())?;
-        // One gyro of weight 1 whose samples are all finite (and none -0.0, which the average,
-        // 0 + 1 x, would turn into +0.0) is its own average: denoised where it is, without a
-        // copy of the series.
-        let alone = match (cols, self.weights.as_slice()) {
-            ([c], [w])
-                if *w == 1.0
-                    && c.iter().fold(true, |ok, v| ok & v.is_finite() & (v.to_bits() != (-0.0f64).to_bits())) =>
-            {
-                Some(*c)
-            }
-            _ => None,
-        };
-        if alone.is_none() {
-            fuse_series(&self.weights, cols, &mut self.fused)?;
-        }
+        let x = fuse_series(&self.weights, cols, &mut self.fused)?;
         if self.denoiser.as_ref().is_none_or(|d| d.len() != len) {
             let d = WaveletDenoiser::new(&self.config, len).map_err(|e| SampleError::shape(FilterError::Unfit(e)))?;
             self.denoiser = Some(d);
         }
         let Some(d) = self.denoiser.as_mut() else { unreachable!("planned above") };
-        if d.denoise_into(alone.unwrap_or(&self.fused), out).is_err() {
+        if d.denoise_into(x, out).is_err() {
             unreachable!("the plan fits the series, and the fused series is finite");
         }
         Ok(())
