@@ -68,7 +68,7 @@ fn read_f64_direct<R: Read>(mut input: R, path: &Path, mut out: Vec<f64>) -> Res
     const STEP: usize = 1 << 17;
     let mut filled = 0usize; // bytes read into out
     let mut checked = 0usize; // values checked finite
-    let mut bad: Option<usize> = None; // the first value that is not
+    let mut bad: Option<IoError> = None; // the first value that is not
     loop {
         let vals = filled.div_ceil(8);
         if out.len() <= vals {
@@ -88,15 +88,15 @@ fn read_f64_direct<R: Read>(mut input: R, path: &Path, mut out: Vec<f64>) -> Res
         }
         filled += got;
         let whole = filled / 8;
-        if bad.is_none() && !out[checked..whole].iter().fold(true, |ok, v| ok & v.is_finite()) {
-            bad = out[checked..whole].iter().position(|v| !v.is_finite()).map(|i| checked + i);
+        if bad.is_none() {
+            bad = all_finite(path, &out[checked..whole], checked, 1, 8).err();
         }
         checked = whole;
     }
     whole_frames(path, filled as u64, 1, RawFormat::F64)?;
     out.truncate(filled / 8);
-    if let Some(i) = bad {
-        return Err(not_finite(path, out[i], i, 1, 8));
+    if let Some(e) = bad {
+        return Err(e);
     }
     Ok(out)
 }
