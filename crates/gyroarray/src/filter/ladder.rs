@@ -233,10 +233,8 @@ impl Plan {
 /// The ladder of steady-state filters on one fused channel (see the module docs).
 #[derive(Debug, Clone)]
 pub struct Ladder {
-    f: Vec<M4>,
-    h: V4,
-    rungs: Vec<Rung>,
-    table: Vec<Entry>,
+    /// The rungs' models and the table (shared by every ladder of the same inputs).
+    plan: std::sync::Arc<Plan>,
     /// The entry for the last step's noise scale `cur_scale`.
     cur: Entry,
     cur_scale: f64,
@@ -311,10 +309,7 @@ impl Ladder {
         };
         let sensor_hz = alpha.map(|a| -(1.0 - a).ln() / (2.0 * std::f64::consts::PI * dt));
         Ok(Self {
-            f: plan.f.clone(),
-            h: plan.h,
-            rungs: plan.rungs.clone(),
-            table: plan.table.clone(),
+            plan,
             cur,
             cur_scale: 1.0,
             r_full: r_ref,
@@ -386,9 +381,9 @@ impl Ladder {
     fn interpolate(&mut self, scale: f64) {
         let u = (2.0 * scale.max(f64::MIN_POSITIVE).log2()).clamp(-GRID_BELOW as f64, GRID_ABOVE as f64);
         let i0 = (u.floor() as i32 + GRID_BELOW) as usize;
-        let i1 = (i0 + 1).min(self.table.len() - 1);
+        let i1 = (i0 + 1).min(self.plan.table.len() - 1);
         let t = u - u.floor();
-        let (a, b) = (&self.table[i0], &self.table[i1]);
+        let (a, b) = (&self.plan.table[i0], &self.plan.table[i1]);
         for (g, (ga, gb)) in self.cur.gains.iter_mut().zip(a.gains.iter().zip(&b.gains)) {
             *g = ga + (gb - ga) * t;
         }
@@ -401,7 +396,7 @@ impl Ladder {
 
     /// The rungs, narrowest first.
     pub fn rungs(&self) -> &[Rung] {
-        &self.rungs
+        &self.plan.rungs
     }
 
     /// How far each pair is open (0: the narrower filter is trusted; 1: the wider one).
@@ -476,13 +471,13 @@ impl Ladder {
         }
         let entry = &self.cur;
         let mut rest_innov = 0.0;
-        for (n, (x, f)) in self.x.iter_mut().zip(&self.f).enumerate() {
+        for (n, (x, f)) in self.x.iter_mut().zip(&self.plan.f).enumerate() {
             let xp = f * *x;
             if z.is_nan() {
                 *x = xp;
                 continue;
             }
-            let e = z - self.h.dot(&xp);
+            let e = z - self.plan.h.dot(&xp);
             if n == 0 {
                 rest_innov = e;
             }
