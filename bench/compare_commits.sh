@@ -16,26 +16,9 @@
 #   wavelet        denoise --method wavelet, the same CSV
 # BASE is built in a git worktree under target/regress/ (shared with tools/regress.sh). Needs
 # only cargo and python3 (standard library: it writes the f64 inputs).
-set -euo pipefail
-root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-cd "$root"
 base=${1:-HEAD}
 reps=${2:-3}
-rev=$(git rev-parse --verify "$base^{commit}")
-work=$root/target/regress
-mkdir -p "$work"
-src=$work/base-src
-if [ -d "$src" ]; then
-  git -C "$src" checkout -q --detach "$rev"
-else
-  git worktree add -q --detach "$src" "$rev"
-fi
-echo "== building base $base ($(git rev-parse --short "$rev"))" >&2
-(cd "$src" && CARGO_TARGET_DIR=$work/base-target cargo build --release -q -p gyroarray-cli)
-echo "== building the working tree" >&2
-cargo build --release -q -p gyroarray-cli
-base_bin=$work/base-target/release/gyroarray
-new_bin=$root/target/release/gyroarray
+source "$(dirname "${BASH_SOURCE[0]}")/../tools/base_and_new.sh"
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
 

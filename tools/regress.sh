@@ -8,27 +8,9 @@
 # Exit 0 when every case is identical; 1 with the differing cases listed (and a diff of the
 # first few). BASE is built in a git worktree under target/regress/ (kept, so later runs only
 # rebuild what changed). Needs python3 (one fixture is written with it).
-set -euo pipefail
-root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-cd "$root"
 base=${1:-HEAD}
-rev=$(git rev-parse --verify "$base^{commit}")
-work=$root/target/regress
-mkdir -p "$work"
-
-# The base binary, from a worktree of BASE.
-src=$work/base-src
-if [ -d "$src" ]; then
-  git -C "$src" checkout -q --detach "$rev"
-else
-  git worktree add -q --detach "$src" "$rev"
-fi
-echo "== building base $base ($(git rev-parse --short "$rev"))" >&2
-(cd "$src" && CARGO_TARGET_DIR=$work/base-target cargo build --release -q -p gyroarray-cli)
-echo "== building the working tree" >&2
-cargo build --release -q -p gyroarray-cli
-base_bin=$work/base-target/release/gyroarray
-new_bin=$root/target/release/gyroarray
+# The base binary, from a worktree of BASE, and the working tree's.
+source "$(dirname "${BASH_SOURCE[0]}")/base_and_new.sh"
 
 # Runs every case of the corpus with binary $1 into directory $2. The fixtures are reached
 # through one fixed path ($work/fixtures, a link to this run's), so messages that name them
