@@ -369,8 +369,9 @@ fn parse(name: &str) -> Parsed {
 
 /// `token` as one of `prefixes` followed by an axis letter.
 fn prefixed_axis(token: &str, prefixes: &[&str]) -> Option<Axis> {
-    let (head, last) = token.split_at(token.len().checked_sub(1)?);
-    (prefixes.contains(&head)).then(|| last.chars().next().and_then(Axis::from_char)).flatten()
+    // The last character, whatever its width (tokens may hold any alphanumeric, `gyroņ`).
+    let (at, last) = token.char_indices().next_back()?;
+    prefixes.contains(&&token[..at]).then(|| Axis::from_char(last)).flatten()
 }
 
 /// A token as one of `words` followed by digits (`g1`, `gyro2`).
@@ -528,6 +529,18 @@ mod tests {
 
     use Axis::{X, Y, Z};
     use Role::*;
+
+    /// Names in any script are classified, never split inside a character (a fuzzer found
+    /// `/imu\u{5c6}...` panicking at a byte index within a two-byte letter).
+    #[test]
+    fn names_ending_in_wide_letters() {
+        for name in ["/imu1:gņ", "gyroņ", "ņ", "gyro_ņ", "accel_\u{1F600}", "\u{5c6}x", "gx\u{301}"] {
+            let _ = classify(name);
+            let _ = accel_to_m_s2(name);
+        }
+        assert_eq!(kind("gyroņ").0, Unknown);
+        assert_eq!(kind("gyro_x"), (Gyro, Some(X)));
+    }
 
     /// Headers the loggers named in the issue write.
     #[test]
