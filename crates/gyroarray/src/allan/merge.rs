@@ -21,6 +21,12 @@ use serde::{Deserialize, Serialize};
 /// Samples gathered before they are folded in (small pushes cost no re-scan of the edge).
 const FOLD_BLOCK: usize = 1 << 14;
 
+/// Samples an accumulator of largest factor `m_max` folds in at a time: a quarter of an edge
+/// (so that the tail is moved once per fold), at least [`FOLD_BLOCK`].
+pub(super) fn fold_len(m_max: usize) -> usize {
+    FOLD_BLOCK.max((2 * m_max - 1) / 4)
+}
+
 /// The largest averaging factor an accumulator accepts.
 pub const MAX_MERGE_M: usize = 1 << 26;
 
@@ -73,7 +79,7 @@ pub(super) fn two_sum(a: f64, b: f64) -> (f64, f64) {
 
 /// Neumaier's compensated addition of `x` to (sum, correction).
 #[inline]
-fn add(acc: &mut (f64, f64), x: f64) {
+pub(super) fn add(acc: &mut (f64, f64), x: f64) {
     let t = acc.0 + x;
     if acc.0.abs() >= x.abs() {
         acc.1 += (acc.0 - t) + x;
@@ -106,6 +112,31 @@ fn prefix(y: &[f64], hi: &mut Vec<f64>, lo: &mut Vec<f64>) {
     hi.clear();
     lo.clear();
     extend_prefix(y, y.first().copied().unwrap_or(0.0), hi, lo);
+}
+
+/// The squared second difference of one window from the double-double prefix sums at its
+/// start, middle and end: d = (window from i + m) - (window from i), each window sum rounded
+/// once, from (hi, lo).
+#[inline(always)]
+pub(super) fn term(h0: f64, h1: f64, h2: f64, l0: f64, l1: f64, l2: f64) -> f64 {
+    let d = ((h2 - h1) + (l2 - l1)) - ((h1 - h0) + (l1 - l0));
+    d * d
+}
+
+/// Adds the terms of the windows whose prefix sums are `h` and `l` (at start, middle, end;
+/// equal lengths) to eight lanes, eight at a time: term k to lane k % 8 for every k below
+/// the returned count, a multiple of eight (the rest is the caller's, in order).
+#[inline]
+pub(super) fn add_lanes<'a>(h: [&'a [f64]; 3], l: [&'a [f64]; 3], lanes: &mut [f64; 8]) -> usize {
+    let chunks = |v: &'a [f64]| v.chunks_exact(8);
+    let (c0, c1, c2, d0, d1, d2) = (chunks(h[0]), chunks(h[1]), chunks(h[2]), chunks(l[0]), chunks(l[1]), chunks(l[2]));
+    let done = h[0].len() / 8 * 8;
+    for (((((a0, a1), a2), b0), b1), b2) in c0.zip(c1).zip(c2).zip(d0).zip(d1).zip(d2) {
+        for k in 0..8 {
+            lanes[k] += term(a0[k], a1[k], a2[k], b0[k], b1[k], b2[k]);
+        }
+    }
+    done
 }
 
 impl OadevAccumulator {
@@ -152,7 +183,7 @@ impl OadevAccumulator {
         self.pending.extend_from_slice(chunk);
         // A quarter of an edge at a time: the tail is moved once per fold, and the kept
         // prefix needs no recomputing, so small folds cost little and keep memory down.
-        if self.pending.len() >= FOLD_BLOCK.max(self.edge() / 4) {
+        if self.pending.len() >= fold_len(self.m_max()) {
             self.fold();
         }
     }
@@ -214,26 +245,12 @@ impl OadevAccumulator {
             }
             let count = last + 1 - first;
             let at = |v: &'a [f64], shift: usize| &v[first + shift..first + shift + count];
-            let (h0, h1, h2) = (at(hi, 0), at(hi, m), at(hi, 2 * m));
-            let (l0, l1, l2) = (at(lo, 0), at(lo, m), at(lo, 2 * m));
-            // d = (window from i + m) - (window from i), each from the double-double prefix
-            // sums; eight lanes of plain sums, added to the compensated total once per call.
-            let term = |h0: f64, h1: f64, h2: f64, l0: f64, l1: f64, l2: f64| {
-                let d = ((h2 - h1) + (l2 - l1)) - ((h1 - h0) + (l1 - l0));
-                d * d
-            };
+            let (h, l) = ([at(hi, 0), at(hi, m), at(hi, 2 * m)], [at(lo, 0), at(lo, m), at(lo, 2 * m)]);
             let mut lanes = [0.0f64; 8];
-            let chunks = |v: &'a [f64]| v.chunks_exact(8);
-            let (c0, c1, c2, d0, d1, d2) = (chunks(h0), chunks(h1), chunks(h2), chunks(l0), chunks(l1), chunks(l2));
-            let rest = count / 8 * 8;
-            for (((((a0, a1), a2), b0), b1), b2) in c0.zip(c1).zip(c2).zip(d0).zip(d1).zip(d2) {
-                for l in 0..8 {
-                    lanes[l] += term(a0[l], a1[l], a2[l], b0[l], b1[l], b2[l]);
-                }
-            }
+            let rest = add_lanes(h, l, &mut lanes);
             let mut total: f64 = lanes.iter().sum();
             for k in rest..count {
-                total += term(h0[k], h1[k], h2[k], l0[k], l1[k], l2[k]);
+                total += term(h[0][k], h[1][k], h[2][k], l[0][k], l[1][k], l[2][k]);
             }
             add(&mut sums[j], total);
             counts[j] += count as u64;
