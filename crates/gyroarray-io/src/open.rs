@@ -407,7 +407,14 @@ fn read_one(source: Source, opts: &ReadOptions, keep_time: bool) -> Result<Recor
 
 /// The first value of `rec` beyond `max` in magnitude: (channel, sample, value).
 fn implausible(rec: &Recording, max: f64) -> Option<(usize, usize, f64)> {
-    rec.channels.iter().enumerate().find_map(|(c, ch)| ch.iter().position(|v| v.abs() > max).map(|k| (c, k, ch[k])))
+    use rayon::prelude::*;
+    // On every core, in blocks; the first in order wins.
+    let first = |ch: &[f64]| ch.par_chunks(1 << 16).position_first(|b| b.iter().any(|v| v.abs() > max));
+    rec.channels.iter().enumerate().find_map(|(c, ch)| {
+        let b = first(ch)? << 16;
+        let k = b + ch[b..].iter().position(|v| v.abs() > max)?;
+        Some((c, k, ch[k]))
+    })
 }
 
 /// `rec` named `name`, if its sample rate is usable.
@@ -422,6 +429,27 @@ pub fn usable(mut rec: Recording, name: PathBuf) -> Result<Recording, IoError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The first implausible value, searched in blocks on every core, is the one a plain scan
+    /// finds: the first channel that has one, its first sample.
+    #[test]
+    fn the_first_implausible_value_is_the_first() {
+        let mut rng = gyroarray::rng::Stream::new(5, 0, 0);
+        for _ in 0..20 {
+            let n = 1 + (rng.next_u64() % 300_000) as usize;
+            let mut channels: Vec<Vec<f64>> = vec![vec![0.5; n], vec![-0.5; n]];
+            for _ in 0..(rng.next_u64() % 4) {
+                let (c, k) = ((rng.next_u64() % 2) as usize, (rng.next_u64() % n as u64) as usize);
+                channels[c][k] = if k % 2 == 0 { 5e3 } else { -7e3 };
+            }
+            let plain = channels
+                .iter()
+                .enumerate()
+                .find_map(|(c, ch)| ch.iter().position(|v| v.abs() > 2e3).map(|k| (c, k, ch[k])));
+            let rec = Recording::new("r.bin".into(), vec!["a".into(), "b".into()], channels, 100.0);
+            assert_eq!(implausible(&rec, 2e3), plain);
+        }
+    }
 
     #[test]
     fn every_format_name_reads() {
