@@ -335,6 +335,43 @@ mod tests {
         }
     }
 
+    /// Random bounds, lengths and moments to ask for the curve: the mergeable accumulator's
+    /// bits every time.
+    #[test]
+    fn random_streams_and_midway_curves_keep_the_accumulators_bits() {
+        let mut rng = Stream::new(2026, 12, 24);
+        for case in 0..16 {
+            let m_max = 1usize << (rng.next_u64() % 13);
+            let n = 3 + (rng.next_u64() % 60_000) as usize;
+            let y = series(n, 100 + case);
+            let asks: Vec<usize> = (0..(rng.next_u64() % 3)).map(|_| (rng.next_u64() % n as u64) as usize).collect();
+            let mut st = StreamingOadev::new(m_max).expect("valid");
+            let mut acc = OadevAccumulator::new(m_max).expect("valid");
+            let mut from = 0;
+            let mut bounds = asks.clone();
+            bounds.sort_unstable();
+            bounds.push(n);
+            for &to in &bounds {
+                for &v in &y[from..to] {
+                    st.push(v);
+                }
+                for c in y[from..to].chunks(PUSH) {
+                    acc.push(c);
+                }
+                from = to;
+                let devs = acc.result(1.0);
+                match st.curve(1.0) {
+                    Ok(curve) => {
+                        for (p, d) in curve.points.iter().zip(&devs) {
+                            assert_eq!(p.dev.to_bits(), d.1.to_bits(), "case {case}: m_max {m_max}, n {to}, m {}", p.m);
+                        }
+                    }
+                    Err(_) => assert!(to < 3, "case {case}: {to} samples give a point"),
+                }
+            }
+        }
+    }
+
     #[test]
     fn block_starts_are_the_integral_at_every_block_start() {
         let y = series(300_000, 7);
