@@ -23,8 +23,8 @@ use gyroarray::ConfigError;
 use gyroarray::allan::{AllanError, AllanPlan, Curve, Deviation, ONE_SIGMA, TauMax, Taus};
 use gyroarray::filter::{
     AdaptiveKalman, Average, Calibration, CenteredMean, DEFAULT_BANDWIDTH_HZ, Denoiser, FaultEvent, Filter,
-    FilterError, FilterSpec, KalmanModel, Ladder, SampleError, Screened, Smoother, Tuning, WaveletSmoother, cutoff_hz,
-    hold_first,
+    FilterError, FilterSpec, KalmanModel, Ladder, SampleError, Smoother, Tuning, WaveletSmoother, cutoff_hz,
+    hold_first, screened_average,
 };
 use gyroarray::fusion::Weights;
 
@@ -435,7 +435,7 @@ impl Denoise {
                 } else {
                     let first = outputs.is_empty();
                     let x = fuse(&Weights::equal(1).map_err(JobError::Columns)?, &[c])?;
-                    self.offline(x, &breaks, &one, &mut |e| {
+                    self.offline(&x, &breaks, &one, &mut |e| {
                         if first {
                             events(e)
                         }
@@ -450,12 +450,22 @@ impl Denoise {
             // smoothed.
             Some(w) if !spec.causal() => {
                 let w = tuning.weights(w).map_err(JobError::Config)?;
-                let mut avg: Box<dyn Denoiser> = Box::new(Average::new(w));
-                if let Some(s) = tuning.screen().map_err(JobError::Config)? {
-                    avg = Box::new(Screened::new(s, avg).map_err(JobError::Config)?);
+                let mut screen = tuning.screen().map_err(JobError::Config)?;
+                let mut buf = Vec::new();
+                let x =
+                    screened_average(&w, screen.as_mut(), &cols, &mut buf).map_err(JobError::Config)?.map_err(|e| {
+                        match e.source {
+                            FilterError::AllMissing => JobError::AllMissing,
+                            _ => JobError::sample(e, 0),
+                        }
+                    })?;
+                // What a step-by-step pass would have said: its progress, then the faults.
+                for _ in 0..len / PROGRESS_STEP {
+                    events(Event::Progress(PROGRESS_STEP as u64));
                 }
-                let mut x = stream(avg.as_mut(), &cols, &[], events)?;
-                hold_first(&mut x).ok_or(JobError::AllMissing)?;
+                for e in screen.iter().flat_map(|s| s.events()) {
+                    events(Event::Fault(e));
+                }
                 self.offline(x, &breaks, &self.one_signal(rec.rate_hz)?, events)?
             }
             _ if !spec.causal() => {
@@ -500,7 +510,7 @@ impl Denoise {
     /// it did said for the first.
     fn offline(
         &self,
-        x: Vec<f64>,
+        x: &[f64],
         breaks: &[usize],
         one: &Tuning,
         events: &mut dyn FnMut(Event<'_>),

@@ -54,7 +54,7 @@ pub use moving_average::{
 pub use rescaled::{Rescaled, RescaledSmoother};
 pub use rts::RtsSmoother;
 pub use sage_husa::{Adapt, DEFAULT_FORGETTING, RUpdate, SageHusa, SageHusaBuilder};
-pub use screen::{FaultEvent, FaultKind, Screen, Screened, ScreenedSmoother};
+pub use screen::{FaultEvent, FaultKind, Screen, Screened, ScreenedSmoother, screened_average};
 pub use spec::{Filter, FilterSpec, METHODS, Sensor, Tuning, WeightsSpec};
 pub use wavelet::{CausalWavelet, WaveletSmoother};
 

@@ -34,6 +34,7 @@
 
 use super::{Denoiser, FilterError, SampleError, Smoother, check_columns, check_sample};
 use crate::ConfigError;
+use crate::fusion::Weights;
 use serde::Serialize;
 
 /// The windowed tests' averaging, samples (an EWMA of weight 1 / WINDOW; its thresholds are
@@ -264,6 +265,48 @@ impl ScreenedSmoother {
 /// the series back, no fault: tested).
 fn passes_alone(c: &[f64]) -> bool {
     c.iter().fold(true, |ok, v| ok & v.is_finite()) && c.windows(2).fold(true, |ok, p| ok & (p[0] != p[1]))
+}
+
+/// The array's weighted average of each sample of `cols`, behind `screen` when one is given
+/// (run over the columns from its start): what [`Screened`] before an [`Average`] gives
+/// sample by sample, the leading samples with every gyro missing taking the first average
+/// (the same bits: tested), a column at a time where nothing was set aside. The series is
+/// written into `out`, or is the column itself for a lone gyro that needs nothing done
+/// ([`super::fuse_series`]). The faults found are the screen's
+/// [`events`](Screen::events). A screen of another width than the weights is a
+/// [`ConfigError`] (as [`Screened::new`] says), every sample missing a
+/// [`FilterError::AllMissing`].
+///
+/// [`Average`]: super::Average
+pub fn screened_average<'a>(
+    weights: &Weights,
+    screen: Option<&mut Screen>,
+    cols: &[&'a [f64]],
+    out: &'a mut Vec<f64>,
+) -> Result<Result<&'a [f64], SampleError>, ConfigError> {
+    let Some(screen) = screen else { return Ok(super::fuse_series(weights, cols, out)) };
+    if screen.width() != weights.len() {
+        return Err(ConfigError::invalid(
+            "gyros",
+            format!("a screen of {} gyros before a filter of {}", screen.width(), weights.len()),
+        ));
+    }
+    Ok(match screen_columns(screen, cols) {
+        Err(e) => Err(e),
+        Ok(None) => super::fuse_series(weights, cols, out),
+        Ok(Some(copy)) => {
+            let view: Vec<&[f64]> = copy.iter().map(Vec::as_slice).collect();
+            let mut fused = Vec::new();
+            match super::fuse_series(weights, &view, &mut fused) {
+                Ok(x) => {
+                    let x = x.to_vec();
+                    *out = x;
+                    Ok(out.as_slice())
+                }
+                Err(e) => Err(e),
+            }
+        }
+    })
 }
 
 /// Screens the columns `cols` from the screen's start: None when no gyro was set aside (nor
@@ -1109,6 +1152,49 @@ fn median(v: &mut [f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The screened average a column at a time is, bit for bit and fault for fault, a
+    /// screen before an average sample by sample: arrays of 1 to 5 gyros with dropouts, a
+    /// stuck gyro and a drifting one, and clean ones.
+    #[test]
+    fn the_screened_average_is_the_screened_step_by_step() {
+        use super::super::Average;
+        let mut rng = crate::rng::Stream::new(27, 12, 24);
+        for case in 0..10 {
+            let n = 1 + case % 5;
+            let len = 20_000;
+            let mut cols: Vec<Vec<f64>> =
+                (0..n).map(|_| (0..len).map(|_| 0.2 * rng.normal() + 1.5).collect()).collect();
+            if case >= 5 {
+                // A dropout, a stuck stretch, a drift.
+                let g = (rng.next_u64() % n as u64) as usize;
+                cols[g][3_000..3_040].fill(f64::NAN);
+                cols[(g + 1) % n][8_000..9_000].fill(2.25);
+                for (k, v) in cols[(g + 2) % n][12_000..].iter_mut().enumerate() {
+                    *v += 1e-3 * k as f64;
+                }
+            }
+            let view: Vec<&[f64]> = cols.iter().map(Vec::as_slice).collect();
+            let w = Weights::equal(n).expect("weights");
+            let mut stepped =
+                Screened::new(Screen::new(n, Some(100.0)).expect("screen"), Box::new(Average::new(w.clone())))
+                    .expect("same width");
+            let mut want = stepped.process_columns(&view).expect("runs");
+            super::super::hold_first(&mut want);
+            let mut screen = Screen::new(n, Some(100.0)).expect("screen");
+            let mut buf = Vec::new();
+            let got = screened_average(&w, Some(&mut screen), &view, &mut buf).expect("same width").expect("runs");
+            assert_eq!(got.len(), want.len());
+            assert!(got.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits()), "case {case}: {n} gyros");
+            assert_eq!(screen.events(), stepped.faults(), "case {case}");
+            if case >= 5 && n > 2 {
+                assert!(!screen.events().is_empty(), "case {case}: the stuck gyro is found");
+            }
+        }
+        let w = Weights::equal(2).expect("weights");
+        let mut three = Screen::new(3, Some(100.0)).expect("screen");
+        assert!(screened_average(&w, Some(&mut three), &[&[1.0], &[2.0]], &mut Vec::new()).is_err());
+    }
 
     /// The saddlepoint quantiles of the level against a simulation of it: 4e6 levels of
     /// white noise's change, the share beyond each.
