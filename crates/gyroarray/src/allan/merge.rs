@@ -30,6 +30,18 @@ pub(super) fn fold_len(m_max: usize) -> usize {
 /// The largest averaging factor an accumulator accepts.
 pub const MAX_MERGE_M: usize = 1 << 26;
 
+/// The octave factors 1, 2, 4, ... up to `m_max`, which must be 1..=[`MAX_MERGE_M`] (else
+/// an error about the parameter `field`).
+pub(super) fn octave_factors(m_max: usize, field: &'static str) -> Result<Vec<usize>, ConfigError> {
+    if m_max == 0 || m_max > MAX_MERGE_M {
+        return Err(ConfigError::invalid(
+            field,
+            format!("the largest averaging factor must be 1..={MAX_MERGE_M}, got {m_max}"),
+        ));
+    }
+    Ok((0..usize::BITS).map(|j| 1usize << j).take_while(|&m| m <= m_max).collect())
+}
+
 /// Overlapping Allan deviation of one series at octave factors, mergeable (see the module
 /// docs). Serializable (serde), so that a chunk's accumulator can travel.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -142,13 +154,7 @@ pub(super) fn add_lanes<'a>(h: [&'a [f64]; 3], l: [&'a [f64]; 3], lanes: &mut [f
 impl OadevAccumulator {
     /// An empty accumulator of octave factors 1, 2, 4, ... up to `m_max` samples.
     pub fn new(m_max: usize) -> Result<Self, ConfigError> {
-        if m_max == 0 || m_max > MAX_MERGE_M {
-            return Err(ConfigError::invalid(
-                "m_max",
-                format!("the largest averaging factor must be 1..={MAX_MERGE_M}, got {m_max}"),
-            ));
-        }
-        let ms: Vec<usize> = (0..usize::BITS).map(|j| 1usize << j).take_while(|&m| m <= m_max).collect();
+        let ms = octave_factors(m_max, "m_max")?;
         let k = ms.len();
         Ok(Self {
             ms,

@@ -6,19 +6,23 @@
 //! the integral wanders; compensated sums of squares), kept leaner since nothing is merged:
 //! no first or last samples, only a ring of the last 2 m_max + one fold of prefix sums (the
 //! oldest a window ending among the newest samples reads), and the windows counted one fold
-//! at a time, term for term as that accumulator counts them, so the sums are its bits. The noise typing reads the same
-//! prefix sums: the integral at the starts of the first [`MAX_ID_POINTS`] blocks of each
-//! factor, whose differences are the block averages the batch path types the noise with, so
-//! the curve, its degrees of freedom and its intervals are the batch path's numbers (to
-//! rounding).
+//! at a time, term for term as that accumulator counts them, so the sums are its bits.
+//!
+//! The noise typing reads the same prefix sums: the integral at the starts of the first
+//! [`MAX_ID_POINTS`] blocks of each factor, whose differences are the block averages the
+//! batch path types the noise with, so the curve, its degrees of freedom and its intervals
+//! are the batch path's numbers (to rounding).
 //!
 //! Memory, per channel: 16 bytes per ring slot (2 m_max + a fold of m_max / 2: 10.5 MB at
-//! the CLI's default m_max = 2^18), and the block starts, about half of 8 bytes x 2^17 per factor: the
-//! start of block i of factor 2^j is also the start of block i / 2 of factor 2^(j + 1) when i
-//! is even, so each factor keeps only its odd blocks (the largest keeps all).
+//! the CLI's default m_max = 2^18), and the block starts, about half of 8 bytes x 2^17 per
+//! factor: the start of block i of factor 2^j is also the start of block i / 2 of factor
+//! 2^(j + 1) when i is even, so each factor keeps only its odd blocks (the largest keeps
+//! all).
+//!
+//! [`OadevAccumulator`]: super::OadevAccumulator
 
 use super::confidence::{MAX_ID_POINTS, NoiseId, noise_id};
-use super::merge::{MAX_MERGE_M, add, add_lanes, fold_len, term, two_sum};
+use super::merge::{add, add_lanes, fold_len, octave_factors, term, two_sum};
 use super::{AllanPlan, Curve, Deviation, Point, TauMax, Taus};
 use crate::error::ConfigError;
 
@@ -39,7 +43,7 @@ pub struct StreamingOadev {
     fold: usize,
     /// The first sample, which every prefix sum is taken less of.
     offset: Option<f64>,
-    /// Ring of the double-double prefix sums: P[g] at slot g % ring (grown up to `ring`).
+    /// Ring of the double-double prefix sums: `P[g]` at slot `g % ring` (grown up to `ring`).
     hi: Vec<f64>,
     lo: Vec<f64>,
     ring: usize,
@@ -61,13 +65,7 @@ impl StreamingOadev {
     /// rate is given to [`StreamingOadev::curve`], so a stream whose rate is known only at
     /// its end works too.
     pub fn new(m_max: usize) -> Result<Self, ConfigError> {
-        if m_max == 0 || m_max > MAX_MERGE_M {
-            return Err(ConfigError::invalid(
-                "tau_max",
-                format!("the largest averaging factor must be 1..={MAX_MERGE_M}, got {m_max}"),
-            ));
-        }
-        let ms: Vec<usize> = (0..usize::BITS).map(|j| 1usize << j).take_while(|&m| m <= m_max).collect();
+        let ms = octave_factors(m_max, "tau_max")?;
         let top = ms[ms.len() - 1];
         let fold = fold_len(top).div_ceil(PUSH) * PUSH;
         Ok(Self {
@@ -165,8 +163,8 @@ impl StreamingOadev {
     }
 
     /// Adds, per factor, the windows that end after prefix sum `from` (the ones before were
-    /// counted already): window i reads P[i], P[i + m] and P[i + 2m], each in the ring. The
-    /// terms are added as [`OadevAccumulator`] adds those of a fold, so that the sums are
+    /// counted already): window i reads `P[i]`, `P[i + m]` and `P[i + 2m]`, each in the ring.
+    /// The terms are added as [`super::OadevAccumulator`] adds those of a fold, so that the sums are
     /// its bits: term t to lane t % 8 for the whole eights, the lanes summed, then the rest.
     fn windows(&mut self, from: usize) {
         let len = self.k;

@@ -180,12 +180,7 @@ pub struct Screened {
 impl Screened {
     /// `inner` behind `screen` (of its width).
     pub fn new(screen: Screen, inner: Box<dyn Denoiser>) -> Result<Self, ConfigError> {
-        if screen.width() != inner.width() {
-            return Err(ConfigError::invalid(
-                "gyros",
-                format!("a screen of {} gyros before a filter of {}", screen.width(), inner.width()),
-            ));
-        }
+        same_width(&screen, inner.width(), "filter")?;
         Ok(Self { buf: vec![0.0; screen.width()], screen, inner })
     }
 
@@ -243,12 +238,7 @@ pub struct ScreenedSmoother {
 impl ScreenedSmoother {
     /// `inner` behind `screen` (of its width).
     pub fn new(screen: Screen, inner: Box<dyn Smoother>) -> Result<Self, ConfigError> {
-        if screen.width() != inner.width() {
-            return Err(ConfigError::invalid(
-                "gyros",
-                format!("a screen of {} gyros before a smoother of {}", screen.width(), inner.width()),
-            ));
-        }
+        same_width(&screen, inner.width(), "smoother")?;
         Ok(Self { screen, inner })
     }
 
@@ -272,7 +262,7 @@ fn passes_alone(c: &[f64]) -> bool {
 /// sample by sample, the leading samples with every gyro missing taking the first average
 /// (the same bits: tested), a column at a time where nothing was set aside. The series is
 /// written into `out`, or is the column itself for a lone gyro that needs nothing done
-/// ([`super::fuse_series`]). The faults found are the screen's
+/// (as the crate's column-wise average gives it). The faults found are the screen's
 /// [`events`](Screen::events). A screen of another width than the weights is a
 /// [`ConfigError`] (as [`Screened::new`] says), every sample missing a
 /// [`FilterError::AllMissing`].
@@ -285,28 +275,36 @@ pub fn screened_average<'a>(
     out: &'a mut Vec<f64>,
 ) -> Result<Result<&'a [f64], SampleError>, ConfigError> {
     let Some(screen) = screen else { return Ok(super::fuse_series(weights, cols, out)) };
-    if screen.width() != weights.len() {
+    same_width(screen, weights.len(), "filter")?;
+    Ok(screen_then_fuse(weights, screen, cols, out))
+}
+
+/// [`screened_average`] behind a screen of the weights' width.
+fn screen_then_fuse<'a>(
+    weights: &Weights,
+    screen: &mut Screen,
+    cols: &[&'a [f64]],
+    out: &'a mut Vec<f64>,
+) -> Result<&'a [f64], SampleError> {
+    let Some(mut copy) = screen_columns(screen, cols)? else { return super::fuse_series(weights, cols, out) };
+    let view: Vec<&[f64]> = copy.iter().map(Vec::as_slice).collect();
+    let mut fused = Vec::new();
+    // The average is written into `fused`, or is the lone screened column itself: either is
+    // moved into `out`, not copied.
+    let at = super::fuse_series(weights, &view, &mut fused)?.as_ptr();
+    *out = if std::ptr::eq(at, fused.as_ptr()) { fused } else { copy.swap_remove(0) };
+    Ok(out)
+}
+
+/// A screen before an `inner` filter or smoother (`what`) of `width` gyros: the same width.
+fn same_width(screen: &Screen, width: usize, what: &str) -> Result<(), ConfigError> {
+    if screen.width() != width {
         return Err(ConfigError::invalid(
             "gyros",
-            format!("a screen of {} gyros before a filter of {}", screen.width(), weights.len()),
+            format!("a screen of {} gyros before a {what} of {width}", screen.width()),
         ));
     }
-    Ok(match screen_columns(screen, cols) {
-        Err(e) => Err(e),
-        Ok(None) => super::fuse_series(weights, cols, out),
-        Ok(Some(copy)) => {
-            let view: Vec<&[f64]> = copy.iter().map(Vec::as_slice).collect();
-            let mut fused = Vec::new();
-            match super::fuse_series(weights, &view, &mut fused) {
-                Ok(x) => {
-                    let x = x.to_vec();
-                    *out = x;
-                    Ok(out.as_slice())
-                }
-                Err(e) => Err(e),
-            }
-        }
-    })
+    Ok(())
 }
 
 /// Screens the columns `cols` from the screen's start: None when no gyro was set aside (nor
