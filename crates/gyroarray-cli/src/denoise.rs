@@ -329,6 +329,17 @@ fn write(
         }
         buf.push(b'\n');
     }
+    if let ([o], true) = (outs, raw) {
+        // One raw channel: its values' bytes a block at a time, no loop over samples.
+        for (i, block) in o.chunks(1 << 17).enumerate() {
+            buf.clear();
+            buf.extend(block.iter().flat_map(|v| v.to_le_bytes()));
+            out.write_all(&buf).map_err(|e| Failure::write(&out.name(), e))?;
+            bar.set_position((i * (1 << 17) + block.len()) as u64);
+        }
+        bar.finish_and_clear();
+        return out.finish();
+    }
     let dt = 1.0 / rate;
     // Without time stamps the samples are at k / rate from the recording's first (--start
     // leaves out `first` of them).

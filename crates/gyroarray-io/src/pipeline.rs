@@ -516,7 +516,7 @@ impl Denoise {
         events: &mut dyn FnMut(Event<'_>),
     ) -> Result<Vec<f64>, JobError> {
         let spec = &self.spec;
-        let mut y = vec![0.0; x.len()];
+        let mut y = gyroarray::memory::zeroed_long_vec(x.len());
         for (i, (from, to)) in spans(x.len(), breaks).into_iter().enumerate() {
             check_window(spec, to - from)?;
             let Filter::Offline(mut f) = spec.build(one).map_err(JobError::Config)? else {

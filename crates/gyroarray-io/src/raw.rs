@@ -43,7 +43,8 @@ fn read_raw_interleaved<R: Read>(
 ) -> Result<Vec<Vec<f64>>, IoError> {
     let per_channel = size_hint.map_or(0, |b| (b / format.bytes() as u64 / channels.max(1) as u64) as usize + 1);
     if channels == 1 && format == RawFormat::F64 && cfg!(target_endian = "little") {
-        return Ok(vec![read_f64_direct(input, path, long_vec(per_channel))?]);
+        // Zeros already faulted in on every core: read's copy then only writes them.
+        return Ok(vec![read_f64_direct(input, path, gyroarray::memory::zeroed_long_vec(per_channel))?]);
     }
     let mut out: Vec<Vec<f64>> = (0..channels).map(|_| long_vec(per_channel)).collect();
     for_each_raw_frames(input, path, channels, format, |frames| {

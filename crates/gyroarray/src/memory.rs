@@ -6,13 +6,48 @@
 /// to read 80 MB). Elsewhere, or for short records, a plain vector.
 pub fn long_vec(capacity: usize) -> Vec<f64> {
     let v: Vec<f64> = Vec::with_capacity(capacity);
+    advise_huge(v.as_ptr(), capacity);
+    v
+}
+
+/// A long record of `len` zeros ([`long_vec`]'s huge pages), its pages faulted in on every
+/// core at once rather than by the one thread that first writes them.
+///
+/// Fresh memory costs more than its copy: the kernel clears each page on its first write, and
+/// in a virtual machine the host backs it then as well. Reading an 80 MB raw file into a vector
+/// grown as it filled spent 36% of a whole `allan --taus octave` run clearing pages, on one
+/// thread, in a memset (the growth's zeros) that the read then overwrote. Here the zeros come
+/// from the allocator already cleared (`alloc_zeroed`: fresh pages, no memset), and one write
+/// per 4 KiB page on each core's share faults them in parallel.
+pub fn zeroed_long_vec(len: usize) -> Vec<f64> {
+    use rayon::prelude::*;
+    let mut v = vec![0.0f64; len];
+    advise_huge(v.as_ptr(), len);
+    const PAGE: usize = 4096 / 8;
+    const SHARE: usize = (1 << 21) / 8; // a huge page of values per task
+    if len >= 4 * SHARE {
+        v.par_chunks_mut(SHARE).for_each(|c| {
+            for x in c.iter_mut().step_by(PAGE) {
+                // Volatile: a plain store of zero into memory known to be zero may be
+                // dropped by the compiler, and the page would then fault later, on one core.
+                // SAFETY: `x` is a valid, aligned, exclusive reference.
+                unsafe { std::ptr::write_volatile(x, 0.0) };
+            }
+        });
+    }
+    v
+}
+
+/// Advises the kernel to back the huge-page-aligned part of `capacity` values at `ptr` with
+/// transparent huge pages (Linux; long records only; a no-op elsewhere).
+fn advise_huge(ptr: *const f64, capacity: usize) {
     #[cfg(target_os = "linux")]
     {
         const HUGE: usize = 1 << 21;
-        let p = v.as_ptr() as usize;
+        let p = ptr as usize;
         let (start, end) = (p.div_ceil(HUGE) * HUGE, (p + capacity * 8) / HUGE * HUGE);
         if capacity >= 4 * HUGE / 8 && end > start {
-            // SAFETY: [start, end) lies inside the vector's own allocation; MADV_HUGEPAGE
+            // SAFETY: [start, end) lies inside the allocation the caller owns; MADV_HUGEPAGE
             // only advises the kernel and never changes the memory's contents or validity.
             // Failure (e.g. no THP support) is harmless and ignored.
             unsafe {
@@ -20,5 +55,54 @@ pub fn long_vec(capacity: usize) -> Vec<f64> {
             }
         }
     }
-    v
+    #[cfg(not(target_os = "linux"))]
+    let _ = (ptr, capacity);
+}
+
+/// Whether `check` holds for every part of `x`, the parts checked on every core for a long
+/// record: parts of [`PART`] values, each overlapping the next by one value (so that a check
+/// of neighbours sees every pair), the whole record at once when it is short. For a check
+/// that holds for a slice exactly when it holds for every such part, the answer of
+/// `check(x)`; a pass over memory that one core cannot stream at its full speed.
+pub fn all_parts(x: &[f64], check: impl Fn(&[f64]) -> bool + Sync) -> bool {
+    use rayon::prelude::*;
+    if x.len() <= 4 * PART {
+        return check(x);
+    }
+    (0..x.len().div_ceil(PART)).into_par_iter().all(|i| check(&x[i * PART..((i + 1) * PART + 1).min(x.len())]))
+}
+
+/// The values per part of [`all_parts`].
+pub const PART: usize = 1 << 16;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A check of neighbours by parts sees every pair, a check of values every value: the
+    /// answer of the check on the whole record, with the one bad pair or value anywhere,
+    /// part borders included (a record of 9.5 parts).
+    #[test]
+    fn parts_see_every_value_and_pair() {
+        let len = 19 * PART / 2;
+        let x: Vec<f64> = (0..len).map(|k| k as f64).collect();
+        let unequal = |c: &[f64]| c.windows(2).fold(true, |ok, p| ok & (p[0] != p[1]));
+        let finite = |c: &[f64]| c.iter().all(|v| v.is_finite());
+        assert!(all_parts(&x, unequal) && all_parts(&x, finite));
+        let mut s = crate::rng::Stream::new(3, 0, 0);
+        let spots = [0, 1, PART - 1, PART, PART + 1, 5 * PART, len - 2, len - 1];
+        for at in spots.into_iter().chain((0..8).map(|_| (s.uniform() * (len - 1) as f64) as usize)) {
+            let mut y = x.clone();
+            let p = at.min(len - 2);
+            y[p + 1] = y[p];
+            assert!(!unequal(&y) && !all_parts(&y, unequal), "pair at {p}");
+            let mut z = x.clone();
+            z[at] = f64::NAN;
+            assert!(!all_parts(&z, finite), "value at {at}");
+        }
+        // A short record is checked whole.
+        assert!(!all_parts(&[1.0, 1.0], unequal));
+        let zeros = zeroed_long_vec(3 * PART);
+        assert!(zeros.len() == 3 * PART && zeros.iter().all(|&v| v.to_bits() == 0));
+    }
 }

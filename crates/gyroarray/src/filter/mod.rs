@@ -346,14 +346,19 @@ pub(crate) fn fuse_series<'a>(
     // time, each sample's terms added in the same order as `Weights::fuse` adds them (so the
     // same bits), without a pass sample by sample.
     let w = weights.as_slice();
+    // A lone gyro of weight 1 with every value finite and none -0 (which the sum from +0
+    // would give as +0) is its own average: seen in one pass.
+    if let ([c], [wi]) = (cols, w)
+        && *wi == 1.0
+        && len > 0
+        && crate::memory::all_parts(c, |c| {
+            c.iter().fold(true, |ok, v| ok & v.is_finite() & (v.to_bits() != (-0.0f64).to_bits()))
+        })
+    {
+        return Ok(c);
+    }
     let finite = |c: &[f64]| c.iter().fold(true, |ok, v| ok & v.is_finite());
-    if len > 0 && cols.len() == w.len() && cols.iter().all(|c| c.len() == len && finite(c)) {
-        if let ([c], [wi]) = (cols, w)
-            && *wi == 1.0
-            && c.iter().fold(true, |ok, v| ok & (v.to_bits() != (-0.0f64).to_bits()))
-        {
-            return Ok(c);
-        }
+    if len > 0 && cols.len() == w.len() && cols.iter().all(|c| c.len() == len && crate::memory::all_parts(c, finite)) {
         out.clear();
         out.resize(len, 0.0);
         for (c, &wi) in cols.iter().zip(w) {

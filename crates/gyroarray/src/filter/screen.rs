@@ -254,7 +254,11 @@ impl ScreenedSmoother {
 /// repeated value nothing is set aside and nothing changes (`screen` sample by sample gives
 /// the series back, no fault: tested).
 fn passes_alone(c: &[f64]) -> bool {
-    c.iter().fold(true, |ok, v| ok & v.is_finite()) && c.windows(2).fold(true, |ok, p| ok & (p[0] != p[1]))
+    // One pass: each value finite and unlike the next (the last one finite too).
+    crate::memory::all_parts(c, |c| {
+        c.last().is_none_or(|v| v.is_finite())
+            && c.windows(2).fold(true, |ok, p| ok & p[0].is_finite() & (p[0] != p[1]))
+    })
 }
 
 /// The array's weighted average of each sample of `cols`, behind `screen` when one is given
@@ -286,6 +290,22 @@ fn screen_then_fuse<'a>(
     cols: &[&'a [f64]],
     out: &'a mut Vec<f64>,
 ) -> Result<&'a [f64], SampleError> {
+    // A lone gyro of weight 1 that its screen passes untouched and that is its own average
+    // (no -0: the sum from +0 gives +0), seen in one pass instead of the screen's and the
+    // average's two.
+    if let ([c], [wi]) = (cols, weights.as_slice())
+        && *wi == 1.0
+        && screen.width() == 1
+        && !c.is_empty()
+        && crate::memory::all_parts(c, |c| {
+            c.last().is_some_and(|v| v.is_finite() & (v.to_bits() != NEG_ZERO))
+                && c.windows(2)
+                    .fold(true, |ok, p| ok & p[0].is_finite() & (p[0] != p[1]) & (p[0].to_bits() != NEG_ZERO))
+        })
+    {
+        screen.reset();
+        return Ok(c);
+    }
     let Some(mut copy) = screen_columns(screen, cols)? else { return super::fuse_series(weights, cols, out) };
     let view: Vec<&[f64]> = copy.iter().map(Vec::as_slice).collect();
     let mut fused = Vec::new();
@@ -295,6 +315,9 @@ fn screen_then_fuse<'a>(
     *out = if std::ptr::eq(at, fused.as_ptr()) { fused } else { copy.swap_remove(0) };
     Ok(out)
 }
+
+/// The bits of -0.0.
+const NEG_ZERO: u64 = 0x8000_0000_0000_0000;
 
 /// A screen before an `inner` filter or smoother (`what`) of `width` gyros: the same width.
 fn same_width(screen: &Screen, width: usize, what: &str) -> Result<(), ConfigError> {

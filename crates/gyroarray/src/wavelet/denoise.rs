@@ -131,7 +131,18 @@ impl WaveletDenoiser {
                 (None, None)
             }
         };
-        let scratch = plan.as_ref().map(Plan::scratch).unwrap_or_default();
+        // The plan's two intermediate buffers are made only if a run needs them (see
+        // `dwt_denoise`).
+        let scratch = Scratch::default();
+        // The longest band sorted (the finest details, about n / 2, or for the stationary
+        // transform a whole band), also holding every other intermediate approximation of
+        // the transform; faulted in now, on every core.
+        let longest = match (&plan, &coeffs) {
+            (Some(p), Some(c)) => (0..c.len()).map(|k| c.get(k).len()).max().unwrap_or(0).max(p.buffer_lens()[1]),
+            _ => n,
+        };
+        let mut sort = crate::memory::zeroed_long_vec(longest);
+        sort.clear();
         Ok(Self {
             config: config.clone(),
             n,
@@ -139,7 +150,7 @@ impl WaveletDenoiser {
             plan,
             coeffs,
             scratch,
-            sort: Vec::with_capacity(n),
+            sort,
             shifted: vec![0.0; if config.shifts > 1 { n } else { 0 }],
             part: vec![0.0; if config.shifts > 1 { n } else { 0 }],
             thresholds: vec![0.0; level],
@@ -180,7 +191,10 @@ impl WaveletDenoiser {
         if out.len() != self.n {
             return Err(WaveletError::Output { expected: self.n, got: out.len() });
         }
-        if let Some((index, &value)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        // A vectorised pass; the first bad value looked for only when there is one.
+        if !crate::memory::all_parts(x, |x| x.iter().fold(true, |ok, v| ok & v.is_finite()))
+            && let Some((index, &value)) = x.iter().enumerate().find(|(_, v)| !v.is_finite())
+        {
             return Err(WaveletError::NotFinite { index, value });
         }
         match self.config.transform {
@@ -221,12 +235,29 @@ impl WaveletDenoiser {
         let (Some(plan), Some(c)) = (self.plan.as_ref(), self.coeffs.as_mut()) else {
             unreachable!("a DWT denoiser has its plan");
         };
-        plan.wavedec_into(x, c, &mut self.scratch)?;
+        // The intermediate approximations in `out` (free until the last level writes it)
+        // and in the sorting buffer (free outside the thresholds): no two more buffers of
+        // half the record each. Where they are too short (a short or odd-length signal), the
+        // plan's own buffers.
+        let [n0, n1] = plan.buffer_lens();
+        let within = out.len() >= n0 && plan.ends_at_length() && self.sort.capacity() >= n1;
+        if within {
+            self.sort.resize(n1, 0.0);
+            plan.wavedec_with(x, c, &mut self.scratch, [out, &mut self.sort]);
+        } else {
+            plan.wavedec_into(x, c, &mut self.scratch)?;
+        }
         let finest = noise_sigma(c.detail(1), &mut self.sort);
         for l in 1..=self.level {
             self.thresholds[l - 1] = shrink_band(&self.config, c.detail_mut(l), finest, self.n, &mut self.sort);
         }
-        plan.waverec_into(c, out, &mut self.scratch)
+        if within {
+            self.sort.resize(n1, 0.0);
+            plan.waverec_with(c, None, [out, &mut self.sort]);
+            Ok(())
+        } else {
+            plan.waverec_into(c, out, &mut self.scratch)
+        }
     }
 
     fn swt_denoise(&mut self, x: &[f64], out: &mut [f64]) -> Result<(), WaveletError> {
@@ -276,6 +307,44 @@ mod tests {
 
     fn rmse(a: &[f64], b: &[f64]) -> f64 {
         (a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>() / a.len() as f64).sqrt()
+    }
+
+    /// The denoiser keeps its intermediate approximations in the output and the sorting
+    /// buffer, or (short, odd lengths) in the plan's own: either way the bits of the plain
+    /// recipe (`wavedec`, thresholds, `waverec` with the plan's buffers), for fresh random
+    /// lengths, wavelets, modes, levels and rules, each denoiser run twice.
+    #[test]
+    fn the_buffers_it_borrows_change_no_bit() {
+        let mut s = Stream::new(77, 0, 0);
+        let names = ["haar", "db2", "db4", "sym5", "coif3", "db9"];
+        for case in 0..40 {
+            let n = 2 + (s.uniform() * 3000.0) as usize + if case % 3 == 0 { 20_000 } else { 0 };
+            let w = Wavelet::new(names[case % names.len()]).expect("known");
+            let mode = Mode::ALL[case % Mode::ALL.len()];
+            let max = max_level(n, w.len());
+            if max == 0 {
+                continue;
+            }
+            let level = 1 + (s.uniform() * max as f64) as usize % max;
+            let rule = [Rule::Universal, Rule::Sure, Rule::Bayes][case % 3];
+            let noise = if case % 2 == 0 { NoiseLevel::Finest } else { NoiseLevel::PerLevel };
+            let cfg = DenoiseConfig { mode, level: Some(level), rule, noise, ..DenoiseConfig::new(w.clone()) };
+            let x: Vec<f64> = (0..n).map(|k| (k as f64 * 0.01).sin() + 0.3 * s.normal()).collect();
+            let plan = Plan::new(w, mode, n, Some(level)).expect("plan");
+            let mut c = plan.wavedec(&x).expect("dec");
+            let mut sort = Vec::new();
+            let finest = noise_sigma(c.detail(1), &mut sort);
+            for l in 1..=level {
+                shrink_band(&cfg, c.detail_mut(l), finest, n, &mut sort);
+            }
+            let want = plan.waverec(&c).expect("rec");
+            let mut d = WaveletDenoiser::new(&cfg, n).expect("config");
+            for run in 0..2 {
+                let got = d.denoise(&x).expect("finite");
+                let same = got.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits());
+                assert!(same, "case {case} run {run}: {} n={n} {mode} level {level}", cfg.wavelet.name());
+            }
+        }
     }
 
     #[test]

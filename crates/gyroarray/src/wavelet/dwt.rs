@@ -179,12 +179,26 @@ pub(crate) fn dwt_level(x: &[f64], w: &Wavelet, mode: Mode, ca: &mut [f64], cd: 
         ca[o] = edge_sum(x, &s.left, &s.right, w.dec_lo(), 1, mode, i);
         cd[o] = edge_sum(x, &s.left, &s.right, w.dec_hi(), 1, mode, i);
     }
-    if hi > lo {
+    if hi - lo >= PARALLEL_OUTPUTS {
+        // Long levels on every core: chunks of whole blocks, so each output is summed by the
+        // same loop over the same block as in one pass (the same bits).
+        use rayon::prelude::*;
+        let q = i0 + 2 * lo;
+        ca[lo..hi].par_chunks_mut(CHUNK).zip(cd[lo..hi].par_chunks_mut(CHUNK)).enumerate().for_each(|(i, (ca, cd))| {
+            let (mut ev, mut od) = (vec![0.0; BLOCK + f], vec![0.0; BLOCK + f]);
+            decimate(x, w.dec_lo(), w.dec_hi(), q + 2 * i * CHUNK, ca, cd, &mut ev, &mut od);
+        });
+    } else if hi > lo {
         s.even.resize(BLOCK + f, 0.0);
         s.odd.resize(BLOCK + f, 0.0);
         decimate(x, w.dec_lo(), w.dec_hi(), i0 + 2 * lo, &mut ca[lo..hi], &mut cd[lo..hi], &mut s.even, &mut s.odd);
     }
 }
+
+/// Levels with at least this many interior outputs are transformed on every core.
+const PARALLEL_OUTPUTS: usize = 1 << 16;
+/// Outputs per parallel task: whole blocks.
+const CHUNK: usize = 128 * BLOCK;
 
 crate::simd::multiversion! {
     /// Interior decomposition outputs: `ca[o] = sum_j lo[j] x[q + 2o - j]` (and `cd` with
@@ -311,7 +325,16 @@ pub(crate) fn idwt_level(a: &[f64], d: &[f64], w: &Wavelet, mode: Mode, out: &mu
     if mode != Mode::Periodization {
         // Only the outputs where every tap meets a coefficient: i = h - 1 + m, m <= n - h.
         // PyWavelets sums a's and d's terms apart and adds them to the (zero) output.
-        upsample(a, d, lo, hi, out);
+        if out.len() / 2 >= PARALLEL_OUTPUTS {
+            // Pairs in chunks of whole blocks on every core, each chunk's coefficients from
+            // its first pair on (the same sums: the same bits).
+            use rayon::prelude::*;
+            out.par_chunks_mut(2 * CHUNK)
+                .enumerate()
+                .for_each(|(i, o)| upsample(&a[i * CHUNK..], &d[i * CHUNK..], lo, hi, o));
+        } else {
+            upsample(a, d, lo, hi, out);
+        }
         return;
     }
     // Periodization: i runs over start..start + n, its two outputs at 2(i - start) + shift
@@ -425,7 +448,9 @@ impl Coeffs {
         for &l in lengths {
             bounds.push(bounds[bounds.len() - 1] + l);
         }
-        Self { data: vec![0.0; bounds[bounds.len() - 1]], bounds }
+        // A long record's coefficients: huge pages faulted in on every core (fresh pages
+        // cost more than the transform here).
+        Self { data: crate::memory::zeroed_long_vec(bounds[bounds.len() - 1]), bounds }
     }
 }
 
@@ -505,10 +530,10 @@ impl Plan {
 
     /// Buffers for [`Plan::wavedec_into`] and [`Plan::waverec_into`].
     pub fn scratch(&self) -> Scratch {
-        let big = self.lens[0] + 1;
+        let big = self.scratch_len();
         Scratch {
-            ping: vec![0.0; big],
-            pong: vec![0.0; big],
+            ping: crate::memory::zeroed_long_vec(big),
+            pong: crate::memory::zeroed_long_vec(big),
             even: Vec::with_capacity(big / 2 + 1),
             odd: Vec::with_capacity(big / 2 + 1),
             left: Vec::with_capacity(self.wavelet.len()),
@@ -516,36 +541,82 @@ impl Plan {
         }
     }
 
+    /// The length of each of the two intermediate buffers: the largest approximation a
+    /// level writes (`lens[1]`, the first level's, in `wavedec`; a reconstruction in
+    /// `waverec`, at most one longer than the approximation it rebuilds, `lens[l - 1]`),
+    /// plus one. The last reconstruction goes straight to the output when it has the signal's
+    /// length (it may be one longer, for an odd length). About n / 2: the record itself is
+    /// never held twice more.
+    fn scratch_len(&self) -> usize {
+        let f = self.wavelet.len();
+        let mut big = self.lens.get(1).copied().unwrap_or(0);
+        for l in 1..=self.level {
+            let r = idwt_len(self.lens[l], f, self.mode);
+            if l > 1 || r != self.lens[0] {
+                big = big.max(r);
+            }
+        }
+        big + 1
+    }
+
     /// `pywt.wavedec(x, wavelet, mode, level)` into `c` (of this plan's shape), allocating
     /// nothing.
     pub fn wavedec_into(&self, x: &[f64], c: &mut Coeffs, s: &mut Scratch) -> Result<(), WaveletError> {
         self.check_len(x.len())?;
         self.check_shape(c)?;
-        if self.level == 0 {
-            c.get_mut(0).copy_from_slice(x);
-            return Ok(());
-        }
         let mut ping = std::mem::take(&mut s.ping);
         let mut pong = std::mem::take(&mut s.pong);
-        ping.resize(self.lens[0] + 1, 0.0);
-        pong.resize(self.lens[0] + 1, 0.0);
+        ping.resize(self.scratch_len(), 0.0);
+        pong.resize(self.scratch_len(), 0.0);
+        self.wavedec_with(x, c, s, [&mut ping, &mut pong]);
+        s.ping = ping;
+        s.pong = pong;
+        Ok(())
+    }
+
+    /// The lengths the two buffers of [`Plan::wavedec_with`] and [`Plan::waverec_with`]
+    /// need: the intermediate approximation a_k of level k (1 <= k < level) lives in buffer
+    /// `k % 2`, at its length `lens[k]` in `wavedec` and at the reconstruction's
+    /// `idwt_len(lens[k + 1])` (at most one more) in `waverec`.
+    pub(crate) fn buffer_lens(&self) -> [usize; 2] {
+        let f = self.wavelet.len();
+        let mut need = [0usize; 2];
+        for k in 1..self.level {
+            need[k % 2] = need[k % 2].max(self.lens[k]).max(idwt_len(self.lens[k + 1], f, self.mode));
+        }
+        need
+    }
+
+    /// Whether the last reconstruction has the signal's length (else it is one longer, for
+    /// an odd length, and [`Plan::waverec_with`] needs buffer 0 to hold it).
+    pub(crate) fn ends_at_length(&self) -> bool {
+        self.level == 0 || idwt_len(self.lens[1], self.wavelet.len(), self.mode) == self.lens[0]
+    }
+
+    /// [`Plan::wavedec_into`] with the intermediate approximations in `bufs` (of at least
+    /// [`Plan::buffer_lens`]; `x` and `c` checked by the caller): the same arithmetic in
+    /// the same order, so the same bits, wherever the buffers are.
+    pub(crate) fn wavedec_with(&self, x: &[f64], c: &mut Coeffs, s: &mut Scratch, bufs: [&mut [f64]; 2]) {
+        if self.level == 0 {
+            c.get_mut(0).copy_from_slice(x);
+            return;
+        }
+        let [b0, b1] = bufs;
         for l in 1..=self.level {
             let m = self.lens[l];
             let k = c.len() - l;
-            let src: &[f64] = if l == 1 { x } else { &ping[..self.lens[l - 1]] };
+            // a_(l-1) is in buffer (l - 1) % 2, a_l goes to buffer l % 2.
+            let (dst, src_buf) = if l % 2 == 0 { (&mut *b0, &*b1) } else { (&mut *b1, &*b0) };
+            let src: &[f64] = if l == 1 { x } else { &src_buf[..self.lens[l - 1]] };
             if l == self.level {
                 let (a, rest) = c.data.split_at_mut(c.bounds[1]);
                 let d = &mut rest[c.bounds[k] - c.bounds[1]..c.bounds[k + 1] - c.bounds[1]];
                 dwt_level(src, &self.wavelet, self.mode, a, d, s);
             } else {
                 let d = &mut c.data[c.bounds[k]..c.bounds[k + 1]];
-                dwt_level(src, &self.wavelet, self.mode, &mut pong[..m], d, s);
-                std::mem::swap(&mut ping, &mut pong);
+                dwt_level(src, &self.wavelet, self.mode, &mut dst[..m], d, s);
             }
         }
-        s.ping = ping;
-        s.pong = pong;
-        Ok(())
     }
 
     /// [`Plan::wavedec_into`] into new coefficients.
@@ -561,32 +632,48 @@ impl Plan {
         if out.len() != self.lens[0] {
             return Err(WaveletError::Output { expected: self.lens[0], got: out.len() });
         }
-        if self.level == 0 {
-            out.copy_from_slice(c.get(0));
-            return Ok(());
-        }
         let mut ping = std::mem::take(&mut s.ping);
         let mut pong = std::mem::take(&mut s.pong);
-        let f = self.wavelet.len();
-        ping.resize(self.lens[0] + 1, 0.0);
-        pong.resize(self.lens[0] + 1, 0.0);
-        for l in (1..=self.level).rev() {
-            let m = self.lens[l];
-            let a: &[f64] = if l == self.level { c.approx() } else { &ping[..m] };
-            let r = idwt_len(m, f, self.mode);
-            if l == 1 && r == out.len() {
-                idwt_level(a, c.detail(l), &self.wavelet, self.mode, out);
-                break;
-            }
-            idwt_level(a, c.detail(l), &self.wavelet, self.mode, &mut pong[..r]);
-            std::mem::swap(&mut ping, &mut pong);
-            if l == 1 {
-                out.copy_from_slice(&ping[..self.lens[0]]);
-            }
-        }
+        ping.resize(self.scratch_len(), 0.0);
+        pong.resize(self.scratch_len(), 0.0);
+        self.waverec_with(c, Some(out), [&mut ping, &mut pong]);
         s.ping = ping;
         s.pong = pong;
         Ok(())
+    }
+
+    /// [`Plan::waverec_into`] with the intermediate reconstructions in `bufs` (of at least
+    /// [`Plan::buffer_lens`]; buffer 0 also of the last reconstruction's length unless
+    /// [`Plan::ends_at_length`]; `c` checked by the caller), into `out`, or into the first n
+    /// values of buffer 0 for None (the signal's own buffer: level 1 reads buffer 1 only).
+    pub(crate) fn waverec_with(&self, c: &Coeffs, out: Option<&mut [f64]>, bufs: [&mut [f64]; 2]) {
+        let [b0, b1] = bufs;
+        let n = self.lens[0];
+        if self.level == 0 {
+            out.unwrap_or_else(|| &mut b0[..n]).copy_from_slice(c.get(0));
+            return;
+        }
+        let f = self.wavelet.len();
+        for l in (2..=self.level).rev() {
+            let m = self.lens[l];
+            let r = idwt_len(m, f, self.mode);
+            // a_l is in buffer l % 2 (or the coefficients), a_(l-1) goes to (l - 1) % 2.
+            let (dst, src_buf) = if l % 2 == 0 { (&mut *b1, &*b0) } else { (&mut *b0, &*b1) };
+            let a: &[f64] = if l == self.level { c.approx() } else { &src_buf[..m] };
+            idwt_level(a, c.detail(l), &self.wavelet, self.mode, &mut dst[..r]);
+        }
+        let m = self.lens[1];
+        let a: &[f64] = if self.level == 1 { c.approx() } else { &b1[..m] };
+        let r = idwt_len(m, f, self.mode);
+        if r == n {
+            idwt_level(a, c.detail(1), &self.wavelet, self.mode, out.unwrap_or_else(|| &mut b0[..n]));
+        } else {
+            // One longer (an odd length): rebuilt in buffer 0, its first n kept.
+            idwt_level(a, c.detail(1), &self.wavelet, self.mode, &mut b0[..r]);
+            if let Some(out) = out {
+                out.copy_from_slice(&b0[..n]);
+            }
+        }
     }
 
     /// [`Plan::waverec_into`] into a new vector.
