@@ -185,8 +185,23 @@ impl Rule {
     }
 }
 
-/// `numpy.median(|band|)`, sorting a copy in `scratch` (0 for an empty band).
+/// `numpy.median(|band|)`, sorting a copy in `scratch` (0 for an empty band). A long band
+/// has its middle found on every core first ([`bracketed_median_abs`]): the same order
+/// statistics, so the same bits.
 pub fn median_abs(band: &[f64], scratch: &mut Vec<f64>) -> f64 {
+    if band.len() >= BRACKETED
+        && let Some(m) = bracketed_median_abs(band)
+    {
+        return m;
+    }
+    selected_median_abs(band, scratch)
+}
+
+/// Bands at least this long look for their median by [`bracketed_median_abs`].
+const BRACKETED: usize = 1 << 18;
+
+/// [`median_abs`] by selection in a copy of the whole band, on one core.
+fn selected_median_abs(band: &[f64], scratch: &mut Vec<f64>) -> f64 {
     scratch.clear();
     scratch.extend(band.iter().map(|v| v.abs()));
     let n = scratch.len();
@@ -200,6 +215,70 @@ pub fn median_abs(band: &[f64], scratch: &mut Vec<f64>) -> f64 {
     }
     let below = low.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     (below + mid) / 2.0
+}
+
+/// The median of |band| from a bracket: a strided sample of 2^14 values, sorted, gives two
+/// bounds about its middle (four standard deviations of the sample median's rank either
+/// side); one pass over the band on every core counts the values below the lower bound and
+/// gathers those between the bounds (a few per cent of the band); the middle ranks are then
+/// selected among those. Every |v| below the bracket orders before every one in it, and
+/// those before every one above it (NaN last, as `total_cmp` orders it), so the ranks are
+/// the whole band's and the values its order statistics: exactly what selection in the whole
+/// band gives. None (select in the whole band) when the middle falls outside the bracket
+/// (a band whose sample misleads) or the sample holds a NaN.
+fn bracketed_median_abs(band: &[f64]) -> Option<f64> {
+    use rayon::prelude::*;
+    const SAMPLE: usize = 1 << 14;
+    const PART: usize = 1 << 16;
+    let n = band.len();
+    let k = n / 2;
+    // The ranks the median needs: k, and k - 1 for an even length.
+    let first = if n.is_multiple_of(2) { k - 1 } else { k };
+    let mut sample: Vec<f64> = band.iter().step_by((n / SAMPLE).max(1)).map(|v| v.abs()).collect();
+    if sample.iter().any(|v| v.is_nan()) {
+        return None;
+    }
+    sample.sort_unstable_by(f64::total_cmp);
+    let m = sample.len();
+    // The sample median's rank has a standard deviation of sqrt(m) / 2.
+    let spread = 2 * (m as f64).sqrt() as usize + 8;
+    let (lo, hi) = (sample[(m / 2).saturating_sub(spread)], sample[(m / 2 + spread).min(m - 1)]);
+    // Without a branch per value (half of them fall below, at random): each |v| is written
+    // at the end of the gathered ones and kept by advancing past it when it is inside.
+    let (below, mut inside) = band
+        .par_chunks(PART)
+        .fold(
+            || (0usize, Vec::new()),
+            |(mut below, mut kept): (usize, Vec<f64>), c| {
+                let mut j = kept.len();
+                kept.resize(j + c.len(), 0.0);
+                for v in c {
+                    let a = v.abs();
+                    below += usize::from(a < lo);
+                    kept[j] = a;
+                    j += usize::from((a >= lo) & (a <= hi));
+                }
+                kept.truncate(j);
+                (below, kept)
+            },
+        )
+        .reduce(
+            || (0, Vec::new()),
+            |(b1, mut v1), (b2, v2)| {
+                v1.extend_from_slice(&v2);
+                (b1 + b2, v1)
+            },
+        );
+    if first < below || k >= below + inside.len() {
+        return None;
+    }
+    let (low, &mut mid, _) = inside.select_nth_unstable_by(k - below, f64::total_cmp);
+    if n % 2 == 1 {
+        return Some(mid);
+    }
+    // Rank k - 1 is the largest of those before rank k: in the bracket, as `first >= below`.
+    let prev = low.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    Some((prev + mid) / 2.0)
 }
 
 /// The robust noise estimate of a band of detail coefficients, `median(|d|) / 0.6745`.
@@ -271,6 +350,45 @@ pub fn bayes(band: &[f64], sigma: f64) -> f64 {
 mod tests {
     use super::*;
     use crate::rng::Stream;
+
+    /// The median found from a bracket on every core is the whole band's selection, bit for
+    /// bit: fresh random bands, odd and even, heavy ties (quantised values, zeros), a band
+    /// whose strided sample misleads (the bracket misses: the whole band's selection), NaN
+    /// in and out of the sample.
+    #[test]
+    fn the_bracketed_median_is_the_selected_one() {
+        let mut s = Stream::new(19, 0, 0);
+        let mut scratch = Vec::new();
+        let same = |band: &[f64], scratch: &mut Vec<f64>| {
+            let want = selected_median_abs(band, scratch);
+            let got = median_abs(band, scratch);
+            assert_eq!(got.to_bits(), want.to_bits(), "{} values: {got} against {want}", band.len());
+            bracketed_median_abs(band).is_some()
+        };
+        let mut bracketed = 0;
+        for case in 0..12 {
+            let n = BRACKETED + (s.uniform() * 200_000.0) as usize + case % 2;
+            let band: Vec<f64> = match case % 4 {
+                0 => (0..n).map(|_| s.normal()).collect(),
+                1 => (0..n).map(|_| (s.normal() * 3.0).round() / 4.0).collect(),
+                2 => (0..n).map(|_| if s.uniform() < 0.6 { 0.0 } else { -s.normal() }).collect(),
+                _ => (0..n).map(|_| s.normal() * 1e-3 + if s.uniform() < 0.5 { 5.0 } else { -5.0 }).collect(),
+            };
+            bracketed += usize::from(same(&band, &mut scratch));
+        }
+        assert!(bracketed >= 10, "the bracket held in {bracketed} of 12 plain bands");
+        // Every value the sample sees is 0, the others large: the bracket misses.
+        let n = 1 << 19;
+        let step = n / (1 << 14);
+        let misled: Vec<f64> = (0..n).map(|k| if k % step == 0 { 0.0 } else { 1.0 + k as f64 }).collect();
+        assert!(!same(&misled, &mut scratch));
+        // NaN outside the sample (ordered last), then in it.
+        let mut band: Vec<f64> = (0..n + 1).map(|_| s.normal()).collect();
+        band[step + 1] = f64::NAN;
+        same(&band, &mut scratch);
+        band[0] = f64::NAN;
+        assert!(!same(&band, &mut scratch));
+    }
 
     /// SURE's risk at threshold t, straight from its definition.
     fn risk(x: &[f64], t: f64) -> f64 {
