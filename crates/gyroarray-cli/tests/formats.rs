@@ -98,6 +98,10 @@ fn fuzz_finds_stay_fixed() {
         ("fuzz/mcap-record-length.mcap", "record at byte offset 70: a chunk whose CRC does not match"),
         ("fuzz/mcap-attachment.mcap", "record at byte offset 51: a length of 11595946726129664 bytes"),
         ("fuzz/ulog-short-message.ulg", "truncated: the message at byte offset 30699"),
+        (
+            "fuzz/bag-index-inside-header.bag",
+            "the index position 53 lies inside the bag header record, which ends at byte offset 4109",
+        ),
     ];
     for (name, want) in finds {
         let o = gyroarray(&["allan", &fixture(name)], None);

@@ -54,8 +54,9 @@ pub fn read_bag(path: &Path, opts: &ImuOptions) -> Result<Recording, IoError> {
     assemble(path, streams.list, opts)
 }
 
-/// The checks the `rosbag` crate leaves to its caller: the magic line, a bag header record
-/// whose index position lies inside the file (an unfinished recording points past its end).
+/// The checks the `rosbag` crate leaves to its caller (it panics without them): the magic
+/// line, a bag header record whose index position lies inside the file (an unfinished
+/// recording points past its end) and after the header record itself.
 fn check_header(path: &Path) -> Result<(), IoError> {
     use std::io::Read;
     let file = std::fs::File::open(path).map_err(|e| IoError::io(path, e))?;
@@ -80,8 +81,23 @@ fn check_header(path: &Path) -> Result<(), IoError> {
         }
         at += 4 + n;
     }
+    // The records start after the bag header record's data (its padding): the index cannot
+    // lie before them.
+    let data_at = MAGIC.len() + 4 + header_len;
+    let start = u32_at(data_at).map(|n| (data_at + 4 + n) as u64);
     match index_pos {
         None => Err(data_err(path, "not a ROS 1 bag: its header record has no index_pos".into())),
+        Some(p) if p != 0 && start.is_none_or(|s| p < s) => Err(data_err(
+            path,
+            match start {
+                Some(s) => {
+                    format!("the index position {p} lies inside the bag header record, which ends at byte offset {s}")
+                }
+                None => format!(
+                    "not a ROS 1 bag: its header record's data length is not within the first 4096 bytes (the file has {len})"
+                ),
+            },
+        )),
         Some(0) => Err(data_err(path, "an unfinished bag (index position 0): run `rosbag reindex` on it".into())),
         Some(p) if p > len => Err(data_err(
             path,
