@@ -331,13 +331,14 @@ fn write(
     }
     if let ([o], true) = (outs, raw) {
         // One raw channel: its values' bytes a block at a time, no loop over samples.
-        for (i, block) in o.chunks(1 << 17).enumerate() {
+        const BLOCK: usize = 1 << 17;
+        for (i, block) in o.chunks(BLOCK).enumerate() {
             buf.resize(8 * block.len(), 0);
             for (b, v) in buf.chunks_exact_mut(8).zip(block) {
                 b.copy_from_slice(&v.to_le_bytes());
             }
             out.write_all(&buf).map_err(|e| Failure::write(&out.name(), e))?;
-            bar.set_position((i * (1 << 17) + block.len()) as u64);
+            bar.set_position((i * BLOCK + block.len()) as u64);
         }
         bar.finish_and_clear();
         return out.finish();

@@ -87,7 +87,8 @@ fn check_header(path: &Path) -> Result<(), IoError> {
     let start = u32_at(data_at).map(|n| (data_at + 4 + n) as u64);
     match index_pos {
         None => Err(data_err(path, "not a ROS 1 bag: its header record has no index_pos".into())),
-        Some(p) if p != 0 && start.is_none_or(|s| p < s) => Err(data_err(
+        Some(0) => Err(data_err(path, "an unfinished bag (index position 0): run `rosbag reindex` on it".into())),
+        Some(p) if start.is_none_or(|s| p < s) => Err(data_err(
             path,
             match start {
                 Some(s) => {
@@ -98,7 +99,6 @@ fn check_header(path: &Path) -> Result<(), IoError> {
                 ),
             },
         )),
-        Some(0) => Err(data_err(path, "an unfinished bag (index position 0): run `rosbag reindex` on it".into())),
         Some(p) if p > len => Err(data_err(
             path,
             format!(

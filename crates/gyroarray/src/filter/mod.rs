@@ -351,14 +351,11 @@ pub(crate) fn fuse_series<'a>(
     if let ([c], [wi]) = (cols, w)
         && *wi == 1.0
         && len > 0
-        && crate::memory::all_parts(c, |c| {
-            c.iter().fold(true, |ok, v| ok & v.is_finite() & (v.to_bits() != (-0.0f64).to_bits()))
-        })
+        && plain_series::<false, true>(c)
     {
         return Ok(c);
     }
-    let finite = |c: &[f64]| c.iter().fold(true, |ok, v| ok & v.is_finite());
-    if len > 0 && cols.len() == w.len() && cols.iter().all(|c| c.len() == len && crate::memory::all_parts(c, finite)) {
+    if len > 0 && cols.len() == w.len() && cols.iter().all(|c| c.len() == len && plain_series::<false, false>(c)) {
         out.clear();
         out.resize(len, 0.0);
         for (c, &wi) in cols.iter().zip(w) {
@@ -373,6 +370,20 @@ pub(crate) fn fuse_series<'a>(
     avg.process_into(cols, out)?;
     hold_first(out).ok_or(SampleError::shape(FilterError::AllMissing))?;
     Ok(out)
+}
+
+/// Whether every value of `series` is finite, none (with `UNLIKE`) equal to the next and
+/// none (with `NO_NEG_ZERO`) -0: the lone-gyro tests of the screen and the column-wise
+/// average, each one vectorised pass on every core ([`crate::memory::all_parts`]).
+pub(crate) fn plain_series<const UNLIKE: bool, const NO_NEG_ZERO: bool>(series: &[f64]) -> bool {
+    let ok = |v: f64| v.is_finite() & (!NO_NEG_ZERO | (v.to_bits() != (-0.0f64).to_bits()));
+    crate::memory::all_parts(series, |c| {
+        if UNLIKE {
+            c.last().is_none_or(|&v| ok(v)) && c.windows(2).fold(true, |all, p| all & ok(p[0]) & (p[0] != p[1]))
+        } else {
+            c.iter().fold(true, |all, &v| all & ok(v))
+        }
+    })
 }
 
 /// Checks one array sample's width and values.

@@ -32,7 +32,7 @@
 //! level learnt before it), both gyros stay in. With one, the self tests only. docs/filters.md
 //! derives each constant.
 
-use super::{Denoiser, FilterError, SampleError, Smoother, check_columns, check_sample};
+use super::{Denoiser, FilterError, SampleError, Smoother, check_columns, check_sample, plain_series};
 use crate::ConfigError;
 use crate::fusion::Weights;
 use serde::Serialize;
@@ -254,11 +254,7 @@ impl ScreenedSmoother {
 /// repeated value nothing is set aside and nothing changes (`screen` sample by sample gives
 /// the series back, no fault: tested).
 fn passes_alone(c: &[f64]) -> bool {
-    // One pass: each value finite and unlike the next (the last one finite too).
-    crate::memory::all_parts(c, |c| {
-        c.last().is_none_or(|v| v.is_finite())
-            && c.windows(2).fold(true, |ok, p| ok & p[0].is_finite() & (p[0] != p[1]))
-    })
+    plain_series::<true, false>(c)
 }
 
 /// The array's weighted average of each sample of `cols`, behind `screen` when one is given
@@ -297,11 +293,7 @@ fn screen_then_fuse<'a>(
         && *wi == 1.0
         && screen.width() == 1
         && !c.is_empty()
-        && crate::memory::all_parts(c, |c| {
-            c.last().is_some_and(|v| v.is_finite() & (v.to_bits() != NEG_ZERO))
-                && c.windows(2)
-                    .fold(true, |ok, p| ok & p[0].is_finite() & (p[0] != p[1]) & (p[0].to_bits() != NEG_ZERO))
-        })
+        && plain_series::<true, true>(c)
     {
         screen.reset();
         return Ok(c);
@@ -315,9 +307,6 @@ fn screen_then_fuse<'a>(
     *out = if std::ptr::eq(at, fused.as_ptr()) { fused } else { copy.swap_remove(0) };
     Ok(out)
 }
-
-/// The bits of -0.0.
-const NEG_ZERO: u64 = 0x8000_0000_0000_0000;
 
 /// A screen before an `inner` filter or smoother (`what`) of `width` gyros: the same width.
 fn same_width(screen: &Screen, width: usize, what: &str) -> Result<(), ConfigError> {

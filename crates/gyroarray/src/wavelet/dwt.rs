@@ -541,22 +541,14 @@ impl Plan {
         }
     }
 
-    /// The length of each of the two intermediate buffers: the largest approximation a
-    /// level writes (`lens[1]`, the first level's, in `wavedec`; a reconstruction in
-    /// `waverec`, at most one longer than the approximation it rebuilds, `lens[l - 1]`),
-    /// plus one. The last reconstruction goes straight to the output when it has the signal's
-    /// length (it may be one longer, for an odd length). About n / 2: the record itself is
-    /// never held twice more.
+    /// The length of each of the plan's own two intermediate buffers: the longer of the two
+    /// [`Plan::buffer_lens`], or the last reconstruction's when it is one longer than the
+    /// signal (it is then rebuilt in buffer 0). About n / 2: the record is never held twice
+    /// more.
     fn scratch_len(&self) -> usize {
-        let f = self.wavelet.len();
-        let mut big = self.lens.get(1).copied().unwrap_or(0);
-        for l in 1..=self.level {
-            let r = idwt_len(self.lens[l], f, self.mode);
-            if l > 1 || r != self.lens[0] {
-                big = big.max(r);
-            }
-        }
-        big + 1
+        let [b0, b1] = self.buffer_lens();
+        let last = if self.ends_at_length() { 0 } else { idwt_len(self.lens[1], self.wavelet.len(), self.mode) };
+        b0.max(b1).max(last)
     }
 
     /// `pywt.wavedec(x, wavelet, mode, level)` into `c` (of this plan's shape), allocating

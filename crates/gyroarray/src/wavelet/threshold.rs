@@ -227,9 +227,9 @@ fn selected_median_abs(band: &[f64], scratch: &mut Vec<f64>) -> f64 {
 /// band gives. None (select in the whole band) when the middle falls outside the bracket
 /// (a band whose sample misleads) or the sample holds a NaN.
 fn bracketed_median_abs(band: &[f64]) -> Option<f64> {
+    use crate::memory::PART;
     use rayon::prelude::*;
     const SAMPLE: usize = 1 << 14;
-    const PART: usize = 1 << 16;
     let n = band.len();
     let k = n / 2;
     // The ranks the median needs: k, and k - 1 for an even length.
