@@ -9,7 +9,7 @@ cp "$data"/imu3.csv corpus/csv/ 2>/dev/null || true
 head -c 4000 ../tests/data/kth_mimu4444_exp1_static_gz.csv > corpus/csv/kth.csv
 head -c 4096 "$data"/imu3.mcap > corpus/raw/seed
 cp "$data"/imu3.mcap corpus/mcap/
-cp "$data"/imu3.bag corpus/bag/
+cp "$data"/imu3.bag "$data"/imu3_bz2.bag "$data"/imu3_plain.bag corpus/bag/
 cp "$data"/imu3.ulg "$data"/combined.ulg corpus/ulog/
 for t in ${TARGETS:-csv raw mcap bag ulog}; do
   echo "== $t: ${secs} s"

@@ -5,7 +5,8 @@ format's own tooling, and beside each one the equivalent CSV (the same numbers, 
   imu3.mcap      ROS 2 MCAP, 3 topics /imu0 /imu1 /imu2 of sensor_msgs/msg/Imu (CDR, zstd
                  chunks), written by mcap-ros2-support
   imu3.bag       ROS 1 bag, the same 3 topics of sensor_msgs/Imu (LZ4 chunks), written by
-                 rosbags
+                 rosbags; imu3_bz2.bag and imu3_plain.bag the same with bz2 and
+                 uncompressed chunks
   imu3.ulg       PX4 ULog, 3 instances of sensor_gyro (float32), written by pyulog
                  (ULog.write_ulog)
   combined.ulg   PX4 ULog, sensor_combined (one IMU, gyro_rad[3]), written by pyulog
@@ -112,6 +113,19 @@ def mcap_fixture(out, w, stamps):
 
 def bag_fixture(out, w, stamps):
     from rosbags.rosbag1 import Writer
+
+    # LZ4 chunks, as `rosbag record --lz4` writes them (and small in the repository); bz2
+    # (`--bz2`) and none, the recorder's other choices.
+    for name, compression in [
+        ("imu3.bag", Writer.CompressionFormat.LZ4),
+        ("imu3_bz2.bag", Writer.CompressionFormat.BZ2),
+        ("imu3_plain.bag", None),
+    ]:
+        bag_file(out / name, compression, w, stamps)
+
+
+def bag_file(path, compression, w, stamps):
+    from rosbags.rosbag1 import Writer
     from rosbags.typesys import Stores, get_typestore
 
     store = get_typestore(Stores.ROS1_NOETIC)
@@ -120,12 +134,11 @@ def bag_fixture(out, w, stamps):
     Time = store.types["builtin_interfaces/msg/Time"]
     Quaternion = store.types["geometry_msgs/msg/Quaternion"]
     Vector3 = store.types["geometry_msgs/msg/Vector3"]
-    path = out / "imu3.bag"
     if path.exists():
         path.unlink()
     writer = Writer(path)
-    # LZ4 chunks, as `rosbag record --lz4` writes them (and small in the repository).
-    writer.set_compression(Writer.CompressionFormat.LZ4)
+    if compression is not None:
+        writer.set_compression(compression)
     with writer:
         conns = [writer.add_connection(f"/imu{i}", Imu.__msgtype__, typestore=store) for i in range(IMUS)]
         events = sorted((stamps[i][k], i, k) for i in range(IMUS) for k in range(N))

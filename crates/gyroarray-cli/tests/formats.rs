@@ -26,7 +26,10 @@ fn each_format_gives_the_numbers_of_its_csv() {
     assert!(csv.contains("\n/imu2:z,"), "{csv}");
     // Three topics aligned on /imu0's stamps (the others are 37 us late and 21 us early).
     assert_eq!(allan(&[&fixture("imu3.mcap")]), csv, "MCAP");
-    assert_eq!(allan(&[&fixture("imu3.bag")]), csv, "bag");
+    // The bag three times, as `rosbag record` writes it with --lz4, --bz2 and uncompressed.
+    for bag in ["imu3.bag", "imu3_bz2.bag", "imu3_plain.bag"] {
+        assert_eq!(allan(&[&fixture(bag)]), csv, "{bag}");
+    }
     let ulg_csv = allan(&[&fixture("imu3_ulg.csv"), "--units", "rads"]);
     assert_eq!(allan(&[&fixture("imu3.ulg")]), ulg_csv, "ULog sensor_gyro");
     let comb_csv = allan(&[&fixture("combined_ulg.csv"), "--units", "rads"]);
@@ -47,6 +50,11 @@ fn topics_and_columns_pick_the_array_and_stdin_is_detected() {
     let o = gyroarray(&["allan", "-", "--format", "csv"], Some(&bytes));
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(String::from_utf8_lossy(&o.stdout), all);
+    // So is a bag, read front to back like a file.
+    let bytes = std::fs::read(fixture("imu3_bz2.bag")).expect("fixture");
+    let o = gyroarray(&["allan", "-", "--format", "csv"], Some(&bytes));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(String::from_utf8_lossy(&o.stdout), allan(&[&fixture("imu3.bag")]));
     // Unknown topic: exit 2, naming what the file has.
     let o = gyroarray(&["allan", &fixture("imu3.bag"), "--topic", "/imu9"], None);
     assert_eq!(o.status.code(), Some(2));

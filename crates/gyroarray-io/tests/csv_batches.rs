@@ -3,28 +3,9 @@
 //! bytes a few at a time gives, where no batch ever forms.
 
 use gyroarray_io::{CsvOptions, Duplicates, Missing, read_csv};
-use std::io::Read;
 use std::path::Path;
-
-/// A reader that hands out at most 7 bytes per call: lines arrive one at a time.
-struct Trickle<'a>(&'a [u8]);
-impl Read for Trickle<'_> {
-    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
-        let n = 7.min(buf.len()).min(self.0.len());
-        buf[..n].copy_from_slice(&self.0[..n]);
-        self.0 = &self.0[n..];
-        Ok(n)
-    }
-}
-
-/// splitmix64: fresh, seeded values.
-fn next(state: &mut u64) -> u64 {
-    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *state;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
+mod common;
+use common::{Trickle, next};
 
 /// A CSV of `rows` rows with the quirks loggers write, some rows made odd by `odd`.
 fn file(seed: u64, rows: usize, int_time: bool, crlf: bool, odd: impl Fn(usize, u64) -> Option<String>) -> Vec<u8> {
