@@ -6,7 +6,7 @@
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use gyroarray::filter::{
     AdaptiveKalman, ArrayKalman, Calibration, Denoiser, KalmanModel, KinematicKalman, Motion, NoiseTuning, RtsSmoother,
-    SageHusa, Smoother, sensor_alpha,
+    SageHusa, Screen, Smoother, sensor_alpha,
 };
 use gyroarray::rng::Stream;
 use gyroarray::sim::{ArraySim, presets};
@@ -121,5 +121,28 @@ fn bench1k(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench, bench32, bench1k);
+/// The fault screen ahead of every default filter, 4 and 32 gyros at 100 Hz, sample by
+/// sample (the array's white noise, no fault).
+fn bench_screen(c: &mut Criterion) {
+    let mut g = c.benchmark_group("fault screen");
+    for n in [GYROS, 32] {
+        let mut s = Stream::new(5, 0, 0);
+        let samples = SAMPLES * GYROS / n;
+        let zs: Vec<f64> = (0..samples * n).map(|_| 0.1 * s.normal()).collect();
+        let mut out = vec![0.0; n];
+        g.throughput(Throughput::Elements(samples as u64));
+        g.bench_function(format!("{n} gyros"), |b| {
+            b.iter(|| {
+                let mut screen = Screen::new(n, Some(100.0)).expect("valid");
+                for z in zs.chunks_exact(n) {
+                    screen.screen(black_box(z), &mut out);
+                }
+                screen.events().len()
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, bench32, bench1k, bench_screen);
 criterion_main!(benches);
