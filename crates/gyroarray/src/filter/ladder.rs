@@ -184,49 +184,70 @@ impl Plan {
     }
 
     fn compute(noise: &ChannelNoise, r: f64, dt: f64, alpha: Option<f64>, rest_hz: f64) -> Result<Self, ConfigError> {
-        let mut chans = vec![Channel::for_bandwidth(Motion::Rw, rest_hz, r, dt, alpha)?];
         let mut rungs = vec![Rung { motion: Motion::Rw, bandwidth_hz: Some(rest_hz) }];
-        let bands = rung_bandwidths(rest_hz, dt);
-        for &b in &bands {
-            chans.push(Channel::for_bandwidth(Motion::Cj, b, r, dt, alpha)?);
-            rungs.push(Rung { motion: Motion::Cj, bandwidth_hz: Some(b) });
-        }
+        rungs.extend(
+            rung_bandwidths(rest_hz, dt).into_iter().map(|b| Rung { motion: Motion::Cj, bandwidth_hz: Some(b) }),
+        );
+        // Each rung's process noise, found by bisection on its bandwidth (each step a
+        // frequency sweep): independent, so on every core (see `outside_tasks`); the first
+        // rung out of reach is the error.
+        let mut chans = outside_tasks(&rungs, |g| {
+            Channel::for_bandwidth(g.motion, g.bandwidth_hz.unwrap_or(rest_hz), r, dt, alpha)
+        })
+        .into_iter()
+        .collect::<Result<Vec<_>, _>>()?;
         // The top: the sensor's inverse (a random walk with no smoothing), or the samples
         // themselves without a sensor state.
         chans.push(Channel::new(1, 1e8 * r / dt, dt, alpha));
         rungs.push(Rung { motion: Motion::Rw, bandwidth_hz: None });
-        let table: Vec<Entry> = (-GRID_BELOW..=GRID_ABOVE)
-            .map(|i| {
-                let scale = 2f64.powf(i as f64 / 2.0);
-                let rs = r * scale;
-                let gains: Vec<V4> = chans.iter().map(|c| c.steady_gain(rs)).collect();
-                let noise_here = ChannelNoise::new(
-                    noise.arw * scale.sqrt(),
-                    noise.bias_instability,
-                    noise.rrw,
-                    noise.quantization,
-                    rs,
-                );
-                let inv_sigma2 = (0..chans.len() - 1)
-                    .map(|k| {
-                        let s2 = spectral(&noise_here, alpha, dt, |f| {
-                            (chans[k].noise_response(&gains[k], f) - chans[k + 1].noise_response(&gains[k + 1], f))
-                                .norm_sqr()
-                        });
-                        if s2 > 0.0 { 1.0 / s2 } else { 0.0 }
-                    })
-                    .collect();
-                let rest_innovation =
-                    spectral(&noise_here, alpha, dt, |f| chans[0].innovation_response(&gains[0], f).norm_sqr());
-                let top = chans.len() - 1;
-                let top_hf = spectral(&noise_here, alpha, dt, |f| {
-                    chans[top].noise_response(&gains[top], f).norm_sqr()
-                        * (2.0 * (std::f64::consts::PI * f * dt).sin()).powi(8)
-                });
-                Entry { gains, inv_sigma2, rest_innovation, top_hf }
-            })
-            .collect();
+        // The integrals' frequencies and the sensor's response at each, the same for every
+        // entry; each entry's noise spectrum and each rung's response at every frequency
+        // computed once (the integrals of neighbouring pairs share a rung), every term the
+        // same number in the same order as one integral at a time gives it. The entries are
+        // independent: on every core.
+        let grid = SpectralGrid::new(alpha, dt);
+        let grid_scales: Vec<i32> = (-GRID_BELOW..=GRID_ABOVE).collect();
+        let table = outside_tasks(&grid_scales, |&i| {
+            let scale = 2f64.powf(i as f64 / 2.0);
+            let rs = r * scale;
+            let gains: Vec<V4> = chans.iter().map(|c| c.steady_gain(rs)).collect();
+            let noise_here =
+                ChannelNoise::new(noise.arw * scale.sqrt(), noise.bias_instability, noise.rrw, noise.quantization, rs);
+            let psd = grid.psd(&noise_here, dt);
+            let resp: Vec<Vec<Complex<f64>>> = chans
+                .iter()
+                .zip(&gains)
+                .map(|(c, k)| grid.f.iter().map(|&f| c.noise_response(k, f)).collect())
+                .collect();
+            let inv_sigma2 = (0..chans.len() - 1)
+                .map(|k| {
+                    let s2 = grid.integral(&psd, |j| (resp[k][j] - resp[k + 1][j]).norm_sqr());
+                    if s2 > 0.0 { 1.0 / s2 } else { 0.0 }
+                })
+                .collect();
+            let rest_innovation =
+                grid.integral(&psd, |j| chans[0].innovation_response(&gains[0], grid.f[j]).norm_sqr());
+            let top = chans.len() - 1;
+            let top_hf = grid.integral(&psd, |j| {
+                resp[top][j].norm_sqr() * (2.0 * (std::f64::consts::PI * grid.f[j] * dt).sin()).powi(8)
+            });
+            Entry { gains, inv_sigma2, rest_innovation, top_hf }
+        });
         Ok(Self { f: chans.iter().map(|c| c.f).collect(), h: chans[0].h, rungs, table })
+    }
+}
+
+/// `f` of each item, in order: on every core, unless this runs inside a rayon task. A plan
+/// is built inside [`crate::memo::Memo`]'s once-cell; a rayon task that waited there for its
+/// own parallel parts could pick up another task needing this very plan and wait for itself.
+/// `compare` builds its plans in parallel tasks already; the command line builds its one
+/// filter's plan on the main thread.
+fn outside_tasks<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync + Send) -> Vec<R> {
+    if rayon::current_thread_index().is_none() {
+        use rayon::prelude::*;
+        items.par_iter().map(f).collect()
+    } else {
+        items.iter().map(f).collect()
     }
 }
 
@@ -692,24 +713,53 @@ fn differential_unit(cal: &Calibration, alpha: Option<f64>) -> Result<f64, Confi
 /// Hz to Nyquist: with g = |G_a - G_b|^2 the variance at rest of the difference between two
 /// filters' estimates, with g = 1 the samples' own variance.
 fn spectral(noise: &ChannelNoise, alpha: Option<f64>, dt: f64, g: impl Fn(f64) -> f64) -> f64 {
-    let (lo, hi) = (1e-4f64, 0.5 / dt);
-    let n = 1200;
-    let step = (hi / lo).ln() / n as f64;
-    let mut sum = 0.0;
-    for i in 0..=n {
-        let f = lo * (step * i as f64).exp();
-        let sensor = match alpha {
-            Some(al) => {
-                let zinv = Complex::from_polar(1.0, -2.0 * std::f64::consts::PI * f * dt);
-                (Complex::new(al, 0.0) / (Complex::new(1.0, 0.0) - zinv * (1.0 - al))).norm_sqr()
-            }
-            None => 1.0,
-        };
-        let w = if i == 0 || i == n { 0.5 } else { 1.0 };
-        // d f = f d(ln f)
-        sum += w * g(f) * noise.psd(f, dt) * sensor * f * step;
+    let grid = SpectralGrid::new(alpha, dt);
+    grid.integral(&grid.psd(noise, dt), |j| g(grid.f[j]))
+}
+
+/// The frequencies of [`spectral`]'s grid (1201, log-spaced from 1e-4 Hz to Nyquist) and the
+/// sensor's power response at each.
+struct SpectralGrid {
+    f: Vec<f64>,
+    sensor: Vec<f64>,
+    step: f64,
+}
+
+impl SpectralGrid {
+    fn new(alpha: Option<f64>, dt: f64) -> Self {
+        let (lo, hi) = (1e-4f64, 0.5 / dt);
+        let n = 1200;
+        let step = (hi / lo).ln() / n as f64;
+        let f: Vec<f64> = (0..=n).map(|i| lo * (step * i as f64).exp()).collect();
+        let sensor = f
+            .iter()
+            .map(|&f| match alpha {
+                Some(al) => {
+                    let zinv = Complex::from_polar(1.0, -2.0 * std::f64::consts::PI * f * dt);
+                    (Complex::new(al, 0.0) / (Complex::new(1.0, 0.0) - zinv * (1.0 - al))).norm_sqr()
+                }
+                None => 1.0,
+            })
+            .collect();
+        Self { f, sensor, step }
     }
-    sum
+
+    /// `noise`'s one-sided spectrum at each frequency.
+    fn psd(&self, noise: &ChannelNoise, dt: f64) -> Vec<f64> {
+        self.f.iter().map(|&f| noise.psd(f, dt)).collect()
+    }
+
+    /// The trapezoid sum of `g(j)` (at the j-th frequency) times the spectrum `psd` through
+    /// the sensor, d f = f d(ln f).
+    fn integral(&self, psd: &[f64], g: impl Fn(usize) -> f64) -> f64 {
+        let n = self.f.len() - 1;
+        let mut sum = 0.0;
+        for (j, ((&f, &p), &sensor)) in self.f.iter().zip(psd).zip(&self.sensor).enumerate() {
+            let w = if j == 0 || j == n { 0.5 } else { 1.0 };
+            sum += w * g(j) * p * sensor * f * self.step;
+        }
+        sum
+    }
 }
 
 #[cfg(test)]
