@@ -330,13 +330,19 @@ fn fit_levels(g: &[Levels], pr: &Prepared, use_floor: bool) -> (Levels, f64) {
             if !use_floor && mask & 2 != 0 {
                 continue;
             }
-            let idx: Vec<usize> = (0..4).filter(|i| mask & (1 << i) != 0).collect();
-            let Some(sol) = solve_subset(&ata, &atb, &idx) else { continue };
+            let (mut all, mut m) = ([0usize; 4], 0);
+            for i in (0..4).filter(|i| mask & (1 << i) != 0) {
+                all[m] = i;
+                m += 1;
+            }
+            let idx = &all[..m];
+            let Some(sol) = solve_subset(&ata, &atb, idx) else { continue };
+            let sol = &sol[..m];
             if sol.iter().any(|v| *v < 0.0) {
                 continue;
             }
             let mut lv = [0.0; 4];
-            for (i, v) in idx.iter().zip(&sol) {
+            for (i, v) in idx.iter().zip(sol) {
                 lv[*i] = *v;
             }
             // The weighted sum of squares: b'b - 2 x'A'b + x'A'A x.
@@ -387,34 +393,46 @@ fn normal_equations(g: &[Levels], p: &[f64], nu: &[f64], s: &[f64]) -> ([[f64; 4
 }
 
 /// The levels `idx` from the normal equations' sub-block (each column scaled by its size, so
-/// that 1/f^2 at 0.01 Hz and 1 at 500 Hz stay conditioned; Gauss-Jordan with pivoting).
-fn solve_subset(ata: &[[f64; 4]; 4], atb: &[f64; 4], idx: &[usize]) -> Option<Vec<f64>> {
+/// that 1/f^2 at 0.01 Hz and 1 at 500 Hz stay conditioned; Gauss-Jordan with pivoting), in
+/// the first `idx.len()` places. On the stack: a fit solves 15 of these in each of up to 30
+/// rounds, for every corner and gyro, and their vectors were a fifth of a short run's time
+/// in the allocator (its lock shared by the cores).
+fn solve_subset(ata: &[[f64; 4]; 4], atb: &[f64; 4], idx: &[usize]) -> Option<[f64; 4]> {
     let m = idx.len();
-    let sc: Vec<f64> = idx.iter().map(|&i| if ata[i][i] > 0.0 { ata[i][i].sqrt() } else { 1.0 }).collect();
-    let mut a: Vec<Vec<f64>> = (0..m)
-        .map(|r| {
-            let mut row: Vec<f64> = (0..m).map(|c| ata[idx[r]][idx[c]] / (sc[r] * sc[c])).collect();
-            row.push(atb[idx[r]] / sc[r]);
-            row
-        })
-        .collect();
+    let mut sc = [1.0; 4];
+    for (s, &i) in sc.iter_mut().zip(idx) {
+        *s = if ata[i][i] > 0.0 { ata[i][i].sqrt() } else { 1.0 };
+    }
+    // The augmented rows [A | b], m + 1 columns of 5.
+    let mut a = [[0.0f64; 5]; 4];
+    for r in 0..m {
+        for c in 0..m {
+            a[r][c] = ata[idx[r]][idx[c]] / (sc[r] * sc[c]);
+        }
+        a[r][m] = atb[idx[r]] / sc[r];
+    }
+    let a = &mut a[..m];
     for c in 0..m {
         let piv = (c..m).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))?;
         a.swap(c, piv);
         if a[c][c].abs() < 1e-12 {
             return None;
         }
-        let pivot = a[c].clone();
+        let pivot = a[c];
         for (r, row) in a.iter_mut().enumerate() {
             if r != c {
                 let k = row[c] / pivot[c];
-                for (v, pv) in row.iter_mut().zip(&pivot).skip(c) {
+                for (v, pv) in row[..=m].iter_mut().zip(&pivot[..=m]).skip(c) {
                     *v -= k * pv;
                 }
             }
         }
     }
-    Some((0..m).map(|r| a[r][m] / a[r][r] / sc[r]).collect())
+    let mut x = [0.0; 4];
+    for (r, xr) in x.iter_mut().enumerate().take(m) {
+        *xr = a[r][m] / a[r][r] / sc[r];
+    }
+    Some(x)
 }
 
 /// The profile of -log L over the corner grid, summed over the gyros, and each gyro's levels.
@@ -671,6 +689,65 @@ pub fn estimate_lowpass(channels: &[&[f64]], rate_hz: f64) -> LowPassFit {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The subset solve as it was written with vectors (rows grown, the pivot row cloned):
+    /// the stack version must give its very bits.
+    fn solve_subset_vec(ata: &[[f64; 4]; 4], atb: &[f64; 4], idx: &[usize]) -> Option<Vec<f64>> {
+        let m = idx.len();
+        let sc: Vec<f64> = idx.iter().map(|&i| if ata[i][i] > 0.0 { ata[i][i].sqrt() } else { 1.0 }).collect();
+        let mut a: Vec<Vec<f64>> = (0..m)
+            .map(|r| {
+                let mut row: Vec<f64> = (0..m).map(|c| ata[idx[r]][idx[c]] / (sc[r] * sc[c])).collect();
+                row.push(atb[idx[r]] / sc[r]);
+                row
+            })
+            .collect();
+        for c in 0..m {
+            let piv = (c..m).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))?;
+            a.swap(c, piv);
+            if a[c][c].abs() < 1e-12 {
+                return None;
+            }
+            let pivot = a[c].clone();
+            for (r, row) in a.iter_mut().enumerate() {
+                if r != c {
+                    let k = row[c] / pivot[c];
+                    for (v, pv) in row.iter_mut().zip(&pivot).skip(c) {
+                        *v -= k * pv;
+                    }
+                }
+            }
+        }
+        Some((0..m).map(|r| a[r][m] / a[r][r] / sc[r]).collect())
+    }
+
+    #[test]
+    fn the_subset_solve_on_the_stack_is_the_vector_one() {
+        let mut s = crate::rng::Stream::new(41, 0, 0);
+        for case in 0..500 {
+            // Normal equations of random bases (scaled apart as 1/f^2 and 1 are), some singular.
+            let mut ata = [[0.0; 4]; 4];
+            let mut atb = [0.0; 4];
+            let scale = [1e4, 1.0, 1e-2, 1e2].map(|k: f64| k * (1.0 + s.normal().abs()));
+            for _ in 0..if case % 7 == 0 { 2 } else { 12 } {
+                let g: [f64; 4] = std::array::from_fn(|i| scale[i] * s.normal());
+                let b = s.normal();
+                for r in 0..4 {
+                    for c in 0..4 {
+                        ata[r][c] += g[r] * g[c];
+                    }
+                    atb[r] += g[r] * b;
+                }
+            }
+            for mask in 1u32..16 {
+                let idx: Vec<usize> = (0..4).filter(|i| mask & (1 << i) != 0).collect();
+                let want =
+                    solve_subset_vec(&ata, &atb, &idx).map(|v| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+                let got = solve_subset(&ata, &atb, &idx).map(|v| v[..idx.len()].iter().map(|x| x.to_bits()).collect());
+                assert_eq!(got, want, "case {case}, mask {mask}");
+            }
+        }
+    }
 
     fn lowpassed(seed: u64, n: usize, rate: f64, fc: Option<f64>, sigma: f64, floor: f64) -> Vec<f64> {
         let mut s = crate::rng::Stream::new(seed, 11, 0);
