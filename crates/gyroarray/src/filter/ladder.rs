@@ -184,18 +184,16 @@ impl Plan {
     }
 
     fn compute(noise: &ChannelNoise, r: f64, dt: f64, alpha: Option<f64>, rest_hz: f64) -> Result<Self, ConfigError> {
-        let mut rungs = vec![Rung { motion: Motion::Rw, bandwidth_hz: Some(rest_hz) }];
-        rungs.extend(
-            rung_bandwidths(rest_hz, dt).into_iter().map(|b| Rung { motion: Motion::Cj, bandwidth_hz: Some(b) }),
-        );
+        let bands: Vec<(Motion, f64)> = std::iter::once((Motion::Rw, rest_hz))
+            .chain(rung_bandwidths(rest_hz, dt).into_iter().map(|b| (Motion::Cj, b)))
+            .collect();
         // Each rung's process noise, found by bisection on its bandwidth (each step a
         // frequency sweep): independent, so on every core (see `outside_tasks`); the first
         // rung out of reach is the error.
-        let mut chans = outside_tasks(&rungs, |g| {
-            Channel::for_bandwidth(g.motion, g.bandwidth_hz.unwrap_or(rest_hz), r, dt, alpha)
-        })
-        .into_iter()
-        .collect::<Result<Vec<_>, _>>()?;
+        let mut chans = outside_tasks(&bands, |&(motion, b)| Channel::for_bandwidth(motion, b, r, dt, alpha))
+            .into_iter()
+            .collect::<Result<Vec<_>, _>>()?;
+        let mut rungs: Vec<Rung> = bands.iter().map(|&(motion, b)| Rung { motion, bandwidth_hz: Some(b) }).collect();
         // The top: the sensor's inverse (a random walk with no smoothing), or the samples
         // themselves without a sensor state.
         chans.push(Channel::new(1, 1e8 * r / dt, dt, alpha));
