@@ -5,6 +5,7 @@
 # performance-relevant commit; BENCHMARKS.md keeps its table.
 #
 #   bash bench/compare_commits.sh [BASE] [REPEATS]      # e.g. bash bench/compare_commits.sh HEAD 5
+#   JOBS="allan-octave allan-dense" bash bench/compare_commits.sh HEAD 9   # some of the jobs
 #
 # The jobs, whole process on the same inputs:
 #   allan-octave   allan, 1e7 f64 samples, octave taus
@@ -39,7 +40,7 @@ for n, name in ((10_000_000, "y1e7.f64"), (1_000_000, "y1e6.f64")):
 PY
 "$new_bin" simulate --preset paper --rate 1000 --duration 600 -q -o "$dir/a.csv"
 
-jobs=(allan-octave allan-dense allan-csv compare kalman sage-husa wavelet)
+read -r -a jobs <<< "${JOBS:-allan-octave allan-dense allan-csv compare kalman sage-husa wavelet}"
 run_job() { # BIN JOB: one whole-process run, its output in $dir/out-JOB
   local bin=$1 job=$2 out=$dir/out-$2
   case $job in

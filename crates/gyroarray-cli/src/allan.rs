@@ -487,9 +487,6 @@ pub fn run(mut args: Args, _global: &Global) -> Result<(), Failure> {
         (rec, curves, level, vec![None; saturated.len()], saturated, 0.0)
     } else {
         let (mut rec, breaks, offset) = read_input(&args)?;
-        // Where each column moves (one pass each, before the channels go to the plan).
-        let motion: Vec<Option<gyroarray::metrics::Motion>> =
-            gyroarray::metrics::find_motion_each(&rec.channels, rec.rate_hz);
         let src = rec.source.display().to_string();
         let level = args.ci.unwrap_or(ONE_SIGMA);
         let mut job = gyroarray_io::pipeline::AllanJob::new(taus, dev);
@@ -498,7 +495,8 @@ pub fn run(mut args: Args, _global: &Global) -> Result<(), Failure> {
         // Missing samples (NaN) exist only when --missing skip let them in: no scan otherwise.
         let skip = args.input.missing == "skip";
         let channels = std::mem::take(&mut rec.channels);
-        let curves = job.run(channels, &breaks, rec.rate_hz, skip).map_err(|e| match e {
+        // The curves, and where each column moves.
+        let (curves, motion) = job.run_judged(channels, &breaks, rec.rate_hz, skip).map_err(|e| match e {
             AllanJobError::Column { column, source } => {
                 Failure::input(anyhow!("{src}: column `{}`: {source}", rec.names[column]))
             }

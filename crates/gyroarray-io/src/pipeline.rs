@@ -27,6 +27,8 @@ use gyroarray::filter::{
     hold_first, screened_average,
 };
 use gyroarray::fusion::Weights;
+use gyroarray::metrics::{Motion, MotionScan};
+use rayon::prelude::*;
 
 /// What a job reports while it runs.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -725,5 +727,24 @@ impl AllanJob {
             );
         }
         Ok(curves)
+    }
+
+    /// [`AllanJob::run`], and where each channel moves ([`gyroarray::metrics::find_motion`],
+    /// the same answer): the scan's pass over the samples first, then its judgement (medians
+    /// over the windows, the wandering level) beside the analysis, which meanwhile integrates
+    /// the samples in place.
+    pub fn run_judged(
+        &self,
+        channels: Vec<Vec<f64>>,
+        breaks: &[usize],
+        rate_hz: f64,
+        may_miss: bool,
+    ) -> Result<(Vec<Curve>, Vec<Option<Motion>>), AllanJobError> {
+        let scans: Vec<Option<MotionScan>> = channels.par_iter().map(|c| MotionScan::of(c, rate_hz)).collect();
+        let (curves, motion) = rayon::join(
+            || self.run(channels, breaks, rate_hz, may_miss),
+            || scans.into_par_iter().map(|s| s.and_then(MotionScan::finish)).collect(),
+        );
+        Ok((curves?, motion))
     }
 }

@@ -55,6 +55,7 @@ fn round_half_even(x: f64) -> f64 {
 
 /// r1 of a series of mean `mu`: sum (x_n - mu)(x_(n+1) - mu) / sum (x_n - mu)^2, both sums
 /// in one pass.
+#[inline(always)]
 fn lag1_acf(x: &[f64], mu: f64) -> f64 {
     let n = x.len();
     let [a, b] = lanes_sums(n - 1, |k| {
@@ -68,6 +69,7 @@ fn lag1_acf(x: &[f64], mu: f64) -> f64 {
 
 /// Removes the least-squares line over index 0..n; returns the mean of what is left (zero
 /// up to rounding), which the autocorrelation then removes.
+#[inline(always)]
 fn detrend_linear(x: &mut [f64]) -> f64 {
     let n = x.len();
     let tm = (n as f64 - 1.0) / 2.0;
@@ -80,9 +82,17 @@ fn detrend_linear(x: &mut [f64]) -> f64 {
     let sxx = nf * (nf * nf - 1.0) / 12.0;
     let slope = if sxx > 0.0 { sxy / sxx } else { 0.0 };
     let mut acc = [0.0f64; 8];
-    for (t, v) in x.iter_mut().enumerate() {
-        *v -= xm + slope * (t as f64 - tm);
-        acc[t % 8] += *v;
+    let (eights, rest) = x.as_chunks_mut::<8>();
+    for (c, e) in eights.iter_mut().enumerate() {
+        for l in 0..8 {
+            e[l] -= xm + slope * ((8 * c + l) as f64 - tm);
+            acc[l] += e[l];
+        }
+    }
+    let full = n / 8 * 8;
+    for (l, v) in rest.iter_mut().enumerate() {
+        *v -= xm + slope * ((full + l) as f64 - tm);
+        acc[l] += *v;
     }
     reduce8(&acc) / nf
 }
@@ -104,6 +114,15 @@ pub fn noise_id(u: &[f64], m: usize, dmax: u32) -> Option<NoiseId> {
     BUF.with_borrow_mut(|x| {
         x.clear();
         x.extend((0..blocks).map(|j| u[(j + 1) * m] - u[j * m]));
+        let mut id = None;
+        identify(x, dmax, &mut id);
+        id
+    })
+}
+
+crate::simd::multiversion! {
+    /// The lag-1 identification of the block sums `x` (overwritten: detrended, differenced).
+    fn identify(x: &mut Vec<f64>, dmax: u32, out: &mut Option<NoiseId>) {
         let mut mu = detrend_linear(x);
         let mut d = 0u32;
         loop {
@@ -111,19 +130,29 @@ pub fn noise_id(u: &[f64], m: usize, dmax: u32) -> Option<NoiseId> {
             let delta = r1 / (1.0 + r1);
             if delta < 0.25 || d >= dmax {
                 let alpha = -(round_half_even(2.0 * delta) as i32) - 2 * d as i32;
-                return Some(NoiseId { alpha, alpha_estimate: -2.0 * (delta + d as f64), d, delta });
+                *out = Some(NoiseId { alpha, alpha_estimate: -2.0 * (delta + d as f64), d, delta });
+                return;
             }
+            // x_k = x_(k+1) - x_k, summed in eight lanes (term k to lane k % 8).
             let n = x.len() - 1;
             let mut acc = [0.0f64; 8];
-            for k in 0..n {
+            let full = n / 8 * 8;
+            for k0 in (0..full).step_by(8) {
+                let w = &mut x[k0..k0 + 9];
+                for l in 0..8 {
+                    w[l] = w[l + 1] - w[l];
+                    acc[l] += w[l];
+                }
+            }
+            for k in full..n {
                 x[k] = x[k + 1] - x[k];
-                acc[k % 8] += x[k];
+                acc[k - full] += x[k];
             }
             x.pop();
             mu = reduce8(&acc) / n as f64;
             d += 1;
         }
-    })
+    }
 }
 
 impl Deviation {
@@ -328,5 +357,102 @@ pub fn chi2_interval(dev: f64, edf: f64, level: f64) -> (f64, f64) {
             ((edf / hi).sqrt() * dev, (edf / lo).sqrt() * dev)
         }
         Err(_) => (0.0, f64::INFINITY),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::simd::{FORCE, available};
+
+    /// The identification as it was written before its loops were vectorised (one running
+    /// lane index per term): the reference for the bits.
+    fn noise_id_reference(u: &[f64], m: usize, dmax: u32) -> Option<NoiseId> {
+        let blocks = (u.len() - 1) / m;
+        if blocks < MIN_ID_POINTS {
+            return None;
+        }
+        let mut x: Vec<f64> = (0..blocks.min(MAX_ID_POINTS)).map(|j| u[(j + 1) * m] - u[j * m]).collect();
+        let n = x.len();
+        let tm = (n as f64 - 1.0) / 2.0;
+        let [sx, sxy] = lanes_sums(n, |k| [x[k], (k as f64 - tm) * x[k]]);
+        let nf = n as f64;
+        let xm = sx / nf;
+        let sxx = nf * (nf * nf - 1.0) / 12.0;
+        let slope = if sxx > 0.0 { sxy / sxx } else { 0.0 };
+        let mut acc = [0.0f64; 8];
+        for (t, v) in x.iter_mut().enumerate() {
+            *v -= xm + slope * (t as f64 - tm);
+            acc[t % 8] += *v;
+        }
+        let mut mu = reduce8(&acc) / nf;
+        let mut d = 0u32;
+        loop {
+            let k = x.len();
+            let [a, b] = lanes_sums(k - 1, |j| {
+                let c = x[j] - mu;
+                [c * (x[j + 1] - mu), c * c]
+            });
+            let last = x[k - 1] - mu;
+            let b = b + last * last;
+            let r1 = if b > 0.0 { a / b } else { 0.0 };
+            let delta = r1 / (1.0 + r1);
+            if delta < 0.25 || d >= dmax {
+                let alpha = -(round_half_even(2.0 * delta) as i32) - 2 * d as i32;
+                return Some(NoiseId { alpha, alpha_estimate: -2.0 * (delta + d as f64), d, delta });
+            }
+            let n = x.len() - 1;
+            let mut acc = [0.0f64; 8];
+            for k in 0..n {
+                x[k] = x[k + 1] - x[k];
+                acc[k % 8] += x[k];
+            }
+            x.pop();
+            mu = reduce8(&acc) / n as f64;
+            d += 1;
+        }
+    }
+
+    /// Every build of the identification gives the reference's bits (alpha, d, delta and the
+    /// unrounded estimate) on white, walking and twice-integrated noise, at factors that leave
+    /// every remainder of the lanes, capped lengths included.
+    #[test]
+    fn the_identification_is_the_reference_one_on_every_isa() {
+        let mut s = crate::rng::Stream::new(11, 0, 0);
+        let mut orders = std::collections::BTreeSet::new();
+        for (kind, len) in (0..3).flat_map(|k| [4_000usize, 40_123, 300_007].map(|n| (k, n))) {
+            let (mut walk, mut walk2) = (0.0, 0.0);
+            let y: Vec<f64> = (0..len)
+                .map(|_| {
+                    walk += s.normal();
+                    walk2 += walk * 1e-3;
+                    match kind {
+                        0 => s.normal(),
+                        1 => s.normal() + 0.05 * walk,
+                        _ => walk2,
+                    }
+                })
+                .collect();
+            let mut u = vec![0.0];
+            let mut acc = 0.0;
+            for v in &y {
+                acc += v;
+                u.push(acc);
+            }
+            for m in [1usize, 2, 3, 5, 7, 8, 9, 13, 64, 100, 1001] {
+                let want = noise_id_reference(&u, m, 2);
+                for isa in available() {
+                    FORCE.with(|f| f.set(Some(isa)));
+                    let got = noise_id(&u, m, 2);
+                    FORCE.with(|f| f.set(None));
+                    let bits =
+                        |i: Option<NoiseId>| i.map(|i| (i.alpha, i.d, i.delta.to_bits(), i.alpha_estimate.to_bits()));
+                    assert_eq!(bits(got), bits(want), "{isa:?} kind {kind} len {len} m {m}");
+                }
+                orders.extend(want.map(|i| i.d));
+            }
+        }
+        // Every differencing order was taken.
+        assert_eq!(orders.into_iter().collect::<Vec<_>>(), [0, 1, 2]);
     }
 }

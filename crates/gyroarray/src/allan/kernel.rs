@@ -223,21 +223,21 @@ mod x86 {
 }
 
 /// Eight lanes added in a fixed tree.
-#[inline]
+#[inline(always)]
 pub(super) fn reduce8(a: &[f64; 8]) -> f64 {
     ((a[0] + a[4]) + (a[2] + a[6])) + ((a[1] + a[5]) + (a[3] + a[7]))
 }
 
 /// sum f(k) for k < n, eight accumulators (these loops would otherwise wait on the latency of
 /// each add).
-#[inline]
+#[inline(always)]
 pub(super) fn lanes_sum(n: usize, f: impl Fn(usize) -> f64) -> f64 {
     lanes_sums(n, |k| [f(k)])[0]
 }
 
 /// The K sums of f(k) = [p_0, .., p_(K-1)] for k < n in one pass, eight accumulators each:
 /// lane l takes the terms l, l + 8, ..., the lanes added by [`reduce8`].
-#[inline]
+#[inline(always)]
 pub(super) fn lanes_sums<const K: usize>(n: usize, f: impl Fn(usize) -> [f64; K]) -> [f64; K] {
     let mut acc = [[0.0f64; 8]; K];
     let full = n / 8 * 8;
@@ -433,6 +433,7 @@ pub(super) fn sums(u: &[f64], ms: &[usize], order: Order, terms: impl Fn(usize) 
     }
     let partial: Vec<Vec<f64>> = jobs
         .par_iter()
+        .with_max_len(1)
         .map(|job| match *job {
             Job::Group { group, start, end } => group_chunk(u, ms, &groups[group], order, &terms, start, end),
             Job::Rows { factor, r0, r1 } => vec![order.rows_sum(u, ms[factor], terms(ms[factor]), r0, r1)],

@@ -220,7 +220,7 @@ impl AllanPlan {
     pub fn compute(&self, rates: &[f64]) -> Result<Curve, AllanError> {
         let u = self.integrate(rates)?;
         let sums = self.blocked_sums(&u);
-        let points = self.ms.par_iter().enumerate().map(|(i, &m)| self.point(&u, m, sums[i])).collect();
+        let points = self.ms.par_iter().with_max_len(1).enumerate().map(|(i, &m)| self.point(&u, m, sums[i])).collect();
         Ok(self.curve(points))
     }
 
@@ -319,7 +319,7 @@ impl AllanPlan {
             }
         }
         // The chi-squared quantiles are iterative: in parallel.
-        points.par_iter_mut().for_each(|p| {
+        points.par_iter_mut().with_max_len(1).for_each(|p| {
             p.edf = self.deviation.edf(p.alpha, p.m, self.len);
             let (lo, hi) = chi2_interval(p.dev, p.edf, self.ci_level);
             p.ci_low = lo;
@@ -354,7 +354,8 @@ impl AllanPlan {
     fn curves_of(&self, us: &[Vec<f64>]) -> Vec<Curve> {
         let jobs: Vec<(usize, usize)> = (0..us.len()).flat_map(|c| (0..self.ms.len()).map(move |i| (c, i))).collect();
         let sums: Vec<Vec<Option<f64>>> = us.iter().map(|u| self.blocked_sums(u)).collect();
-        let pts: Vec<Point> = jobs.par_iter().map(|&(c, i)| self.point(&us[c], self.ms[i], sums[c][i])).collect();
+        let pts: Vec<Point> =
+            jobs.par_iter().with_max_len(1).map(|&(c, i)| self.point(&us[c], self.ms[i], sums[c][i])).collect();
         pts.chunks(self.ms.len()).map(|p| self.curve(p.to_vec())).collect()
     }
 

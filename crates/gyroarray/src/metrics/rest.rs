@@ -194,70 +194,113 @@ fn median(v: &mut [f64]) -> f64 {
 /// noise; runs at the extreme [`SATURATION_FACTOR`] times the noise away are saturation. None
 /// for fewer than four windows.
 pub fn find_motion(x: &[f64], rate_hz: f64) -> Option<Motion> {
-    let w = ((rate_hz.round() as usize).max(16)).min(x.len() / 4).max(1);
-    if x.len() < 4 * w || w < 16 {
-        return None;
-    }
-    let windows = x.len() / w;
-    // One pass over the samples, windows in parallel: each window's mean, its step noise and
-    // its extremes (the samples after the last whole window count for the extremes only).
-    let stats: Vec<WindowStats> = x[..windows * w].par_chunks(w).map(WindowStats::of).collect();
-    let tail = WindowStats::of(&x[windows * w..]);
-    let means: Vec<f64> = stats.iter().map(|s| s.mean).collect();
-    let steps: Vec<f64> = stats.iter().map(|s| s.step).collect();
-    let (lo, hi) = stats
-        .iter()
-        .chain([&tail])
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| (lo.min(s.lo), hi.max(s.hi)));
-    let noise = median(&mut steps.iter().copied().filter(|v| v.is_finite()).collect::<Vec<_>>());
-    let level = median(&mut means.iter().copied().filter(|v| v.is_finite()).collect::<Vec<_>>());
-    let mut changes: Vec<f64> = means.windows(2).map(|p| (p[1] - p[0]).abs()).filter(|v| v.is_finite()).collect();
-    let spread = (1.4826 * median(&mut changes) / std::f64::consts::SQRT_2).max(noise / (w as f64).sqrt());
-    if !(noise.is_finite() && level.is_finite() && spread.is_finite()) {
-        return None;
-    }
-    // Windows whose samples jump (fast motion) tell nothing of the level.
-    let jumps: Vec<bool> = steps.iter().map(|&s| noise > 0.0 && s > MOTION_STEP_FACTOR * noise).collect();
-    let (allowed, levels) = wandering_level(&means, &jumps, spread, level);
-    let local: Vec<f64> = (0..windows).map(|k| levels.at(k)).collect();
-    let moves = |k: usize| allowed > 0.0 && (means[k] - local[k]).abs() > MOTION_MEAN_FACTOR * allowed || jumps[k];
-    let mut moving: Vec<Range<usize>> = Vec::new();
-    for k in (0..windows).filter(|&k| moves(k)) {
-        let r = k * w..if k + 1 == windows { x.len() } else { (k + 1) * w };
-        match moving.last_mut() {
-            // Still stretches shorter than two windows join the motion around them.
-            Some(last) if r.start <= last.end + 2 * w => last.end = r.end,
-            _ => moving.push(r),
-        }
-    }
-    // The largest |v - level| is at an extreme (v - level rounds monotonically in v).
-    let peak = if lo <= hi { (hi - level).abs().max((lo - level).abs()) } else { 0.0 };
-    let held = |e: f64| {
-        if !(noise > 0.0 && (e - level).abs() > SATURATION_FACTOR * noise) {
-            return 0;
-        }
-        // As RunningStats::held_at_max counts: every sample at the extreme, once it was
-        // held three samples in a row.
-        let (mut total, mut run, mut longest) = (0, 0, 0);
-        for v in x {
-            if *v == e {
-                total += 1;
-                run += 1;
-                longest = longest.max(run);
-            } else {
-                run = 0;
-            }
-        }
-        if longest >= 3 { total } else { 0 }
-    };
-    let saturated = held(hi) + held(lo);
-    let longest_still = longest_still(&moving, x.len());
-    Some(Motion { window: w, noise, level, block: levels.block, moving, peak, saturated, longest_still })
+    MotionScan::of(x, rate_hz)?.finish()
 }
 
 /// [`find_motion`] of each channel, the channels in parallel.
 pub fn find_motion_each(channels: &[Vec<f64>], rate_hz: f64) -> Vec<Option<Motion>> {
     channels.par_iter().map(|c| find_motion(c, rate_hz)).collect()
+}
+
+/// The part of [`find_motion`] that reads the samples: each window's statistics, the noise,
+/// the level and the saturation. [`MotionScan::finish`] needs only this, so a caller may hand
+/// the samples on (to be overwritten, as the Allan engine integrates in place) and finish the
+/// scan meanwhile.
+#[derive(Debug, Clone)]
+pub struct MotionScan {
+    /// Samples per window, and in all.
+    window: usize,
+    len: usize,
+    means: Vec<f64>,
+    steps: Vec<f64>,
+    noise: f64,
+    level: f64,
+    /// The extremes over every sample (+inf, -inf without a finite one).
+    lo: f64,
+    hi: f64,
+    saturated: usize,
+}
+
+impl MotionScan {
+    /// The scan of `x` (as [`find_motion`] reads it); None for fewer than four windows.
+    pub fn of(x: &[f64], rate_hz: f64) -> Option<Self> {
+        let w = ((rate_hz.round() as usize).max(16)).min(x.len() / 4).max(1);
+        if x.len() < 4 * w || w < 16 {
+            return None;
+        }
+        let windows = x.len() / w;
+        // One pass over the samples, windows in parallel: each window's mean, its step noise
+        // and its extremes (the samples after the last whole window count for the extremes
+        // only).
+        let stats: Vec<WindowStats> = x[..windows * w].par_chunks(w).map(WindowStats::of).collect();
+        let tail = WindowStats::of(&x[windows * w..]);
+        let means: Vec<f64> = stats.iter().map(|s| s.mean).collect();
+        let steps: Vec<f64> = stats.iter().map(|s| s.step).collect();
+        let (lo, hi) = stats
+            .iter()
+            .chain([&tail])
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| (lo.min(s.lo), hi.max(s.hi)));
+        let mut scratch = Vec::with_capacity(windows);
+        let noise = median_finite(&steps, &mut scratch);
+        let level = median_finite(&means, &mut scratch);
+        let held = |e: f64| {
+            if !(noise > 0.0 && (e - level).abs() > SATURATION_FACTOR * noise) {
+                return 0;
+            }
+            // As RunningStats::held_at_max counts: every sample at the extreme, once it was
+            // held three samples in a row.
+            let (mut total, mut run, mut longest) = (0, 0, 0);
+            for v in x {
+                if *v == e {
+                    total += 1;
+                    run += 1;
+                    longest = longest.max(run);
+                } else {
+                    run = 0;
+                }
+            }
+            if longest >= 3 { total } else { 0 }
+        };
+        let saturated = if noise.is_finite() && level.is_finite() { held(hi) + held(lo) } else { 0 };
+        Some(Self { window: w, len: x.len(), means, steps, noise, level, lo, hi, saturated })
+    }
+
+    /// Where the channel moves, from the windows' statistics; None where the noise, the
+    /// level or the spread of the window means cannot be told.
+    pub fn finish(self) -> Option<Motion> {
+        let Self { window: w, len, means, steps, noise, level, lo, hi, saturated } = self;
+        let windows = means.len();
+        let mut changes: Vec<f64> = means.windows(2).map(|p| (p[1] - p[0]).abs()).filter(|v| v.is_finite()).collect();
+        let spread = (1.4826 * median(&mut changes) / std::f64::consts::SQRT_2).max(noise / (w as f64).sqrt());
+        if !(noise.is_finite() && level.is_finite() && spread.is_finite()) {
+            return None;
+        }
+        // Windows whose samples jump (fast motion) tell nothing of the level.
+        let jumps: Vec<bool> = steps.iter().map(|&s| noise > 0.0 && s > MOTION_STEP_FACTOR * noise).collect();
+        let (allowed, levels) = wandering_level(&means, &jumps, spread, level);
+        let moves =
+            |k: usize| allowed > 0.0 && (means[k] - levels.at(k)).abs() > MOTION_MEAN_FACTOR * allowed || jumps[k];
+        let mut moving: Vec<Range<usize>> = Vec::new();
+        for k in (0..windows).filter(|&k| moves(k)) {
+            let r = k * w..if k + 1 == windows { len } else { (k + 1) * w };
+            match moving.last_mut() {
+                // Still stretches shorter than two windows join the motion around them.
+                Some(last) if r.start <= last.end + 2 * w => last.end = r.end,
+                _ => moving.push(r),
+            }
+        }
+        // The largest |v - level| is at an extreme (v - level rounds monotonically in v).
+        let peak = if lo <= hi { (hi - level).abs().max((lo - level).abs()) } else { 0.0 };
+        let longest_still = longest_still(&moving, len);
+        Some(Motion { window: w, noise, level, block: levels.block, moving, peak, saturated, longest_still })
+    }
+}
+
+/// The median of the finite values of `v`, `scratch` holding their copy.
+fn median_finite(v: &[f64], scratch: &mut Vec<f64>) -> f64 {
+    scratch.clear();
+    scratch.extend(v.iter().copied().filter(|v| v.is_finite()));
+    median(scratch)
 }
 
 /// One window's statistics for [`find_motion`], over its finite samples.
@@ -275,43 +318,12 @@ impl WindowStats {
     fn of(s: &[f64]) -> Self {
         let (mut sum, mut n, mut lo, mut hi) = (0.0, 0usize, f64::INFINITY, f64::NEG_INFINITY);
         let (mut d2, mut nd) = (0.0, 0usize);
-        if s.iter().fold(true, |ok, v| ok & v.is_finite()) {
-            // Every sample finite (the common case): no test per sample, four running sums
-            // (so the core can vectorise them; the order differs from one running sum in the
-            // last bits only, and these statistics only judge motion).
-            let (mut acc, mut lo4, mut hi4) = ([0.0f64; 4], [f64::INFINITY; 4], [f64::NEG_INFINITY; 4]);
-            let (quads, rest) = s.as_chunks::<4>();
-            for q in quads {
-                for l in 0..4 {
-                    acc[l] += q[l];
-                    lo4[l] = if q[l] < lo4[l] { q[l] } else { lo4[l] };
-                    hi4[l] = if q[l] > hi4[l] { q[l] } else { hi4[l] };
-                }
-            }
-            for v in rest {
-                acc[0] += v;
-                lo4[0] = lo4[0].min(*v);
-                hi4[0] = hi4[0].max(*v);
-            }
-            sum = (acc[0] + acc[1]) + (acc[2] + acc[3]);
-            lo = lo4.iter().fold(lo, |a, b| a.min(*b));
-            hi = hi4.iter().fold(hi, |a, b| a.max(*b));
-            if s.len() > 1 {
-                let mut dacc = [0.0f64; 4];
-                let (a, b) = (&s[..s.len() - 1], &s[1..]);
-                let (qa, ra) = a.as_chunks::<4>();
-                let (qb, rb) = b.as_chunks::<4>();
-                for (x, y) in qa.iter().zip(qb) {
-                    for l in 0..4 {
-                        let d = y[l] - x[l];
-                        dacc[l] += d * d;
-                    }
-                }
-                for (x, y) in ra.iter().zip(rb) {
-                    dacc[0] += (y - x) * (y - x);
-                }
-                d2 = (dacc[0] + dacc[1]) + (dacc[2] + dacc[3]);
-            }
+        // Every sample finite (the common case): one pass, no test per sample. A sample that
+        // is not finite makes the sum not finite, so only then are the samples looked at.
+        let mut quick = [0.0f64; 4];
+        finite_window(s, &mut quick);
+        if quick[0].is_finite() || s.iter().fold(true, |ok, v| ok & v.is_finite()) {
+            [sum, lo, hi, d2] = quick;
             (n, nd) = (s.len(), s.len().saturating_sub(1));
         } else {
             for v in s.iter().filter(|v| v.is_finite()) {
@@ -331,6 +343,51 @@ impl WindowStats {
             lo,
             hi,
         }
+    }
+}
+
+crate::simd::multiversion! {
+    /// [sum, min, max, sum of squared steps] of a window of finite samples, in one pass:
+    /// four running sums of each (so the core can vectorise them; the order differs from one
+    /// running sum in the last bits only, and these statistics only judge motion). Lane l
+    /// takes the samples 4 i + l and the steps from them, the samples and steps after the
+    /// last whole four go to lane 0 in order, and the lanes add as (0 + 1) + (2 + 3).
+    fn finite_window(s: &[f64], out: &mut [f64; 4]) {
+        let (mut acc, mut lo4, mut hi4, mut dacc) =
+            ([0.0f64; 4], [f64::INFINITY; 4], [f64::NEG_INFINITY; 4], [0.0f64; 4]);
+        let (quads, rest) = s.as_chunks::<4>();
+        // The steps s[k + 1] - s[k], k < n - 1, in fours: step quad i ends one sample past
+        // sample quad i (there is one step quad fewer when n is a multiple of four).
+        let steps = s.len().saturating_sub(1);
+        let ((from, from_rest), (to, to_rest)) = (s[..steps].as_chunks::<4>(), s[s.len() - steps..].as_chunks::<4>());
+        for ((q, x), y) in quads.iter().zip(from).zip(to) {
+            for l in 0..4 {
+                acc[l] += q[l];
+                lo4[l] = if q[l] < lo4[l] { q[l] } else { lo4[l] };
+                hi4[l] = if q[l] > hi4[l] { q[l] } else { hi4[l] };
+                let d = y[l] - x[l];
+                dacc[l] += d * d;
+            }
+        }
+        for q in &quads[from.len()..] {
+            for l in 0..4 {
+                acc[l] += q[l];
+                lo4[l] = if q[l] < lo4[l] { q[l] } else { lo4[l] };
+                hi4[l] = if q[l] > hi4[l] { q[l] } else { hi4[l] };
+            }
+        }
+        for v in rest {
+            acc[0] += v;
+            lo4[0] = lo4[0].min(*v);
+            hi4[0] = hi4[0].max(*v);
+        }
+        for (x, y) in from_rest.iter().zip(to_rest) {
+            dacc[0] += (y - x) * (y - x);
+        }
+        out[0] = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+        out[1] = lo4.iter().fold(f64::INFINITY, |a, b| a.min(*b));
+        out[2] = hi4.iter().fold(f64::NEG_INFINITY, |a, b| a.max(*b));
+        out[3] = (dacc[0] + dacc[1]) + (dacc[2] + dacc[3]);
     }
 }
 
@@ -419,6 +476,111 @@ fn wandering_level(means: &[f64], jumps: &[bool], spread: f64, level: f64) -> (f
 mod tests {
     use super::*;
     use crate::rng::Stream;
+
+    /// A window's statistics as they were computed before the one pass (a test of finiteness,
+    /// then the sums and extremes, then the steps): [mean, step, lo, hi].
+    fn window_reference(s: &[f64]) -> [f64; 4] {
+        let (mut sum, mut n, mut lo, mut hi) = (0.0, 0usize, f64::INFINITY, f64::NEG_INFINITY);
+        let (mut d2, mut nd) = (0.0, 0usize);
+        if s.iter().fold(true, |ok, v| ok & v.is_finite()) {
+            // Every sample finite (the common case): no test per sample, four running sums
+            // (so the core can vectorise them; the order differs from one running sum in the
+            // last bits only, and these statistics only judge motion).
+            let (mut acc, mut lo4, mut hi4) = ([0.0f64; 4], [f64::INFINITY; 4], [f64::NEG_INFINITY; 4]);
+            let (quads, rest) = s.as_chunks::<4>();
+            for q in quads {
+                for l in 0..4 {
+                    acc[l] += q[l];
+                    lo4[l] = if q[l] < lo4[l] { q[l] } else { lo4[l] };
+                    hi4[l] = if q[l] > hi4[l] { q[l] } else { hi4[l] };
+                }
+            }
+            for v in rest {
+                acc[0] += v;
+                lo4[0] = lo4[0].min(*v);
+                hi4[0] = hi4[0].max(*v);
+            }
+            sum = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+            lo = lo4.iter().fold(lo, |a, b| a.min(*b));
+            hi = hi4.iter().fold(hi, |a, b| a.max(*b));
+            if s.len() > 1 {
+                let mut dacc = [0.0f64; 4];
+                let (a, b) = (&s[..s.len() - 1], &s[1..]);
+                let (qa, ra) = a.as_chunks::<4>();
+                let (qb, rb) = b.as_chunks::<4>();
+                for (x, y) in qa.iter().zip(qb) {
+                    for l in 0..4 {
+                        let d = y[l] - x[l];
+                        dacc[l] += d * d;
+                    }
+                }
+                for (x, y) in ra.iter().zip(rb) {
+                    dacc[0] += (y - x) * (y - x);
+                }
+                d2 = (dacc[0] + dacc[1]) + (dacc[2] + dacc[3]);
+            }
+            (n, nd) = (s.len(), s.len().saturating_sub(1));
+        } else {
+            for v in s.iter().filter(|v| v.is_finite()) {
+                sum += v;
+                n += 1;
+                lo = lo.min(*v);
+                hi = hi.max(*v);
+            }
+            for p in s.windows(2).filter(|p| p[0].is_finite() && p[1].is_finite()) {
+                d2 += (p[1] - p[0]) * (p[1] - p[0]);
+                nd += 1;
+            }
+        }
+        [
+            if n > 0 { sum / n as f64 } else { f64::NAN },
+            if nd > 0 { (d2 / nd as f64 / 2.0).sqrt() } else { f64::NAN },
+            lo,
+            hi,
+        ]
+    }
+
+    /// The one-pass window statistics, on every instruction set, are the three-pass ones bit
+    /// for bit: windows of every length up to 40 and longer ones, with missing samples,
+    /// infinities, signed zeros and sums that overflow.
+    #[test]
+    fn the_one_pass_window_is_the_three_pass_one() {
+        let mut rng = Stream::new(21, 0, 0);
+        for case in 0..3000 {
+            let len = if case < 2000 { case % 41 } else { 41 + (rng.uniform() * 2000.0) as usize };
+            let mut s: Vec<f64> = (0..len).map(|_| rng.normal()).collect();
+            for v in s.iter_mut() {
+                let r = rng.uniform();
+                *v = match case % 6 {
+                    1 if r < 0.05 => f64::NAN,
+                    2 if r < 0.05 => {
+                        if r < 0.025 {
+                            f64::INFINITY
+                        } else {
+                            f64::NEG_INFINITY
+                        }
+                    }
+                    3 if r < 0.3 => {
+                        if r < 0.15 {
+                            0.0
+                        } else {
+                            -0.0
+                        }
+                    }
+                    4 => *v * 1e308,
+                    _ => *v,
+                };
+            }
+            let want = window_reference(&s);
+            for isa in crate::simd::available() {
+                crate::simd::FORCE.with(|f| f.set(Some(isa)));
+                let w = WindowStats::of(&s);
+                crate::simd::FORCE.with(|f| f.set(None));
+                let got = [w.mean, w.step, w.lo, w.hi];
+                assert_eq!(got.map(f64::to_bits), want.map(f64::to_bits), "{isa:?} case {case}: {got:?} {want:?}");
+            }
+        }
+    }
 
     fn noise(n: usize, sigma: f64, seed: u64) -> Vec<f64> {
         let mut rng = Stream::new(seed, 0, 0);
