@@ -322,6 +322,9 @@ pub fn compare(
     };
     let (rest_probe, motion_probe) = (probe(REST_PROBE), probe(MOTION_PROBE));
     let (rest_tones, motion_tones) = (rest_probe.signal(len), motion_probe.signal(len));
+    // What each output is measured against, on every core, before the jobs share the probes.
+    rest_probe.prepare(len);
+    motion_probe.prepare(len);
     // Each gyro sees the tones through its sensor.
     let seen =
         |tones: &[f64]| -> Vec<Vec<f64>> { (0..n).map(|i| through_sensor(tones, data.sensor(i), rate)).collect() };

@@ -51,6 +51,20 @@ impl<K: PartialEq, V: Clone> Memo<K, V> {
     }
 }
 
+/// `f` of each item, in order: on every core, unless this runs inside a rayon task. A plan
+/// is built inside [`Memo`]'s once-cell; a rayon task that waited there for its
+/// own parallel parts could pick up another task needing this very plan and wait for itself.
+/// `compare` builds its plans (and its probes' tables, in `std::sync::OnceLock`s) in
+/// parallel tasks already; the command line builds its one filter's plan on the main thread.
+pub(crate) fn outside_tasks<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync + Send) -> Vec<R> {
+    if rayon::current_thread_index().is_none() {
+        use rayon::prelude::*;
+        items.par_iter().map(f).collect()
+    } else {
+        items.iter().map(f).collect()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -188,11 +188,12 @@ impl Plan {
             .chain(rung_bandwidths(rest_hz, dt).into_iter().map(|b| (Motion::Cj, b)))
             .collect();
         // Each rung's process noise, found by bisection on its bandwidth (each step a
-        // frequency sweep): independent, so on every core (see `outside_tasks`); the first
+        // frequency sweep): independent, so on every core (see `memo::outside_tasks`); the first
         // rung out of reach is the error.
-        let mut chans = outside_tasks(&bands, |&(motion, b)| Channel::for_bandwidth(motion, b, r, dt, alpha))
-            .into_iter()
-            .collect::<Result<Vec<_>, _>>()?;
+        let mut chans =
+            crate::memo::outside_tasks(&bands, |&(motion, b)| Channel::for_bandwidth(motion, b, r, dt, alpha))
+                .into_iter()
+                .collect::<Result<Vec<_>, _>>()?;
         let mut rungs: Vec<Rung> = bands.iter().map(|&(motion, b)| Rung { motion, bandwidth_hz: Some(b) }).collect();
         // The top: the sensor's inverse (a random walk with no smoothing), or the samples
         // themselves without a sensor state.
@@ -205,7 +206,7 @@ impl Plan {
         // independent: on every core.
         let grid = SpectralGrid::new(alpha, dt);
         let grid_scales: Vec<i32> = (-GRID_BELOW..=GRID_ABOVE).collect();
-        let table = outside_tasks(&grid_scales, |&i| {
+        let table = crate::memo::outside_tasks(&grid_scales, |&i| {
             let scale = 2f64.powf(i as f64 / 2.0);
             let rs = r * scale;
             let gains: Vec<V4> = chans.iter().map(|c| c.steady_gain(rs)).collect();
@@ -232,20 +233,6 @@ impl Plan {
             Entry { gains, inv_sigma2, rest_innovation, top_hf }
         });
         Ok(Self { f: chans.iter().map(|c| c.f).collect(), h: chans[0].h, rungs, table })
-    }
-}
-
-/// `f` of each item, in order: on every core, unless this runs inside a rayon task. A plan
-/// is built inside [`crate::memo::Memo`]'s once-cell; a rayon task that waited there for its
-/// own parallel parts could pick up another task needing this very plan and wait for itself.
-/// `compare` builds its plans in parallel tasks already; the command line builds its one
-/// filter's plan on the main thread.
-fn outside_tasks<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync + Send) -> Vec<R> {
-    if rayon::current_thread_index().is_none() {
-        use rayon::prelude::*;
-        items.par_iter().map(f).collect()
-    } else {
-        items.iter().map(f).collect()
     }
 }
 

@@ -194,6 +194,9 @@ pub struct Probe {
     /// and the tones' cosines and sines over the window when they fit in
     /// [`PROBE_TABLE_BYTES`] (the same for every filter measured with it: computed once).
     own: std::sync::OnceLock<Own>,
+    /// The signal of the first length asked for (the experiment makes it, then measures
+    /// outputs of the same length).
+    signal: std::sync::OnceLock<(usize, Vec<f64>)>,
 }
 
 /// The most memory a probe keeps its tones' cosines and sines in (else they are computed
@@ -242,72 +245,126 @@ impl Probe {
         let k = bins.len() as f64;
         let phases = (0..bins.len()).map(|i| -PI * (i as f64) * (i as f64 + 1.0) / k).collect();
         let freqs_hz = bins.iter().map(|&b| b as f64 * bin).collect();
-        Self { freqs_hz, phases, amplitude, rate_hz, window, own: std::sync::OnceLock::new() }
+        Self {
+            freqs_hz,
+            phases,
+            amplitude,
+            rate_hz,
+            window,
+            own: std::sync::OnceLock::new(),
+            signal: std::sync::OnceLock::new(),
+        }
     }
 
     /// The probe signal, `len` samples.
     pub fn signal(&self, len: usize) -> Vec<f64> {
-        (0..len)
-            .map(|t| {
-                let ts = t as f64 / self.rate_hz;
-                self.freqs_hz.iter().zip(&self.phases).map(|(f, p)| (2.0 * PI * f * ts + p).sin()).sum::<f64>()
-                    * self.amplitude
+        self.signal_ref(len, |x| x.to_vec())
+    }
+
+    /// `f` of the probe signal of `len` samples: the one kept for the first length asked for,
+    /// or a new one.
+    fn signal_ref<R>(&self, len: usize, f: impl FnOnce(&[f64]) -> R) -> R {
+        let (kept, x) = self.signal.get_or_init(|| (len, self.make_signal(len)));
+        if *kept == len { f(x) } else { f(&self.make_signal(len)) }
+    }
+
+    /// The sum of the tones at each sample (in tone order), stretches of samples on every
+    /// core outside a rayon task (see `memo::outside_tasks`: this runs in a once-cell).
+    fn make_signal(&self, len: usize) -> Vec<f64> {
+        const STRETCH: usize = 1 << 12;
+        let starts: Vec<usize> = (0..len).step_by(STRETCH).collect();
+        let at = |t: usize| {
+            let ts = t as f64 / self.rate_hz;
+            self.freqs_hz.iter().zip(&self.phases).map(|(f, p)| (2.0 * PI * f * ts + p).sin()).sum::<f64>()
+                * self.amplitude
+        };
+        crate::memo::outside_tasks(&starts, |&t0| (t0..(t0 + STRETCH).min(len)).map(at).collect::<Vec<f64>>()).concat()
+    }
+
+    /// Computes, on every core, what [`Probe::response`] measures outputs of `len` samples
+    /// against (the probe's own projections, its tones' table); the first call, or the
+    /// first response, decides the length kept. Call it outside parallel tasks that will
+    /// measure with the probe: inside one it runs on one core.
+    pub fn prepare(&self, len: usize) {
+        self.own.get_or_init(|| self.own_for(len, true));
+    }
+
+    /// The analysed window of an output of `len` samples: its first sample and its length.
+    fn span(&self, len: usize) -> (usize, usize) {
+        let start = len.saturating_sub(self.window);
+        (start, len - start)
+    }
+
+    /// The phase of tone `f` at sample `t`, rad.
+    fn angle(&self, f: f64, t: usize) -> f64 {
+        2.0 * PI * f * t as f64 / self.rate_hz
+    }
+
+    /// (sum s_t cos, sum s_t sin) of tone `f`'s phase over the window from `start`, in order.
+    fn project(&self, s: &[f64], start: usize, f: f64) -> (f64, f64) {
+        let (mut c, mut q) = (0.0, 0.0);
+        for (t, v) in s.iter().enumerate().skip(start) {
+            let a = self.angle(f, t);
+            c += v * a.cos();
+            q += v * a.sin();
+        }
+        (c, q)
+    }
+
+    /// [`Probe::project`] from one tone's (cos, sin) table over the window: the same sums.
+    fn project_table(s: &[f64], start: usize, trig: &[(f64, f64)]) -> (f64, f64) {
+        let (mut c, mut q) = (0.0, 0.0);
+        for (v, (co, si)) in s[start..].iter().zip(trig) {
+            c += v * co;
+            q += v * si;
+        }
+        (c, q)
+    }
+
+    /// What is the same for every output of `len` samples (the table only when asked and
+    /// small enough): tones on every core outside a rayon task (see `memo::outside_tasks`:
+    /// this runs in a once-cell), each tone's samples in order.
+    fn own_for(&self, len: usize, table: bool) -> Own {
+        let (start, n) = self.span(len);
+        let trig: Option<Vec<(f64, f64)>> = (table && n * self.freqs_hz.len() * 16 <= PROBE_TABLE_BYTES).then(|| {
+            crate::memo::outside_tasks(&self.freqs_hz, |&f| {
+                (start..len)
+                    .map(|t| {
+                        let a = self.angle(f, t);
+                        (a.cos(), a.sin())
+                    })
+                    .collect::<Vec<_>>()
             })
-            .collect()
+            .concat()
+        });
+        // The probe's own projections, from the table when there is one.
+        let tones: Vec<usize> = (0..self.freqs_hz.len()).collect();
+        let projections = self.signal_ref(len, |x| match &trig {
+            Some(trig) => {
+                crate::memo::outside_tasks(&tones, |&k| Self::project_table(x, start, &trig[k * n..(k + 1) * n]))
+            }
+            None => crate::memo::outside_tasks(&self.freqs_hz, |&f| self.project(x, start, f)),
+        });
+        Own { len, projections, trig }
     }
 
     /// The response of a filter whose output to (this probe + noise) is `y`, `len` samples
     /// (the last `window` are analysed).
     pub fn response(&self, y: &[f64]) -> Response {
         let len = y.len();
-        let start = len.saturating_sub(self.window);
-        let angle = |f: f64, t: usize| 2.0 * PI * f * t as f64 / self.rate_hz;
-        let project = |s: &[f64], f: f64| {
-            let (mut c, mut q) = (0.0, 0.0);
-            for (t, v) in s.iter().enumerate().skip(start) {
-                let a = angle(f, t);
-                c += v * a.cos();
-                q += v * a.sin();
-            }
-            (c, q)
-        };
-        let n = len - start;
-        // What is the same for every output of this length, once (a table only the first time).
-        let own_of = |table: bool| {
-            let x = self.signal(len);
-            let projections = self.freqs_hz.iter().map(|&f| project(&x, f)).collect();
-            let trig = (table && n * self.freqs_hz.len() * 16 <= PROBE_TABLE_BYTES).then(|| {
-                self.freqs_hz
-                    .iter()
-                    .flat_map(|&f| {
-                        (start..len).map(move |t| {
-                            let a = angle(f, t);
-                            (a.cos(), a.sin())
-                        })
-                    })
-                    .collect()
-            });
-            Own { len, projections, trig }
-        };
-        let own = self.own.get_or_init(|| own_of(true));
+        let (start, n) = self.span(len);
+        let own = self.own.get_or_init(|| self.own_for(len, true));
         let computed;
         let own = if own.len == len {
             own
         } else {
-            computed = own_of(false);
+            computed = self.own_for(len, false);
             &computed
         };
         // The same sums as `project`, from the table.
         let project_y = |k: usize, f: f64| match &own.trig {
-            Some(trig) => {
-                let (mut c, mut q) = (0.0, 0.0);
-                for (v, (co, si)) in y[start..].iter().zip(&trig[k * n..(k + 1) * n]) {
-                    c += v * co;
-                    q += v * si;
-                }
-                (c, q)
-            }
-            None => project(y, f),
+            Some(trig) => Self::project_table(y, start, &trig[k * n..(k + 1) * n]),
+            None => self.project(y, start, f),
         };
         let (mut gain, mut phase) = (Vec::new(), Vec::new());
         let mut last = 0.0;
@@ -372,6 +429,38 @@ mod tests {
         assert!((bw - 4.43).abs() < 0.15, "{bw}");
         assert!((r.delay_s - 7.0 / rate).abs() < 1e-3, "{}", r.delay_s);
         assert!((r.gain[0] - 1.0).abs() < 1e-3, "{}", r.gain[0]);
+    }
+
+    /// A response is the same bits whichever way the probe got what it measures against:
+    /// prepared on every core, made by the first response (inside a rayon task: one core), or
+    /// computed afresh without the table for an output of another length.
+    #[test]
+    fn a_probe_measures_the_same_prepared_lazily_or_without_its_table() {
+        let (rate, n) = (150.0, 20_000);
+        let make = || Probe::new(rate, n - 500, 24, 0.1, 60.0, 0.7);
+        let mut s = crate::rng::Stream::new(9, 0, 0);
+        let outputs: Vec<Vec<f64>> = [n, n - 123]
+            .iter()
+            .map(|&len| {
+                let x = make().signal(len);
+                let mut f = RunningMean::new(7).expect("m > 0");
+                x.iter().map(|&v| f.push(v + 0.1 * s.normal())).collect()
+            })
+            .collect();
+        let bits =
+            |r: Response| (r.gain.iter().chain(&r.phase).map(|v| v.to_bits()).collect::<Vec<_>>(), r.delay_s.to_bits());
+        for y in &outputs {
+            let prepared = make();
+            prepared.prepare(y.len());
+            let lazy_in_a_task = rayon::join(|| make().response(y), || ()).0;
+            // A probe kept for the other length measures this one without a table.
+            let other = make();
+            other.prepare(if y.len() == n { n - 123 } else { n });
+            let want = bits(prepared.response(y));
+            assert_eq!(bits(lazy_in_a_task), want);
+            assert_eq!(bits(other.response(y)), want);
+            assert_eq!(bits(make().response(y)), want);
+        }
     }
 
     #[test]
