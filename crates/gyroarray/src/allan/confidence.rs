@@ -388,14 +388,8 @@ mod tests {
         let mut mu = reduce8(&acc) / nf;
         let mut d = 0u32;
         loop {
-            let k = x.len();
-            let [a, b] = lanes_sums(k - 1, |j| {
-                let c = x[j] - mu;
-                [c * (x[j + 1] - mu), c * c]
-            });
-            let last = x[k - 1] - mu;
-            let b = b + last * last;
-            let r1 = if b > 0.0 { a / b } else { 0.0 };
+            // lag1_acf itself was left as it was written.
+            let r1 = lag1_acf(&x, mu);
             let delta = r1 / (1.0 + r1);
             if delta < 0.25 || d >= dmax {
                 let alpha = -(round_half_even(2.0 * delta) as i32) - 2 * d as i32;

@@ -678,12 +678,15 @@ impl Denoiser for AdaptiveKalman {
 /// variance of gyro i's other noise's change (spectra through |1 - e^(-2 pi i f dt)|^2).
 fn differential_unit(cal: &Calibration, alpha: Option<f64>) -> Result<f64, ConfigError> {
     let (n, dt) = (cal.gyros, cal.dt());
-    let step = |f: f64| 4.0 * (std::f64::consts::PI * f * dt).sin().powi(2);
-    let white = spectral(&ChannelNoise::new(dt.sqrt(), 0.0, 0.0, 0.0, 1.0), alpha, dt, step);
+    // One grid for every integral; the step's power response at each of its frequencies.
+    let grid = SpectralGrid::new(alpha, dt);
+    let step: Vec<f64> = grid.f.iter().map(|&f| 4.0 * (std::f64::consts::PI * f * dt).sin().powi(2)).collect();
+    let spectral = |noise: &ChannelNoise| grid.integral(&grid.psd(noise, dt), |j| step[j]);
+    let white = spectral(&ChannelNoise::new(dt.sqrt(), 0.0, 0.0, 0.0, 1.0));
     let mut s = vec![0.0; n * n];
     for i in 0..n {
         let g = cal.gyro(i)?.fused;
-        let rest = spectral(&ChannelNoise::new(0.0, g.bias_instability, 0.0, g.quantization, 0.0), alpha, dt, step);
+        let rest = spectral(&ChannelNoise::new(0.0, g.bias_instability, 0.0, g.quantization, 0.0));
         for j in 0..n {
             s[i * n + j] = white * cal.r[i * n + j] + if i == j { rest } else { 0.0 };
         }
@@ -693,17 +696,11 @@ fn differential_unit(cal: &Calibration, alpha: Option<f64>) -> Result<f64, Confi
     Ok(if num > 0.0 && den > 0.0 { num / den } else { 1.0 })
 }
 
-/// The integral over frequency of `g(f)` times the one-sided spectrum of the fused noise
-/// `noise` as the samples carry it (through the sensor when `alpha`), on a log grid from 1e-4
-/// Hz to Nyquist: with g = |G_a - G_b|^2 the variance at rest of the difference between two
-/// filters' estimates, with g = 1 the samples' own variance.
-fn spectral(noise: &ChannelNoise, alpha: Option<f64>, dt: f64, g: impl Fn(f64) -> f64) -> f64 {
-    let grid = SpectralGrid::new(alpha, dt);
-    grid.integral(&grid.psd(noise, dt), |j| g(grid.f[j]))
-}
-
-/// The frequencies of [`spectral`]'s grid (1201, log-spaced from 1e-4 Hz to Nyquist) and the
-/// sensor's power response at each.
+/// The grid of the spectral integrals (1201 frequencies, log-spaced from 1e-4 Hz to Nyquist)
+/// and the sensor's power response at each. [`SpectralGrid::integral`] of g times a noise's
+/// one-sided spectrum as the samples carry it (through the sensor when `alpha`): with
+/// g = |G_a - G_b|^2 the variance at rest of the difference between two filters' estimates,
+/// with g = 1 the samples' own variance.
 struct SpectralGrid {
     f: Vec<f64>,
     sensor: Vec<f64>,

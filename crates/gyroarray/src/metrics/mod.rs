@@ -8,7 +8,7 @@ mod rest;
 pub use rest::{
     AT_REST_SHORT_M, AT_REST_TAU_MAX_S, MIN_LEVEL_BLOCK, MOTION_MEAN_FACTOR, MOTION_STEP_FACTOR, Motion, MotionScan,
     PLAUSIBLE_ACCEL_NOISE_M_S2, PLAUSIBLE_NOISE_DPS, RISE_FACTOR, Rise, SATURATION_FACTOR, WALK_SLOPE, WALK_SPAN,
-    curve_louder_than, curve_rises, curve_rises_after, curve_too_loud, find_motion, find_motion_each, longest_still,
+    curve_louder_than, curve_rises, curve_rises_after, curve_too_loud, find_motion, longest_still,
 };
 
 /// Mean.

@@ -197,11 +197,6 @@ pub fn find_motion(x: &[f64], rate_hz: f64) -> Option<Motion> {
     MotionScan::of(x, rate_hz)?.finish()
 }
 
-/// [`find_motion`] of each channel, the channels in parallel.
-pub fn find_motion_each(channels: &[Vec<f64>], rate_hz: f64) -> Vec<Option<Motion>> {
-    channels.par_iter().map(|c| find_motion(c, rate_hz)).collect()
-}
-
 /// The part of [`find_motion`] that reads the samples: each window's statistics, the noise,
 /// the level and the saturation. [`MotionScan::finish`] needs only this, so a caller may hand
 /// the samples on (to be overwritten, as the Allan engine integrates in place) and finish the
@@ -360,22 +355,21 @@ crate::simd::multiversion! {
         // sample quad i (there is one step quad fewer when n is a multiple of four).
         let steps = s.len().saturating_sub(1);
         let ((from, from_rest), (to, to_rest)) = (s[..steps].as_chunks::<4>(), s[s.len() - steps..].as_chunks::<4>());
-        for ((q, x), y) in quads.iter().zip(from).zip(to) {
+        let mut take = |q: &[f64; 4]| {
             for l in 0..4 {
                 acc[l] += q[l];
                 lo4[l] = if q[l] < lo4[l] { q[l] } else { lo4[l] };
                 hi4[l] = if q[l] > hi4[l] { q[l] } else { hi4[l] };
+            }
+        };
+        for ((q, x), y) in quads.iter().zip(from).zip(to) {
+            take(q);
+            for l in 0..4 {
                 let d = y[l] - x[l];
                 dacc[l] += d * d;
             }
         }
-        for q in &quads[from.len()..] {
-            for l in 0..4 {
-                acc[l] += q[l];
-                lo4[l] = if q[l] < lo4[l] { q[l] } else { lo4[l] };
-                hi4[l] = if q[l] > hi4[l] { q[l] } else { hi4[l] };
-            }
-        }
+        quads[from.len()..].iter().for_each(&mut take);
         for v in rest {
             acc[0] += v;
             lo4[0] = lo4[0].min(*v);
