@@ -91,6 +91,13 @@ impl IoError {
         Self::Data { path: path.to_path_buf(), why: why.into(), hint: None }
     }
 
+    /// The value `v` of `path`, found `at` (its place as the reader words it), beyond the
+    /// plausible rate `max` (deg/s).
+    pub(crate) fn implausible(path: &std::path::Path, v: f64, at: &str, max: f64) -> Self {
+        Self::data(path, format!("value {v:e} {at} is beyond the plausible rate of {max} deg/s (a corrupt value?)"))
+            .with_hint(Some(Hint::Implausible))
+    }
+
     /// The same error with a hint (on the kinds that carry one).
     pub(crate) fn with_hint(mut self, h: Option<Hint>) -> Self {
         if let Self::Parse { hint, .. } | Self::Data { hint, .. } = &mut self {

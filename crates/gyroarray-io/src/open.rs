@@ -16,8 +16,7 @@
 //! ```
 
 use crate::{
-    Columns, CsvOptions, Delimiter, GapMode, Hint, ImuOptions, IoError, Missing, PLAUSIBLE_RATE_DPS, RawFormat,
-    Recording,
+    Columns, CsvOptions, Delimiter, GapMode, ImuOptions, IoError, Missing, PLAUSIBLE_RATE_DPS, RawFormat, Recording,
 };
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -390,31 +389,11 @@ fn read_one(source: Source, opts: &ReadOptions, keep_time: bool) -> Result<Recor
     // A value beyond the plausible rate, named where the user can find it: by byte offset in
     // a raw file, by sample and column in a log.
     if !reader.checks_values()
-        && let Some((c, k, v)) = implausible(&rec, opts.max_rate_dps)
+        && let Some((c, k, v)) = rec.first_beyond(opts.max_rate_dps)
     {
-        return Err(IoError::data(
-            &name,
-            format!(
-                "value {v:e} {} is beyond the plausible rate of {} deg/s (a corrupt value?)",
-                reader.locate(&rec, c, k),
-                opts.max_rate_dps
-            ),
-        )
-        .with_hint(Some(Hint::Implausible)));
+        return Err(IoError::implausible(&name, v, &reader.locate(&rec, c, k), opts.max_rate_dps));
     }
     usable(rec, name)
-}
-
-/// The first value of `rec` beyond `max` in magnitude: (channel, sample, value).
-fn implausible(rec: &Recording, max: f64) -> Option<(usize, usize, f64)> {
-    use rayon::prelude::*;
-    // On every core, in blocks; the first in order wins.
-    let first = |ch: &[f64]| ch.par_chunks(1 << 16).position_first(|b| b.iter().any(|v| v.abs() > max));
-    rec.channels.iter().enumerate().find_map(|(c, ch)| {
-        let b = first(ch)? << 16;
-        let k = b + ch[b..].iter().position(|v| v.abs() > max)?;
-        Some((c, k, ch[k]))
-    })
 }
 
 /// `rec` named `name`, if its sample rate is usable.
@@ -447,7 +426,7 @@ mod tests {
                 .enumerate()
                 .find_map(|(c, ch)| ch.iter().position(|v| v.abs() > 2e3).map(|k| (c, k, ch[k])));
             let rec = Recording::new("r.bin".into(), vec!["a".into(), "b".into()], channels, 100.0);
-            assert_eq!(implausible(&rec, 2e3), plain);
+            assert_eq!(rec.first_beyond(2e3), plain);
         }
     }
 

@@ -28,23 +28,36 @@ pub fn read_raw<R: Read>(
     rate_hz: f64,
     size_hint: Option<u64>,
 ) -> Result<Recording, IoError> {
-    let channels = read_raw_interleaved(input, path, channels, format, size_hint)?;
-    let names = (1..=channels.len()).map(|i| format!("ch{i}")).collect();
-    Ok(Recording::new(path.to_path_buf(), names, channels, rate_hz))
+    let (channels, _) = read_raw_interleaved(input, path, channels, format, size_hint, f64::INFINITY)?;
+    Ok(named(path, channels, rate_hz))
 }
 
-/// Frames decoded in chunks and dealt to the channels.
+/// Channels read from `path`, named ch1, ch2, ...
+fn named(path: &Path, channels: Vec<Vec<f64>>, rate_hz: f64) -> Recording {
+    let names = (1..=channels.len()).map(|i| format!("ch{i}")).collect();
+    Recording::new(path.to_path_buf(), names, channels, rate_hz)
+}
+
+/// Where the reader compared every value with the limit as it read (the direct read of one
+/// f64 channel): the first sample beyond it in magnitude, or None for none; None where it
+/// did not.
+type Screened = Option<Option<usize>>;
+
+/// Frames decoded in chunks and dealt to the channels; the first sample beyond `limit` where
+/// the direct f64 read looked for it.
 fn read_raw_interleaved<R: Read>(
     input: R,
     path: &Path,
     channels: usize,
     format: RawFormat,
     size_hint: Option<u64>,
-) -> Result<Vec<Vec<f64>>, IoError> {
+    limit: f64,
+) -> Result<(Vec<Vec<f64>>, Screened), IoError> {
     let per_channel = size_hint.map_or(0, |b| (b / format.bytes() as u64 / channels.max(1) as u64) as usize + 1);
     if channels == 1 && format == RawFormat::F64 && cfg!(target_endian = "little") {
         // Zeros already faulted in on every core: read's copy then only writes them.
-        return Ok(vec![read_f64_direct(input, path, gyroarray::memory::zeroed_long_vec(per_channel))?]);
+        let (r, beyond) = read_f64_direct(input, path, gyroarray::memory::zeroed_long_vec(per_channel), limit)?;
+        return Ok((vec![r], Some(beyond)));
     }
     let mut out: Vec<Vec<f64>> = (0..channels).map(|_| long_vec(per_channel)).collect();
     for_each_raw_frames(input, path, channels, format, |frames| {
@@ -58,18 +71,26 @@ fn read_raw_interleaved<R: Read>(
             }
         }
     })?;
-    Ok(out)
+    Ok((out, None))
 }
 
 /// One little-endian f64 channel read straight into `out` (on a little-endian target its
 /// bytes are the values): one copy of the file instead of three (read into a buffer, decode,
 /// append), which was half of the whole run on octave taus. The same checks and errors as
-/// [`for_each_raw_frames`].
-fn read_f64_direct<R: Read>(mut input: R, path: &Path, mut out: Vec<f64>) -> Result<Vec<f64>, IoError> {
+/// [`for_each_raw_frames`]; and the first value beyond `limit` in magnitude, looked for in
+/// the same pass (the plausibility check [`crate::read`] would otherwise make in a second
+/// pass over the whole record: 3 ms of 80 ms on 1e7 samples).
+fn read_f64_direct<R: Read>(
+    mut input: R,
+    path: &Path,
+    mut out: Vec<f64>,
+    limit: f64,
+) -> Result<(Vec<f64>, Option<usize>), IoError> {
     const STEP: usize = 1 << 17;
     let mut filled = 0usize; // bytes read into out
     let mut checked = 0usize; // values checked finite
     let mut bad: Option<IoError> = None; // the first value that is not
+    let mut beyond: Option<usize> = None; // the first value beyond the limit
     loop {
         let vals = filled.div_ceil(8);
         if out.len() <= vals {
@@ -89,8 +110,16 @@ fn read_f64_direct<R: Read>(mut input: R, path: &Path, mut out: Vec<f64>) -> Res
         }
         filled += got;
         let whole = filled / 8;
-        if bad.is_none() {
-            bad = all_finite(path, &out[checked..whole], checked, 1, 8).err();
+        let vals = &out[checked..whole];
+        // Finite and within the limit in one test (NaN and infinities fail it); the two
+        // apart only where it fails.
+        if !vals.iter().fold(true, |ok, v| ok & (v.abs() <= limit)) {
+            if bad.is_none() {
+                bad = all_finite(path, vals, checked, 1, 8).err();
+            }
+            if beyond.is_none() {
+                beyond = vals.iter().position(|v| v.abs() > limit).map(|i| checked + i);
+            }
         }
         checked = whole;
     }
@@ -99,7 +128,7 @@ fn read_f64_direct<R: Read>(mut input: R, path: &Path, mut out: Vec<f64>) -> Res
     if let Some(e) = bad {
         return Err(e);
     }
-    Ok(out)
+    Ok((out, beyond))
 }
 
 /// The input's length checked: not empty, a whole number of frames.
@@ -295,12 +324,27 @@ impl crate::Reader for RawReader {
             return Err(IoError::data(name, format!("raw {} samples carry no time stamps", self.0.name()))
                 .with_hint(Some(crate::Hint::NoRate)));
         };
-        let mut rec = read_raw(source.reader, name, opts.channels, self.0, rate, source.size)?;
         let scale = opts.total_scale();
+        // The values are checked against the plausible rate while they are read where they
+        // are the rates as read (no scale), else after the scale, in a pass of their own.
+        let limit = if scale == 1.0 { opts.max_rate_dps } else { f64::INFINITY };
+        let (channels, beyond) = read_raw_interleaved(source.reader, name, opts.channels, self.0, source.size, limit)?;
+        let mut rec = named(name, channels, rate);
         if scale != 1.0 {
             rec.channels.iter_mut().flatten().for_each(|v| *v *= scale);
         }
-        Ok(rec)
+        let first = match beyond.filter(|_| scale == 1.0) {
+            Some(k) => k.map(|k| (0, k, rec.channels[0][k])),
+            None => rec.first_beyond(opts.max_rate_dps),
+        };
+        match first {
+            Some((c, k, v)) => Err(IoError::implausible(name, v, &self.locate(&rec, c, k), opts.max_rate_dps)),
+            None => Ok(rec),
+        }
+    }
+
+    fn checks_values(&self) -> bool {
+        true
     }
 
     fn locate(&self, rec: &Recording, c: usize, k: usize) -> String {
@@ -330,6 +374,67 @@ mod tests {
                 .to_string()
                 .contains("byte offset 8")
         );
+    }
+
+    /// The plausibility check made while reading (one f64 channel, no scale) names the same
+    /// value as the pass after reading (scaled, several channels, f32): the first beyond the
+    /// limit, channel by channel, by its byte offset; a value that is not finite wins over it.
+    #[test]
+    fn the_value_beyond_the_plausible_rate_is_named_alike_read_either_way() {
+        let mut s = gyroarray::rng::Stream::new(41, 0, 0);
+        for case in 0..24 {
+            let (channels, format, scale) =
+                [(1, "f64", 1.0), (1, "f64", 2.0), (2, "f64", 1.0), (1, "f32", 1.0)][case % 4];
+            // Past the 1 MiB reads, so that the spikes fall in later reads too.
+            let n = 200_000 + (s.uniform() * 100_000.0) as usize;
+            let mut vals: Vec<f64> = (0..n * channels).map(|_| 0.25 * s.normal()).collect();
+            for _ in 0..(case % 3) {
+                let at = (s.uniform() * vals.len() as f64) as usize;
+                vals[at] = if at.is_multiple_of(2) { 3e3 } else { -4.5e3 };
+            }
+            let nan = case % 5 == 4;
+            if nan {
+                let at = (s.uniform() * vals.len() as f64) as usize;
+                vals[at] = f64::NAN;
+            }
+            let bytes: Vec<u8> = match format {
+                "f64" => vals.iter().flat_map(|v| v.to_le_bytes()).collect(),
+                _ => vals.iter().flat_map(|&v| (v as f32).to_le_bytes()).collect(),
+            };
+            let size = bytes.len() as u64;
+            let o = crate::ReadOptions {
+                format: format.parse().expect("a raw format"),
+                channels,
+                rate_hz: Some(100.0),
+                scale,
+                max_rate_dps: 2e3,
+                ..Default::default()
+            };
+            let source = crate::Source::from_reader("r.bin", Box::new(std::io::Cursor::new(bytes)), Some(size));
+            let got = crate::read(vec![source], &o).map(|r| r.len());
+            // The first implausible value in channel order, by a plain scan.
+            let bytes_per = if format == "f64" { 8 } else { 4 };
+            let first = (0..channels).find_map(|c| {
+                (0..n).map(|k| (k, vals[k * channels + c] * scale)).find(|(_, v)| v.abs() > 2e3).map(|(k, v)| (c, k, v))
+            });
+            match (nan, first) {
+                (true, _) => assert!(got.unwrap_err().to_string().contains("not finite"), "case {case}"),
+                (false, None) => assert_eq!(got.expect("plausible"), n),
+                (false, Some((c, k, v))) => {
+                    let want = format!(
+                        "value {:e} at byte offset {} (sample {k}, channel {})",
+                        if format == "f64" { v } else { (v / scale) as f32 as f64 * scale },
+                        (k * channels + c) * bytes_per,
+                        c + 1
+                    );
+                    let e = got.unwrap_err().to_string();
+                    assert!(
+                        e.contains(&want) && e.contains("beyond the plausible rate of 2000 deg/s"),
+                        "case {case}: {e}"
+                    );
+                }
+            }
+        }
     }
 
     /// A reader that hands out at most a few bytes per call, the count varying.

@@ -58,6 +58,18 @@ impl Recording {
         self.channels.iter().map(Vec::as_slice).collect()
     }
 
+    /// The first value beyond `max` in magnitude, channel by channel: (channel, sample,
+    /// value). Searched on every core, in blocks; the first in order wins.
+    pub(crate) fn first_beyond(&self, max: f64) -> Option<(usize, usize, f64)> {
+        use rayon::prelude::*;
+        let first = |ch: &[f64]| ch.par_chunks(1 << 16).position_first(|b| b.iter().any(|v| v.abs() > max));
+        self.channels.iter().enumerate().find_map(|(c, ch)| {
+            let b = first(ch)? << 16;
+            let k = b + ch[b..].iter().position(|v| v.abs() > max)?;
+            Some((c, k, ch[k]))
+        })
+    }
+
     /// Samples per channel.
     pub fn len(&self) -> usize {
         self.channels.first().map_or(0, Vec::len)

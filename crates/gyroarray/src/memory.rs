@@ -39,14 +39,16 @@ pub fn zeroed_long_vec(len: usize) -> Vec<f64> {
 }
 
 /// Advises the kernel to back the huge-page-aligned part of `capacity` values at `ptr` with
-/// transparent huge pages (Linux; long records only; a no-op elsewhere).
+/// transparent huge pages (Linux; a no-op elsewhere), from one whole huge page on: reading
+/// 1e6 samples (8 MB) into 4 KiB pages took 5-9 ms of page faults, in huge pages 2 ms (with
+/// the old limit of four huge pages, 8 MB fell just short of it).
 fn advise_huge(ptr: *const f64, capacity: usize) {
     #[cfg(target_os = "linux")]
     {
         const HUGE: usize = 1 << 21;
         let p = ptr as usize;
         let (start, end) = (p.div_ceil(HUGE) * HUGE, (p + capacity * 8) / HUGE * HUGE);
-        if capacity >= 4 * HUGE / 8 && end > start {
+        if capacity >= HUGE / 8 && end > start {
             // SAFETY: [start, end) lies inside the allocation the caller owns; MADV_HUGEPAGE
             // only advises the kernel and never changes the memory's contents or validity.
             // Failure (e.g. no THP support) is harmless and ignored.

@@ -113,7 +113,13 @@ pub fn noise_id(u: &[f64], m: usize, dmax: u32) -> Option<NoiseId> {
     }
     BUF.with_borrow_mut(|x| {
         x.clear();
-        x.extend((0..blocks).map(|j| u[(j + 1) * m] - u[j * m]));
+        // u_((j+1) m) - u_(j m), each u loaded once (the block ends in one strided walk).
+        let mut prev = u[0];
+        x.extend(u[m..=blocks * m].iter().step_by(m).map(|&v| {
+            let d = v - prev;
+            prev = v;
+            d
+        }));
         let mut id = None;
         identify(x, dmax, &mut id);
         id

@@ -24,7 +24,12 @@
 //!    a matrix of rows of m values: for a tile of residues r the terms k = j m + r, row after
 //!    row. Term row j reads rows j, j + 1, j + 2 of u: two of them the previous rows read, still
 //!    in L1, so each value comes from memory once per factor instead of three times, and the
-//!    next row is prefetched while this one is summed.
+//!    next row is prefetched while this one is summed. Long factors that are multiples of the
+//!    shortest one (the octave grid's 2^17, 2^18, ..) walk its rows together: factor q m0
+//!    reads rows j, j + q, j + 2q of the m0-matrix, all within the last 2 q_max + 1 rows of a
+//!    tile, which stay in L2; u then comes from memory once for all of them, not once each.
+//!    Each tile's sum is formed exactly as the factor's own walk forms it (the same blocks in
+//!    the same order) and the tiles are added in the same jobs, so the bits do not change.
 //!
 //! Sums are formed per block (or row tile), added in a fixed order inside fixed jobs, and the
 //! job sums in job order: the result does not depend on the number of threads.
@@ -72,6 +77,14 @@ const TILE: usize = 1 << 10;
 
 /// Row tiles per parallel job of a long factor.
 const TILES_PER_JOB: usize = 64;
+
+/// The most u values a shared row walk keeps in cache for a tile: its rows j..j + span q_max
+/// (512 KiB, half of this machine's L2).
+const WALK_BUDGET: usize = 1 << 16;
+
+/// Tiles of the shortest factor per parallel job of a shared row walk (its 2^17 residues
+/// make 16 jobs).
+const WALK_TILES_PER_JOB: usize = 8;
 
 /// The fixed reduction of the lanes.
 #[inline(always)]
@@ -353,6 +366,45 @@ impl Order {
         }
         acc
     }
+
+    /// The shared row walk of `members` (indices into `ms`: the base m0 first, then
+    /// multiples q m0) over the base's residues r0..r1: for each tile of [`TILE`] residues r
+    /// and row j, member q m0 adds the block of terms k = j m0 + r to the sum of its tile
+    /// (j mod q) m0 + r, as its own walk adds the rows of that tile. The sums per member, per
+    /// tile, per phase j mod q.
+    fn walk_tiles(
+        self,
+        u: &[f64],
+        ms: &[usize],
+        members: &[usize],
+        terms: impl Fn(usize) -> usize,
+        r0: usize,
+        r1: usize,
+    ) -> Vec<f64> {
+        let base = ms[members[0]];
+        let qs: Vec<usize> = members.iter().map(|&i| ms[i] / base).collect();
+        let ns: Vec<usize> = members.iter().map(|&i| terms(ms[i])).collect();
+        let q_max = qs.iter().copied().max().unwrap_or(1);
+        let ahead = (self.span() * q_max + 1) * base;
+        let tiles = (r1 - r0).div_ceil(TILE);
+        // [member][tile][phase]
+        let offsets: Vec<usize> = qs.iter().scan(0, |o, &q| Some(std::mem::replace(o, *o + q * tiles))).collect();
+        let mut out = vec![0.0; qs.iter().sum::<usize>() * tiles];
+        for (t, r) in (r0..r1).step_by(TILE).enumerate() {
+            for (j, k0) in (r..ns[0]).step_by(base).enumerate() {
+                let end = (k0 + TILE + ahead).min(u.len());
+                let mut pf = u.get(k0 + ahead..end).unwrap_or(&[]);
+                for (f, &i) in members.iter().enumerate() {
+                    if k0 < ns[f] {
+                        let k1 = (k0 + TILE).min(ns[f]);
+                        out[offsets[f] + t * qs[f] + j % qs[f]] += self.block_sum(u, ms[i], k0, k1, pf);
+                        pf = &[];
+                    }
+                }
+            }
+        }
+        out
+    }
 }
 
 /// How many u values a group with these offsets keeps in cache while it walks u block by
@@ -400,11 +452,34 @@ fn groups(ms: &[usize], order: Order) -> Vec<Vec<usize>> {
     out
 }
 
-/// One parallel job: a chunk start..end of a group's terms, or the residues r0..r1 (row
-/// tiles) of a long factor.
+/// Splits the long factors (indices into `ms`) into row walks: each walk's first member is
+/// its base m0, a multiple of [`TILE`], and the others are multiples q m0 whose rows fit
+/// [`WALK_BUDGET`]; a factor that fits no walk starts one.
+fn walks(ms: &[usize], long: &[usize], order: Order) -> Vec<Vec<usize>> {
+    let mut idx = long.to_vec();
+    idx.sort_by_key(|&i| ms[i]);
+    let mut out: Vec<Vec<usize>> = Vec::new();
+    for i in idx {
+        let joins = |w: &Vec<usize>| {
+            let base = ms[w[0]];
+            base.is_multiple_of(TILE)
+                && ms[i].is_multiple_of(base)
+                && (order.span() * (ms[i] / base) + 1) * TILE <= WALK_BUDGET
+        };
+        match out.iter_mut().find(|w| joins(w)) {
+            Some(w) => w.push(i),
+            None => out.push(vec![i]),
+        }
+    }
+    out
+}
+
+/// One parallel job: a chunk start..end of a group's terms, the residues r0..r1 (row
+/// tiles) of a long factor, or the base's residues r0..r1 of a shared row walk.
 enum Job {
     Group { group: usize, start: usize, end: usize },
     Rows { factor: usize, r0: usize, r1: usize },
+    Walk { walk: usize, r0: usize, r1: usize },
 }
 
 /// The sums of squared differences of every averaging factor in `ms` over its `terms(m)`
@@ -427,9 +502,15 @@ pub(super) fn sums(u: &[f64], ms: &[usize], order: Order, terms: impl Fn(usize) 
         }));
     }
     let step = TILE * TILES_PER_JOB;
-    for &i in &long {
-        let m = ms[i];
-        jobs.extend((0..m).step_by(step).map(|r0| Job::Rows { factor: i, r0, r1: (r0 + step).min(m) }));
+    let walks = walks(ms, &long, order);
+    for (w, members) in walks.iter().enumerate() {
+        let m = ms[members[0]];
+        if members.len() == 1 {
+            jobs.extend((0..m).step_by(step).map(|r0| Job::Rows { factor: members[0], r0, r1: (r0 + step).min(m) }));
+        } else {
+            let per = TILE * WALK_TILES_PER_JOB;
+            jobs.extend((0..m).step_by(per).map(|r0| Job::Walk { walk: w, r0, r1: (r0 + per).min(m) }));
+        }
     }
     let partial: Vec<Vec<f64>> = jobs
         .par_iter()
@@ -437,9 +518,12 @@ pub(super) fn sums(u: &[f64], ms: &[usize], order: Order, terms: impl Fn(usize) 
         .map(|job| match *job {
             Job::Group { group, start, end } => group_chunk(u, ms, &groups[group], order, &terms, start, end),
             Job::Rows { factor, r0, r1 } => vec![order.rows_sum(u, ms[factor], terms(ms[factor]), r0, r1)],
+            Job::Walk { walk, r0, r1 } => order.walk_tiles(u, ms, &walks[walk], &terms, r0, r1),
         })
         .collect();
     let mut out = vec![0.0; ms.len()];
+    // A shared walk's tile sums, per member in the order of its own tiles.
+    let mut tiles: Vec<Vec<f64>> = vec![Vec::new(); ms.len()];
     for (job, p) in jobs.iter().zip(&partial) {
         match *job {
             Job::Group { group, .. } => {
@@ -448,6 +532,27 @@ pub(super) fn sums(u: &[f64], ms: &[usize], order: Order, terms: impl Fn(usize) 
                 }
             }
             Job::Rows { factor, .. } => out[factor] += p[0],
+            Job::Walk { walk, r0, r1 } => {
+                let members = &walks[walk];
+                let base = ms[members[0]];
+                let mut p = p.iter();
+                for &i in members {
+                    let t = &mut tiles[i];
+                    t.resize(ms[i] / TILE, 0.0);
+                    for r in (r0..r1).step_by(TILE) {
+                        for phase in 0..ms[i] / base {
+                            t[(phase * base + r) / TILE] = *p.next().expect("one sum per member, tile and phase");
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // The tiles added as the member's own row walk adds them: in its jobs of TILES_PER_JOB
+    // tiles, each job's tiles in order from zero, the jobs in order.
+    for (i, t) in tiles.iter().enumerate().filter(|(_, t)| !t.is_empty()) {
+        for job in t.chunks(TILES_PER_JOB) {
+            out[i] += job.iter().fold(0.0, |acc, v| acc + v);
         }
     }
     out
@@ -533,6 +638,45 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Long factors that share a row walk (multiples of the shortest) get the bits of their
+    /// own walks, one per factor, on every instruction set; those that fit no walk (not a
+    /// multiple, or too far a multiple) walk alone.
+    #[test]
+    fn a_shared_row_walk_gives_each_factor_its_own_walks_bits() {
+        let base = COLUMN_MIN;
+        let ms = vec![base, 2 * base, 3 * base, 5 * base + TILE, 4 * base, 6 * base];
+        for (seed, order) in [(11, Order::Second), (12, Order::Third)] {
+            let span = order.span();
+            let u = data(span * 6 * base + 5_003 + seed as usize, seed);
+            let terms = |m: usize| u.len() - span * m;
+            let long: Vec<usize> = (0..ms.len()).collect();
+            let w = walks(&ms, &long, order);
+            assert_eq!(w[0], vec![0, 1, 2, 4, 5], "{order:?}: the multiples of the base share its walk");
+            assert_eq!(w[1], vec![3]);
+            let own = |m: usize| {
+                let step = TILE * TILES_PER_JOB;
+                (0..m).step_by(step).fold(0.0, |acc, r0| acc + order.rows_sum(&u, m, terms(m), r0, (r0 + step).min(m)))
+            };
+            for isa in crate::simd::available() {
+                let got = sums_with(isa, &u, &ms, order);
+                for (g, &m) in got.iter().zip(&ms) {
+                    let want = crate::simd::FORCE.with(|f| {
+                        f.set(Some(isa));
+                        let w = own(m);
+                        f.set(None);
+                        w
+                    });
+                    assert_eq!(g.to_bits(), want.to_bits(), "{isa:?} {order:?} m {m}: {g} vs {want}");
+                }
+            }
+        }
+        // The budget: a multiple whose rows would not fit in it starts a walk of its own.
+        let far = Order::Second;
+        let q = (WALK_BUDGET / TILE - 1) / far.span();
+        let w = walks(&[base, q * base, (q + 1) * base], &[0, 1, 2], far);
+        assert_eq!(w, vec![vec![0, 1], vec![2]]);
     }
 
     #[test]
