@@ -56,7 +56,7 @@ fn read_raw_interleaved<R: Read>(
     let per_channel = size_hint.map_or(0, |b| (b / format.bytes() as u64 / channels.max(1) as u64) as usize + 1);
     if channels == 1 && format == RawFormat::F64 && cfg!(target_endian = "little") {
         // Zeros already faulted in on every core: read's copy then only writes them.
-        let (r, beyond) = read_f64_direct(input, path, gyroarray::memory::zeroed_long_vec(per_channel), limit)?;
+        let (r, beyond) = read_f64_direct(input, path, gyroarray::memory::zeroed_record(per_channel), limit)?;
         return Ok((vec![r], Some(beyond)));
     }
     let mut out: Vec<Vec<f64>> = (0..channels).map(|_| long_vec(per_channel)).collect();

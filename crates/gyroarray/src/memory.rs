@@ -6,7 +6,7 @@
 /// to read 80 MB). Elsewhere, or for short records, a plain vector.
 pub fn long_vec(capacity: usize) -> Vec<f64> {
     let v: Vec<f64> = Vec::with_capacity(capacity);
-    advise_huge(v.as_ptr(), capacity);
+    advise_huge(v.as_ptr(), capacity, LONG);
     v
 }
 
@@ -20,9 +20,27 @@ pub fn long_vec(capacity: usize) -> Vec<f64> {
 /// from the allocator already cleared (`alloc_zeroed`: fresh pages, no memset), and one write
 /// per 4 KiB page on each core's share faults them in parallel.
 pub fn zeroed_long_vec(len: usize) -> Vec<f64> {
+    zeroed_huge(len, LONG)
+}
+
+/// [`zeroed_long_vec`] for a record about to be read into it whole, in huge pages from one
+/// whole huge page on: reading 1e6 samples (8 MB, short of [`long_vec`]'s four huge pages)
+/// into 4 KiB pages took 5-9 ms of page faults, in huge pages 2 ms. Only here: with the
+/// lower limit for every long vector, `denoise` (many vectors of a few MB) ran 6-9% slower
+/// (`bench/compare_commits.sh`, 11 alternating runs).
+pub fn zeroed_record(len: usize) -> Vec<f64> {
+    zeroed_huge(len, 1)
+}
+
+/// Huge pages a [`long_vec`] must span, at least, to be advised into them.
+const LONG: usize = 4;
+
+/// `len` zeros, advised into huge pages where they span `min_huge` of them, faulted in on
+/// every core.
+fn zeroed_huge(len: usize, min_huge: usize) -> Vec<f64> {
     use rayon::prelude::*;
     let mut v = vec![0.0f64; len];
-    advise_huge(v.as_ptr(), len);
+    advise_huge(v.as_ptr(), len, min_huge);
     const PAGE: usize = 4096 / 8;
     const SHARE: usize = (1 << 21) / 8; // a huge page of values per task
     if len >= 4 * SHARE {
@@ -39,16 +57,14 @@ pub fn zeroed_long_vec(len: usize) -> Vec<f64> {
 }
 
 /// Advises the kernel to back the huge-page-aligned part of `capacity` values at `ptr` with
-/// transparent huge pages (Linux; a no-op elsewhere), from one whole huge page on: reading
-/// 1e6 samples (8 MB) into 4 KiB pages took 5-9 ms of page faults, in huge pages 2 ms (with
-/// the old limit of four huge pages, 8 MB fell just short of it).
-fn advise_huge(ptr: *const f64, capacity: usize) {
+/// transparent huge pages (Linux; a no-op elsewhere) where they span `min_huge` huge pages.
+fn advise_huge(ptr: *const f64, capacity: usize, min_huge: usize) {
     #[cfg(target_os = "linux")]
     {
         const HUGE: usize = 1 << 21;
         let p = ptr as usize;
         let (start, end) = (p.div_ceil(HUGE) * HUGE, (p + capacity * 8) / HUGE * HUGE);
-        if capacity >= HUGE / 8 && end > start {
+        if capacity >= min_huge * HUGE / 8 && end > start {
             // SAFETY: [start, end) lies inside the allocation the caller owns; MADV_HUGEPAGE
             // only advises the kernel and never changes the memory's contents or validity.
             // Failure (e.g. no THP support) is harmless and ignored.
@@ -58,7 +74,7 @@ fn advise_huge(ptr: *const f64, capacity: usize) {
         }
     }
     #[cfg(not(target_os = "linux"))]
-    let _ = (ptr, capacity);
+    let _ = (ptr, capacity, min_huge);
 }
 
 /// Whether `check` holds for every part of `x`, the parts checked on every core for a long
@@ -104,7 +120,8 @@ mod tests {
         }
         // A short record is checked whole.
         assert!(!all_parts(&[1.0, 1.0], unequal));
-        let zeros = zeroed_long_vec(3 * PART);
-        assert!(zeros.len() == 3 * PART && zeros.iter().all(|&v| v.to_bits() == 0));
+        for zeros in [zeroed_long_vec(3 * PART), zeroed_record(3 * PART), zeroed_record(20 * PART)] {
+            assert!(zeros.len() % PART == 0 && zeros.iter().all(|&v| v.to_bits() == 0));
+        }
     }
 }
