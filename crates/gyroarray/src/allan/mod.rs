@@ -219,7 +219,9 @@ impl AllanPlan {
     /// The deviation curve of `rates` (deg/s).
     pub fn compute(&self, rates: &[f64]) -> Result<Curve, AllanError> {
         let u = self.integrate(rates)?;
-        Ok(self.curves_of(std::slice::from_ref(&u)).remove(0))
+        let sums = self.blocked_sums(&u);
+        let points = self.ms.par_iter().with_max_len(1).enumerate().map(|(i, &m)| self.point(&u, m, sums[i])).collect();
+        Ok(self.curve(points))
     }
 
     /// The deviation of a record with gaps: `pieces` are its stretches of contiguous samples
@@ -257,13 +259,8 @@ impl AllanPlan {
                     other => other,
                 })?;
                 let sums = sub.blocked_sums(&u);
-                let dmax = sub.deviation.id_dmax();
-                let points: Vec<Point> = sub
-                    .ms
-                    .par_iter()
-                    .enumerate()
-                    .map(|(k, &m)| sub.point(&u, m, sums[k], noise_id(&u, m, dmax)))
-                    .collect();
+                let points: Vec<Point> =
+                    sub.ms.par_iter().enumerate().map(|(k, &m)| sub.point(&u, m, sums[k])).collect();
                 for ((i, _), p) in ms.iter().zip(points) {
                     let e = &mut pooled[*i];
                     e.0 += p.dev * p.dev * p.n as f64;
@@ -353,22 +350,12 @@ impl AllanPlan {
         channels.par_iter().enumerate().map(|(c, y)| self.integrate(y).map_err(|e| (c, e))).collect()
     }
 
-    /// The curves of integrated channels, channels and taus in parallel. The noise typing
-    /// needs only u, not the sums: it runs beside them (its strided reads wait on memory
-    /// where the sums stream it), and fills the cores the sums' last jobs leave idle.
+    /// The curves of integrated channels, channels and taus in parallel.
     fn curves_of(&self, us: &[Vec<f64>]) -> Vec<Curve> {
         let jobs: Vec<(usize, usize)> = (0..us.len()).flat_map(|c| (0..self.ms.len()).map(move |i| (c, i))).collect();
-        let dmax = self.deviation.id_dmax();
-        let (sums, ids): (Vec<Vec<Option<f64>>>, Vec<Option<NoiseId>>) = rayon::join(
-            || us.iter().map(|u| self.blocked_sums(u)).collect(),
-            || jobs.par_iter().with_max_len(1).map(|&(c, i)| noise_id(&us[c], self.ms[i], dmax)).collect(),
-        );
-        let pts: Vec<Point> = jobs
-            .par_iter()
-            .zip(ids)
-            .with_max_len(1)
-            .map(|(&(c, i), id)| self.point(&us[c], self.ms[i], sums[c][i], id))
-            .collect();
+        let sums: Vec<Vec<Option<f64>>> = us.iter().map(|u| self.blocked_sums(u)).collect();
+        let pts: Vec<Point> =
+            jobs.par_iter().with_max_len(1).map(|&(c, i)| self.point(&us[c], self.ms[i], sums[c][i])).collect();
         pts.chunks(self.ms.len()).map(|p| self.curve(p.to_vec())).collect()
     }
 
@@ -482,12 +469,11 @@ impl AllanPlan {
         (var, n)
     }
 
-    /// The point at factor `m` from its sum (`blocked`, where the blocked pass made it) and
-    /// its noise identification `id` ([`noise_id`] of u at m).
-    fn point(&self, u: &[f64], m: usize, blocked: Option<f64>, id: Option<NoiseId>) -> Point {
+    fn point(&self, u: &[f64], m: usize, blocked: Option<f64>) -> Point {
         let (var, n) = self.variance(u, m, blocked);
         let mf = m as f64;
         let (lo, hi) = self.deviation.alpha_range();
+        let id = noise_id(u, m, self.deviation.id_dmax());
         Point {
             m,
             tau_s: mf / self.rate_hz,
