@@ -235,11 +235,9 @@ impl MotionScan {
             .iter()
             .chain([&tail])
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| (lo.min(s.lo), hi.max(s.hi)));
-        // The two medians on two cores (each a selection over every window).
-        let (noise, level) = rayon::join(
-            || median_finite(&steps, &mut Vec::with_capacity(windows)),
-            || median_finite(&means, &mut Vec::with_capacity(windows)),
-        );
+        let mut scratch = Vec::with_capacity(windows);
+        let noise = median_finite(&steps, &mut scratch);
+        let level = median_finite(&means, &mut scratch);
         let held = |e: f64| {
             if !(noise > 0.0 && (e - level).abs() > SATURATION_FACTOR * noise) {
                 return 0;
