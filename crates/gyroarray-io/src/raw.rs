@@ -28,7 +28,7 @@ pub fn read_raw<R: Read>(
     rate_hz: f64,
     size_hint: Option<u64>,
 ) -> Result<Recording, IoError> {
-    let (channels, _) = read_raw_interleaved(input, path, channels, format, size_hint, f64::INFINITY)?;
+    let (channels, _) = read_raw_interleaved(input, path, channels, format, size_hint, None)?;
     Ok(named(path, channels, rate_hz))
 }
 
@@ -39,25 +39,26 @@ fn named(path: &Path, channels: Vec<Vec<f64>>, rate_hz: f64) -> Recording {
 }
 
 /// Where the reader compared every value with the limit as it read (the direct read of one
-/// f64 channel): the first sample beyond it in magnitude, or None for none; None where it
-/// did not.
+/// f64 channel, given a limit): the first sample beyond it in magnitude, or None for none;
+/// None where it did not.
 type Screened = Option<Option<usize>>;
 
 /// Frames decoded in chunks and dealt to the channels; the first sample beyond `limit` where
-/// the direct f64 read looked for it.
+/// there is one to look for and the direct f64 read looked for it.
 fn read_raw_interleaved<R: Read>(
     input: R,
     path: &Path,
     channels: usize,
     format: RawFormat,
     size_hint: Option<u64>,
-    limit: f64,
+    limit: Option<f64>,
 ) -> Result<(Vec<Vec<f64>>, Screened), IoError> {
     let per_channel = size_hint.map_or(0, |b| (b / format.bytes() as u64 / channels.max(1) as u64) as usize + 1);
     if channels == 1 && format == RawFormat::F64 && cfg!(target_endian = "little") {
         // Zeros already faulted in on every core: read's copy then only writes them.
-        let (r, beyond) = read_f64_direct(input, path, gyroarray::memory::zeroed_record(per_channel), limit)?;
-        return Ok((vec![r], Some(beyond)));
+        let out = gyroarray::memory::zeroed_record(per_channel);
+        let (r, beyond) = read_f64_direct(input, path, out, limit.unwrap_or(f64::INFINITY))?;
+        return Ok((vec![r], limit.map(|_| beyond)));
     }
     let mut out: Vec<Vec<f64>> = (0..channels).map(|_| long_vec(per_channel)).collect();
     for_each_raw_frames(input, path, channels, format, |frames| {
@@ -327,13 +328,13 @@ impl crate::Reader for RawReader {
         let scale = opts.total_scale();
         // The values are checked against the plausible rate while they are read where they
         // are the rates as read (no scale), else after the scale, in a pass of their own.
-        let limit = if scale == 1.0 { opts.max_rate_dps } else { f64::INFINITY };
+        let limit = Some(opts.max_rate_dps).filter(|_| scale == 1.0);
         let (channels, beyond) = read_raw_interleaved(source.reader, name, opts.channels, self.0, source.size, limit)?;
         let mut rec = named(name, channels, rate);
         if scale != 1.0 {
             rec.channels.iter_mut().flatten().for_each(|v| *v *= scale);
         }
-        let first = match beyond.filter(|_| scale == 1.0) {
+        let first = match beyond {
             Some(k) => k.map(|k| (0, k, rec.channels[0][k])),
             None => rec.first_beyond(opts.max_rate_dps),
         };
