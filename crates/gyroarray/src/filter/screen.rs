@@ -32,7 +32,7 @@
 //! level learnt before it), both gyros stay in. With one, the self tests only. docs/filters.md
 //! derives each constant.
 
-use super::{Denoiser, FilterError, SampleError, Smoother, check_columns, check_sample, plain_series};
+use super::{Denoiser, FilterError, SampleError, Smoother, check_columns, check_sample, for_each_sample, plain_series};
 use crate::ConfigError;
 use crate::fusion::Weights;
 use serde::Serialize;
@@ -206,6 +206,21 @@ impl Denoiser for Screened {
         self.inner.step(&self.buf)
     }
 
+    /// Sample after sample, as [`Denoiser::step`]; on two threads for a long series (see
+    /// [`Screened::pipelined`]), the same numbers.
+    fn process_into(&mut self, cols: &[&[f64]], out: &mut [f64]) -> Result<(), SampleError> {
+        let len = check_columns(cols, self.width(), out.len())?;
+        let cores = std::thread::available_parallelism().map_or(1, usize::from);
+        if len >= PIPE_MIN && cores >= 2 && rayon::current_thread_index().is_none() {
+            return self.pipelined(cols, len, out);
+        }
+        let mut z = vec![0.0; cols.len()];
+        for_each_sample(cols, len, &mut z, |k, z| {
+            out[k] = self.step(z)?;
+            Ok(())
+        })
+    }
+
     fn delay(&self) -> usize {
         self.inner.delay()
     }
@@ -226,6 +241,127 @@ impl Denoiser for Screened {
     fn faults(&self) -> &[FaultEvent] {
         self.screen.events()
     }
+}
+
+/// Samples of a block of [`Screened::pipelined`]: a channel's hand-over (about a
+/// microsecond) is a thousandth of the screen's time for them (150 ns a sample at 4 gyros),
+/// and the filter waits for the first block alone.
+const PIPE_BLOCK: usize = 2048;
+/// Blocks the screen may run ahead of the filter (the stalls of either evened out).
+const PIPE_DEPTH: usize = 4;
+/// The shortest series [`Screened::pipelined`] runs: the thread's start (tens of
+/// microseconds) and the wait for the first block are a few percent of it.
+const PIPE_MIN: usize = 8 * PIPE_BLOCK;
+
+/// A block of screened samples on its way to the filter: its first sample, the frames
+/// (`width` values each), the screen as it was before them, and the sample it refused
+/// after them (a value not finite), if it did.
+struct Block {
+    start: usize,
+    frames: Vec<f64>,
+    before: Screen,
+    refused: Option<(usize, FilterError)>,
+}
+
+impl Screened {
+    /// [`Denoiser::process_into`] on two threads: the screen runs ahead on a thread of its
+    /// own, a block of [`PIPE_BLOCK`] samples at a time, while this thread filters the
+    /// blocks it has screened. The screen's state does not depend on the filter's, so each
+    /// sample is screened, then filtered, as one thread does it: the same numbers, for a
+    /// third less time at 4 gyros (the screen is a third of the work). A sample the screen
+    /// refuses stops it there, as on one thread. Where the filter refuses one, the screen
+    /// (which ran ahead) is put back: to its state at the start of that block, kept with
+    /// the block, then through the block's samples again up to and including the refused
+    /// one.
+    fn pipelined(&mut self, cols: &[&[f64]], len: usize, out: &mut [f64]) -> Result<(), SampleError> {
+        use std::sync::mpsc;
+        let w = cols.len();
+        let (full_tx, full_rx) = mpsc::sync_channel::<Block>(PIPE_DEPTH);
+        let (free_tx, free_rx) = mpsc::channel::<Vec<f64>>();
+        let (screen, inner) = (&mut self.screen, &mut self.inner);
+        let result = std::thread::scope(|s| {
+            s.spawn(move || {
+                let mut z = vec![0.0; w];
+                for start in (0..len).step_by(PIPE_BLOCK) {
+                    let end = (start + PIPE_BLOCK).min(len);
+                    let mut frames = free_rx.try_recv().unwrap_or_default();
+                    frames.clear();
+                    frames.resize((end - start) * w, 0.0);
+                    let before = screen.clone();
+                    let mut refused = None;
+                    for (j, f) in frames.chunks_exact_mut(w).enumerate() {
+                        for (zi, c) in z.iter_mut().zip(cols) {
+                            *zi = c[start + j];
+                        }
+                        if let Err(e) = check_sample(&z, w) {
+                            refused = Some((start + j, e));
+                            break;
+                        }
+                        screen.screen(&z, f);
+                    }
+                    if let Some((k, _)) = refused {
+                        frames.truncate((k - start) * w);
+                    }
+                    let stop = refused.is_some();
+                    // The filter stopped (and dropped its end) or the screen did: done.
+                    if full_tx.send(Block { start, frames, before, refused }).is_err() || stop {
+                        return;
+                    }
+                }
+            });
+            filter_blocks(full_rx, free_tx, inner.as_mut(), w, out)
+        });
+        match result {
+            Ok(()) => Ok(()),
+            Err(Refusal::Screen(k, e)) => Err(SampleError::new(k, e)),
+            Err(Refusal::Filter(k, e, block)) => {
+                // Back to where one thread would have left the screen: through sample k.
+                self.screen = block.before;
+                let mut z = vec![0.0; w];
+                for j in block.start..=k {
+                    for (zi, c) in z.iter_mut().zip(cols) {
+                        *zi = c[j];
+                    }
+                    self.screen.screen(&z, &mut self.buf);
+                }
+                Err(SampleError::new(k, e))
+            }
+        }
+    }
+}
+
+/// Why [`Screened::pipelined`] stopped early: the screen refused sample k, or the filter
+/// did (with the block it was in, to put the screen back).
+enum Refusal {
+    Screen(usize, FilterError),
+    Filter(usize, FilterError, Box<Block>),
+}
+
+/// The filter's side of [`Screened::pipelined`]: each block's frames filtered into `out`,
+/// its buffer handed back; `blocks` dropped on return, which stops the screen's thread
+/// (blocked on a full channel or not).
+fn filter_blocks(
+    blocks: std::sync::mpsc::Receiver<Block>,
+    free: std::sync::mpsc::Sender<Vec<f64>>,
+    inner: &mut dyn Denoiser,
+    w: usize,
+    out: &mut [f64],
+) -> Result<(), Refusal> {
+    for block in blocks {
+        for (j, f) in block.frames.chunks_exact(w).enumerate() {
+            let k = block.start + j;
+            match inner.step(f) {
+                Ok(y) => out[k] = y,
+                Err(e) => return Err(Refusal::Filter(k, e, Box::new(block))),
+            }
+        }
+        if let Some((k, e)) = block.refused {
+            return Err(Refusal::Screen(k, e));
+        }
+        // The screen's thread may have finished: the buffer is then not needed.
+        let _ = free.send(block.frames);
+    }
+    Ok(())
 }
 
 /// An offline smoother behind the screen: the series screened sample by sample (into a
@@ -1204,6 +1340,100 @@ mod tests {
         let w = Weights::equal(2).expect("weights");
         let mut three = Screen::new(3, Some(100.0)).expect("screen");
         assert!(screened_average(&w, Some(&mut three), &[&[1.0], &[2.0]], &mut Vec::new()).is_err());
+    }
+
+    /// A filter that refuses one sample (as if it were infinite) and is `inner` otherwise: what
+    /// puts the pipelined screen back (no filter behind a screen refuses a sample the screen
+    /// passed).
+    struct RefusesAt {
+        inner: Box<dyn Denoiser>,
+        at: u64,
+        k: u64,
+    }
+
+    impl Denoiser for RefusesAt {
+        fn width(&self) -> usize {
+            self.inner.width()
+        }
+        fn step(&mut self, z: &[f64]) -> Result<f64, FilterError> {
+            self.k += 1;
+            if self.k - 1 == self.at {
+                return Err(FilterError::Infinite { gyro: 0, value: f64::INFINITY });
+            }
+            self.inner.step(z)
+        }
+        fn delay(&self) -> usize {
+            self.inner.delay()
+        }
+        fn reset(&mut self) {
+            self.k = 0;
+            self.inner.reset();
+        }
+    }
+
+    /// The screen on its own thread ahead of the filter gives, bit for bit, what one thread
+    /// stepping sample by sample gives: the outputs, the faults and the screen's whole state
+    /// after, on fresh seeded arrays of 2 to 6 gyros with a stuck gyro, spikes and a dropout;
+    /// and where the screen refuses a sample (an infinite rate) or the filter does, the same
+    /// error at the same sample, the screen left where one thread leaves it (then both go on
+    /// alike).
+    #[test]
+    fn the_pipelined_screen_is_the_screen_step_by_step() {
+        use super::super::Average;
+        let seed =
+            std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(5, |d| d.as_nanos() as u64);
+        let mut rng = crate::rng::Stream::new(seed, 27, 0);
+        for case in 0..9u64 {
+            let n = 2 + (case % 5) as usize;
+            let len = PIPE_MIN * 2 + (rng.next_u64() % 10_000) as usize;
+            let mut cols: Vec<Vec<f64>> =
+                (0..n).map(|_| (0..len).map(|k| 0.2 * rng.normal() + (k as f64 * 1e-3).sin()).collect()).collect();
+            let g = (rng.next_u64() % n as u64) as usize;
+            cols[g][5_000..5_600].fill(0.75);
+            cols[(g + 1) % n][11_000] += 40.0;
+            cols[(g + 1) % n][20_000..20_100].fill(f64::NAN);
+            // Where it is refused: nowhere, by the screen (an infinite rate), by the filter.
+            let at = PIPE_BLOCK * 5 + (rng.next_u64() % (2 * PIPE_BLOCK as u64)) as usize;
+            if case % 3 == 1 {
+                cols[g][at] = f64::INFINITY;
+            }
+            let view: Vec<&[f64]> = cols.iter().map(Vec::as_slice).collect();
+            let build = || -> Screened {
+                let avg: Box<dyn Denoiser> = Box::new(Average::new(Weights::equal(n).expect("weights")));
+                let inner: Box<dyn Denoiser> =
+                    if case % 3 == 2 { Box::new(RefusesAt { inner: avg, at: at as u64, k: 0 }) } else { avg };
+                Screened::new(Screen::new(n, Some(200.0)).expect("screen"), inner).expect("same width")
+            };
+            let (mut one, mut two) = (build(), build());
+            let mut want = vec![f64::NAN; len];
+            let mut want_err = None;
+            for (k, w) in want.iter_mut().enumerate() {
+                let z: Vec<f64> = view.iter().map(|c| c[k]).collect();
+                match one.step(&z) {
+                    Ok(y) => *w = y,
+                    Err(e) => {
+                        want_err = Some(k);
+                        assert!(case % 3 != 0, "seed {seed} case {case}: refused {k}: {e}");
+                        break;
+                    }
+                }
+            }
+            let mut got = vec![f64::NAN; len];
+            let got_err = two.pipelined(&view, len, &mut got).err().map(|e| e.index);
+            let what = format!("seed {seed} case {case}: {n} gyros, {len} samples");
+            assert_eq!(got_err, want_err, "{what}");
+            let done = want_err.unwrap_or(len);
+            assert!(got[..done].iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits()), "{what}");
+            assert_eq!(format!("{:?}", two.screen()), format!("{:?}", one.screen()), "{what}");
+            assert!(!one.faults().is_empty(), "{what}: the stuck gyro is found");
+            // Both go on alike from the refused sample on.
+            for k in done..(done + 3 * PIPE_BLOCK).min(len) {
+                let z: Vec<f64> = view.iter().map(|c| c[k]).collect();
+                let (a, b) = (one.step(&z), two.step(&z));
+                assert_eq!(format!("{a:?}"), format!("{b:?}"), "{what}: sample {k}");
+            }
+            assert_eq!(format!("{:?}", two.screen()), format!("{:?}", one.screen()), "{what}");
+        }
     }
 
     /// The saddlepoint quantiles of the level against a simulation of it: 4e6 levels of
