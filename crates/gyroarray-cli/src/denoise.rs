@@ -9,7 +9,7 @@ use gyroarray::filter::FilterSpec;
 use gyroarray::filter::params::Scope;
 use gyroarray::wavelet::{Mode, Rule, Thresholding, Wavelet};
 use gyroarray_io::pipeline::{self, Denoise, Event, JobError};
-use gyroarray_io::{Break, load_model, write_f64};
+use gyroarray_io::{Break, RateTable, load_model};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -318,62 +318,29 @@ fn write(
     let origin = origin.filter(|_| times.is_some()).unwrap_or(gyroarray_io::TimeOrigin::Seconds(0.0));
     let len = outs[0].len();
     let mut out = Output::open(args.output.as_deref())?;
+    let name = out.name();
     let bar = progress(len as u64, "rows", global.quiet);
-    let mut buf = Vec::with_capacity(1 << 20);
-    let raw = args.output_format == "f64";
-    if !raw {
-        buf.extend_from_slice(b"time_s");
-        for n in names {
-            buf.push(b',');
-            buf.extend_from_slice(n.as_bytes());
-        }
-        buf.push(b'\n');
-    }
-    if let ([o], true) = (outs, raw) {
-        // One raw channel: its values' bytes a block at a time, no loop over samples.
-        const BLOCK: usize = 1 << 17;
-        for (i, block) in o.chunks(BLOCK).enumerate() {
-            buf.resize(8 * block.len(), 0);
-            for (b, v) in buf.chunks_exact_mut(8).zip(block) {
-                b.copy_from_slice(&v.to_le_bytes());
-            }
-            out.write_all(&buf).map_err(|e| Failure::write(&out.name(), e))?;
-            bar.set_position((i * BLOCK + block.len()) as u64);
-        }
+    if args.output_format != "f64" {
+        let table = RateTable { names, series: outs, times, origin, rate_hz: rate, gaps, first };
+        table.write_csv(&mut out, |k| bar.set_position(k)).map_err(|e| Failure::write(&name, e))?;
         bar.finish_and_clear();
         return out.finish();
     }
-    let dt = 1.0 / rate;
-    // Without time stamps the samples are at k / rate from the recording's first (--start
-    // leaves out `first` of them).
-    let (mut skipped, mut next_gap) = (first, 0usize);
-    for k in 0..len {
-        while next_gap < gaps.len() && gaps[next_gap].sample == k {
-            skipped += gaps[next_gap].missing;
-            next_gap += 1;
-        }
-        if raw {
-            for o in outs {
-                buf.extend_from_slice(&o[k].to_le_bytes());
-            }
+    // Raw: the values' bytes, a block of samples at a time.
+    const BLOCK: usize = 1 << 17;
+    let mut buf = Vec::with_capacity(8 * BLOCK * outs.len());
+    for a in (0..len).step_by(BLOCK) {
+        let b = (a + BLOCK).min(len);
+        buf.clear();
+        if let [o] = outs {
+            // One channel: no loop over the channels per sample.
+            buf.extend(o[a..b].iter().flat_map(|v| v.to_le_bytes()));
         } else {
-            match times {
-                Some(t) => origin.write(t[k], &mut buf),
-                None => write_f64(&mut buf, (k + skipped) as f64 * dt),
-            }
-            for o in outs {
-                buf.push(b',');
-                write_f64(&mut buf, o[k]);
-            }
-            buf.push(b'\n');
+            buf.extend((a..b).flat_map(|k| outs.iter().flat_map(move |o| o[k].to_le_bytes())));
         }
-        if buf.len() > (1 << 20) - 64 * (outs.len() + 1) {
-            out.write_all(&buf).map_err(|e| Failure::write(&out.name(), e))?;
-            buf.clear();
-            bar.set_position(k as u64);
-        }
+        out.write_all(&buf).map_err(|e| Failure::write(&name, e))?;
+        bar.set_position(b as u64);
     }
-    out.write_all(&buf).map_err(|e| Failure::write(&out.name(), e))?;
     bar.finish_and_clear();
     out.finish()
 }

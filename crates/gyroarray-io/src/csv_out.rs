@@ -1,3 +1,4 @@
+use crate::{Break, TimeOrigin};
 use gyroarray::sim::SimRun;
 use std::io::Write;
 
@@ -7,6 +8,94 @@ use std::io::Write;
 pub fn write_f64(buf: &mut Vec<u8>, v: f64) {
     let mut b = ryu::Buffer::new();
     buf.extend_from_slice(b.format(v).as_bytes());
+}
+
+/// Series of rates over one recording's samples, as CSV: `time_s` and a column per series,
+/// every value in shortest round-trip form.
+#[derive(Debug, Clone, Copy)]
+pub struct RateTable<'a> {
+    /// The series' names (the header after `time_s`).
+    pub names: &'a [String],
+    /// The series, deg/s, all of one length.
+    pub series: &'a [Vec<f64>],
+    /// Each row's stamp, s since the first, written as `origin` says (as the input had
+    /// them); None: at k / `rate_hz`.
+    pub times: Option<&'a [f64]>,
+    /// How the stamps are written.
+    pub origin: TimeOrigin,
+    /// Samples per second, for rows without stamps.
+    pub rate_hz: f64,
+    /// Without stamps: the samples missing in each gap before a row (counted into its time).
+    pub gaps: &'a [Break],
+    /// Without stamps: the samples before the first row (left out by `--start`).
+    pub first: usize,
+}
+
+/// Rows a task of [`RateTable::write_csv`] formats (about 1 MB of text at 4 series).
+const TABLE_ROWS: usize = 1 << 14;
+
+impl RateTable<'_> {
+    /// Writes the header and every row to `out`, calling `progress(rows written)` as it
+    /// goes. The rows are formatted on every core, a batch of tasks at a time (memory stays
+    /// a few MB for any length), and written in order: the same bytes as one row after the
+    /// other.
+    pub fn write_csv<W: Write>(&self, out: &mut W, mut progress: impl FnMut(u64)) -> std::io::Result<()> {
+        use rayon::prelude::*;
+        let mut head = b"time_s".to_vec();
+        for n in self.names {
+            head.push(b',');
+            head.extend_from_slice(n.as_bytes());
+        }
+        head.push(b'\n');
+        out.write_all(&head)?;
+        let len = self.series.first().map_or(0, Vec::len);
+        // Each task's first row, and the samples missing before it with the next gap to count
+        // (the same walk as one row after the other).
+        let mut starts = Vec::with_capacity(len.div_ceil(TABLE_ROWS));
+        let (mut skipped, mut next_gap) = (self.first, 0usize);
+        for k in 0..len {
+            while next_gap < self.gaps.len() && self.gaps[next_gap].sample == k {
+                skipped += self.gaps[next_gap].missing;
+                next_gap += 1;
+            }
+            if k.is_multiple_of(TABLE_ROWS) {
+                starts.push((k, skipped, next_gap));
+            }
+        }
+        let batch = 2 * rayon::current_num_threads().max(1);
+        let mut bufs: Vec<Vec<u8>> = Vec::new();
+        for wave in starts.chunks(batch) {
+            bufs.resize_with(wave.len(), Vec::new);
+            bufs.par_iter_mut().zip(wave).for_each(|(buf, &start)| self.rows(start, len, buf));
+            for (buf, &(k, ..)) in bufs.iter().zip(wave) {
+                out.write_all(buf)?;
+                progress((k + TABLE_ROWS).min(len) as u64);
+            }
+        }
+        Ok(())
+    }
+
+    /// The rows of the task starting at row k (`skipped` samples missing before it, gap
+    /// `next_gap` the next to count), into `buf`.
+    fn rows(&self, (k0, mut skipped, mut next_gap): (usize, usize, usize), len: usize, buf: &mut Vec<u8>) {
+        buf.clear();
+        let dt = 1.0 / self.rate_hz;
+        for k in k0..(k0 + TABLE_ROWS).min(len) {
+            while next_gap < self.gaps.len() && self.gaps[next_gap].sample == k {
+                skipped += self.gaps[next_gap].missing;
+                next_gap += 1;
+            }
+            match self.times {
+                Some(t) => self.origin.write(t[k], buf),
+                None => write_f64(buf, (k + skipped) as f64 * dt),
+            }
+            for o in self.series {
+                buf.push(b',');
+                write_f64(buf, o[k]);
+            }
+            buf.push(b'\n');
+        }
+    }
 }
 
 /// Writes a simulation run as CSV: `time_s,gyro_1,...,gyro_N,truth`, rates in deg/s, every
@@ -101,6 +190,59 @@ impl SimCsvWriter {
 mod tests {
     use super::*;
     use gyroarray::sim::{ArraySim, SimConfig};
+
+    /// The table formatted on every core is, byte for byte, the table written one row after
+    /// the other: fresh seeded series (with NaN) of several tasks' length and not a whole
+    /// number of them, 1 to 3 series, stamps in seconds and in ticks, or none with gaps
+    /// (two at one sample, one out of order, which the row walk never reaches) and rows
+    /// left out before the first.
+    #[test]
+    fn the_table_formatted_on_every_core_is_the_row_by_row_table() {
+        let seed =
+            std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(9, |d| d.as_nanos() as u64);
+        let mut rng = gyroarray::rng::Stream::new(seed, 4, 0);
+        for case in 0..6usize {
+            let (n, len) = (1 + case % 3, 3 * TABLE_ROWS + 17 + (rng.next_u64() % 5_000) as usize);
+            let series: Vec<Vec<f64>> = (0..n)
+                .map(|_| (0..len).map(|k| if k % 997 == 3 { f64::NAN } else { rng.normal() * 30.0 }).collect())
+                .collect();
+            let names: Vec<String> = (0..n).map(|i| format!("rate_{i}")).collect();
+            let times: Vec<f64> = (0..len).map(|k| k as f64 * 1e-3).collect();
+            let gap = |sample, missing| Break { sample, missing };
+            let gaps = [gap(10, 3), gap(TABLE_ROWS, 5), gap(TABLE_ROWS, 2), gap(2 * TABLE_ROWS + 1, 7), gap(40, 1)];
+            let (times, origin) = match case {
+                0 | 3 => (Some(times.as_slice()), TimeOrigin::Seconds(12.5)),
+                1 => (Some(times.as_slice()), TimeOrigin::Ticks { ticks: 1_403_636_579_758_555_392, unit_s: 1e-9 }),
+                _ => (None, TimeOrigin::Seconds(0.0)),
+            };
+            let table =
+                RateTable { names: &names, series: &series, times, origin, rate_hz: 1000.0, gaps: &gaps, first: 4 };
+            let mut got = Vec::new();
+            let mut reports = Vec::new();
+            table.write_csv(&mut got, |k| reports.push(k)).expect("a Vec takes it");
+            // One row after the other.
+            let mut want = format!("time_s,{}\n", names.join(",")).into_bytes();
+            let (mut skipped, mut next_gap) = (table.first, 0);
+            for k in 0..len {
+                while next_gap < gaps.len() && gaps[next_gap].sample == k {
+                    skipped += gaps[next_gap].missing;
+                    next_gap += 1;
+                }
+                match times {
+                    Some(t) => origin.write(t[k], &mut want),
+                    None => write_f64(&mut want, (k + skipped) as f64 * (1.0 / 1000.0)),
+                }
+                for o in &series {
+                    want.push(b',');
+                    write_f64(&mut want, o[k]);
+                }
+                want.push(b'\n');
+            }
+            assert!(got == want, "seed {seed} case {case}: {n} series, {len} rows");
+            assert_eq!(reports.last(), Some(&(len as u64)), "seed {seed} case {case}");
+            assert!(reports.windows(2).all(|w| w[0] < w[1]), "seed {seed} case {case}");
+        }
+    }
 
     #[test]
     fn header_rows_and_round_trip() {

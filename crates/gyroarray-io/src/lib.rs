@@ -78,7 +78,7 @@ pub use csv::{
     Columns, CsvInfo, CsvOptions, CsvRows, CsvStream, Delimiter, Duplicates, MAX_LINE, Missing, PLAUSIBLE_RATE_DPS,
     Parsed, for_each_csv_row, names_rad_per_s, read_csv, read_csv_file, read_csv_sized, time_unit_from_name,
 };
-pub use csv_out::{SimCsvWriter, write_f64};
+pub use csv_out::{RateTable, SimCsvWriter, write_f64};
 pub use error::{Hint, IoError};
 pub use imu::{ImuOptions, ImuStream, assemble, decode_imu_cdr, decode_imu_ros1};
 pub use kalibr::{
