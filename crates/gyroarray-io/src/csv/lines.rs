@@ -71,6 +71,20 @@ impl<R: Read> Lines<R> {
 }
 
 impl<R> Lines<R> {
+    /// Hands the buffer to `spare` (the ranges handed out stay valid there) and goes on in
+    /// `spare`'s old storage, made at least as long, with the bytes not yet handed out at
+    /// its start: a batch of lines stays where it is while the next is read.
+    pub(crate) fn hand_over(&mut self, spare: &mut Vec<u8>) {
+        let rest = self.end - self.pos;
+        if spare.len() < self.buf.len() {
+            spare.resize(self.buf.len(), 0);
+        }
+        spare[..rest].copy_from_slice(&self.buf[self.pos..self.end]);
+        std::mem::swap(&mut self.buf, spare);
+        self.pos = 0;
+        self.end = rest;
+    }
+
     /// The next line when it is whole in the buffer already (no read, no move of the buffer:
     /// the ranges handed out stay valid until the next [`Lines::next`]); None when
     /// [`Lines::next`] must look (a read, the last line, a line too long).

@@ -105,6 +105,16 @@ pub fn read_csv_sized<R: Read>(
 /// The fewest lines worth reading ahead on every core.
 const BATCH_MIN: usize = 4096;
 
+/// Lines of [`for_each_csv_row`] in a buffer of their own: their ranges, and whether the
+/// fast path read them ahead (into `pre`).
+#[derive(Default)]
+struct Batch {
+    buf: Vec<u8>,
+    ranges: Vec<(usize, usize)>,
+    pre: rows::Prepared,
+    prepared: bool,
+}
+
 /// Reports the header with the first rows' mean length, then those rows.
 fn flush_first(
     on_header: &mut impl FnMut(&[String], Option<f64>),
@@ -218,29 +228,49 @@ pub fn for_each_csv_row<R: Read>(
     if let Some(first) = replay.take() {
         line!(&first, None);
     }
-    // The lines already in the buffer go in batches: the fast path reads them on every core
-    // (CsvRows::prepare), then they pass through the parser in order, one at a time, for
-    // every check and error as before. A line that needs a read goes alone.
-    let mut ranges: Vec<(usize, usize)> = Vec::new();
-    let mut pre = rows::Prepared::default();
+    // The lines go in batches, what the buffer holds after a read: while one batch passes
+    // through the parser in order, one line at a time (every check and error as before), the
+    // fast path reads the next on every core (CsvRows::prepare, with the parser as it was:
+    // parse_prepared takes a line's reading only where the parser would still read it so),
+    // the batch in a buffer of its own (Lines::hand_over).
+    let (mut cur, mut next) = (Batch::default(), Batch::default());
     loop {
-        ranges.clear();
-        while let Some(r) = lines.next_buffered() {
-            ranges.push(r);
-        }
-        if ranges.len() >= BATCH_MIN {
-            parser.prepare(&lines.buf, &ranges, &mut pre);
-            for (j, &(s, e)) in ranges.iter().enumerate() {
-                line!(&lines.buf[s..e], Some((&pre, j)));
-            }
-        } else {
-            for &(s, e) in &ranges {
-                line!(&lines.buf[s..e], None);
+        // The next batch: the line that may need a read, then the lines already in the buffer.
+        next.ranges.clear();
+        let read = lines.next();
+        if let Ok(Some(r)) = read {
+            next.ranges.push(r);
+            while let Some(r) = lines.next_buffered() {
+                next.ranges.push(r);
             }
         }
-        match lines_next(&mut lines, path, ln + 1)? {
-            None => break,
-            Some((s, e)) => line!(&lines.buf[s..e], None),
+        lines.hand_over(&mut next.buf);
+        next.prepared = next.ranges.len() >= BATCH_MIN;
+        let spec = next.prepared.then(|| parser.clone());
+        let passed: Result<(), IoError> = rayon::in_place_scope(|scope| {
+            if let Some(spec) = &spec {
+                let (buf, ranges, pre) = (&next.buf, &next.ranges, &mut next.pre);
+                scope.spawn(move |_| spec.prepare(buf, ranges, pre));
+            }
+            for (j, &(s, e)) in cur.ranges.iter().enumerate() {
+                line!(&cur.buf[s..e], cur.prepared.then_some((&cur.pre, j)));
+            }
+            Ok(())
+        });
+        passed?;
+        // A read that failed fails after the lines before it, as it is met.
+        match read {
+            Ok(Some(_)) => std::mem::swap(&mut cur, &mut next),
+            Ok(None) => break,
+            Err(Some(e)) => return Err(IoError::io(path, e)),
+            Err(None) => {
+                return Err(parse_err(
+                    path,
+                    ln + 1,
+                    1,
+                    format!("line longer than {MAX_LINE} bytes: not a text recording"),
+                ));
+            }
         }
     }
     if !pending.is_empty() {
