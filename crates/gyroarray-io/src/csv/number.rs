@@ -46,12 +46,38 @@ const POW10: [f64; 23] = [
     1e21, 1e22,
 ];
 
-/// The finite number at the start of `f` and its length. Plain decimals (`-123.456789`, at
-/// most 2^53 in their digits) are one exact integer divided by an exact power of ten, which
-/// IEEE division rounds correctly: the same double as `str::parse` (Clinger's fast path); any
-/// other form goes to `fast_float2`, also correctly rounded.
+/// The finite number at the start of `f` and its length, told by its column's hint. Plain
+/// decimals (`-123.456789`, at most 2^53 in their digits) are one exact integer divided by an
+/// exact power of ten, which IEEE division rounds correctly: the same double as `str::parse`
+/// (Clinger's fast path); any other form goes to `fast_float2`, also correctly rounded.
+///
+/// The hint: `long` says that the column's last number was
+/// long, more digits than the plain path takes (17 significant digits, as numpy's `%.17g`
+/// and shortest round-trip writers give), which the plain scan read only to hand it to
+/// `fast_float2`. A long column's numbers go to `fast_float2` at once (19 ns for 17 digits
+/// against 27-33 ns for the scan and then `fast_float2`); one of 15 characters or fewer
+/// sends the column back to the plain path (12 ns for a logger's `-0.30000` against 17 ns).
+/// `fast_float2` reads every plain decimal to the same double and length as the plain path
+/// (test `fast_float_reads_what_the_plain_path_reads`): the hint changes the time only.
 #[inline]
-pub(crate) fn parse_f64_prefix(f: &[u8]) -> Option<(f64, usize)> {
+pub(crate) fn parse_f64_hinted(f: &[u8], long: &mut bool) -> Option<(f64, usize)> {
+    if !*long {
+        if let Some(plain) = plain_prefix(f) {
+            return Some(plain);
+        }
+        *long = true;
+    }
+    let read = fast_float(f);
+    if read.is_some_and(|(_, n)| n <= 15) {
+        *long = false;
+    }
+    read
+}
+
+/// The plain path of [`parse_f64_hinted`]: a plain decimal's number and length, None for
+/// anything else.
+#[inline]
+fn plain_prefix(f: &[u8]) -> Option<(f64, usize)> {
     let neg = f.first() == Some(&b'-');
     let mut i = usize::from(matches!(f.first(), Some(b'-' | b'+')));
     let mut w: u64 = 0;
@@ -76,6 +102,12 @@ pub(crate) fn parse_f64_prefix(f: &[u8]) -> Option<(f64, usize)> {
         let v = w as f64 / POW10[frac];
         return Some((if neg { -v } else { v }, i));
     }
+    None
+}
+
+/// `fast_float2`'s finite number at the start of `f` and its length.
+#[inline]
+fn fast_float(f: &[u8]) -> Option<(f64, usize)> {
     match fast_float2::parse_partial::<f64, _>(f) {
         Ok((v, n)) if n > 0 && v.is_finite() => Some((v, n)),
         _ => None,
@@ -212,5 +244,52 @@ mod datetime_tests {
         {
             assert_eq!(at(bad), None, "{bad}");
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// What lets the hint choose either path: on fresh seeded strings of digits, points,
+    /// signs, exponents and other bytes, 1 to 22 long, `fast_float2` reads every plain
+    /// decimal to the plain path's bits and length, and the number read is the same with
+    /// either hint.
+    #[test]
+    fn fast_float_reads_what_the_plain_path_reads() {
+        let seed =
+            std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(3, |d| d.as_nanos() as u64);
+        let mut rng = gyroarray::rng::Stream::new(seed, 6, 0);
+        let bytes = b"0123456789012345678901234567890123456789.-+eE ,x";
+        let mut plain = 0;
+        for n in 0..400_000u64 {
+            let len = 1 + (rng.next_u64() % 22) as usize;
+            let mut f: Vec<u8> = (0..len).map(|_| bytes[(rng.next_u64() % bytes.len() as u64) as usize]).collect();
+            if n % 2 == 0 {
+                // Mostly digits, a point, a sign.
+                for c in f.iter_mut().filter(|c| !c.is_ascii_digit()) {
+                    if !rng.next_u64().is_multiple_of(4) {
+                        *c = b'0' + (rng.next_u64() % 10) as u8;
+                    }
+                }
+                if rng.next_u64().is_multiple_of(2) {
+                    f[(rng.next_u64() % len as u64) as usize] = b'.';
+                }
+                f[0] = [b'-', b'+', f[0]][(rng.next_u64() % 3) as usize];
+            }
+            let bits = |r: Option<(f64, usize)>| r.map(|(v, n)| (v.to_bits(), n));
+            if let Some(p) = plain_prefix(&f) {
+                plain += 1;
+                assert_eq!(bits(Some(p)), bits(fast_float(&f)), "seed {seed}: {:?}", String::from_utf8_lossy(&f));
+            }
+            let (mut short, mut long) = (false, true);
+            assert_eq!(
+                bits(parse_f64_hinted(&f, &mut short)),
+                bits(parse_f64_hinted(&f, &mut long)),
+                "seed {seed}: {:?}",
+                String::from_utf8_lossy(&f)
+            );
+        }
+        assert!(plain > 100_000, "seed {seed}: {plain} plain decimals");
     }
 }

@@ -2,7 +2,7 @@
 
 use super::header::{header_text, looks_like_time, names_rad_per_s, time_unit_from_name};
 use super::lines::{fields, trim};
-use super::number::{number, parse_f64_prefix, parse_i64, parse_i64_prefix};
+use super::number::{number, parse_f64_hinted, parse_i64, parse_i64_prefix};
 use super::options::{Columns, CsvOptions, Delimiter, Duplicates, Missing, pick_columns};
 use super::parse_err;
 use crate::classify;
@@ -26,19 +26,24 @@ enum Role {
     Value(usize),
 }
 
-/// One pass over a well-formed row: every cell read is a finite number (the time an integer
-/// when `int_time`), padded by spaces at most, and there are exactly `roles.len()` fields.
-/// `row` gets the scaled values. None for anything else: the caller looks again.
-#[inline]
-fn fast_row(
-    text: &[u8],
+/// How [`fast_row`] reads a row: the delimiter, each column's role and scale, whether the
+/// time is an integer and whether it holds dates.
+#[derive(Clone, Copy)]
+struct Shape<'a> {
     delim: u8,
-    roles: &[Role],
+    roles: &'a [Role],
+    scales: &'a [f64],
     int_time: bool,
     dated: bool,
-    row: &mut [f64],
-    scales: &[f64],
-) -> Option<Stamp> {
+}
+
+/// One pass over a well-formed row: every cell read is a finite number (the time an integer
+/// when `int_time`), padded by spaces at most, and there are exactly `roles.len()` fields.
+/// `row` gets the scaled values; `long` is each column's hint (see `parse_f64_hinted`),
+/// carried from row to row. None for anything else: the caller looks again.
+#[inline]
+fn fast_row(text: &[u8], shape: Shape<'_>, row: &mut [f64], long: &mut [bool]) -> Option<Stamp> {
+    let Shape { delim, roles, scales, int_time, dated } = shape;
     let mut pos = 0;
     let mut stamp = Stamp::None;
     let skip_spaces = |mut p: usize| {
@@ -67,7 +72,7 @@ fn fast_row(
                     }
                     None if dated => return None,
                     None => {
-                        let (v, n) = parse_f64_prefix(&text[pos..])?;
+                        let (v, n) = parse_f64_hinted(&text[pos..], &mut long[i])?;
                         stamp = Stamp::Float(v);
                         pos = skip_spaces(pos + n);
                     }
@@ -75,7 +80,7 @@ fn fast_row(
             }
             Role::Time | Role::Value(_) => {
                 pos = skip_spaces(pos);
-                let (v, n) = parse_f64_prefix(&text[pos..])?;
+                let (v, n) = parse_f64_hinted(&text[pos..], &mut long[i])?;
                 match *role {
                     Role::Value(c) => row[c] = v * scales[c],
                     _ => stamp = Stamp::Float(v),
@@ -140,6 +145,8 @@ pub struct CsvRows {
     /// What was assumed about the file's shape, once each, in words.
     notes: Vec<String>,
     noted: [bool; 2],
+    /// Whether each column's last number was long (see `parse_f64_hinted`).
+    long: Vec<bool>,
 }
 
 /// Lines read by the fast path ahead of [`CsvRows::parse_prepared`], on every core: each
@@ -173,14 +180,17 @@ impl CsvRows {
         if !self.fast_ok || width == 0 {
             return;
         }
-        let (roles, scales, int_time, dated) = (&self.roles, &self.scales, out.int_time, out.dated);
+        let shape =
+            Shape { delim: d, roles: &self.roles, scales: &self.scales, int_time: out.int_time, dated: out.dated };
         out.stamps
             .par_chunks_mut(PREPARE_TASK)
             .zip(out.values.par_chunks_mut(PREPARE_TASK * width))
             .zip(ranges.par_chunks(PREPARE_TASK))
             .for_each(|((stamps, values), ranges)| {
+                // Whether each column's numbers are long (parse_f64_hinted), from row to row.
+                let mut long = vec![false; shape.roles.len()];
                 for ((stamp, row), &(s, e)) in stamps.iter_mut().zip(values.chunks_exact_mut(width)).zip(ranges) {
-                    *stamp = fast_row(&buf[s..e], d, roles, int_time, dated, row, scales);
+                    *stamp = fast_row(&buf[s..e], shape, row, &mut long);
                 }
             });
     }
@@ -331,6 +341,7 @@ impl CsvRows {
             resolved: 0,
             notes: Vec::new(),
             noted: [false; 2],
+            long: vec![false; width],
         })
     }
 
@@ -453,7 +464,16 @@ impl CsvRows {
                     }
                     stamp
                 }
-                _ => fast_row(text, d, &self.roles, self.t_base.is_some(), self.dated, &mut self.row, &self.scales),
+                _ => {
+                    let shape = Shape {
+                        delim: d,
+                        roles: &self.roles,
+                        scales: &self.scales,
+                        int_time: self.t_base.is_some(),
+                        dated: self.dated,
+                    };
+                    fast_row(text, shape, &mut self.row, &mut self.long)
+                }
             },
             _ => None,
         };
