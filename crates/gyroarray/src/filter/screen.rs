@@ -622,15 +622,9 @@ pub struct Screen {
 /// W^(1/2) C W^(1/2) (W the weights, C the changes' correlation; 12 / a terms, the rest of the
 /// weight under 1e-5). Its tail is far heavier than the chi-square of equal variance (its
 /// largest eigenvalue is 2a: the window's newest changes): this is where it exceeds with
-/// probability `p`, by the Lugannani-Rice saddlepoint approximation.
-fn level_quantile(a: f64, p: f64) -> f64 {
-    // The same two (a, p) serve every screen at one rate (`compare` builds dozens); the
-    // eigenvalues and searches below are the costly part of building one.
-    static MEMO: crate::memo::Memo<[u64; 2], f64> = crate::memo::Memo::new(16);
-    MEMO.get_or(crate::memo::bits([a, p]), || level_quantile_of(a, p))
-}
-
-/// [`level_quantile`], computed.
+/// probability `p`, by the Lugannani-Rice saddlepoint approximation. (The screen's two
+/// thresholds, [`ON`] and [`OFF`], are stored; this derives them in the tests.)
+#[cfg(test)]
 fn level_quantile_of(a: f64, p: f64) -> f64 {
     let m = (12.0 / a).ceil() as usize;
     let w: Vec<f64> = (0..m).map(|j| (a * (1.0 - a).powi(j as i32)).sqrt()).collect();
@@ -688,6 +682,14 @@ fn level_quantile_of(a: f64, p: f64) -> f64 {
     0.5 * (lo + hi) / mean
 }
 
+/// The ratio to the array's level above which a gyro is set aside: `level_quantile_of(1 /
+/// WINDOW, FALSE_ALARM)`, stored (test `the_stored_thresholds_are_their_quantiles`): its
+/// eigenvalues (a dense 192 x 192 problem) took 8 ms at every start, half of a short run.
+const ON: f64 = f64::from_bits(0x4014_a905_4483_5522); // 5.16505915690985
+/// The ratio a gyro set aside must stay under to be taken back: `level_quantile_of(1 /
+/// WINDOW, RECOVERY_QUANTILE)`, stored as [`ON`] is.
+const OFF: f64 = f64::from_bits(0x4002_fd9c_157d_4c1c); // 2.3738328627455427
+
 impl Screen {
     /// The screen of `gyros` gyros at `rate_hz` (None: times counted in samples at the
     /// minimum counts). Each gyro's noise is learnt from its own samples (the variance of its
@@ -702,7 +704,6 @@ impl Screen {
             return Err(ConfigError::invalid("rate_hz", format!("must be a finite number > 0, got {r}")));
         }
         let samples = |s: f64, min: f64| rate_hz.map_or(min, |r| (s * r).max(min));
-        let a = 1.0 / WINDOW;
         let n = gyros;
         let gyros = (0..n).map(|_| Gyro::new()).collect();
         Ok(Self {
@@ -710,8 +711,8 @@ impl Screen {
             a_offset: 1.0 / samples(OFFSET_S, OFFSET_MIN),
             a_var: 1.0 / samples(10.0 * OFFSET_S, 4.0 * OFFSET_MIN),
             a_pair: 1.0 / samples(PAIR_LEVEL_S, 4.0 * OFFSET_MIN),
-            on: level_quantile(a, FALSE_ALARM),
-            off: level_quantile(a, RECOVERY_QUANTILE),
+            on: ON,
+            off: OFF,
             gate: GATE_SIGMA * GATE_SIGMA,
             hold: samples(HOLD_S, HOLD_MIN as f64).ceil() as u64,
             dropout: samples(DROPOUT_S, WINDOW).ceil() as u64,
@@ -1436,12 +1437,23 @@ mod tests {
         }
     }
 
+    /// The thresholds stored are the quantiles computed (to the last bits a platform's own
+    /// `ln`, `exp` and `erfc` may move).
+    #[test]
+    fn the_stored_thresholds_are_their_quantiles() {
+        let a = 1.0 / WINDOW;
+        for (stored, p) in [(ON, FALSE_ALARM), (OFF, RECOVERY_QUANTILE)] {
+            let q = level_quantile_of(a, p);
+            assert!((stored - q).abs() <= 1e-13 * q, "stored {stored:?}, computed {q:?} ({:#018x})", q.to_bits());
+        }
+    }
+
     /// The saddlepoint quantiles of the level against a simulation of it: 4e6 levels of
     /// white noise's change, the share beyond each.
     #[test]
     fn the_level_quantiles_are_the_levels() {
         let a = 1.0 / WINDOW;
-        let (q3, q5) = (level_quantile(a, 1e-3), level_quantile(a, 1e-5));
+        let (q3, q5) = (level_quantile_of(a, 1e-3), level_quantile_of(a, 1e-5));
         let mut s = crate::rng::Stream::new(8, 0, 0);
         let (mut prev, mut level) = (s.normal(), 1.0);
         let (mut over3, mut over5, n) = (0u32, 0u32, 4_000_000);
