@@ -216,7 +216,10 @@ impl Plan {
             let resp: Vec<Vec<Complex<f64>>> = chans
                 .iter()
                 .zip(&gains)
-                .map(|(c, k)| grid.f.iter().map(|&f| c.noise_response(k, f)).collect())
+                .map(|(c, k)| {
+                    let t = c.transfer(k);
+                    grid.f.iter().map(|&f| t.noise(f)).collect()
+                })
                 .collect();
             let inv_sigma2 = (0..chans.len() - 1)
                 .map(|k| {
@@ -224,8 +227,8 @@ impl Plan {
                     if s2 > 0.0 { 1.0 / s2 } else { 0.0 }
                 })
                 .collect();
-            let rest_innovation =
-                grid.integral(&psd, |j| chans[0].innovation_response(&gains[0], grid.f[j]).norm_sqr());
+            let rest = chans[0].transfer(&gains[0]);
+            let rest_innovation = grid.integral(&psd, |j| rest.innovation(grid.f[j]).norm_sqr());
             let top = chans.len() - 1;
             let top_hf = grid.integral(&psd, |j| {
                 resp[top][j].norm_sqr() * (2.0 * (std::f64::consts::PI * grid.f[j] * dt).sin()).powi(8)

@@ -209,38 +209,25 @@ impl Channel {
         ph / (self.h.dot(&ph) + r)
     }
 
-    /// The response of the steady-state filter of gain `k` from its measurement to its rate
-    /// estimate at `f_hz`.
-    pub(crate) fn noise_response(&self, k: &V4, f_hz: f64) -> Complex<f64> {
-        let zinv = Complex::from_polar(1.0, -2.0 * std::f64::consts::PI * f_hz * self.dt);
-        // x_k = A x_(k-1) + k z_k with A = (I - k h') F: X(z) = (I - A z^-1)^-1 k Z(z).
-        let a = (M4::identity() - k * self.h.transpose()) * self.f;
-        let m: SMatrix<Complex<f64>, 4, 4> = SMatrix::identity() - a.map(|v| Complex::new(v, 0.0)) * zinv;
-        let rhs: SVector<Complex<f64>, 4> = k.map(|v| Complex::new(v, 0.0));
-        m.lu().solve(&rhs).map_or(Complex::new(0.0, 0.0), |x| x[0])
+    /// The steady-state filter of gain `k` at any frequency: A = (I - k h') F, formed once for
+    /// all the frequencies asked (a plan's tables ask 1201 for each gain).
+    pub(crate) fn transfer(&self, k: &V4) -> Transfer {
+        let c = |v: f64| Complex::new(v, 0.0);
+        Transfer {
+            a: ((M4::identity() - k * self.h.transpose()) * self.f).map(c),
+            k: k.map(c),
+            hf: (self.f.transpose() * self.h).map(c),
+            dt: self.dt,
+        }
     }
 
-    /// The response of the steady-state filter of gain `k` from its measurement to its
-    /// innovation e_k = z_k - h' F x_(k-1) at `f_hz`: 1 - h' F z^-1 (I - A z^-1)^-1 k.
-    pub(crate) fn innovation_response(&self, k: &V4, f_hz: f64) -> Complex<f64> {
+    /// The sensor's own low-pass at `f_hz` (1 without one).
+    fn sensor(&self, f_hz: f64) -> Complex<f64> {
         let zinv = Complex::from_polar(1.0, -2.0 * std::f64::consts::PI * f_hz * self.dt);
-        let a = (M4::identity() - k * self.h.transpose()) * self.f;
-        let m: SMatrix<Complex<f64>, 4, 4> = SMatrix::identity() - a.map(|v| Complex::new(v, 0.0)) * zinv;
-        let rhs: SVector<Complex<f64>, 4> = k.map(|v| Complex::new(v, 0.0));
-        let x = m.lu().solve(&rhs).unwrap_or_else(SVector::zeros);
-        let hf: SVector<Complex<f64>, 4> = (self.f.transpose() * self.h).map(|v| Complex::new(v, 0.0));
-        Complex::new(1.0, 0.0) - hf.dot(&x) * zinv
-    }
-
-    /// The response of the steady-state filter of gain `k` from the true rate to its rate
-    /// estimate at `f_hz`, the sensor included.
-    pub(crate) fn response(&self, k: &V4, f_hz: f64) -> Complex<f64> {
-        let zinv = Complex::from_polar(1.0, -2.0 * std::f64::consts::PI * f_hz * self.dt);
-        let sensor = match self.alpha {
+        match self.alpha {
             Some(al) => Complex::new(al, 0.0) / (Complex::new(1.0, 0.0) - zinv * (1.0 - al)),
             None => Complex::new(1.0, 0.0),
-        };
-        self.noise_response(k, f_hz) * sensor
+        }
     }
 
     /// The -3 dB bandwidth of the steady-state filter for measurement noise `r`, Hz (the first
@@ -254,7 +241,8 @@ impl Channel {
         let top = 0.49 / self.dt;
         let n = 400;
         let f = |i: usize| 1e-3 * (top / 1e-3f64).powf(i as f64 / n as f64);
-        let gain = |fr: f64| self.response(&k, fr).norm();
+        let t = self.transfer(&k);
+        let gain = |fr: f64| (t.noise(fr) * self.sensor(fr)).norm();
         let i = (0..=n).find(|&i| gain(f(i)) < cut)?;
         if i == 0 {
             return Some(f(0));
@@ -268,6 +256,38 @@ impl Channel {
             if gain(mid) < cut { hi = mid } else { lo = mid }
         }
         Some((lo * hi).sqrt())
+    }
+}
+
+/// A steady-state filter of one gain ([`Channel::transfer`]): x_k = A x_(k-1) + k z_k, so
+/// X(z) = (I - A z^-1)^-1 k Z(z).
+pub(crate) struct Transfer {
+    a: SMatrix<Complex<f64>, 4, 4>,
+    k: SVector<Complex<f64>, 4>,
+    /// F' h: the predicted measurement's row.
+    hf: SVector<Complex<f64>, 4>,
+    dt: f64,
+}
+
+impl Transfer {
+    /// z^-1 at `f_hz`, and (I - A z^-1)^-1 k there (None where I - A z^-1 is singular).
+    fn solve(&self, f_hz: f64) -> (Complex<f64>, Option<SVector<Complex<f64>, 4>>) {
+        let zinv = Complex::from_polar(1.0, -2.0 * std::f64::consts::PI * f_hz * self.dt);
+        let m: SMatrix<Complex<f64>, 4, 4> = SMatrix::identity() - self.a * zinv;
+        (zinv, m.lu().solve(&self.k))
+    }
+
+    /// From the measurement to the rate estimate at `f_hz`.
+    pub(crate) fn noise(&self, f_hz: f64) -> Complex<f64> {
+        self.solve(f_hz).1.map_or(Complex::new(0.0, 0.0), |x| x[0])
+    }
+
+    /// From the measurement to the innovation e_k = z_k - h' F x_(k-1) at `f_hz`:
+    /// 1 - h' F z^-1 (I - A z^-1)^-1 k.
+    pub(crate) fn innovation(&self, f_hz: f64) -> Complex<f64> {
+        let (zinv, x) = self.solve(f_hz);
+        let x = x.unwrap_or_else(SVector::zeros);
+        Complex::new(1.0, 0.0) - self.hf.dot(&x) * zinv
     }
 }
 
