@@ -210,8 +210,9 @@ impl Denoiser for Screened {
     /// [`Screened::pipelined`]), the same numbers.
     fn process_into(&mut self, cols: &[&[f64]], out: &mut [f64]) -> Result<(), SampleError> {
         let len = check_columns(cols, self.width(), out.len())?;
-        let cores = std::thread::available_parallelism().map_or(1, usize::from);
-        if len >= PIPE_MIN && cores >= 2 && rayon::current_thread_index().is_none() {
+        // Two threads where rayon has two (RAYON_NUM_THREADS=1 keeps a run on one core), and
+        // not from inside a rayon task (compare runs its filters on every core already).
+        if len >= PIPE_MIN && rayon::current_num_threads() >= 2 && rayon::current_thread_index().is_none() {
             return self.pipelined(cols, len, out);
         }
         let mut z = vec![0.0; cols.len()];
