@@ -54,10 +54,7 @@ impl RateTable<'_> {
         let mut starts = Vec::with_capacity(len.div_ceil(TABLE_ROWS));
         let (mut skipped, mut next_gap) = (self.first, 0usize);
         for k in 0..len {
-            while next_gap < self.gaps.len() && self.gaps[next_gap].sample == k {
-                skipped += self.gaps[next_gap].missing;
-                next_gap += 1;
-            }
+            self.count_gaps(k, &mut skipped, &mut next_gap);
             if k.is_multiple_of(TABLE_ROWS) {
                 starts.push((k, skipped, next_gap));
             }
@@ -75,16 +72,23 @@ impl RateTable<'_> {
         Ok(())
     }
 
+    /// At row k: the samples missing in the gaps that end there added to `skipped`, gap
+    /// `next_gap` moved past them (the gaps in order; one the walk has passed is never met).
+    #[inline]
+    fn count_gaps(&self, k: usize, skipped: &mut usize, next_gap: &mut usize) {
+        while *next_gap < self.gaps.len() && self.gaps[*next_gap].sample == k {
+            *skipped += self.gaps[*next_gap].missing;
+            *next_gap += 1;
+        }
+    }
+
     /// The rows of the task starting at row k (`skipped` samples missing before it, gap
     /// `next_gap` the next to count), into `buf`.
     fn rows(&self, (k0, mut skipped, mut next_gap): (usize, usize, usize), len: usize, buf: &mut Vec<u8>) {
         buf.clear();
         let dt = 1.0 / self.rate_hz;
         for k in k0..(k0 + TABLE_ROWS).min(len) {
-            while next_gap < self.gaps.len() && self.gaps[next_gap].sample == k {
-                skipped += self.gaps[next_gap].missing;
-                next_gap += 1;
-            }
+            self.count_gaps(k, &mut skipped, &mut next_gap);
             match self.times {
                 Some(t) => self.origin.write(t[k], buf),
                 None => write_f64(buf, (k + skipped) as f64 * dt),

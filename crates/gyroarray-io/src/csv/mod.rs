@@ -105,14 +105,20 @@ pub fn read_csv_sized<R: Read>(
 /// The fewest lines worth reading ahead on every core.
 const BATCH_MIN: usize = 4096;
 
-/// Lines of [`for_each_csv_row`] in a buffer of their own: their ranges, and whether the
-/// fast path read them ahead (into `pre`).
+/// Lines of [`for_each_csv_row`] in a buffer of their own: their ranges, and the fast path's
+/// reading of them ahead (`pre`, for a batch worth it).
 #[derive(Default)]
 struct Batch {
     buf: Vec<u8>,
     ranges: Vec<(usize, usize)>,
     pre: rows::Prepared,
-    prepared: bool,
+}
+
+impl Batch {
+    /// Whether the fast path reads the batch ahead, on every core.
+    fn prepared(&self) -> bool {
+        self.ranges.len() >= BATCH_MIN
+    }
 }
 
 /// Reports the header with the first rows' mean length, then those rows.
@@ -245,15 +251,14 @@ pub fn for_each_csv_row<R: Read>(
             }
         }
         lines.hand_over(&mut next.buf);
-        next.prepared = next.ranges.len() >= BATCH_MIN;
-        let spec = next.prepared.then(|| parser.clone());
+        let spec = next.prepared().then(|| parser.clone());
         let passed: Result<(), IoError> = rayon::in_place_scope(|scope| {
             if let Some(spec) = &spec {
                 let (buf, ranges, pre) = (&next.buf, &next.ranges, &mut next.pre);
                 scope.spawn(move |_| spec.prepare(buf, ranges, pre));
             }
             for (j, &(s, e)) in cur.ranges.iter().enumerate() {
-                line!(&cur.buf[s..e], cur.prepared.then_some((&cur.pre, j)));
+                line!(&cur.buf[s..e], cur.prepared().then_some((&cur.pre, j)));
             }
             Ok(())
         });

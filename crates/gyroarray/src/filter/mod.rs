@@ -200,12 +200,7 @@ pub trait Denoiser: Send {
     /// what one call on the whole gives. A sample the filter refuses stops the run.
     fn process_into(&mut self, cols: &[&[f64]], out: &mut [f64]) -> Result<(), SampleError> {
         let len = check_columns(cols, self.width(), out.len())?;
-        let (mut stack, mut heap) = ([0.0; MAX_FRAME], Vec::new());
-        let z = frame(&mut stack, &mut heap, cols.len());
-        for_each_sample(cols, len, z, |k, z| {
-            out[k] = self.step(z)?;
-            Ok(())
-        })
+        step_each(self, cols, len, out)
     }
 
     /// [`Denoiser::process_into`] into a new vector.
@@ -303,6 +298,14 @@ pub(crate) fn frame<'a>(stack: &'a mut [f64; MAX_FRAME], heap: &'a mut Vec<f64>,
     }
 }
 
+/// Array sample `k` of `cols` (one slice per gyro) into `z` (one value per column).
+#[inline]
+pub(crate) fn gather(z: &mut [f64], cols: &[&[f64]], k: usize) {
+    for (zi, c) in z.iter_mut().zip(cols) {
+        *zi = c[k];
+    }
+}
+
 /// `each(k, z)` on every array sample `k` of `cols` (one slice per gyro, `len` samples each),
 /// gathered into `z` (one value per column). The first error stops the walk, named by its
 /// sample.
@@ -313,12 +316,26 @@ pub(crate) fn for_each_sample(
     mut each: impl FnMut(usize, &[f64]) -> Result<(), FilterError>,
 ) -> Result<(), SampleError> {
     for k in 0..len {
-        for (zi, c) in z.iter_mut().zip(cols) {
-            *zi = c[k];
-        }
+        gather(z, cols, k);
         each(k, z).map_err(|e| SampleError::new(k, e))?;
     }
     Ok(())
+}
+
+/// [`Denoiser::process_into`] one [`Denoiser::step`] after the other, on columns of `len`
+/// samples already checked (the frame on the stack up to [`MAX_FRAME`] gyros).
+pub(crate) fn step_each<D: Denoiser + ?Sized>(
+    d: &mut D,
+    cols: &[&[f64]],
+    len: usize,
+    out: &mut [f64],
+) -> Result<(), SampleError> {
+    let (mut stack, mut heap) = ([0.0; MAX_FRAME], Vec::new());
+    let z = frame(&mut stack, &mut heap, cols.len());
+    for_each_sample(cols, len, z, |k, z| {
+        out[k] = d.step(z)?;
+        Ok(())
+    })
 }
 
 /// Fills the NaN outputs before the first number (a filter's output before any gyro was

@@ -32,7 +32,9 @@
 //! level learnt before it), both gyros stay in. With one, the self tests only. docs/filters.md
 //! derives each constant.
 
-use super::{Denoiser, FilterError, SampleError, Smoother, check_columns, check_sample, for_each_sample, plain_series};
+use super::{
+    Denoiser, FilterError, SampleError, Smoother, check_columns, check_sample, gather, plain_series, step_each,
+};
 use crate::ConfigError;
 use crate::fusion::Weights;
 use serde::Serialize;
@@ -215,11 +217,7 @@ impl Denoiser for Screened {
         if len >= PIPE_MIN && rayon::current_num_threads() >= 2 && rayon::current_thread_index().is_none() {
             return self.pipelined(cols, len, out);
         }
-        let mut z = vec![0.0; cols.len()];
-        for_each_sample(cols, len, &mut z, |k, z| {
-            out[k] = self.step(z)?;
-            Ok(())
-        })
+        step_each(self, cols, len, out)
     }
 
     fn delay(&self) -> usize {
@@ -291,9 +289,7 @@ impl Screened {
                     let before = screen.clone();
                     let mut refused = None;
                     for (j, f) in frames.chunks_exact_mut(w).enumerate() {
-                        for (zi, c) in z.iter_mut().zip(cols) {
-                            *zi = c[start + j];
-                        }
+                        gather(&mut z, cols, start + j);
                         if let Err(e) = check_sample(&z, w) {
                             refused = Some((start + j, e));
                             break;
@@ -320,9 +316,7 @@ impl Screened {
                 self.screen = block.before;
                 let mut z = vec![0.0; w];
                 for j in block.start..=k {
-                    for (zi, c) in z.iter_mut().zip(cols) {
-                        *zi = c[j];
-                    }
+                    gather(&mut z, cols, j);
                     self.screen.screen(&z, &mut self.buf);
                 }
                 Err(SampleError::new(k, e))
@@ -468,9 +462,7 @@ pub fn screen_columns(screen: &mut Screen, cols: &[&[f64]]) -> Result<Option<Vec
     let (mut z, mut out) = (vec![0.0; n], vec![0.0; n]);
     let mut copy: Option<Vec<Vec<f64>>> = None;
     for k in 0..len {
-        for (zi, c) in z.iter_mut().zip(cols) {
-            *zi = c[k];
-        }
+        gather(&mut z, cols, k);
         check_sample(&z, n).map_err(|e| SampleError::new(k, e))?;
         screen.screen(&z, &mut out);
         let changed = out.iter().zip(&z).any(|(a, b)| a.to_bits() != b.to_bits());
