@@ -47,6 +47,13 @@ static TABLES: LazyLock<Tables> = LazyLock::new(|| {
     Tables { x, f }
 });
 
+/// A seed for a test's fresh random inputs: the clock's nanoseconds (`fallback` if the clock
+/// is before 1970). Tests print it with any failure, so a failing draw can be replayed.
+#[cfg(test)]
+pub(crate) fn clock_seed(fallback: u64) -> u64 {
+    std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(fallback, |d| d.as_nanos() as u64)
+}
+
 /// One random stream: uniform and standard normal variates.
 #[derive(Clone)]
 pub struct Stream {

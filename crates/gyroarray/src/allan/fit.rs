@@ -88,65 +88,86 @@ pub(crate) fn basis(tau: f64) -> [f64; TERMS] {
     [3.0 / (tau * tau), 1.0 / tau, FLICKER_FLOOR_VAR, tau / 3.0, tau * tau / 2.0]
 }
 
-/// Solves the weighted least-squares problem on the columns in `set`; None when singular.
-/// Returns the coefficients (zeros outside the set) and the inverse normal matrix (in the
-/// original scaling) for the set's columns.
-fn wls(rows: &[[f64; TERMS]], y: &[f64], w: &[f64], set: &[usize]) -> Option<([f64; TERMS], Vec<f64>)> {
-    let k = set.len();
-    // Column scaling for conditioning: the weighted norm of each column.
-    let scale: Vec<f64> =
-        set.iter().map(|&j| rows.iter().zip(w).map(|(r, wi)| wi * r[j] * r[j]).sum::<f64>().sqrt()).collect();
-    if scale.iter().any(|s| !(*s > 0.0 && s.is_finite())) {
-        return None;
-    }
-    let mut a = vec![0.0; k * k];
-    let mut b = vec![0.0; k];
-    for ((r, yi), wi) in rows.iter().zip(y).zip(w) {
-        for p in 0..k {
-            let xp = r[set[p]] / scale[p];
-            b[p] += wi * xp * yi;
-            for q in 0..k {
-                a[p * k + q] += wi * xp * r[set[q]] / scale[q];
+/// The weighted normal equations of all five columns, scaled for conditioning: each column
+/// by its weighted norm. A subset's equations are the rows and columns of its members (every
+/// entry is its own sum over the points, in the points' order, whatever the subset), so the
+/// 31 subset fits of [`nnls`] share one pass over the points instead of one each.
+struct Gram {
+    /// The weighted norm of each column.
+    scale: [f64; TERMS],
+    /// sum w x_p x_q over the points, x = the columns divided by their scale.
+    a: [[f64; TERMS]; TERMS],
+    /// sum w x_p y.
+    b: [f64; TERMS],
+}
+
+impl Gram {
+    fn of(rows: &[[f64; TERMS]], y: &[f64], w: &[f64]) -> Self {
+        let scale: [f64; TERMS] =
+            std::array::from_fn(|j| rows.iter().zip(w).map(|(r, wi)| wi * r[j] * r[j]).sum::<f64>().sqrt());
+        let mut a = [[0.0; TERMS]; TERMS];
+        let mut b = [0.0; TERMS];
+        for ((r, yi), wi) in rows.iter().zip(y).zip(w) {
+            for p in 0..TERMS {
+                let xp = r[p] / scale[p];
+                b[p] += wi * xp * yi;
+                for q in 0..TERMS {
+                    a[p][q] += wi * xp * r[q] / scale[q];
+                }
             }
         }
+        Self { scale, a, b }
     }
-    // Cholesky of the scaled normal matrix, then its inverse.
-    let mut l = vec![0.0; k * k];
-    for j in 0..k {
-        let d = a[j * k + j] - (0..j).map(|p| l[j * k + p] * l[j * k + p]).sum::<f64>();
-        if d <= 1e-12 {
+
+    /// Solves the weighted least-squares problem on the columns in `set` (ascending); None
+    /// when singular. Returns the coefficients (zeros outside the set) and the inverse normal
+    /// matrix (in the original scaling) for the set's columns.
+    fn solve(&self, set: &[usize]) -> Option<([f64; TERMS], Vec<f64>)> {
+        let k = set.len();
+        let scale: Vec<f64> = set.iter().map(|&j| self.scale[j]).collect();
+        if scale.iter().any(|s| !(*s > 0.0 && s.is_finite())) {
             return None;
         }
-        l[j * k + j] = d.sqrt();
-        for i in j + 1..k {
-            l[i * k + j] = (a[i * k + j] - (0..j).map(|p| l[i * k + p] * l[j * k + p]).sum::<f64>()) / l[j * k + j];
+        let a = |p: usize, q: usize| self.a[set[p]][set[q]];
+        // Cholesky of the scaled normal matrix, then its inverse.
+        let mut l = vec![0.0; k * k];
+        for j in 0..k {
+            let d = a(j, j) - (0..j).map(|p| l[j * k + p] * l[j * k + p]).sum::<f64>();
+            if d <= 1e-12 {
+                return None;
+            }
+            l[j * k + j] = d.sqrt();
+            for i in j + 1..k {
+                l[i * k + j] = (a(i, j) - (0..j).map(|p| l[i * k + p] * l[j * k + p]).sum::<f64>()) / l[j * k + j];
+            }
         }
+        let solve = |rhs: &[f64]| -> Vec<f64> {
+            let mut z = rhs.to_vec();
+            for i in 0..k {
+                z[i] = (z[i] - (0..i).map(|p| l[i * k + p] * z[p]).sum::<f64>()) / l[i * k + i];
+            }
+            for i in (0..k).rev() {
+                z[i] = (z[i] - (i + 1..k).map(|p| l[p * k + i] * z[p]).sum::<f64>()) / l[i * k + i];
+            }
+            z
+        };
+        let b: Vec<f64> = set.iter().map(|&j| self.b[j]).collect();
+        let cs = solve(&b);
+        let mut c = [0.0; TERMS];
+        for (p, &j) in set.iter().enumerate() {
+            c[j] = cs[p] / scale[p];
+        }
+        let mut inv = vec![0.0; k * k];
+        for q in 0..k {
+            let mut e = vec![0.0; k];
+            e[q] = 1.0;
+            let col = solve(&e);
+            for p in 0..k {
+                inv[p * k + q] = col[p] / (scale[p] * scale[q]);
+            }
+        }
+        Some((c, inv))
     }
-    let solve = |rhs: &[f64]| -> Vec<f64> {
-        let mut z = rhs.to_vec();
-        for i in 0..k {
-            z[i] = (z[i] - (0..i).map(|p| l[i * k + p] * z[p]).sum::<f64>()) / l[i * k + i];
-        }
-        for i in (0..k).rev() {
-            z[i] = (z[i] - (i + 1..k).map(|p| l[p * k + i] * z[p]).sum::<f64>()) / l[i * k + i];
-        }
-        z
-    };
-    let cs = solve(&b);
-    let mut c = [0.0; TERMS];
-    for (p, &j) in set.iter().enumerate() {
-        c[j] = cs[p] / scale[p];
-    }
-    let mut inv = vec![0.0; k * k];
-    for q in 0..k {
-        let mut e = vec![0.0; k];
-        e[q] = 1.0;
-        let col = solve(&e);
-        for p in 0..k {
-            inv[p * k + q] = col[p] / (scale[p] * scale[q]);
-        }
-    }
-    Some((c, inv))
 }
 
 fn cost(rows: &[[f64; TERMS]], y: &[f64], w: &[f64], c: &[f64; TERMS]) -> f64 {
@@ -163,12 +184,13 @@ fn cost(rows: &[[f64; TERMS]], y: &[f64], w: &[f64], c: &[f64; TERMS]) -> f64 {
 /// Exact non-negative least squares for five columns: the best of the feasible subset fits.
 fn nnls(rows: &[[f64; TERMS]], y: &[f64], w: &[f64]) -> (Vec<usize>, [f64; TERMS]) {
     let mut best: (f64, Vec<usize>, [f64; TERMS]) = (cost(rows, y, w, &[0.0; TERMS]), Vec::new(), [0.0; TERMS]);
+    let gram = Gram::of(rows, y, w);
     for mask in 1u32..(1 << TERMS) {
         let set: Vec<usize> = (0..TERMS).filter(|j| mask & (1 << j) != 0).collect();
         if set.len() > rows.len() {
             continue;
         }
-        if let Some((c, _)) = wls(rows, y, w, &set)
+        if let Some((c, _)) = gram.solve(&set)
             && set.iter().all(|&j| c[j] >= 0.0)
         {
             let e = cost(rows, y, w, &c);
@@ -273,9 +295,17 @@ impl NoiseFit {
         // octave apart share much of their data; on an octave grid this halves each point's
         // information, and a denser grid is discounted in proportion. The kernel's width was
         // set by measurement: the intervals' coverage on simulated data (tests/allan_fit.rs).
+        // Points two octaves away or more add +0.0 to a positive sum (the point itself adds 1):
+        // they are skipped, without their logarithm.
         let density: Vec<f64> = pts
             .iter()
-            .map(|p| pts.iter().map(|q| (1.0 - (q.tau_s / p.tau_s).log2().abs() / 2.0).max(0.0)).sum::<f64>())
+            .map(|p| {
+                pts.iter()
+                    .map(|q| q.tau_s / p.tau_s)
+                    .filter(|r| *r > 0.25 && *r < 4.0)
+                    .map(|r| (1.0 - r.log2().abs() / 2.0).max(0.0))
+                    .sum::<f64>()
+            })
             .collect();
         let mut pred = y.clone();
         let mut w = vec![0.0; y.len()];
@@ -302,6 +332,7 @@ impl NoiseFit {
         let chi2 = cost(&rows, &y, &w, &c) / dof;
         let birge = chi2.max(1.0);
         let z = Normal::standard().inverse_cdf(0.5 + curve.ci_level / 2.0) * birge.sqrt();
+        let gram = Gram::of(&rows, &y, &w);
         let term = |j: usize| -> Term {
             // Standard error of c_j with j in the active set (added to it when fitted as zero).
             let mut s = set.clone();
@@ -309,7 +340,7 @@ impl NoiseFit {
                 s.push(j);
                 s.sort_unstable();
             }
-            let se = wls(&rows, &y, &w, &s).map(|(_, inv)| {
+            let se = gram.solve(&s).map(|(_, inv)| {
                 let p = s.iter().position(|&x| x == j).unwrap_or(0);
                 inv[p * s.len() + p].max(0.0).sqrt()
             });
@@ -402,4 +433,73 @@ pub fn read_off(curve: &Curve) -> ReadOff {
     let rrw = closest(0.5, (imin + 1).min(p.len() - 1)..p.len() - 1).map(|i| p[i].dev * (3.0 / p[i].tau_s).sqrt());
     let bias_instability = Some(min / FLICKER_FLOOR);
     ReadOff { arw, bias_instability, rrw }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One subset's weighted least squares formed from the points directly (the fit's solver
+    /// before [`Gram`] shared the normal equations between subsets).
+    fn wls_reference(rows: &[[f64; TERMS]], y: &[f64], w: &[f64], set: &[usize]) -> Option<([f64; TERMS], Vec<f64>)> {
+        let k = set.len();
+        let scale: Vec<f64> =
+            set.iter().map(|&j| rows.iter().zip(w).map(|(r, wi)| wi * r[j] * r[j]).sum::<f64>().sqrt()).collect();
+        if scale.iter().any(|s| !(*s > 0.0 && s.is_finite())) {
+            return None;
+        }
+        let mut a = vec![0.0; k * k];
+        let mut b = vec![0.0; k];
+        for ((r, yi), wi) in rows.iter().zip(y).zip(w) {
+            for p in 0..k {
+                let xp = r[set[p]] / scale[p];
+                b[p] += wi * xp * yi;
+                for q in 0..k {
+                    a[p * k + q] += wi * xp * r[set[q]] / scale[q];
+                }
+            }
+        }
+        // The same Cholesky and solves as Gram::solve, on the subset's own sums.
+        let mut full = Gram { scale: [1.0; TERMS], a: [[0.0; TERMS]; TERMS], b: [0.0; TERMS] };
+        for p in 0..k {
+            full.scale[p] = scale[p];
+            full.b[p] = b[p];
+            for q in 0..k {
+                full.a[p][q] = a[p * k + q];
+            }
+        }
+        let (c, inv) = full.solve(&(0..k).collect::<Vec<_>>())?;
+        let mut out = [0.0; TERMS];
+        for (p, &j) in set.iter().enumerate() {
+            out[j] = c[p];
+        }
+        Some((out, inv))
+    }
+
+    /// Every subset's fit from the shared normal equations is, bit for bit, the fit formed
+    /// from the points for that subset alone: fresh seeded curves (octave and dense grids,
+    /// random weights), and a column of zeros that only the subsets holding it refuse.
+    #[test]
+    fn shared_normal_equations_give_each_subsets_own_fit() {
+        let seed = crate::rng::clock_seed(7);
+        let mut s = crate::rng::Stream::new(seed, 0, 0);
+        for (case, n) in [2usize, 5, 22, 540].into_iter().enumerate() {
+            let taus: Vec<f64> = (0..n).map(|i| 0.01 * 10f64.powf(5.0 * i as f64 / n as f64)).collect();
+            let mut rows: Vec<[f64; TERMS]> = taus.iter().map(|&t| basis(t)).collect();
+            if case == 2 {
+                rows.iter_mut().for_each(|r| r[4] = 0.0);
+            }
+            let y: Vec<f64> = rows.iter().map(|r| r.iter().sum::<f64>() * (1.0 + 0.1 * s.normal()).abs()).collect();
+            let w: Vec<f64> = y.iter().map(|v| (1.0 + s.uniform().abs() * 1e3) / (v * v)).collect();
+            let gram = Gram::of(&rows, &y, &w);
+            for mask in 1u32..(1 << TERMS) {
+                let set: Vec<usize> = (0..TERMS).filter(|j| mask & (1 << j) != 0).collect();
+                let (got, want) = (gram.solve(&set), wls_reference(&rows, &y, &w, &set));
+                let bits = |f: Option<([f64; TERMS], Vec<f64>)>| {
+                    f.map(|(c, inv)| (c.map(f64::to_bits), inv.iter().map(|v| v.to_bits()).collect::<Vec<_>>()))
+                };
+                assert_eq!(bits(got), bits(want), "seed {seed}, {n} points, subset {set:?}");
+            }
+        }
+    }
 }

@@ -480,8 +480,7 @@ mod tests {
     /// The fused series a column at a time is, bit for bit, the average sample by sample.
     #[test]
     fn fused_series_equal_the_average_step_by_step() {
-        let seed =
-            std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(5, |d| d.as_nanos() as u64);
+        let seed = crate::rng::clock_seed(5);
         for n in [1usize, 2, 4, 7] {
             let mut s = crate::rng::Stream::new(seed, n as u32, 0);
             let cols: Vec<Vec<f64>> = (0..n).map(|_| (0..5_000).map(|_| 3.0 * s.normal() + 0.7).collect()).collect();

@@ -1374,8 +1374,7 @@ mod tests {
     #[test]
     fn the_pipelined_screen_is_the_screen_step_by_step() {
         use super::super::Average;
-        let seed =
-            std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(5, |d| d.as_nanos() as u64);
+        let seed = crate::rng::clock_seed(5);
         let mut rng = crate::rng::Stream::new(seed, 27, 0);
         for case in 0..9u64 {
             let n = 2 + (case % 5) as usize;
@@ -1468,8 +1467,7 @@ mod tests {
     /// (fresh seeded series, of noise and of smooth motion, at several rates).
     #[test]
     fn a_lone_gyro_without_repeats_passes_its_screen_untouched() {
-        let seed =
-            std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(3, |d| d.as_nanos() as u64);
+        let seed = crate::rng::clock_seed(3);
         for (case, rate) in [(0u32, 100.0), (1, 1000.0), (2, 50.0)] {
             let mut s = crate::rng::Stream::new(seed, case, 0);
             let x: Vec<f64> = (0..200_000)
