@@ -202,8 +202,7 @@ mod tests {
     /// left out before the first.
     #[test]
     fn the_table_formatted_on_every_core_is_the_row_by_row_table() {
-        let seed =
-            std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(9, |d| d.as_nanos() as u64);
+        let seed = crate::clock_seed(9);
         let mut rng = gyroarray::rng::Stream::new(seed, 4, 0);
         for case in 0..6usize {
             let (n, len) = (1 + case % 3, 3 * TABLE_ROWS + 17 + (rng.next_u64() % 5_000) as usize);

@@ -106,3 +106,10 @@ pub use steps::{
 };
 #[cfg(feature = "ulog")]
 pub use ulog_in::read_ulog;
+
+/// A seed for a test's fresh random inputs: the clock's nanoseconds (`fallback` if the clock
+/// is before 1970). Tests name it with any failure, so a failing draw can be replayed.
+#[cfg(test)]
+pub(crate) fn clock_seed(fallback: u64) -> u64 {
+    std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(fallback, |d| d.as_nanos() as u64)
+}

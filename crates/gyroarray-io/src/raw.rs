@@ -55,9 +55,7 @@ fn read_raw_interleaved<R: Read>(
 ) -> Result<(Vec<Vec<f64>>, Screened), IoError> {
     let per_channel = size_hint.map_or(0, |b| (b / format.bytes() as u64 / channels.max(1) as u64) as usize + 1);
     if channels == 1 && format == RawFormat::F64 && cfg!(target_endian = "little") {
-        // Zeros already faulted in on every core: read's copy then only writes them.
-        let out = gyroarray::memory::zeroed_record(per_channel);
-        let (r, beyond) = read_f64_direct(input, path, out, limit.unwrap_or(f64::INFINITY))?;
+        let (r, beyond) = read_f64_direct(input, path, per_channel, limit.unwrap_or(f64::INFINITY))?;
         return Ok((vec![r], limit.map(|_| beyond)));
     }
     let mut out: Vec<Vec<f64>> = (0..channels).map(|_| long_vec(per_channel)).collect();
@@ -84,52 +82,72 @@ fn read_raw_interleaved<R: Read>(
 fn read_f64_direct<R: Read>(
     mut input: R,
     path: &Path,
-    mut out: Vec<f64>,
+    len: usize,
     limit: f64,
 ) -> Result<(Vec<f64>, Option<usize>), IoError> {
     const STEP: usize = 1 << 17;
-    let mut filled = 0usize; // bytes read into out
-    let mut checked = 0usize; // values checked finite
-    let mut bad: Option<IoError> = None; // the first value that is not
-    let mut beyond: Option<usize> = None; // the first value beyond the limit
-    loop {
-        let vals = filled.div_ceil(8);
-        if out.len() <= vals {
-            // Use the capacity there is (a size hint sized it), grow only past it.
-            let target = if out.capacity() > vals + 1 { out.capacity().min(vals + STEP) } else { vals + STEP };
-            out.resize(target, 0.0);
-        }
-        // SAFETY: the bytes of initialised f64 values; every byte pattern is a valid f64 and
-        // u8 needs no alignment.
-        let bytes = unsafe { std::slice::from_raw_parts_mut(out.as_mut_ptr().cast::<u8>(), out.len() * 8) };
-        // At most 1 MiB a read, its values checked while they are in the cache (not in a
-        // second pass over the whole record).
-        let end = bytes.len().min(filled + 8 * STEP);
-        let got = input.read(&mut bytes[filled..end]).map_err(|e| IoError::io(path, e))?;
-        if got == 0 {
+    let mut scan = DirectRead { path, limit, filled: 0, bad: None, beyond: None };
+    // The record the size hint foresees, its pages faulted in just ahead of the read.
+    let mut out = gyroarray::memory::filled_record(len, |piece| scan.fill(&mut input, piece))?;
+    // Longer than foreseen (no hint, or a file that grew): on in steps.
+    while scan.filled == 8 * out.len() {
+        let start = out.len();
+        out.resize(start + STEP, 0.0);
+        if !scan.fill(&mut input, &mut out[start..])? {
             break;
         }
-        filled += got;
-        let whole = filled / 8;
-        let vals = &out[checked..whole];
-        // Finite and within the limit in one test (NaN and infinities fail it); the two
-        // apart only where it fails.
-        if !vals.iter().fold(true, |ok, v| ok & (v.abs() <= limit)) {
-            if bad.is_none() {
-                bad = all_finite(path, vals, checked, 1, 8).err();
-            }
-            if beyond.is_none() {
-                beyond = vals.iter().position(|v| v.abs() > limit).map(|i| checked + i);
-            }
-        }
-        checked = whole;
     }
-    whole_frames(path, filled as u64, 1, RawFormat::F64)?;
-    out.truncate(filled / 8);
-    if let Some(e) = bad {
+    whole_frames(path, scan.filled as u64, 1, RawFormat::F64)?;
+    out.truncate(scan.filled / 8);
+    if let Some(e) = scan.bad {
         return Err(e);
     }
-    Ok((out, beyond))
+    Ok((out, scan.beyond))
+}
+
+/// The state of [`read_f64_direct`]: the bytes read so far, the first value that is not
+/// finite, the first beyond the limit.
+struct DirectRead<'a> {
+    path: &'a Path,
+    limit: f64,
+    filled: usize,
+    bad: Option<IoError>,
+    beyond: Option<usize>,
+}
+
+impl DirectRead<'_> {
+    /// Reads into `dst`, the values from `filled / 8` on, until it is full (`Ok(true)`) or
+    /// the input ends (`Ok(false)`), at most 1 MiB a read, each read's values checked while
+    /// they are in the cache.
+    fn fill(&mut self, input: &mut impl Read, dst: &mut [f64]) -> Result<bool, IoError> {
+        let first = self.filled / 8;
+        // SAFETY: the bytes of initialised f64 values; every byte pattern is a valid f64 and
+        // u8 needs no alignment.
+        let bytes = unsafe { std::slice::from_raw_parts_mut(dst.as_mut_ptr().cast::<u8>(), dst.len() * 8) };
+        let (mut at, mut checked) = (0usize, 0usize);
+        while at < bytes.len() {
+            let end = bytes.len().min(at + (1 << 20));
+            let got = input.read(&mut bytes[at..end]).map_err(|e| IoError::io(self.path, e))?;
+            if got == 0 {
+                break;
+            }
+            at += got;
+            self.filled += got;
+            let vals = &dst[checked..at / 8];
+            // Finite and within the limit in one test (NaN and infinities fail it); the two
+            // apart only where it fails.
+            if !vals.iter().fold(true, |ok, v| ok & (v.abs() <= self.limit)) {
+                if self.bad.is_none() {
+                    self.bad = all_finite(self.path, vals, first + checked, 1, 8).err();
+                }
+                if self.beyond.is_none() {
+                    self.beyond = vals.iter().position(|v| v.abs() > self.limit).map(|i| first + checked + i);
+                }
+            }
+            checked = at / 8;
+        }
+        Ok(at == bytes.len())
+    }
 }
 
 /// The input's length checked: not empty, a whole number of frames.
@@ -439,6 +457,40 @@ mod tests {
     }
 
     /// A reader that hands out at most a few bytes per call, the count varying.
+    /// A record of several huge pages (the pieces a second thread faults in ahead of the
+    /// read): every value, with the right size hint, a short one or none; the first value that
+    /// is not finite and the first beyond the limit named wherever they are, by their index in
+    /// the whole record.
+    #[test]
+    fn a_long_f64_record_reads_piece_by_piece() {
+        use gyroarray::memory::PIECE;
+        let n = 4 * PIECE + PIECE / 2 + 3;
+        let seed = crate::clock_seed(5);
+        let mut s = gyroarray::rng::Stream::new(seed, 0, 0);
+        let vals: Vec<f64> = (0..n).map(|_| s.normal()).collect();
+        let le = |v: &[f64]| -> Vec<u8> { v.iter().flat_map(|v| v.to_le_bytes()).collect() };
+        let bytes = le(&vals);
+        let path = Path::new("r.bin");
+        for hint in [None, Some(bytes.len() as u64), Some(bytes.len() as u64 / 3)] {
+            let (r, beyond) = read_raw_interleaved(&bytes[..], path, 1, RawFormat::F64, hint, Some(10.0)).unwrap();
+            assert!(r.len() == 1 && r[0].len() == n && r[0] == vals, "{hint:?}, seed {seed}");
+            assert_eq!(beyond, Some(None));
+        }
+        let far = 2 * PIECE + (s.uniform() * PIECE as f64) as usize;
+        let bad = 3 * PIECE + (s.uniform() * PIECE as f64) as usize;
+        let mut v = vals.clone();
+        v[far] = 11.0;
+        let (_, beyond) =
+            read_raw_interleaved(&le(&v)[..], path, 1, RawFormat::F64, Some(8 * n as u64), Some(10.0)).unwrap();
+        assert_eq!(beyond, Some(Some(far)), "seed {seed}");
+        v[bad] = f64::NAN;
+        let e = read_raw_interleaved(&le(&v)[..], path, 1, RawFormat::F64, Some(8 * n as u64), Some(10.0)).unwrap_err();
+        assert!(
+            e.to_string().contains(&format!("byte offset {} (sample {bad}, channel 1)", 8 * bad)),
+            "{e}, seed {seed}"
+        );
+    }
+
     struct Trickle<'a>(&'a [u8], usize);
     impl Read for Trickle<'_> {
         fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {

@@ -32,6 +32,63 @@ pub fn zeroed_record(len: usize) -> Vec<f64> {
     zeroed_huge(len, 1)
 }
 
+/// A record of `len` values filled in order by `fill`, which is handed its consecutive pieces
+/// (of [`PIECE`] values, the last one shorter) and says whether to go on (`Ok(false)` stops:
+/// the values after stay zero). The pages are [`zeroed_record`]'s, but a second thread faults
+/// them in just ahead of `fill` instead of all of them before it starts: a read of the
+/// record, one core copying from the kernel's cache, then no longer waits for the kernel to
+/// clear the pages first. Where rayon has one thread (`RAYON_NUM_THREADS=1`, which keeps a
+/// run on one core) or the record is short, the pages are faulted in first, as
+/// [`zeroed_record`] does.
+pub fn filled_record<E>(len: usize, mut fill: impl FnMut(&mut [f64]) -> Result<bool, E>) -> Result<Vec<f64>, E> {
+    if len < 4 * PIECE || rayon::current_num_threads() < 2 {
+        let mut v = zeroed_record(len);
+        for piece in v.chunks_mut(PIECE) {
+            if !fill(piece)? {
+                break;
+            }
+        }
+        return Ok(v);
+    }
+    let mut v = vec![0.0f64; len];
+    advise_huge(v.as_ptr(), len, 1);
+    std::thread::scope(|s| {
+        // Room for every piece: the helper never waits on the reader. Once the reader is done
+        // (or failed) the receiver is gone, and the helper stops at its next piece.
+        let (tx, rx) = std::sync::mpsc::sync_channel::<&mut [f64]>(len.div_ceil(PIECE));
+        let pieces = v.chunks_mut(PIECE);
+        s.spawn(move || {
+            for piece in pieces {
+                fault_in(piece);
+                if tx.send(piece).is_err() {
+                    break;
+                }
+            }
+        });
+        for piece in rx {
+            if !fill(piece)? {
+                break;
+            }
+        }
+        Ok(())
+    })?;
+    Ok(v)
+}
+
+/// The values of a piece of [`filled_record`]: a huge page.
+pub const PIECE: usize = (1 << 21) / 8;
+
+/// One write per 4 KiB page of `x`, which faults its pages in (their zeros written again).
+fn fault_in(x: &mut [f64]) {
+    const PAGE: usize = 4096 / 8;
+    for v in x.iter_mut().step_by(PAGE) {
+        // Volatile: a plain store of zero into memory known to be zero may be dropped by the
+        // compiler, and the page would then fault later, where it is first written.
+        // SAFETY: `v` is a valid, aligned, exclusive reference.
+        unsafe { std::ptr::write_volatile(v, 0.0) };
+    }
+}
+
 /// Huge pages a [`long_vec`] must span, at least, to be advised into them.
 const LONG: usize = 4;
 
@@ -41,17 +98,9 @@ fn zeroed_huge(len: usize, min_huge: usize) -> Vec<f64> {
     use rayon::prelude::*;
     let mut v = vec![0.0f64; len];
     advise_huge(v.as_ptr(), len, min_huge);
-    const PAGE: usize = 4096 / 8;
     const SHARE: usize = (1 << 21) / 8; // a huge page of values per task
     if len >= 4 * SHARE {
-        v.par_chunks_mut(SHARE).for_each(|c| {
-            for x in c.iter_mut().step_by(PAGE) {
-                // Volatile: a plain store of zero into memory known to be zero may be
-                // dropped by the compiler, and the page would then fault later, on one core.
-                // SAFETY: `x` is a valid, aligned, exclusive reference.
-                unsafe { std::ptr::write_volatile(x, 0.0) };
-            }
-        });
+        v.par_chunks_mut(SHARE).for_each(fault_in);
     }
     v
 }
@@ -122,6 +171,36 @@ mod tests {
         assert!(!all_parts(&[1.0, 1.0], unequal));
         for zeros in [zeroed_long_vec(3 * PART), zeroed_record(3 * PART), zeroed_record(20 * PART)] {
             assert!(zeros.len() % PART == 0 && zeros.iter().all(|&v| v.to_bits() == 0));
+        }
+    }
+
+    /// `fill` gets the record's pieces in order, each whole and of zeros, on the helper's path
+    /// (a long record) and on the short one; what it writes stays, a stop leaves the rest zero,
+    /// and its error comes back (the helper stops, nothing waits).
+    #[test]
+    fn a_filled_record_hands_out_its_pieces_in_order() {
+        for len in [PIECE + 7, 5 * PIECE + 7] {
+            let mut next = 0usize;
+            let v = filled_record(len, |p: &mut [f64]| -> Result<bool, ()> {
+                assert!(p.iter().all(|&x| x.to_bits() == 0));
+                assert_eq!(p.len(), PIECE.min(len - next));
+                for x in p.iter_mut() {
+                    *x = next as f64;
+                    next += 1;
+                }
+                Ok(next < 2 * PIECE + 3)
+            })
+            .unwrap();
+            let filled = len.min(3 * PIECE);
+            assert_eq!(v.len(), len);
+            assert!(v[..filled].iter().enumerate().all(|(k, &x)| x == k as f64), "{len}");
+            assert!(v[filled..].iter().all(|&x| x.to_bits() == 0), "{len}");
+            let mut calls = 0;
+            let e = filled_record(len, |_| {
+                calls += 1;
+                if calls == 2 { Err(calls) } else { Ok(true) }
+            });
+            assert_eq!(e, Err(2));
         }
     }
 }

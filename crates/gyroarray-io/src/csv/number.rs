@@ -257,8 +257,7 @@ mod tests {
     /// either hint.
     #[test]
     fn fast_float_reads_what_the_plain_path_reads() {
-        let seed =
-            std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(3, |d| d.as_nanos() as u64);
+        let seed = crate::clock_seed(3);
         let mut rng = gyroarray::rng::Stream::new(seed, 6, 0);
         let bytes = b"0123456789012345678901234567890123456789.-+eE ,x";
         let mut plain = 0;
