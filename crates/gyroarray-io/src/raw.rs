@@ -456,7 +456,6 @@ mod tests {
         }
     }
 
-    /// A reader that hands out at most a few bytes per call, the count varying.
     /// A record of several huge pages (the pieces a second thread faults in ahead of the
     /// read): every value, with the right size hint, a short one or none; the first value that
     /// is not finite and the first beyond the limit named wherever they are, by their index in
@@ -491,6 +490,7 @@ mod tests {
         );
     }
 
+    /// A reader that hands out at most a few bytes per call, the count varying.
     struct Trickle<'a>(&'a [u8], usize);
     impl Read for Trickle<'_> {
         fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {

@@ -98,9 +98,9 @@ fn zeroed_huge(len: usize, min_huge: usize) -> Vec<f64> {
     use rayon::prelude::*;
     let mut v = vec![0.0f64; len];
     advise_huge(v.as_ptr(), len, min_huge);
-    const SHARE: usize = (1 << 21) / 8; // a huge page of values per task
-    if len >= 4 * SHARE {
-        v.par_chunks_mut(SHARE).for_each(fault_in);
+    // A huge page of values per task.
+    if len >= 4 * PIECE {
+        v.par_chunks_mut(PIECE).for_each(fault_in);
     }
     v
 }
